@@ -1,1 +1,519 @@
-//! (in progress)
+//! Scenario files of quadgait: the TOML schema, its defaults, validation, and `--set KEY=VALUE` overrides.
+//!
+//! A scenario is one TOML file with the sections `[robot]`, `[gait]`, `[kinematics]`, `[mpc]`, `[trial]`,
+//! `[push]`, `[disturbance]`, `[fall]` and `[control]`. Every key has a default, so an empty file is a valid
+//! (standing) scenario; unknown keys are refused. Gait-dependent defaults (step time, horizons, footstep
+//! weight) follow the seed report: trot 0.8 s steps with C = 160, P = 320; walk 0.5 s steps with C = 100, P = 200.
+//!
+//! ```
+//! let s = quadgait_scenario::Scenario::from_str_with(
+//!     "[gait]\nkind = \"trot\"\n", std::path::Path::new("inline.toml"), &["gait.heading_deg=30".into()],
+//! ).unwrap();
+//! assert_eq!(s.gait.heading_deg, 30.0);
+//! assert_eq!(s.control_horizon(), 160);
+//! ```
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Every way loading a scenario can fail; each names the file and, where there is one, the key.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{file}: cannot read: {reason}")]
+    Io { file: PathBuf, reason: String },
+    #[error("{file}:{line}: {reason}")]
+    Parse { file: PathBuf, line: usize, reason: String },
+    #[error("{file}: --set {assignment}: {reason}")]
+    Override { file: PathBuf, assignment: String, reason: String },
+    #[error("{file}: {key}: {reason}")]
+    Invalid { file: PathBuf, key: String, reason: String },
+}
+
+/// Which gait the planner generates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum GaitKind {
+    /// No steps: hold the initial stance.
+    #[default]
+    Stand,
+    /// Diagonal pairs move together.
+    Trot,
+    /// One foot at a time, order 1-3-4-2 (LH, RF, LF, RH).
+    Walk,
+}
+
+/// The collision detector DART uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Collision {
+    #[default]
+    Ode,
+    Bullet,
+    Fcl,
+    Dart,
+}
+
+/// How the stability constraint treats the ZMP beyond the prediction horizon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Tail {
+    /// ZMP velocity zero after the prediction horizon.
+    #[default]
+    Truncated,
+    /// The last step of the anticipative tail repeats forever.
+    Periodic,
+}
+
+/// `[robot]`: the model and its stance.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Robot {
+    /// URDF file; relative paths are taken from the scenario file's folder (from the working
+    /// folder when given by `--set`). Default: the project's `urdf/anymal_b.urdf`.
+    pub urdf: PathBuf,
+    /// h_c: CoM height above the ground, m.
+    pub com_height: f64,
+    /// disp_C: distance between front and hind feet of one side, m.
+    pub length: f64,
+    /// disp_B: lateral distance from the body's middle to a foot centre, m.
+    pub half_width: f64,
+    /// Side of the square footstep and of the fictitious ZMP foot, m.
+    pub foot_size: f64,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Robot {
+            urdf: default_urdf(),
+            // The seed's Table 1 has h_c = 0.56 m, which ANYmal B cannot reach with a level base and this
+            // footprint; 0.50 m is reachable (knees about 0.56 rad).
+            com_height: 0.50,
+            length: 0.88,
+            half_width: 0.259,
+            foot_size: 0.02,
+        }
+    }
+}
+
+/// The project's own ANYmal B URDF.
+pub fn default_urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/anymal_b.urdf")
+}
+
+/// `[gait]`: what to walk.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gait {
+    pub kind: GaitKind,
+    /// phi: walking direction in the world x-y plane, degrees from +x, counter-clockwise.
+    pub heading_deg: f64,
+    /// disp_A: step length along phi, m (the first step of each foot is half of it).
+    pub step_length: f64,
+    /// Duration of one step, s. Default: trot 0.8, walk 0.5.
+    pub step_time: Option<f64>,
+    /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk 0.3.
+    pub swing_time: Option<f64>,
+    /// Apex height of the quadratic swing profile, m.
+    pub swing_height: f64,
+    /// Quad support before the first step, s.
+    pub initial_stance: f64,
+}
+
+impl Default for Gait {
+    fn default() -> Self {
+        Gait {
+            kind: GaitKind::Stand,
+            heading_deg: 0.0,
+            step_length: 0.15,
+            step_time: None,
+            swing_time: None,
+            swing_height: 0.03,
+            initial_stance: 0.5,
+        }
+    }
+}
+
+impl Gait {
+    /// Step duration, s, with the gait's default when unset.
+    pub fn step_time(&self) -> f64 {
+        self.step_time.unwrap_or(match self.kind {
+            GaitKind::Walk => 0.5,
+            _ => 0.8,
+        })
+    }
+    /// Moving-phase duration, s, with the gait's default when unset.
+    pub fn swing_time(&self) -> f64 {
+        self.swing_time.unwrap_or(match self.kind {
+            GaitKind::Walk => 0.3,
+            _ => 0.5,
+        })
+    }
+    /// phi in radians.
+    pub fn heading_rad(&self) -> f64 {
+        self.heading_deg.to_radians()
+    }
+}
+
+/// `[kinematics]`: the foot's kinematic box around its previous foothold (seed Figure 3), m.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Kinematics {
+    /// F: forward range.
+    pub forward: f64,
+    /// B: backward range.
+    pub backward: f64,
+    /// I: toward the body's sagittal plane.
+    pub inside: f64,
+    /// O: away from the body's sagittal plane.
+    pub outside: f64,
+}
+
+impl Default for Kinematics {
+    fn default() -> Self {
+        Kinematics { forward: 0.5, backward: 0.5, inside: 0.4, outside: 0.4 }
+    }
+}
+
+/// `[mpc]`: the IS-MPC of the ideal biped.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mpc {
+    /// delta: sampling time, s.
+    pub timestep: f64,
+    /// C, samples. Default: trot 160, walk 100.
+    pub control_horizon: Option<usize>,
+    /// P, samples. Default: trot 320, walk 200.
+    pub prediction_horizon: Option<usize>,
+    /// F': footsteps that are decision variables.
+    pub footsteps: usize,
+    /// beta: weight of the footstep error. Default: trot 1e7, walk 1e9.
+    pub beta: Option<f64>,
+    pub tail: Tail,
+    /// Enforce the stability constraint (turning it off is for experiments only).
+    pub stability_constraint: bool,
+    /// In a DART trial, feed the measured CoM back to the MPC every tick.
+    pub feedback: bool,
+}
+
+impl Default for Mpc {
+    fn default() -> Self {
+        Mpc {
+            timestep: 0.01,
+            control_horizon: None,
+            prediction_horizon: None,
+            footsteps: 3,
+            beta: None,
+            tail: Tail::Truncated,
+            stability_constraint: true,
+            feedback: true,
+        }
+    }
+}
+
+/// `[trial]`: the run.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Trial {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// DART's time step, s.
+    pub physics_timestep: f64,
+    pub collision: Collision,
+    /// Coulomb friction coefficient of feet and ground.
+    pub friction: f64,
+}
+
+impl Default for Trial {
+    fn default() -> Self {
+        Trial { duration: 20.0, physics_timestep: 0.001, collision: Collision::Ode, friction: 1.0 }
+    }
+}
+
+/// `[push]`: an external force on the base, world frame.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Push {
+    /// s from the start.
+    pub start: f64,
+    /// s; 0 = no push.
+    pub duration: f64,
+    /// N, world frame, applied at the base.
+    pub force: [f64; 3],
+}
+
+/// `[disturbance]`: an extra CoM acceleration of the planner's LIP (seed section 8.4).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Disturbance {
+    /// s from the start.
+    pub start: f64,
+    /// s; 0 = none.
+    pub duration: f64,
+    /// m/s², [x, y].
+    pub accel: [f64; 2],
+}
+
+/// `[fall]`: when a trial counts as fallen.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fall {
+    /// Base origin below this height, m.
+    pub min_base_height: f64,
+    /// Roll or pitch beyond this, degrees.
+    pub max_tilt_deg: f64,
+}
+
+impl Default for Fall {
+    fn default() -> Self {
+        Fall { min_base_height: 0.25, max_tilt_deg: 30.0 }
+    }
+}
+
+/// `[control]`: the joint-level controller of DART trials.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Control {
+    /// Joint stiffness, N m/rad.
+    pub kp: f64,
+    /// Joint damping, N m s/rad.
+    pub kd: f64,
+    /// Damping lambda of the damped least-squares IK.
+    pub ik_damping: f64,
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Control { kp: 300.0, kd: 10.0, ik_damping: 1e-4 }
+    }
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    pub robot: Robot,
+    pub gait: Gait,
+    pub kinematics: Kinematics,
+    pub mpc: Mpc,
+    pub trial: Trial,
+    pub push: Push,
+    pub disturbance: Disturbance,
+    pub fall: Fall,
+    pub control: Control,
+    /// The file it came from (for messages).
+    #[serde(skip)]
+    pub source: PathBuf,
+}
+
+impl Scenario {
+    /// Reads, overrides (`KEY=VALUE`, VALUE a TOML value or a bare word) and validates a scenario file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io { file: path.to_path_buf(), reason: e.to_string() })?;
+        Self::from_str_with(&text, path, overrides)
+    }
+
+    /// As [`Scenario::load`] for text already read; `path` names it in messages and anchors relative paths.
+    pub fn from_str_with(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario, ScenarioError> {
+        let file = path.to_path_buf();
+        let parse_err = |e: toml::de::Error| ScenarioError::Parse {
+            file: file.clone(),
+            line: e.span().map(|s| line_of(text, s.start)).unwrap_or(1),
+            reason: e.message().trim().replace('\n', " "),
+        };
+        // Parse the file alone first so that its own errors carry a line number.
+        let mut scenario: Scenario = toml::from_str(text).map_err(parse_err)?;
+        let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let file_urdf_set = scenario.robot.urdf != default_urdf();
+        if file_urdf_set && scenario.robot.urdf.is_relative() {
+            scenario.robot.urdf = base_dir.join(&scenario.robot.urdf);
+        }
+        if !overrides.is_empty() {
+            let mut table: toml::Table = toml::from_str(text).map_err(parse_err)?;
+            for assignment in overrides {
+                let (key, value) = parse_assignment(assignment).map_err(|reason| ScenarioError::Override {
+                    file: file.clone(),
+                    assignment: assignment.clone(),
+                    reason,
+                })?;
+                set_dotted(&mut table, &key, value).map_err(|reason| ScenarioError::Override {
+                    file: file.clone(),
+                    assignment: assignment.clone(),
+                    reason,
+                })?;
+                // Deserialize after each override so a bad one is named.
+                let next: Scenario = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| {
+                    ScenarioError::Override {
+                        file: file.clone(),
+                        assignment: assignment.clone(),
+                        reason: e.message().trim().replace('\n', " "),
+                    }
+                })?;
+                let urdf = if key == "robot.urdf" { next.robot.urdf.clone() } else { scenario.robot.urdf.clone() };
+                scenario = next;
+                scenario.robot.urdf = urdf;
+            }
+        }
+        scenario.source = file;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// C in samples, with the gait's default when unset.
+    pub fn control_horizon(&self) -> usize {
+        self.mpc.control_horizon.unwrap_or(match self.gait.kind {
+            GaitKind::Walk => 100,
+            _ => 160,
+        })
+    }
+    /// P in samples, with the gait's default when unset.
+    pub fn prediction_horizon(&self) -> usize {
+        self.mpc.prediction_horizon.unwrap_or(match self.gait.kind {
+            GaitKind::Walk => 200,
+            _ => 320,
+        })
+    }
+    /// beta, with the gait's default when unset.
+    pub fn beta(&self) -> f64 {
+        self.mpc.beta.unwrap_or(match self.gait.kind {
+            GaitKind::Walk => 1e9,
+            _ => 1e7,
+        })
+    }
+    /// Physics steps per MPC tick.
+    pub fn physics_per_tick(&self) -> usize {
+        (self.mpc.timestep / self.trial.physics_timestep).round() as usize
+    }
+
+    /// Checks every value for physical sense; the first failure names its key.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |key: &str, reason: String| {
+            Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
+        };
+        let positive: [(&str, f64); 14] = [
+            ("robot.com_height", self.robot.com_height),
+            ("robot.length", self.robot.length),
+            ("robot.half_width", self.robot.half_width),
+            ("robot.foot_size", self.robot.foot_size),
+            ("gait.step_time", self.gait.step_time()),
+            ("gait.swing_time", self.gait.swing_time()),
+            ("kinematics.forward", self.kinematics.forward),
+            ("kinematics.backward", self.kinematics.backward),
+            ("kinematics.inside", self.kinematics.inside),
+            ("kinematics.outside", self.kinematics.outside),
+            ("mpc.timestep", self.mpc.timestep),
+            ("mpc.beta", self.beta()),
+            ("trial.duration", self.trial.duration),
+            ("trial.physics_timestep", self.trial.physics_timestep),
+        ];
+        for (key, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, format!("must be a finite number > 0, got {v}"));
+            }
+        }
+        let non_negative: [(&str, f64); 11] = [
+            ("gait.step_length", self.gait.step_length),
+            ("gait.swing_height", self.gait.swing_height),
+            ("gait.initial_stance", self.gait.initial_stance),
+            ("trial.friction", self.trial.friction),
+            ("push.start", self.push.start),
+            ("push.duration", self.push.duration),
+            ("disturbance.start", self.disturbance.start),
+            ("disturbance.duration", self.disturbance.duration),
+            ("control.kp", self.control.kp),
+            ("control.kd", self.control.kd),
+            ("control.ik_damping", self.control.ik_damping),
+        ];
+        for (key, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(key, format!("must be a finite number >= 0, got {v}"));
+            }
+        }
+        if !self.gait.heading_deg.is_finite() {
+            return bad("gait.heading_deg", "must be finite".into());
+        }
+        if self.push.force.iter().any(|f| !f.is_finite()) {
+            return bad("push.force", "must be three finite numbers (N)".into());
+        }
+        if self.disturbance.accel.iter().any(|a| !a.is_finite()) {
+            return bad("disturbance.accel", "must be two finite numbers (m/s^2)".into());
+        }
+        if self.robot.com_height > 2.0 {
+            return bad("robot.com_height", format!("{} m is not a legged robot's CoM height", self.robot.com_height));
+        }
+        if self.gait.swing_time() > self.gait.step_time() {
+            return bad(
+                "gait.swing_time",
+                format!("{} s is longer than gait.step_time {} s", self.gait.swing_time(), self.gait.step_time()),
+            );
+        }
+        if self.robot.foot_size >= self.robot.length.min(2.0 * self.robot.half_width) {
+            return bad("robot.foot_size", "must be smaller than the stance it stands in".into());
+        }
+        let ratio = self.mpc.timestep / self.trial.physics_timestep;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
+            return bad(
+                "trial.physics_timestep",
+                format!(
+                    "{} s must divide mpc.timestep {} s a whole number of times",
+                    self.trial.physics_timestep, self.mpc.timestep
+                ),
+            );
+        }
+        if self.trial.duration / self.trial.physics_timestep > 1e8 {
+            return bad("trial.duration", "more than 1e8 physics steps".into());
+        }
+        let c = self.control_horizon();
+        let p = self.prediction_horizon();
+        if c == 0 {
+            return bad("mpc.control_horizon", "must be at least 1 sample".into());
+        }
+        if p < c {
+            return bad("mpc.prediction_horizon", format!("{p} samples is shorter than mpc.control_horizon {c}"));
+        }
+        if self.mpc.footsteps == 0 {
+            return bad("mpc.footsteps", "must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text.get(..offset).map(|s| s.matches('\n').count() + 1).unwrap_or(1)
+}
+
+/// Splits `a.b.c=VALUE`; VALUE is read as a TOML value, or as a string when it is not one (`gait.kind=trot`).
+fn parse_assignment(assignment: &str) -> Result<(String, toml::Value), String> {
+    let (key, raw) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
+    let key = key.trim();
+    if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
+        return Err("empty key".into());
+    }
+    let raw = raw.trim();
+    let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").ok_or("no value")?,
+        Err(_) if !raw.is_empty() => toml::Value::String(raw.to_string()),
+        Err(_) => return Err("empty value".into()),
+    };
+    Ok((key.to_string(), value))
+}
+
+fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    let (last, sections) = parts.split_last().ok_or("empty key")?;
+    let mut current = table;
+    for (i, part) in sections.iter().enumerate() {
+        let entry = current.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        current = entry.as_table_mut().ok_or_else(|| format!("`{}` is not a section", parts[..=i].join(".")))?;
+    }
+    // An integer given for a float key (`--set gait.heading_deg=30`) is meant as that float.
+    let value = match (current.get(*last), value) {
+        (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        (_, v) => v,
+    };
+    current.insert(last.to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,106 @@
+use super::*;
+
+fn parse(text: &str, sets: &[&str]) -> Result<Scenario, ScenarioError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::from_str_with(text, Path::new("dir/s.toml"), &sets)
+}
+
+#[test]
+fn empty_file_is_a_standing_scenario_with_defaults() {
+    let s = parse("", &[]).unwrap();
+    assert_eq!(s.gait.kind, GaitKind::Stand);
+    assert_eq!(s.trial.duration, 20.0);
+    assert_eq!(s.physics_per_tick(), 10);
+    assert_eq!(s.robot.urdf, default_urdf());
+}
+
+#[test]
+fn gait_dependent_defaults_follow_the_seed() {
+    let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
+    assert_eq!((trot.gait.step_time(), trot.gait.swing_time()), (0.8, 0.5));
+    assert_eq!((trot.control_horizon(), trot.prediction_horizon(), trot.beta()), (160, 320, 1e7));
+    let walk = parse("[gait]\nkind = \"walk\"", &[]).unwrap();
+    assert_eq!((walk.gait.step_time(), walk.gait.swing_time()), (0.5, 0.3));
+    assert_eq!((walk.control_horizon(), walk.prediction_horizon(), walk.beta()), (100, 200, 1e9));
+    let set = parse("[gait]\nkind = \"walk\"\nstep_time = 0.6\n[mpc]\ncontrol_horizon = 50", &[]).unwrap();
+    assert_eq!((set.gait.step_time(), set.control_horizon()), (0.6, 50));
+}
+
+#[test]
+fn unknown_key_names_file_line_and_key() {
+    let e = parse("[gait]\nkind = \"trot\"\nheading_dg = 3.0\n", &[]).unwrap_err().to_string();
+    assert!(e.starts_with("dir/s.toml:3:"), "{e}");
+    assert!(e.contains("heading_dg"), "{e}");
+    assert!(!e.contains('\n'), "one line: {e}");
+}
+
+#[test]
+fn malformed_toml_names_its_line() {
+    let e = parse("[robot]\ncom_height = 0.5\nlength = = 1\n", &[]).unwrap_err().to_string();
+    assert!(e.starts_with("dir/s.toml:3:"), "{e}");
+}
+
+#[test]
+fn unknown_gait_kind_is_refused() {
+    let e = parse("[gait]\nkind = \"gallop\"\n", &[]).unwrap_err().to_string();
+    assert!(e.contains("gallop"), "{e}");
+}
+
+#[test]
+fn set_takes_dotted_keys_and_toml_values() {
+    let s = parse(
+        "[gait]\nkind = \"trot\"\n",
+        &["gait.heading_deg=30", "push.force=[0.0,100.0,0.0]", "gait.kind=walk", "disturbance.accel=[0, 0.5]"],
+    )
+    .unwrap();
+    assert_eq!(s.gait.heading_deg, 30.0);
+    assert_eq!(s.push.force, [0.0, 100.0, 0.0]);
+    assert_eq!(s.gait.kind, GaitKind::Walk);
+    assert_eq!(s.disturbance.accel, [0.0, 0.5]);
+}
+
+#[test]
+fn set_is_validated_like_the_file() {
+    let e = parse("", &["gait.heading_dg=30"]).unwrap_err().to_string();
+    assert!(e.contains("--set gait.heading_dg=30") && e.contains("heading_dg"), "{e}");
+    let e = parse("", &["robot.com_height=-0.5"]).unwrap_err().to_string();
+    assert!(e.contains("robot.com_height") && e.contains("> 0"), "{e}");
+    let e = parse("", &["robot=3"]).unwrap_err().to_string();
+    assert!(e.contains("--set robot=3"), "{e}");
+    let e = parse("", &["no_equals_sign"]).unwrap_err().to_string();
+    assert!(e.contains("KEY=VALUE"), "{e}");
+}
+
+#[test]
+fn non_physical_values_are_refused_with_their_key() {
+    for (text, key) in [
+        ("[robot]\ncom_height = -0.5", "robot.com_height"),
+        ("[gait]\nstep_time = 0.0", "gait.step_time"),
+        ("[gait]\nkind = \"trot\"\nswing_time = 0.9", "gait.swing_time"),
+        ("[trial]\nphysics_timestep = 0.003", "trial.physics_timestep"),
+        ("[mpc]\ncontrol_horizon = 100\nprediction_horizon = 50", "mpc.prediction_horizon"),
+        ("[trial]\nduration = nan", "trial.duration"),
+        ("[push]\nforce = [0.0, inf, 0.0]", "push.force"),
+        ("[robot]\nfoot_size = 1.0", "robot.foot_size"),
+    ] {
+        let e = parse(text, &[]).unwrap_err();
+        assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
+        assert!(e.to_string().starts_with("dir/s.toml: "), "{e}");
+    }
+}
+
+#[test]
+fn relative_urdf_is_taken_from_the_scenario_folder() {
+    let s = parse("[robot]\nurdf = \"../urdf/x.urdf\"", &[]).unwrap();
+    assert_eq!(s.robot.urdf, Path::new("dir/../urdf/x.urdf"));
+    let s = parse("[robot]\nurdf = \"../urdf/x.urdf\"", &["gait.kind=trot"]).unwrap();
+    assert_eq!(s.robot.urdf, Path::new("dir/../urdf/x.urdf"));
+    let s = parse("", &["robot.urdf=other.urdf"]).unwrap();
+    assert_eq!(s.robot.urdf, Path::new("other.urdf"));
+}
+
+#[test]
+fn missing_file_is_an_io_error_naming_it() {
+    let e = Scenario::load(Path::new("/nonexistent/x.toml"), &[]).unwrap_err().to_string();
+    assert!(e.starts_with("/nonexistent/x.toml: cannot read"), "{e}");
+}
