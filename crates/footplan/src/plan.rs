@@ -1,0 +1,124 @@
+//! The nominal footplan (seed sections 3-5): the sequence of steps, with the dummy first step and
+//! kinematic shortening that keeps the heading.
+
+use nalgebra::Vector2;
+
+use crate::error::FootplanError;
+use crate::leg::{GaitKind, Leg};
+use crate::params::FootplanParams;
+
+/// One swing event: the legs in `moving` go from `feet_before` to `feet_after` (all other legs
+/// stand still). Arrays are indexed by [`Leg::index`]; positions in m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// 0-based step number.
+    pub index: usize,
+    /// Legs in the air during this step (two in trot, one in walk).
+    pub moving: Vec<Leg>,
+    /// Footholds before the step.
+    pub feet_before: [Vector2<f64>; 4],
+    /// Footholds after the step.
+    pub feet_after: [Vector2<f64>; 4],
+    /// Displacement of every moving foot, m: `scale * a * (cos phi, sin phi)` with
+    /// `a = disp_A / 2` for the dummy step and `a = disp_A` otherwise.
+    pub displacement: Vector2<f64>,
+    /// Factor in (0, 1] applied to the nominal displacement (1 = not shortened).
+    pub scale: f64,
+    /// True for the half-length first step.
+    pub dummy: bool,
+}
+
+/// A nominal quadruped footplan.
+///
+/// Rules (seed sections 3-5, table of section 4):
+/// - feet start at [`FootplanParams::initial_feet`];
+/// - step `k` moves [`GaitKind::moving_legs`]`(k)`;
+/// - step 0 is the "dummy" step: half the full step. As in the seed's trot table, only the very
+///   first swing event is halved (for the trot both feet of {LH, RF}; {RH, LF} then take a full
+///   step), so the stance never returns to the rest rectangle;
+/// - the full step is `s * disp_A * (cos phi, sin phi)` where `s` is the largest value in (0, 1]
+///   that keeps it inside the kinematic box of every leg (all four legs take this step, so one `s`
+///   keeps the formation); the dummy step is exactly half the (possibly shortened) full step.
+///   No `tan(phi)` is used, so every heading works.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Footplan {
+    params: FootplanParams,
+    initial: [Vector2<f64>; 4],
+    scale: f64,
+    steps: Vec<Step>,
+}
+
+impl Footplan {
+    /// Builds the plan; errors if `params` does not validate.
+    pub fn new(params: &FootplanParams) -> Result<Footplan, FootplanError> {
+        params.validate()?;
+        let dir = Vector2::new(params.heading_rad.cos(), params.heading_rad.sin());
+        let nominal = dir * params.step_length;
+        let scale = Leg::ALL.iter().map(|&leg| params.kin.max_scale(leg, &nominal)).fold(1.0_f64, f64::min);
+        let full = nominal * scale;
+        let initial = params.initial_feet();
+        let mut feet = initial;
+        let mut steps = Vec::with_capacity(params.steps);
+        for k in 0..params.steps {
+            let dummy = k == 0;
+            let displacement = if dummy { full * 0.5 } else { full };
+            let moving = params.kind.moving_legs(k).to_vec();
+            let before = feet;
+            for leg in &moving {
+                feet[leg.index()] += displacement;
+            }
+            steps.push(Step { index: k, moving, feet_before: before, feet_after: feet, displacement, scale, dummy });
+        }
+        Ok(Footplan { params: *params, initial, scale, steps })
+    }
+
+    /// The parameters the plan was built from.
+    pub fn params(&self) -> &FootplanParams {
+        &self.params
+    }
+
+    /// Trot or walk.
+    pub fn kind(&self) -> GaitKind {
+        self.params.kind
+    }
+
+    /// Initial footholds, m, indexed by [`Leg::index`].
+    pub fn initial_feet(&self) -> [Vector2<f64>; 4] {
+        self.initial
+    }
+
+    /// The steps in order.
+    pub fn steps(&self) -> &[Step] {
+        &self.steps
+    }
+
+    /// Footholds after the last step, m.
+    pub fn final_feet(&self) -> [Vector2<f64>; 4] {
+        self.steps.last().map_or(self.initial, |s| s.feet_after)
+    }
+
+    /// Footholds of the stance after `n` steps (`n = 0`: initial); `None` past the end.
+    pub fn stance(&self, n: usize) -> Option<[Vector2<f64>; 4]> {
+        if n == 0 {
+            Some(self.initial)
+        } else {
+            self.steps.get(n - 1).map(|s| s.feet_after)
+        }
+    }
+
+    /// Scale applied to every step, in (0, 1].
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// True when the nominal step had to be shortened to fit the kinematic boxes.
+    pub fn truncated(&self) -> bool {
+        self.scale < 1.0
+    }
+
+    /// The full (non-dummy) step displacement after shortening, m.
+    pub fn full_step(&self) -> Vector2<f64> {
+        let p = &self.params;
+        Vector2::new(p.heading_rad.cos(), p.heading_rad.sin()) * (p.step_length * self.scale)
+    }
+}

@@ -1,0 +1,282 @@
+//! Gait timing: when each step swings, the fictitious ZMP feet of the ideal biped and their moving
+//! constraint (seed sections 4-6), and a phase query for the planner and the trial.
+
+use nalgebra::{Vector2, Vector3};
+
+use crate::biped::support_point;
+use crate::error::{finite, positive, FootplanError};
+use crate::leg::{GaitKind, Leg};
+use crate::plan::Footplan;
+use crate::swing::swing_point;
+
+/// Step timing, s. Step `k` starts at `t_k = initial_stance + k * step_time`; its moving feet
+/// swing during `[t_k, t_k + swing_time)`, then all four feet stand until `t_k + step_time`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Quad support before the first step, s (>= 0).
+    pub initial_stance: f64,
+    /// Period of one step, s (> 0).
+    pub step_time: f64,
+    /// Swing duration, s (0 < swing_time <= step_time).
+    pub swing_time: f64,
+}
+
+impl Timing {
+    /// Errors unless `initial_stance >= 0`, `step_time > 0`, `0 < swing_time <= step_time`,
+    /// all finite.
+    pub fn validate(&self) -> Result<(), FootplanError> {
+        finite("initial_stance", self.initial_stance)?;
+        if self.initial_stance < 0.0 {
+            return Err(FootplanError::InvalidParam {
+                name: "initial_stance",
+                value: self.initial_stance,
+                reason: "must be >= 0",
+            });
+        }
+        positive("step_time", self.step_time)?;
+        positive("swing_time", self.swing_time)?;
+        if self.swing_time > self.step_time {
+            return Err(FootplanError::InvalidParam {
+                name: "swing_time",
+                value: self.swing_time,
+                reason: "must be <= step_time",
+            });
+        }
+        Ok(())
+    }
+
+    /// Start of step `k`, s: `initial_stance + k * step_time`.
+    pub fn step_start(&self, k: usize) -> f64 {
+        self.initial_stance + k as f64 * self.step_time
+    }
+}
+
+/// A fictitious ZMP foot of the ideal biped: the ZMP box centre of one four-feet stance (m) and the
+/// interval (s) during which the box slides to it from the previous fictitious foot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FictitiousFoot {
+    /// Centre, m ([`support_point`] of the stance).
+    pub center: Vector2<f64>,
+    /// Time the box starts moving toward this centre, s.
+    pub move_start: f64,
+    /// Time the box reaches this centre, s.
+    pub move_end: f64,
+}
+
+/// The fictitious ZMP feet of a plan.
+///
+/// Index 0 is the initial stance (`move_start = move_end = 0`); index `j >= 1` is the stance after
+/// step `j - 1`. The box moves from foot `j - 1` to foot `j` during:
+/// - trot: the swing `[t_{j-1}, t_{j-1} + swing_time]` (two-feet support: both centres lie on the
+///   standing diagonal, so the box slides along it);
+/// - walk: the quad support `[t_{j-1} + swing_time, t_{j-1} + step_time]` that follows the swing
+///   (during the three-feet swing the ZMP is held at the previous centre, seed section 5); this
+///   needs `swing_time < step_time`.
+///
+/// `kind` must be the plan's gait (else [`FootplanError::KindMismatch`]).
+pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Result<Vec<FictitiousFoot>, FootplanError> {
+    if kind != plan.kind() {
+        return Err(FootplanError::KindMismatch { plan: plan.kind(), requested: kind });
+    }
+    timing.validate()?;
+    if kind == GaitKind::Walk && timing.swing_time >= timing.step_time {
+        return Err(FootplanError::InvalidParam {
+            name: "swing_time",
+            value: timing.swing_time,
+            reason: "walk needs swing_time < step_time: the ZMP moves in the quad support after a swing",
+        });
+    }
+    let degenerate = || FootplanError::DegenerateSupport { context: "fictitious_feet" };
+    let mut out = Vec::with_capacity(plan.steps().len() + 1);
+    out.push(FictitiousFoot {
+        center: support_point(kind, &plan.initial_feet()).ok_or_else(degenerate)?,
+        move_start: 0.0,
+        move_end: 0.0,
+    });
+    for step in plan.steps() {
+        let t = timing.step_start(step.index);
+        let (move_start, move_end) = match kind {
+            GaitKind::Trot => (t, t + timing.swing_time),
+            GaitKind::Walk => (t + timing.swing_time, t + timing.step_time),
+        };
+        out.push(FictitiousFoot {
+            center: support_point(kind, &step.feet_after).ok_or_else(degenerate)?,
+            move_start,
+            move_end,
+        });
+    }
+    Ok(out)
+}
+
+/// Which part of the gait a time falls in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhaseKind {
+    /// Before the first step: four feet on the ground.
+    InitialStance,
+    /// Some feet are in the air.
+    Swing,
+    /// Four feet on the ground after a swing, before the next step.
+    QuadSupport,
+    /// After the last step's period: four feet on the ground for good.
+    Finished,
+}
+
+/// Gait phase at one time (see [`Timeline::phase_at`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phase {
+    /// Part of the gait.
+    pub kind: PhaseKind,
+    /// Step whose period contains the time (`None` before the first and after the last).
+    pub step: Option<usize>,
+    /// Legs in the air (empty unless `kind == Swing`).
+    pub airborne: Vec<Leg>,
+    /// Swing fraction of `step` in [0, 1]: `(t - t_k) / swing_time` during the swing, 1 in the
+    /// quad support after it, 0 when no step is active.
+    pub swing_fraction: f64,
+    /// Number of steps whose swing is over (index of the current stance in
+    /// [`Footplan::stance`]; the stance the airborne feet left during a swing).
+    pub completed: usize,
+}
+
+impl Phase {
+    /// True when `leg` is in the air.
+    pub fn in_air(&self, leg: Leg) -> bool {
+        self.airborne.contains(&leg)
+    }
+}
+
+/// A footplan with its timing: the phase, ZMP box centre and foot trajectories at any time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    plan: Footplan,
+    timing: Timing,
+    feet: Vec<FictitiousFoot>,
+}
+
+impl Timeline {
+    /// Validates `timing` and computes the fictitious feet ([`fictitious_feet`]).
+    pub fn new(plan: Footplan, timing: Timing) -> Result<Timeline, FootplanError> {
+        let feet = fictitious_feet(&plan, plan.kind(), &timing)?;
+        Ok(Timeline { plan, timing, feet })
+    }
+
+    /// The footplan.
+    pub fn plan(&self) -> &Footplan {
+        &self.plan
+    }
+
+    /// The timing.
+    pub fn timing(&self) -> &Timing {
+        &self.timing
+    }
+
+    /// Fictitious ZMP feet (`steps + 1` of them).
+    pub fn fictitious_feet(&self) -> &[FictitiousFoot] {
+        &self.feet
+    }
+
+    /// End of the last step's period, s: `initial_stance + steps * step_time`.
+    pub fn end_time(&self) -> f64 {
+        self.timing.step_start(self.plan.steps().len())
+    }
+
+    /// Phase at time `t` (s). Intervals are half-open: step `k` swings on
+    /// `[t_k, t_k + swing_time)` and stands on `[t_k + swing_time, t_k + step_time)`.
+    /// Errors on a non-finite `t`.
+    pub fn phase_at(&self, t: f64) -> Result<Phase, FootplanError> {
+        finite("t", t)?;
+        let n = self.plan.steps().len();
+        let tm = &self.timing;
+        if t < tm.initial_stance {
+            return Ok(Phase {
+                kind: PhaseKind::InitialStance,
+                step: None,
+                airborne: Vec::new(),
+                swing_fraction: 0.0,
+                completed: 0,
+            });
+        }
+        if t >= self.end_time() {
+            return Ok(Phase {
+                kind: PhaseKind::Finished,
+                step: None,
+                airborne: Vec::new(),
+                swing_fraction: 0.0,
+                completed: n,
+            });
+        }
+        // floor of a finite non-negative ratio below n; the min guards rounding at the end
+        let k = (((t - tm.initial_stance) / tm.step_time).floor() as usize).min(n - 1);
+        let local = t - tm.step_start(k);
+        let step = &self.plan.steps()[k];
+        if local < tm.swing_time {
+            Ok(Phase {
+                kind: PhaseKind::Swing,
+                step: Some(k),
+                airborne: step.moving.clone(),
+                swing_fraction: (local / tm.swing_time).clamp(0.0, 1.0),
+                completed: k,
+            })
+        } else {
+            Ok(Phase {
+                kind: PhaseKind::QuadSupport,
+                step: Some(k),
+                airborne: Vec::new(),
+                swing_fraction: 1.0,
+                completed: k + 1,
+            })
+        }
+    }
+
+    /// Centre of the ZMP box at time `t` (s), m: the fictitious foot `j - 1` moved linearly in
+    /// time to foot `j` over `[move_start_j, move_end_j]`, held in between (moving constraint).
+    /// Errors on a non-finite `t`.
+    pub fn zmp_center_at(&self, t: f64) -> Result<Vector2<f64>, FootplanError> {
+        finite("t", t)?;
+        let mut center = self.feet[0].center;
+        for f in &self.feet[1..] {
+            if t >= f.move_end {
+                center = f.center;
+            } else {
+                if t > f.move_start {
+                    let a = (t - f.move_start) / (f.move_end - f.move_start);
+                    center += (f.center - center) * a;
+                }
+                break;
+            }
+        }
+        Ok(center)
+    }
+
+    /// Position (m) and velocity (m/s) of every foot at time `t`, indexed by [`Leg::index`]:
+    /// footholds at height `ground_z`, swinging feet on [`swing_point`] with height `apex`.
+    pub fn feet_at(
+        &self,
+        t: f64,
+        apex: f64,
+        ground_z: f64,
+    ) -> Result<[(Vector3<f64>, Vector3<f64>); 4], FootplanError> {
+        finite("ground_z", ground_z)?;
+        let phase = self.phase_at(t)?;
+        let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
+        let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, ground_z);
+        let mut out = [(Vector3::zeros(), Vector3::zeros()); 4];
+        for leg in Leg::ALL {
+            out[leg.index()] = (lift(&stance[leg.index()]), Vector3::zeros());
+        }
+        if let (PhaseKind::Swing, Some(k)) = (phase.kind, phase.step) {
+            let step = &self.plan.steps()[k];
+            for leg in &step.moving {
+                let i = leg.index();
+                out[i] = swing_point(
+                    lift(&step.feet_before[i]),
+                    lift(&step.feet_after[i]),
+                    phase.swing_fraction,
+                    apex,
+                    self.timing.swing_time,
+                )?;
+            }
+        }
+        Ok(out)
+    }
+}
