@@ -79,21 +79,19 @@ pub struct FootplanParams {
     pub half_width: f64,
     /// Kinematic box of every foot.
     pub kin: KinematicBox,
-    /// Number of steps (swing events) in the plan (>= 1).
+    /// Number of steps (swing events) in the plan; 0 gives a plan that holds the initial stance.
     pub steps: usize,
 }
 
 impl FootplanParams {
-    /// Errors on a non-finite heading, a non-finite or non-positive length, or zero steps.
+    /// Errors on a non-finite heading, or a non-finite or non-positive length
+    /// (`step_length`, `length`, `half_width`, the four box limits).
     pub fn validate(&self) -> Result<(), FootplanError> {
         positive("step_length", self.step_length)?;
         finite("heading_rad", self.heading_rad)?;
         positive("length", self.length)?;
         positive("half_width", self.half_width)?;
         self.kin.validate()?;
-        if self.steps == 0 {
-            return Err(FootplanError::InvalidParam { name: "steps", value: 0.0, reason: "must be >= 1" });
-        }
         Ok(())
     }
 
@@ -170,7 +168,10 @@ mod tests {
         p.kin.inside = 0.0;
         assert!(p.validate().is_err());
         let mut p = good;
-        p.steps = 0;
-        assert!(matches!(p.validate(), Err(FootplanError::InvalidParam { name: "steps", .. })));
+        p.kin.forward = -0.2;
+        assert!(matches!(p.validate(), Err(FootplanError::InvalidParam { name: "kin.forward", .. })));
+        let mut p = good;
+        p.steps = 0; // a standing plan is allowed
+        assert!(p.validate().is_ok());
     }
 }
