@@ -1,1 +1,263 @@
-//! (in progress)
+//! quadgait-viz: every picture quadgait shows.
+//!
+//! * [`write_replay_html`]: one self-contained HTML page (inline JS + WebGL) that replays a trial in 3D.
+//! * [`render_snapshots`]: a PNG grid of frames evenly spread over a trial, drawn by a small software
+//!   rasteriser (z-buffer, Lambert shading), no display needed.
+//! * [`plot_plan_xy`], [`plot_plan_time`], [`plot_sweep`]: PNG plots made with plotters.
+//!
+//! Units are SI throughout (m, s, rad). World frame: z up, ground plane z = 0.
+//! Quaternions are stored `[w, x, y, z]` (Hamilton convention, rotating link-frame vectors into the world).
+//! Rotations from roll-pitch-yaw follow URDF: `R = Rz(yaw) * Ry(pitch) * Rx(roll)`.
+
+mod font;
+mod geom;
+mod plots;
+mod raster;
+mod replay;
+
+pub use geom::{quat_to_matrix, rpy_to_matrix, Mat3, Vec3};
+pub use plots::{plot_plan_time, plot_plan_xy, plot_sweep, PlanPlot, PlanSample, SweepPlot, SweepPoint, ZmpBox};
+pub use raster::{render_frame, render_snapshots, snapshot_image, Camera, Image};
+pub use replay::{replay_html_string, write_replay_html};
+
+use serde::{Deserialize, Serialize};
+
+/// Errors of quadgait-viz.
+#[derive(Debug, thiserror::Error)]
+pub enum VizError {
+    /// The input data are inconsistent or not finite.
+    #[error("invalid input: {what}")]
+    Invalid {
+        /// What is wrong, in words.
+        what: String,
+    },
+    /// Writing a file failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file being written.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// PNG encoding failed.
+    #[error("cannot encode PNG {path}: {message}")]
+    Png {
+        /// The file being written.
+        path: String,
+        /// The encoder's message.
+        message: String,
+    },
+    /// plotters failed (drawing or font).
+    #[error("plot {path} failed: {message}")]
+    Plot {
+        /// The file being written.
+        path: String,
+        /// plotters' message.
+        message: String,
+    },
+}
+
+pub(crate) fn invalid(what: impl Into<String>) -> VizError {
+    VizError::Invalid { what: what.into() }
+}
+
+/// A collision primitive in its own frame (URDF conventions).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase")]
+pub enum Shape {
+    /// Axis-aligned box centred at the origin; full edge lengths `size` = (x, y, z) in m.
+    Box {
+        /// Edge lengths (m).
+        size: [f64; 3],
+    },
+    /// Cylinder centred at the origin, axis along local z; `radius` and full `length` in m.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Full length along local z (m).
+        length: f64,
+    },
+    /// Sphere centred at the origin, `radius` in m.
+    Sphere {
+        /// Radius (m).
+        radius: f64,
+    },
+}
+
+/// One collision primitive fixed to a link: `T_link_shape = (xyz, R(rpy))`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Collision {
+    /// The primitive.
+    #[serde(flatten)]
+    pub shape: Shape,
+    /// Origin of the primitive in the link frame (m).
+    pub xyz: [f64; 3],
+    /// Orientation of the primitive in the link frame, URDF roll-pitch-yaw (rad).
+    pub rpy: [f64; 3],
+}
+
+/// A link and its collision primitives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinkGeometry {
+    /// Link name, as in the URDF.
+    pub name: String,
+    /// Collision primitives (may be empty: such a link is not drawn).
+    pub collisions: Vec<Collision>,
+}
+
+/// The robot's drawable geometry: its links, in the order used by every [`Frame::poses`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotGeometry {
+    /// Links, in pose order.
+    pub links: Vec<LinkGeometry>,
+}
+
+/// World pose of a link: `p_world = position + R(rotation) * p_link`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Link frame origin in the world (m).
+    pub position: [f32; 3],
+    /// Unit quaternion `[w, x, y, z]`; normalised on use, a zero quaternion is rejected.
+    pub rotation: [f32; 4],
+}
+
+impl Pose {
+    /// Identity rotation at `position`.
+    pub fn at(position: [f32; 3]) -> Self {
+        Pose { position, rotation: [1.0, 0.0, 0.0, 0.0] }
+    }
+
+    /// From an nalgebra isometry (what DART's transforms convert to).
+    pub fn from_isometry(iso: &nalgebra::Isometry3<f64>) -> Self {
+        let t = iso.translation.vector;
+        let q = iso.rotation.quaternion();
+        Pose {
+            position: [t.x as f32, t.y as f32, t.z as f32],
+            rotation: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
+        }
+    }
+
+    /// From a position and a row-major 3x3 rotation matrix (must be a rotation, det = +1).
+    pub fn from_matrix(position: [f64; 3], r: [[f64; 3]; 3]) -> Self {
+        let m = nalgebra::Matrix3::from_fn(|i, j| r[i][j]);
+        let rot = nalgebra::Rotation3::from_matrix_unchecked(m);
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
+        Pose {
+            position: [position[0] as f32, position[1] as f32, position[2] as f32],
+            rotation: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
+        }
+    }
+}
+
+/// One logged instant of a trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// Time since the trial start (s).
+    pub t: f64,
+    /// World pose of every link, in [`RobotGeometry::links`] order.
+    pub poses: Vec<Pose>,
+    /// Centre of mass in the world (m).
+    pub com: [f64; 3],
+    /// Measured or planned ZMP on the ground (m), if known.
+    pub zmp: Option<[f64; 2]>,
+}
+
+/// A planned foothold: a square of side `side` centred at `xy` on the ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Foothold {
+    /// Leg index, 0..4, in the order LF, RF, LH, RH (used for the colour).
+    pub leg: usize,
+    /// Centre on the ground (m).
+    pub xy: [f64; 2],
+    /// Edge length (m), e.g. 0.02.
+    pub side: f64,
+    /// Planned touchdown time (s), if known; the replay highlights footholds already reached.
+    pub t_touchdown: Option<f64>,
+}
+
+/// Everything the replay page and the snapshots need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplayData {
+    /// Caption shown on the page.
+    pub title: String,
+    /// Log period (s), e.g. 0.01.
+    pub dt: f64,
+    /// Robot geometry.
+    pub robot: RobotGeometry,
+    /// Frames, in increasing time.
+    pub frames: Vec<Frame>,
+    /// Planned footholds.
+    pub footholds: Vec<Foothold>,
+    /// Time the robot was judged fallen (s), `None` if it survived.
+    pub fell_at: Option<f64>,
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl ReplayData {
+    /// Checks the data: at least one frame, increasing finite times, one pose per link,
+    /// finite numbers, non-zero quaternions, positive sizes.
+    pub fn validate(&self) -> Result<(), VizError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(invalid(format!("dt must be > 0, got {}", self.dt)));
+        }
+        if self.frames.is_empty() {
+            return Err(invalid("no frames"));
+        }
+        for link in &self.robot.links {
+            for c in &link.collisions {
+                let ok = match c.shape {
+                    Shape::Box { size } => size.iter().all(|s| s.is_finite() && *s > 0.0),
+                    Shape::Cylinder { radius, length } => {
+                        radius.is_finite() && radius > 0.0 && length.is_finite() && length > 0.0
+                    }
+                    Shape::Sphere { radius } => radius.is_finite() && radius > 0.0,
+                };
+                if !ok || !finite(&c.xyz) || !finite(&c.rpy) {
+                    return Err(invalid(format!(
+                        "link {}: collision with non-positive or non-finite size/origin",
+                        link.name
+                    )));
+                }
+            }
+        }
+        let n = self.robot.links.len();
+        let mut last_t = f64::NEG_INFINITY;
+        for (i, f) in self.frames.iter().enumerate() {
+            if !f.t.is_finite() || f.t < last_t {
+                return Err(invalid(format!("frame {i}: time {} not finite or decreasing", f.t)));
+            }
+            last_t = f.t;
+            if f.poses.len() != n {
+                return Err(invalid(format!("frame {i}: {} poses for {n} links", f.poses.len())));
+            }
+            for p in &f.poses {
+                let ok_p = p.position.iter().all(|x| x.is_finite());
+                let qn: f32 = p.rotation.iter().map(|x| x * x).sum();
+                if !ok_p || !qn.is_finite() || qn < 1e-12 {
+                    return Err(invalid(format!("frame {i}: non-finite pose or zero quaternion")));
+                }
+            }
+            if !finite(&f.com) || f.zmp.is_some_and(|z| !finite(&z)) {
+                return Err(invalid(format!("frame {i}: non-finite CoM or ZMP")));
+            }
+        }
+        for (i, fh) in self.footholds.iter().enumerate() {
+            if !finite(&fh.xy) || !(fh.side.is_finite() && fh.side > 0.0) || fh.leg > 3 {
+                return Err(invalid(format!("foothold {i}: bad centre, side or leg index")));
+            }
+            if fh.t_touchdown.is_some_and(|t| !t.is_finite()) {
+                return Err(invalid(format!("foothold {i}: non-finite touchdown time")));
+            }
+        }
+        if self.fell_at.is_some_and(|t| !t.is_finite()) {
+            return Err(invalid("fell_at not finite"));
+        }
+        Ok(())
+    }
+}
+
+/// Colours of the four legs LF, RF, LH, RH (sRGB).
+pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [255, 127, 14]];

@@ -1,0 +1,416 @@
+//! PNG plots with plotters (bitmap backend, text through the `ttf` feature: fontconfig + freetype).
+
+use crate::{invalid, Foothold, VizError, LEG_COLOURS};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A fictitious-ZMP square: side `side` (m), centre `center` (m), rotated by `theta` (rad) about z.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ZmpBox {
+    /// Centre on the ground (m).
+    pub center: [f64; 2],
+    /// Edge length (m).
+    pub side: f64,
+    /// Orientation about z (rad).
+    pub theta: f64,
+}
+
+impl ZmpBox {
+    /// Corners `c + R(theta) (+-s/2, +-s/2)`, counter-clockwise.
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        let h = 0.5 * self.side;
+        let (s, c) = self.theta.sin_cos();
+        [[-h, -h], [h, -h], [h, h], [-h, h]]
+            .map(|[x, y]| [self.center[0] + c * x - s * y, self.center[1] + s * x + c * y])
+    }
+}
+
+/// One planner tick for the plan plots.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanSample {
+    /// Time (s).
+    pub t: f64,
+    /// CoM in the plane (m).
+    pub com: [f64; 2],
+    /// ZMP in the plane (m).
+    pub zmp: [f64; 2],
+    /// Admissible ZMP band at this time: (min x, min y) of the ZMP square (m), if one applies.
+    pub zmp_min: Option<[f64; 2]>,
+    /// Admissible ZMP band at this time: (max x, max y) of the ZMP square (m), if one applies.
+    pub zmp_max: Option<[f64; 2]>,
+}
+
+/// What the plan plots show (the seed's Figures 8-15).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlanPlot {
+    /// Caption.
+    pub title: String,
+    /// Planned footholds, coloured per leg.
+    pub footholds: Vec<Foothold>,
+    /// Fictitious ZMP squares.
+    pub zmp_squares: Vec<ZmpBox>,
+    /// CoM/ZMP trajectory, increasing time.
+    pub samples: Vec<PlanSample>,
+}
+
+/// One trial of a parameter sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// Values of the swept keys, one per [`SweepPlot::keys`].
+    pub values: Vec<f64>,
+    /// Distance walked (m).
+    pub distance: f64,
+    /// Whether the robot fell.
+    pub fell: bool,
+}
+
+/// A sweep over one or two keys.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SweepPlot {
+    /// Caption.
+    pub title: String,
+    /// Names of the swept keys (1 or 2), used as axis labels.
+    pub keys: Vec<String>,
+    /// Trials.
+    pub points: Vec<SweepPoint>,
+}
+
+const W: u32 = 1000;
+const H: u32 = 800;
+const FONT: &str = "sans-serif";
+
+fn perr(path: &Path, e: impl std::fmt::Display) -> VizError {
+    VizError::Plot { path: path.display().to_string(), message: e.to_string() }
+}
+
+fn leg_colour(leg: usize) -> RGBColor {
+    let c = LEG_COLOURS[leg.min(3)];
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// Range `[lo, hi]` of finite values, padded by 5 % (at least `min_pad`); `None` if no value.
+fn range(vals: impl Iterator<Item = f64>, min_pad: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !(lo <= hi) {
+        return None;
+    }
+    let pad = (0.05 * (hi - lo)).max(min_pad);
+    Some((lo - pad, hi + pad))
+}
+
+fn check_plan(plan: &PlanPlot) -> Result<(), VizError> {
+    let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    for f in &plan.footholds {
+        if !fin(&f.xy) || !(f.side.is_finite() && f.side > 0.0) || f.leg > 3 {
+            return Err(invalid("plan: bad foothold"));
+        }
+    }
+    for z in &plan.zmp_squares {
+        if !fin(&z.center) || !(z.side.is_finite() && z.side > 0.0) || !z.theta.is_finite() {
+            return Err(invalid("plan: bad ZMP square"));
+        }
+    }
+    for s in &plan.samples {
+        let band_ok = s.zmp_min.is_none_or(|v| fin(&v)) && s.zmp_max.is_none_or(|v| fin(&v));
+        if !s.t.is_finite() || !fin(&s.com) || !fin(&s.zmp) || !band_ok {
+            return Err(invalid("plan: non-finite sample"));
+        }
+    }
+    if plan.footholds.is_empty() && plan.zmp_squares.is_empty() && plan.samples.is_empty() {
+        return Err(invalid("plan: nothing to plot"));
+    }
+    Ok(())
+}
+
+/// Geometry of the equal-scale xy chart: (x range, y range) grown so that 1 m spans the same number of
+/// pixels on both axes of a `pw` x `ph` px plotting area: `(x1-x0)/pw = (y1-y0)/ph`.
+pub(crate) fn equal_ranges(x: (f64, f64), y: (f64, f64), pw: f64, ph: f64) -> ((f64, f64), (f64, f64)) {
+    let (dx, dy) = (x.1 - x.0, y.1 - y.0);
+    let m_per_px = (dx / pw).max(dy / ph);
+    let (cx, cy) = (0.5 * (x.0 + x.1), 0.5 * (y.0 + y.1));
+    let (hx, hy) = (0.5 * m_per_px * pw, 0.5 * m_per_px * ph);
+    ((cx - hx, cx + hx), (cy - hy, cy + hy))
+}
+
+/// Plots footholds per leg, the fictitious ZMP squares, and the ZMP and CoM paths in the ground plane,
+/// equal axis scale, 1000x800 px PNG.
+pub fn plot_plan_xy(path: impl AsRef<Path>, plan: &PlanPlot) -> Result<(), VizError> {
+    let path = path.as_ref();
+    check_plan(plan)?;
+    let root = BitMapBackend::new(path, (W, H)).into_drawing_area();
+    draw_plan_xy(&root, plan).map_err(|e| perr(path, e))?;
+    root.present().map_err(|e| perr(path, e))?;
+    Ok(())
+}
+
+type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// Draws the xy chart and returns its scale in px/m along x and along y (equal by construction).
+pub(crate) fn draw_plan_xy<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plan: &PlanPlot) -> DrawResult<(f64, f64)>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let mut xs: Vec<f64> = Vec::new();
+    let mut ys: Vec<f64> = Vec::new();
+    for f in &plan.footholds {
+        xs.extend([f.xy[0] - f.side, f.xy[0] + f.side]);
+        ys.extend([f.xy[1] - f.side, f.xy[1] + f.side]);
+    }
+    for z in &plan.zmp_squares {
+        for c in z.corners() {
+            xs.push(c[0]);
+            ys.push(c[1]);
+        }
+    }
+    for s in &plan.samples {
+        xs.extend([s.com[0], s.zmp[0]]);
+        ys.extend([s.com[1], s.zmp[1]]);
+    }
+    let xr = range(xs.into_iter(), 0.05).ok_or("no x data")?;
+    let yr = range(ys.into_iter(), 0.05).ok_or("no y data")?;
+    let area = root.titled(&plan.title, (FONT, 24))?;
+    let (aw, ah) = area.dim_in_pixel();
+    let (margin, xl, yl) = (15u32, 45u32, 65u32);
+    let pw = f64::from(aw.saturating_sub(2 * margin + yl).max(10));
+    let ph = f64::from(ah.saturating_sub(2 * margin + xl).max(10));
+    let (xr, yr) = equal_ranges(xr, yr, pw, ph);
+    let mut chart = ChartBuilder::on(&area)
+        .margin(margin)
+        .x_label_area_size(xl)
+        .y_label_area_size(yl)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style((FONT, 15))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    let blue = RGBColor(40, 90, 220);
+    let first = plan.zmp_squares.first().map(|_| ());
+    for (k, z) in plan.zmp_squares.iter().enumerate() {
+        let mut c: Vec<(f64, f64)> = z.corners().iter().map(|p| (p[0], p[1])).collect();
+        c.push(c[0]);
+        let s = chart.draw_series(std::iter::once(PathElement::new(c, blue.stroke_width(2))))?;
+        if k == 0 && first.is_some() {
+            s.label("ZMP squares")
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], blue.stroke_width(2)));
+        }
+    }
+    for leg in 0..4 {
+        let col = leg_colour(leg);
+        let feet: Vec<&Foothold> = plan.footholds.iter().filter(|f| f.leg == leg).collect();
+        if feet.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(feet.iter().map(|f| {
+                let h = 0.5 * f.side;
+                Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], col.mix(0.8).filled())
+            }))?
+            .label(["LF", "RF", "LH", "RH"][leg])
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
+    }
+    if !plan.samples.is_empty() {
+        let zmp = RGBColor(20, 20, 20);
+        let com = RGBColor(200, 0, 200);
+        chart
+            .draw_series(LineSeries::new(plan.samples.iter().map(|s| (s.zmp[0], s.zmp[1])), zmp.stroke_width(2)))?
+            .label("ZMP")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], zmp.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(plan.samples.iter().map(|s| (s.com[0], s.com[1])), com.stroke_width(2)))?
+            .label("CoM")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], com.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    let a = chart.backend_coord(&(xr.0, yr.0));
+    let b = chart.backend_coord(&(xr.1, yr.1));
+    Ok((f64::from(b.0 - a.0) / (xr.1 - xr.0), f64::from(a.1 - b.1) / (yr.1 - yr.0)))
+}
+
+/// Plots x(t) and y(t) of CoM and ZMP, with the admissible band [min, max] of the ZMP square shaded,
+/// two stacked panels, 1000x800 px PNG.
+pub fn plot_plan_time(path: impl AsRef<Path>, plan: &PlanPlot) -> Result<(), VizError> {
+    let path = path.as_ref();
+    check_plan(plan)?;
+    if plan.samples.is_empty() {
+        return Err(invalid("plan: no samples for the time plot"));
+    }
+    let root = BitMapBackend::new(path, (W, H)).into_drawing_area();
+    draw_plan_time(&root, plan).map_err(|e| perr(path, e))?;
+    root.present().map_err(|e| perr(path, e))?;
+    Ok(())
+}
+
+fn draw_plan_time<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plan: &PlanPlot) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let area = root.titled(&plan.title, (FONT, 24))?;
+    let panels = area.split_evenly((2, 1));
+    let tr = range(plan.samples.iter().map(|s| s.t), 1e-3).ok_or("no time")?;
+    let band = RGBColor(90, 140, 255);
+    for (axis, panel) in panels.iter().enumerate() {
+        let name = ["x", "y"][axis];
+        let vals = plan.samples.iter().flat_map(|s| {
+            let mut v = vec![s.com[axis], s.zmp[axis]];
+            v.extend(s.zmp_min.map(|m| m[axis]));
+            v.extend(s.zmp_max.map(|m| m[axis]));
+            v
+        });
+        let vr = range(vals, 0.02).ok_or("no values")?;
+        let mut chart = ChartBuilder::on(panel)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(65)
+            .build_cartesian_2d(tr.0..tr.1, vr.0..vr.1)?;
+        chart.configure_mesh().x_desc("t [s]").y_desc(format!("{name} [m]")).label_style((FONT, 15)).draw()?;
+        // band: one filled polygon per run of samples that have both bounds
+        let mut runs: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new()];
+        for s in &plan.samples {
+            match (s.zmp_min, s.zmp_max) {
+                (Some(lo), Some(hi)) => {
+                    if let Some(r) = runs.last_mut() {
+                        r.push((s.t, lo[axis], hi[axis]));
+                    }
+                }
+                _ => runs.push(Vec::new()),
+            }
+        }
+        let mut labelled = false;
+        for r in runs.iter().filter(|r| r.len() >= 2) {
+            let mut poly: Vec<(f64, f64)> = r.iter().map(|p| (p.0, p.1)).collect();
+            poly.extend(r.iter().rev().map(|p| (p.0, p.2)));
+            let s = chart.draw_series(std::iter::once(Polygon::new(poly, band.mix(0.3).filled())))?;
+            if !labelled {
+                labelled = true;
+                s.label("ZMP square min/max")
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], band.mix(0.3).filled()));
+            }
+        }
+        let zmp = RGBColor(20, 20, 20);
+        let com = RGBColor(200, 0, 200);
+        chart
+            .draw_series(LineSeries::new(plan.samples.iter().map(|s| (s.t, s.zmp[axis])), zmp.stroke_width(2)))?
+            .label(format!("ZMP {name}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], zmp.stroke_width(2)));
+        chart
+            .draw_series(LineSeries::new(plan.samples.iter().map(|s| (s.t, s.com[axis])), com.stroke_width(2)))?
+            .label(format!("CoM {name}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], com.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Sweep plot, 1000x800 px PNG. Two keys: one point per trial at (key 0, key 1), green circle if it
+/// survived, red cross if it fell. One key: distance walked vs the key, fell marked by red crosses.
+pub fn plot_sweep(path: impl AsRef<Path>, sweep: &SweepPlot) -> Result<(), VizError> {
+    let path = path.as_ref();
+    let nk = sweep.keys.len();
+    if nk == 0 || nk > 2 {
+        return Err(invalid(format!("sweep: {nk} keys, 1 or 2 expected")));
+    }
+    if sweep.points.is_empty() {
+        return Err(invalid("sweep: no points"));
+    }
+    for (i, p) in sweep.points.iter().enumerate() {
+        if p.values.len() != nk || !p.values.iter().all(|v| v.is_finite()) || !p.distance.is_finite() {
+            return Err(invalid(format!("sweep point {i}: needs {nk} finite values and a finite distance")));
+        }
+    }
+    let root = BitMapBackend::new(path, (W, H)).into_drawing_area();
+    draw_sweep(&root, sweep).map_err(|e| perr(path, e))?;
+    root.present().map_err(|e| perr(path, e))?;
+    Ok(())
+}
+
+fn draw_sweep<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, sweep: &SweepPlot) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let area = root.titled(&sweep.title, (FONT, 24))?;
+    let green = RGBColor(30, 150, 60);
+    let xr = range(sweep.points.iter().map(|p| p.values[0]), 1e-3).ok_or("no x")?;
+    let (yr, ydesc) = if sweep.keys.len() == 2 {
+        (range(sweep.points.iter().map(|p| p.values[1]), 1e-3).ok_or("no y")?, sweep.keys[1].clone())
+    } else {
+        let r = range(sweep.points.iter().map(|p| p.distance).chain([0.0]), 0.05).ok_or("no y")?;
+        (r, "distance [m]".to_string())
+    };
+    let mut chart = ChartBuilder::on(&area)
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+    chart.configure_mesh().x_desc(sweep.keys[0].as_str()).y_desc(ydesc).label_style((FONT, 15)).draw()?;
+    let y_of = |p: &SweepPoint| if sweep.keys.len() == 2 { p.values[1] } else { p.distance };
+    if sweep.keys.len() == 1 {
+        let mut line: Vec<(f64, f64)> = sweep.points.iter().map(|p| (p.values[0], p.distance)).collect();
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart.draw_series(LineSeries::new(line, BLACK.mix(0.6).stroke_width(1)))?;
+    }
+    let ok: Vec<&SweepPoint> = sweep.points.iter().filter(|p| !p.fell).collect();
+    let fell: Vec<&SweepPoint> = sweep.points.iter().filter(|p| p.fell).collect();
+    chart
+        .draw_series(ok.iter().map(|p| Circle::new((p.values[0], y_of(p)), 6, green.filled())))?
+        .label("survived")
+        .legend(move |(x, y)| Circle::new((x + 5, y), 5, green.filled()));
+    chart
+        .draw_series(fell.iter().map(|p| Cross::new((p.values[0], y_of(p)), 7, RED.stroke_width(3))))?
+        .label("fell")
+        .legend(|(x, y)| Cross::new((x + 5, y), 5, RED.stroke_width(3)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_ranges_gives_equal_metres_per_pixel_and_keeps_data() {
+        let ((x0, x1), (y0, y1)) = equal_ranges((0.0, 3.0), (-0.2, 0.2), 800.0, 600.0);
+        let (sx, sy) = ((x1 - x0) / 800.0, (y1 - y0) / 600.0);
+        assert!((sx - sy).abs() < 1e-12);
+        assert!(x0 <= 0.0 && x1 >= 3.0 && y0 <= -0.2 && y1 >= 0.2);
+        // wide data: x range is kept exactly, y is grown
+        assert!((x1 - x0 - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zmp_box_corners_rotate_about_centre() {
+        let z = ZmpBox { center: [1.0, 2.0], side: 2.0, theta: std::f64::consts::FRAC_PI_2 };
+        // (+1, -1) rotated by 90 deg is (+1, +1)
+        let c = z.corners();
+        assert!((c[1][0] - 2.0).abs() < 1e-12 && (c[1][1] - 3.0).abs() < 1e-12, "{c:?}");
+    }
+}

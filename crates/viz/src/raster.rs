@@ -1,0 +1,427 @@
+//! Software rasteriser: orthographic camera, z-buffer, flat Lambert shading, projected shadows.
+
+use crate::font;
+use crate::geom::{add, cross, dot, normalize, scale, shape_mesh, sub, Vec3, Xf};
+use crate::{invalid, ReplayData, VizError, LEG_COLOURS};
+use std::path::Path;
+
+/// An RGB8 image, row-major, top row first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Width (px).
+    pub width: usize,
+    /// Height (px).
+    pub height: usize,
+    /// `3 * width * height` bytes, RGB.
+    pub data: Vec<u8>,
+}
+
+impl Image {
+    /// A `width` x `height` image filled with `rgb`.
+    pub fn new(width: usize, height: usize, rgb: [u8; 3]) -> Self {
+        let mut data = Vec::with_capacity(3 * width * height);
+        for _ in 0..width * height {
+            data.extend_from_slice(&rgb);
+        }
+        Image { width, height, data }
+    }
+    /// Pixel at (x, y); `None` outside.
+    pub fn get(&self, x: usize, y: usize) -> Option<[u8; 3]> {
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        let i = 3 * (y * self.width + x);
+        Some([self.data[i], self.data[i + 1], self.data[i + 2]])
+    }
+    fn set(&mut self, x: usize, y: usize, c: [u8; 3]) {
+        if x < self.width && y < self.height {
+            let i = 3 * (y * self.width + x);
+            self.data[i..i + 3].copy_from_slice(&c);
+        }
+    }
+    fn blit(&mut self, src: &Image, x0: usize, y0: usize) {
+        for y in 0..src.height {
+            for x in 0..src.width {
+                if let Some(c) = src.get(x, y) {
+                    self.set(x0 + x, y0 + y, c);
+                }
+            }
+        }
+    }
+    /// Writes the image as an 8-bit RGB PNG.
+    pub fn write_png(&self, path: &Path) -> Result<(), VizError> {
+        let ps = path.display().to_string();
+        let file = std::fs::File::create(path).map_err(|e| VizError::Io { path: ps.clone(), source: e })?;
+        let w = std::io::BufWriter::new(file);
+        let (wu, hu) = (
+            u32::try_from(self.width).map_err(|_| invalid("image too wide"))?,
+            u32::try_from(self.height).map_err(|_| invalid("image too tall"))?,
+        );
+        let mut enc = png::Encoder::new(w, wu, hu);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let png_err = |e: png::EncodingError| VizError::Png { path: ps.clone(), message: e.to_string() };
+        let mut writer = enc.write_header().map_err(png_err)?;
+        writer.write_image_data(&self.data).map_err(png_err)?;
+        writer.finish().map_err(png_err)
+    }
+}
+
+/// Orthographic camera looking at `target` from direction (azimuth, elevation).
+///
+/// Screen mapping: `u = W/2 + s * (p - target).right`, `v = H/2 - s * (p - target).up`,
+/// depth `= (p - target).forward`, with `forward = -(cos el cos az, cos el sin az, sin el)`,
+/// `right = forward x z / |.|`, `up = right x forward`; `s` in px/m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Point at the image centre (m).
+    pub target: Vec3,
+    /// Azimuth of the eye about world z, from +x (rad).
+    pub azimuth: f64,
+    /// Elevation of the eye above the ground plane (rad), in (0, pi/2).
+    pub elevation: f64,
+    /// Pixels per metre.
+    pub px_per_m: f64,
+}
+
+impl Camera {
+    fn basis(&self) -> (Vec3, Vec3, Vec3) {
+        let (se, ce) = self.elevation.sin_cos();
+        let (sa, ca) = self.azimuth.sin_cos();
+        let fwd = [-ce * ca, -ce * sa, -se];
+        let right = normalize(cross(fwd, [0.0, 0.0, 1.0]));
+        let up = cross(right, fwd);
+        (fwd, right, up)
+    }
+
+    /// The camera (default view direction: eye at azimuth -65 deg, elevation 28 deg) that fits
+    /// every link position over the whole run, every foothold and the CoM path, grown by the largest
+    /// primitive, into a `width` x `height` image with a 6 % margin.
+    pub fn fit(data: &ReplayData, width: usize, height: usize) -> Camera {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut grow = |p: Vec3| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        };
+        for f in &data.frames {
+            for p in &f.poses {
+                grow(p.position.map(f64::from));
+            }
+            grow(f.com);
+        }
+        for fh in &data.footholds {
+            grow([fh.xy[0], fh.xy[1], 0.0]);
+        }
+        lo[2] = lo[2].min(0.0);
+        if !lo[0].is_finite() {
+            lo = [-0.5; 3];
+            hi = [0.5; 3];
+        }
+        let pad = data
+            .robot
+            .links
+            .iter()
+            .flat_map(|l| l.collisions.iter())
+            .map(|c| {
+                let r = match c.shape {
+                    crate::Shape::Box { size } => 0.5 * dot(size, size).sqrt(),
+                    crate::Shape::Cylinder { radius, length } => (radius * radius + 0.25 * length * length).sqrt(),
+                    crate::Shape::Sphere { radius } => radius,
+                };
+                r + dot(c.xyz, c.xyz).sqrt()
+            })
+            .fold(0.05_f64, f64::max);
+        for k in 0..3 {
+            lo[k] -= pad;
+            hi[k] += pad;
+        }
+        lo[2] = lo[2].max(-0.05);
+        let target = scale(add(lo, hi), 0.5);
+        let mut cam =
+            Camera { target, azimuth: (-65.0f64).to_radians(), elevation: 28.0f64.to_radians(), px_per_m: 1.0 };
+        let (_, right, up) = cam.basis();
+        let (mut ex, mut ey) = (1e-6_f64, 1e-6_f64);
+        for i in 0..8 {
+            let c = [
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ];
+            let d = sub(c, target);
+            ex = ex.max(dot(d, right).abs());
+            ey = ey.max(dot(d, up).abs());
+        }
+        cam.px_per_m = 0.94 * (0.5 * width as f64 / ex).min(0.5 * height as f64 / ey);
+        cam
+    }
+}
+
+struct Canvas {
+    img: Image,
+    depth: Vec<f64>,
+    shadowed: Vec<bool>,
+    fwd: Vec3,
+    right: Vec3,
+    up: Vec3,
+    cam: Camera,
+    light: Vec3,
+}
+
+impl Canvas {
+    fn project(&self, p: Vec3) -> (f64, f64, f64) {
+        let d = sub(p, self.cam.target);
+        (
+            0.5 * self.img.width as f64 + self.cam.px_per_m * dot(d, self.right),
+            0.5 * self.img.height as f64 - self.cam.px_per_m * dot(d, self.up),
+            dot(d, self.fwd),
+        )
+    }
+
+    /// Lambert with ambient, two-sided: `c * (0.35 + 0.65 max(0, n.l))`, n turned to face the eye.
+    fn shade(&self, tri: &[Vec3; 3], c: [u8; 3]) -> [u8; 3] {
+        let mut n = normalize(cross(sub(tri[1], tri[0]), sub(tri[2], tri[0])));
+        if dot(n, self.fwd) > 0.0 {
+            n = scale(n, -1.0);
+        }
+        let k = 0.35 + 0.65 * dot(n, self.light).max(0.0);
+        c.map(|x| (f64::from(x) * k).round().clamp(0.0, 255.0) as u8)
+    }
+
+    /// Fills a triangle; `mode` 0: colour + depth write, 1: shadow (darken once, no depth write).
+    fn fill(&mut self, tri: &[Vec3; 3], c: [u8; 3], shadow: bool) {
+        let p: Vec<(f64, f64, f64)> = tri.iter().map(|v| self.project(*v)).collect();
+        let area = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[2].0 - p[0].0) * (p[1].1 - p[0].1);
+        if !(area.abs() > 1e-12) {
+            return;
+        }
+        let (w, h) = (self.img.width as f64, self.img.height as f64);
+        let x0 = p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min).floor().max(0.0);
+        let x1 = p.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max).ceil().min(w - 1.0);
+        let y0 = p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min).floor().max(0.0);
+        let y1 = p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max).ceil().min(h - 1.0);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        let colour = if shadow { c } else { self.shade(tri, c) };
+        for y in (y0 as usize)..=(y1 as usize) {
+            let py = y as f64 + 0.5;
+            for x in (x0 as usize)..=(x1 as usize) {
+                let px = x as f64 + 0.5;
+                // barycentric weights from edge functions
+                let w0 = ((p[1].0 - px) * (p[2].1 - py) - (p[2].0 - px) * (p[1].1 - py)) / area;
+                let w1 = ((p[2].0 - px) * (p[0].1 - py) - (p[0].0 - px) * (p[2].1 - py)) / area;
+                let w2 = 1.0 - w0 - w1;
+                if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+                    continue;
+                }
+                let z = w0 * p[0].2 + w1 * p[1].2 + w2 * p[2].2;
+                let i = y * self.img.width + x;
+                if z >= self.depth[i] {
+                    continue;
+                }
+                if shadow {
+                    if !self.shadowed[i] {
+                        self.shadowed[i] = true;
+                        let cur = self.img.get(x, y).unwrap_or([0; 3]);
+                        self.img.set(x, y, cur.map(|v| (u16::from(v) * 3 / 5) as u8));
+                    }
+                } else {
+                    self.depth[i] = z;
+                    self.img.set(x, y, colour);
+                }
+            }
+        }
+    }
+
+    /// A depth-tested line of `thick` px squares between two world points.
+    fn line(&mut self, a: Vec3, b: Vec3, c: [u8; 3], thick: usize) {
+        let (pa, pb) = (self.project(a), self.project(b));
+        let n = ((pb.0 - pa.0).abs().max((pb.1 - pa.1).abs()).ceil() as usize).clamp(1, 100_000);
+        for k in 0..=n {
+            let s = k as f64 / n as f64;
+            let (x, y, z) = (pa.0 + s * (pb.0 - pa.0), pa.1 + s * (pb.1 - pa.1), pa.2 + s * (pb.2 - pa.2));
+            for dy in 0..thick {
+                for dx in 0..thick {
+                    let (xi, yi) = (x.floor() + dx as f64, y.floor() + dy as f64);
+                    if xi < 0.0 || yi < 0.0 || xi >= self.img.width as f64 || yi >= self.img.height as f64 {
+                        continue;
+                    }
+                    let i = yi as usize * self.img.width + xi as usize;
+                    if z - 1e-3 < self.depth[i] {
+                        self.img.set(xi as usize, yi as usize, c);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Colour of a link: the leg colour for names starting LF/RF/LH/RH, a slate grey otherwise.
+pub(crate) fn link_colour(name: &str) -> [u8; 3] {
+    let up = name.to_ascii_uppercase();
+    for (i, p) in ["LF", "RF", "LH", "RH"].iter().enumerate() {
+        if up.starts_with(p) {
+            let c = LEG_COLOURS[i];
+            // lighten toward white by a third so the legs read well under shading
+            return c.map(|v| (u16::from(v) + (255 - u16::from(v)) / 3) as u8);
+        }
+    }
+    [150, 160, 175]
+}
+
+const BACKGROUND: [u8; 3] = [235, 240, 248];
+const MAX_SIDE: usize = 16384;
+
+/// Renders frame `index` of `data` through `cam` into a `width` x `height` image: checkered ground,
+/// footholds, robot shadow, CoM path (magenta, up to this frame), ZMP path (black, on the ground),
+/// robot links, the time `t = ... s` and `FELL` once `t >= fell_at`.
+pub fn render_frame(
+    data: &ReplayData,
+    index: usize,
+    cam: &Camera,
+    width: usize,
+    height: usize,
+) -> Result<Image, VizError> {
+    data.validate()?;
+    if width < 8 || height < 8 || width > MAX_SIDE || height > MAX_SIDE {
+        return Err(invalid(format!("image size {width}x{height} outside 8..={MAX_SIDE}")));
+    }
+    if !(cam.px_per_m.is_finite() && cam.px_per_m > 0.0) || !cam.target.iter().all(|x| x.is_finite()) {
+        return Err(invalid("camera not finite"));
+    }
+    let frame = data.frames.get(index).ok_or_else(|| invalid(format!("frame {index} of {}", data.frames.len())))?;
+    let mut cv = {
+        let c = *cam;
+        let (fwd, right, up) = c.basis();
+        Canvas {
+            img: Image::new(width, height, BACKGROUND),
+            depth: vec![f64::INFINITY; width * height],
+            shadowed: vec![false; width * height],
+            fwd,
+            right,
+            up,
+            cam: c,
+            light: normalize([0.35, 0.25, 1.0]),
+        }
+    };
+
+    // Ground: checkered tiles covering what the camera sees of the plane z = 0, clipped to a sane count.
+    let half_w = 0.5 * width as f64 / cam.px_per_m;
+    let half_h = 0.5 * height as f64 / cam.px_per_m / cam.elevation.sin().max(0.2);
+    let reach = half_w.max(half_h) * 1.5;
+    let tile = (2.0 * reach / 60.0).max(0.25);
+    let (cx, cy) = (cam.target[0], cam.target[1]);
+    let n = (reach / tile).ceil() as i64;
+    let (i0, j0) = ((cx / tile).floor() as i64, (cy / tile).floor() as i64);
+    for i in (i0 - n)..=(i0 + n) {
+        for j in (j0 - n)..=(j0 + n) {
+            let (x, y) = (i as f64 * tile, j as f64 * tile);
+            let c = if (i + j).rem_euclid(2) == 0 { [200, 204, 196] } else { [186, 190, 182] };
+            let q = [[x, y, 0.0], [x + tile, y, 0.0], [x + tile, y + tile, 0.0], [x, y + tile, 0.0]];
+            cv.fill(&[q[0], q[1], q[2]], c, false);
+            cv.fill(&[q[0], q[2], q[3]], c, false);
+        }
+    }
+    // Footholds, slightly above the ground.
+    for fh in &data.footholds {
+        let h = 0.5 * fh.side.max(0.004);
+        let (x, y, z) = (fh.xy[0], fh.xy[1], 0.003);
+        let q = [[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]];
+        let c = LEG_COLOURS[fh.leg.min(3)];
+        cv.fill(&[q[0], q[1], q[2]], c, false);
+        cv.fill(&[q[0], q[2], q[3]], c, false);
+    }
+    // World triangles of the robot at this frame.
+    let mut tris: Vec<([Vec3; 3], [u8; 3])> = Vec::new();
+    for (link, pose) in data.robot.links.iter().zip(&frame.poses) {
+        let xf = Xf::from_pose(pose);
+        let colour = link_colour(&link.name);
+        for col in &link.collisions {
+            let x = xf.compose(&Xf::from_origin(col.xyz, col.rpy));
+            for t in shape_mesh(&col.shape) {
+                tris.push((t.map(|v| x.apply(v)), colour));
+            }
+        }
+    }
+    // Shadow: project along the light onto z = 0.005 (points below stay where they are).
+    let l = cv.light;
+    for (t, _) in &tris {
+        let s = t.map(|p| {
+            let k = (p[2] - 0.005).max(0.0) / l[2];
+            [p[0] - k * l[0], p[1] - k * l[1], 0.005]
+        });
+        cv.fill(&s, [0; 3], true);
+    }
+    // ZMP path on the ground, CoM path in space, up to this frame.
+    let upto = &data.frames[..=index];
+    for w in upto.windows(2) {
+        if let (Some(a), Some(b)) = (w[0].zmp, w[1].zmp) {
+            cv.line([a[0], a[1], 0.006], [b[0], b[1], 0.006], [20, 20, 20], 2);
+        }
+    }
+    for (t, c) in &tris {
+        cv.fill(t, *c, false);
+    }
+    for w in upto.windows(2) {
+        cv.line(w[0].com, w[1].com, [200, 0, 200], 2);
+    }
+    // Labels.
+    let s = (height / 120).clamp(1, 4);
+    let label = format!("t = {:.2} s", frame.t);
+    let mut img = cv.img;
+    font::draw_text(&label, 4 * s, 4 * s, s, |x, y| img.set(x, y, [10, 10, 10]));
+    if data.fell_at.is_some_and(|tf| frame.t >= tf) {
+        let x = (4 * s + font::text_width(&label, s) + 6 * s).min(width);
+        font::draw_text("FELL", x, 4 * s, s, |x, y| img.set(x, y, [210, 0, 0]));
+    }
+    Ok(img)
+}
+
+/// Renders `cols * rows` frames evenly spread over the trial (first and last included) into one PNG of
+/// `width` x `height` px (tiles of `width / cols` x `height / rows`, left to right, then top to bottom),
+/// all through one [`Camera::fit`] camera so the whole path stays in view.
+pub fn render_snapshots(
+    path: impl AsRef<Path>,
+    data: &ReplayData,
+    cols: usize,
+    rows: usize,
+    width: usize,
+    height: usize,
+) -> Result<(), VizError> {
+    let img = snapshot_image(data, cols, rows, width, height)?;
+    img.write_png(path.as_ref())
+}
+
+/// The image [`render_snapshots`] writes.
+pub fn snapshot_image(
+    data: &ReplayData,
+    cols: usize,
+    rows: usize,
+    width: usize,
+    height: usize,
+) -> Result<Image, VizError> {
+    data.validate()?;
+    if cols == 0 || rows == 0 || cols > 16 || rows > 16 {
+        return Err(invalid(format!("grid {cols}x{rows} outside 1..=16")));
+    }
+    if width > MAX_SIDE || height > MAX_SIDE {
+        return Err(invalid(format!("image size {width}x{height} above {MAX_SIDE}")));
+    }
+    let (tw, th) = (width / cols, height / rows);
+    if tw < 16 || th < 16 {
+        return Err(invalid(format!("tiles of {tw}x{th} px are too small")));
+    }
+    let cam = Camera::fit(data, tw - 2, th - 2);
+    let k = cols * rows;
+    let n = data.frames.len();
+    let mut out = Image::new(width, height, [90, 90, 90]);
+    for s in 0..k {
+        let idx = if k == 1 { n - 1 } else { s * (n - 1) / (k - 1) };
+        let tile = render_frame(data, idx, &cam, tw - 2, th - 2)?;
+        out.blit(&tile, (s % cols) * tw + 1, (s / cols) * th + 1);
+    }
+    Ok(out)
+}
