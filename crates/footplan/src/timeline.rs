@@ -9,6 +9,9 @@ use crate::leg::{GaitKind, Leg};
 use crate::plan::Footplan;
 use crate::swing::swing_point;
 
+/// Tolerance (s) with which [`Timeline::phase_at`] snaps times to phase boundaries.
+pub const TIME_EPS: f64 = 1e-9;
+
 /// Step timing, s. Step `k` starts at `t_k = initial_stance + k * step_time`; its moving feet
 /// swing during `[t_k, t_k + swing_time)`, then all four feet stand until `t_k + step_time`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -181,35 +184,25 @@ impl Timeline {
     }
 
     /// Phase at time `t` (s). Intervals are half-open: step `k` swings on
-    /// `[t_k, t_k + swing_time)` and stands on `[t_k + swing_time, t_k + step_time)`.
-    /// Errors on a non-finite `t`.
+    /// `[t_k, t_k + swing_time)` and stands on `[t_k + swing_time, t_k + step_time)`. Boundaries are
+    /// snapped within [`TIME_EPS`], so a sampled time such as `i * 0.01` that lands on a boundary up
+    /// to rounding falls in the phase that starts there. Errors on a non-finite `t`.
     pub fn phase_at(&self, t: f64) -> Result<Phase, FootplanError> {
         finite("t", t)?;
         let n = self.plan.steps().len();
         let tm = &self.timing;
-        if t < tm.initial_stance {
-            return Ok(Phase {
-                kind: PhaseKind::InitialStance,
-                step: None,
-                airborne: Vec::new(),
-                swing_fraction: 0.0,
-                completed: 0,
-            });
+        let still = |kind, completed| Phase { kind, step: None, airborne: Vec::new(), swing_fraction: 0.0, completed };
+        if t < tm.initial_stance - TIME_EPS {
+            return Ok(still(PhaseKind::InitialStance, 0));
         }
-        if t >= self.end_time() {
-            return Ok(Phase {
-                kind: PhaseKind::Finished,
-                step: None,
-                airborne: Vec::new(),
-                swing_fraction: 0.0,
-                completed: n,
-            });
+        if n == 0 || t >= self.end_time() - TIME_EPS {
+            return Ok(still(PhaseKind::Finished, n));
         }
-        // floor of a finite non-negative ratio below n; the min guards rounding at the end
-        let k = (((t - tm.initial_stance) / tm.step_time).floor() as usize).min(n - 1);
-        let local = t - tm.step_start(k);
+        // floor of a finite ratio in [0, n); the clamps guard rounding at both ends
+        let k = (((t - tm.initial_stance + TIME_EPS) / tm.step_time).floor().max(0.0) as usize).min(n - 1);
+        let local = (t - tm.step_start(k)).max(0.0);
         let step = &self.plan.steps()[k];
-        if local < tm.swing_time {
+        if local < tm.swing_time - TIME_EPS {
             Ok(Phase {
                 kind: PhaseKind::Swing,
                 step: Some(k),

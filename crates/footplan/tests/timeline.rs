@@ -1,0 +1,203 @@
+//! Fictitious ZMP feet, moving constraint and phase queries (seed sections 4-6, 9).
+
+use nalgebra::Vector2;
+use quadgait_footplan::{
+    fictitious_feet, Footplan, FootplanError, FootplanParams, GaitKind, KinematicBox, Leg, PhaseKind, Timeline, Timing,
+};
+
+const B: f64 = 0.259394;
+const C: f64 = 0.9303;
+
+fn plan(kind: GaitKind, a: f64, phi: f64, steps: usize) -> Footplan {
+    let kin = KinematicBox { forward: 0.3, backward: 0.3, inside: 0.3, outside: 0.3 };
+    let p = FootplanParams { kind, step_length: a, heading_rad: phi, length: C, half_width: B, kin, steps };
+    Footplan::new(&p).expect("valid params")
+}
+
+const TROT_T: Timing = Timing { initial_stance: 0.5, step_time: 0.8, swing_time: 0.5 };
+const WALK_T: Timing = Timing { initial_stance: 0.5, step_time: 0.5, swing_time: 0.3 };
+
+fn close(a: Vector2<f64>, b: Vector2<f64>, tol: f64) -> bool {
+    (a - b).norm() < tol
+}
+
+#[test]
+fn trot_fictitious_feet_zigzag_like_a_biped() {
+    // Hand-worked (phi = 0): a stance whose one diagonal leads the other by d has its diagonals
+    // crossing at x = mid + d/2, y = +-B d / C (sign: + when LH-RF leads). The dummy step makes
+    // the lead d = A/2 at every stance, alternating diagonals.
+    let a = 0.15;
+    let f = fictitious_feet(&plan(GaitKind::Trot, a, 0.0, 3), GaitKind::Trot, &TROT_T).expect("valid");
+    let y0 = B * a / (2.0 * C);
+    let want = [
+        (C / 2.0, 0.0, 0.0, 0.0),
+        (C / 2.0 + a / 4.0, y0, 0.5, 1.0),
+        (C / 2.0 + 3.0 * a / 4.0, -y0, 1.3, 1.8),
+        (C / 2.0 + 5.0 * a / 4.0, y0, 2.1, 2.6),
+    ];
+    assert_eq!(f.len(), 4);
+    for (j, (x, y, t0, t1)) in want.into_iter().enumerate() {
+        assert!(close(f[j].center, Vector2::new(x, y), 1e-12), "foot {j}: {:?}", f[j].center);
+        assert!((f[j].move_start - t0).abs() < 1e-12 && (f[j].move_end - t1).abs() < 1e-12, "foot {j} timing");
+    }
+}
+
+#[test]
+fn walk_fictitious_feet_are_centroids_moving_in_quad_support() {
+    // The centroid moves by a quarter of each foot's displacement: d/8 for the dummy step, d/4 after.
+    let (a, phi) = (0.1_f64, 0.4_f64);
+    let d = Vector2::new(phi.cos(), phi.sin()) * a;
+    let f = fictitious_feet(&plan(GaitKind::Walk, a, phi, 6), GaitKind::Walk, &WALK_T).expect("valid");
+    assert!(close(f[0].center, Vector2::new(C / 2.0, 0.0), 1e-14));
+    for (j, foot) in f.iter().enumerate().skip(1) {
+        let shift = d / 8.0 + d * ((j - 1) as f64 / 4.0);
+        assert!(close(foot.center, Vector2::new(C / 2.0, 0.0) + shift, 1e-14), "foot {j}");
+        let tk = 0.5 + (j - 1) as f64 * 0.5;
+        assert!((foot.move_start - (tk + 0.3)).abs() < 1e-12 && (foot.move_end - (tk + 0.5)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn walk_without_quad_support_phase_is_an_error_trot_is_not() {
+    let t = Timing { initial_stance: 0.0, step_time: 0.5, swing_time: 0.5 };
+    assert!(matches!(
+        fictitious_feet(&plan(GaitKind::Walk, 0.1, 0.0, 4), GaitKind::Walk, &t),
+        Err(FootplanError::InvalidParam { name: "swing_time", .. })
+    ));
+    assert!(fictitious_feet(&plan(GaitKind::Trot, 0.1, 0.0, 4), GaitKind::Trot, &t).is_ok());
+    let bad = Timing { initial_stance: 0.0, step_time: 0.5, swing_time: 0.6 };
+    assert!(Timeline::new(plan(GaitKind::Trot, 0.1, 0.0, 4), bad).is_err());
+    let nan = Timing { initial_stance: f64::NAN, step_time: 0.5, swing_time: 0.3 };
+    assert!(Timeline::new(plan(GaitKind::Trot, 0.1, 0.0, 4), nan).is_err());
+    assert!(matches!(
+        fictitious_feet(&plan(GaitKind::Trot, 0.1, 0.0, 4), GaitKind::Walk, &WALK_T),
+        Err(FootplanError::KindMismatch { .. })
+    ));
+}
+
+#[test]
+fn phase_at_follows_the_step_clock() {
+    let tl = Timeline::new(plan(GaitKind::Trot, 0.15, 0.0, 3), TROT_T).expect("valid");
+    assert!((tl.end_time() - 2.9).abs() < 1e-12);
+    let p = tl.phase_at(0.2).expect("finite t");
+    assert_eq!((p.kind, p.step, p.completed), (PhaseKind::InitialStance, None, 0));
+    assert!(p.airborne.is_empty());
+    let p = tl.phase_at(-1.0).expect("finite t");
+    assert_eq!(p.kind, PhaseKind::InitialStance);
+    let p = tl.phase_at(0.5).expect("finite t");
+    assert_eq!((p.kind, p.step, p.completed), (PhaseKind::Swing, Some(0), 0));
+    assert_eq!(p.airborne, vec![Leg::LH, Leg::RF]);
+    assert!(p.in_air(Leg::RF) && !p.in_air(Leg::LF));
+    assert_eq!(p.swing_fraction, 0.0);
+    let p = tl.phase_at(0.75).expect("finite t");
+    assert!((p.swing_fraction - 0.5).abs() < 1e-12);
+    let p = tl.phase_at(1.0).expect("finite t");
+    assert_eq!((p.kind, p.step, p.completed), (PhaseKind::QuadSupport, Some(0), 1));
+    assert_eq!(p.swing_fraction, 1.0);
+    let p = tl.phase_at(1.3 + 0.25).expect("finite t");
+    assert_eq!((p.kind, p.step), (PhaseKind::Swing, Some(1)));
+    assert_eq!(p.airborne, vec![Leg::RH, Leg::LF]);
+    assert!((p.swing_fraction - 0.5).abs() < 1e-12);
+    let p = tl.phase_at(2.9).expect("finite t");
+    assert_eq!((p.kind, p.step, p.completed), (PhaseKind::Finished, None, 3));
+    assert!(tl.phase_at(f64::NAN).is_err());
+    assert!(tl.phase_at(f64::INFINITY).is_err());
+}
+
+#[test]
+fn trot_zmp_box_slides_along_the_standing_diagonal() {
+    for phi in [0.0, 1.2, -2.0] {
+        let tl = Timeline::new(plan(GaitKind::Trot, 0.15, phi, 4), TROT_T).expect("valid");
+        let f = tl.fictitious_feet();
+        for step in tl.plan().steps() {
+            let t0 = TROT_T.step_start(step.index);
+            let standing: Vec<Leg> = Leg::ALL.iter().copied().filter(|l| !step.moving.contains(l)).collect();
+            let (p, q) = (step.feet_before[standing[0].index()], step.feet_before[standing[1].index()]);
+            for i in 0..=10 {
+                let t = t0 + TROT_T.swing_time * i as f64 / 10.0;
+                let z = tl.zmp_center_at(t).expect("finite t");
+                let dir = (q - p).normalize();
+                let off = (z - p).x * dir.y - (z - p).y * dir.x;
+                assert!(off.abs() < 1e-12, "phi = {phi}, step {}: {off} m off the diagonal", step.index);
+            }
+            let mid = tl.zmp_center_at(t0 + TROT_T.swing_time / 2.0).expect("finite t");
+            let want = (f[step.index].center + f[step.index + 1].center) / 2.0;
+            assert!(close(mid, want, 1e-12));
+            // held through the quad support
+            let held = tl.zmp_center_at(t0 + 0.5 * (TROT_T.swing_time + TROT_T.step_time)).expect("finite t");
+            assert!(close(held, f[step.index + 1].center, 1e-14));
+        }
+    }
+}
+
+#[test]
+fn walk_zmp_is_held_during_the_swing_and_moves_in_quad_support() {
+    let tl = Timeline::new(plan(GaitKind::Walk, 0.1, 0.0, 4), WALK_T).expect("valid");
+    let f = tl.fictitious_feet();
+    for k in 0..4 {
+        let t0 = WALK_T.step_start(k);
+        for s in [0.0, 0.3, 0.9] {
+            let z = tl.zmp_center_at(t0 + s * WALK_T.swing_time).expect("finite t");
+            assert!(close(z, f[k].center, 1e-14), "step {k}, s = {s}");
+        }
+        let mid = tl.zmp_center_at(t0 + 0.4).expect("finite t");
+        assert!(close(mid, (f[k].center + f[k + 1].center) / 2.0, 1e-12));
+    }
+    assert!(close(tl.zmp_center_at(100.0).expect("finite t"), f[4].center, 1e-14));
+    assert!(close(tl.zmp_center_at(0.0).expect("finite t"), f[0].center, 1e-14));
+}
+
+#[test]
+fn feet_at_lifts_only_the_swinging_feet() {
+    let apex = 0.02;
+    let tl = Timeline::new(plan(GaitKind::Trot, 0.15, 0.5, 3), TROT_T).expect("valid");
+    let step = &tl.plan().steps()[1];
+    let t0 = TROT_T.step_start(1);
+    let feet = tl.feet_at(t0 + TROT_T.swing_time / 2.0, apex, 0.01).expect("valid");
+    for leg in Leg::ALL {
+        let (p, v) = feet[leg.index()];
+        let (a, b) = (step.feet_before[leg.index()], step.feet_after[leg.index()]);
+        if step.moving.contains(&leg) {
+            assert!((p.z - (0.01 + apex)).abs() < 1e-15);
+            assert!(close(p.xy(), (a + b) / 2.0, 1e-14));
+            // peak horizontal speed of 3s^2 - 2s^3 is 1.5 |d| / T at s = 1/2
+            assert!((v.xy().norm() - 1.5 * (b - a).norm() / TROT_T.swing_time).abs() < 1e-12);
+        } else {
+            assert!(close(p.xy(), a, 1e-15) && p.z == 0.01 && v.norm() == 0.0, "{} should stand", leg.name());
+        }
+    }
+    // touchdown: the end of the swing meets the quad-support footholds
+    let before_td = tl.feet_at(t0 + TROT_T.swing_time - 1e-9, apex, 0.0).expect("valid");
+    let after_td = tl.feet_at(t0 + TROT_T.swing_time, apex, 0.0).expect("valid");
+    for leg in Leg::ALL {
+        assert!((before_td[leg.index()].0 - after_td[leg.index()].0).norm() < 1e-9);
+    }
+    assert!(tl.feet_at(1.0, apex, f64::NAN).is_err());
+}
+
+#[test]
+fn phase_boundary_ticks_at_multiples_of_the_sample_time_fall_in_the_next_phase() {
+    // Regression: t = 2.9 was read as the last quad support because 0.5 + 3 * 0.8 rounds to
+    // 2.9000000000000004. Every 0.01 s tick that is a boundary in decimal must start the new phase.
+    let tl = Timeline::new(plan(GaitKind::Trot, 0.15, 0.0, 12), TROT_T).expect("valid");
+    for i in 0..1100 {
+        let t = i as f64 * 0.01;
+        let p = tl.phase_at(t).expect("finite t");
+        let c = (i as i64 - 50).rem_euclid(80); // centiseconds into the step
+        let k = (i as i64 - 50).div_euclid(80);
+        let want = if i < 50 {
+            PhaseKind::InitialStance
+        } else if k >= 12 {
+            PhaseKind::Finished
+        } else if c < 50 {
+            PhaseKind::Swing
+        } else {
+            PhaseKind::QuadSupport
+        };
+        assert_eq!(p.kind, want, "t = {t}");
+        if want == PhaseKind::Swing {
+            assert_eq!(p.step, Some(k as usize));
+            assert!((p.swing_fraction - c as f64 / 50.0).abs() < 1e-9, "t = {t}");
+        }
+    }
+}
