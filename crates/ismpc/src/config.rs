@@ -1,0 +1,209 @@
+//! Configuration of the IS-MPC.
+
+use crate::MpcError;
+
+/// Kinematic box of a fictitious foot relative to the previous one (m, axes of the world
+/// frame since feet never rotate): `dx in [-backward, forward]`, `dy in [-lateral/2, lateral/2]`.
+///
+/// The fictitious feet of the quadruped lie on the body's midline, so the lateral box is
+/// symmetric; `lateral` is the seed's `L = (I + O) / 2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BipedLimits {
+    /// Largest forward step, m (>= 0).
+    pub forward: f64,
+    /// Largest backward step, m (>= 0).
+    pub backward: f64,
+    /// Full lateral range `L`, m (> 0); the step `dy` is kept in `[-L/2, L/2]`.
+    pub lateral: f64,
+}
+
+impl Default for BipedLimits {
+    /// `forward = backward = 0.15` m (our choice: twice the 0.075 m fictitious step of the trot),
+    /// `lateral = 0.4` m.
+    fn default() -> Self {
+        Self { forward: 0.15, backward: 0.15, lateral: 0.4 }
+    }
+}
+
+/// ZMP velocity assumed beyond the prediction horizon `P` in the stability constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tail {
+    /// Zero ZMP velocity after `P` (the ZMP stops where the plan puts it at `t + P dt`).
+    Truncated,
+    /// The velocity profile over `[0, P)` repeats with period `P dt`.
+    Periodic,
+}
+
+/// How the x and y problems are handed to clarabel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpLayout {
+    /// One QP holding both axes as two independent blocks (one clarabel call per tick).
+    Block,
+    /// One QP per axis (two clarabel calls per tick).
+    PerAxis,
+}
+
+/// clarabel settings exposed for tuning (the rest are clarabel's defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    /// Absolute and relative duality-gap tolerance.
+    pub tol_gap: f64,
+    /// Primal/dual feasibility tolerance.
+    pub tol_feas: f64,
+    /// Iteration limit.
+    pub max_iter: u32,
+    /// Ruiz equilibration on/off.
+    pub equilibrate: bool,
+    /// `true`: build the clarabel solver once and overwrite its data every tick
+    /// (`update_q/update_A/update_b`); `false`: build a new solver every tick.
+    pub reuse_solver: bool,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self { tol_gap: 1e-8, tol_feas: 1e-8, max_iter: 100, equilibrate: true, reuse_solver: true }
+    }
+}
+
+/// IS-MPC configuration (Scianca et al. 2020, seed section 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MpcConfig {
+    /// Sampling time `delta`, s.
+    pub dt: f64,
+    /// Control horizon `C`, samples (ZMP velocities that are decision variables).
+    pub control_horizon: usize,
+    /// Prediction horizon `P >= C`, samples (anticipative tail over `[C, P)`).
+    pub prediction_horizon: usize,
+    /// `F'`: at most this many footsteps are decision variables.
+    pub footsteps: usize,
+    /// Weight `beta` of `||footstep - planned||^2` (m^-2 relative to `(m/s)^2` of the ZMP velocities).
+    pub beta: f64,
+    /// Side of the ZMP's admissible square, m.
+    pub foot_size: f64,
+    /// LIP height `h_c`, m.
+    pub com_height: f64,
+    /// Kinematic box between consecutive fictitious feet.
+    pub limits: BipedLimits,
+    /// ZMP velocity beyond `P`.
+    pub tail: Tail,
+    /// Impose the stability (boundedness) constraint.
+    pub stability_constraint: bool,
+    /// One block QP or one QP per axis.
+    pub layout: QpLayout,
+    /// clarabel tuning.
+    pub solver: SolverOptions,
+}
+
+impl MpcConfig {
+    /// Trot of the seed (Table 1): `dt = 0.01`, `C = 160`, `P = 320`, `F' = 3`, `beta = 1e7`,
+    /// `foot_size = 0.02`, `h_c = 0.56`, truncated tail (meant for 0.8 s steps).
+    pub fn trot() -> Self {
+        Self {
+            dt: 0.01,
+            control_horizon: 160,
+            prediction_horizon: 320,
+            footsteps: 3,
+            beta: 1e7,
+            foot_size: 0.02,
+            com_height: 0.56,
+            limits: BipedLimits::default(),
+            tail: Tail::Truncated,
+            stability_constraint: true,
+            layout: QpLayout::Block,
+            solver: SolverOptions::default(),
+        }
+    }
+
+    /// Walk of the seed: as [`MpcConfig::trot`] with `C = 100`, `P = 200`, `beta = 1e9`
+    /// (meant for 0.5 s steps).
+    pub fn walk() -> Self {
+        Self { control_horizon: 100, prediction_horizon: 200, beta: 1e9, ..Self::trot() }
+    }
+
+    /// Checks every field: finite and positive where it must be, `1 <= C <= P <= 100_000`,
+    /// `F' >= 1`, limits `>= 0` with `forward + backward > 0` and `lateral > 0`.
+    pub fn validate(&self) -> Result<(), MpcError> {
+        let bad = |field: &'static str, reason: String| Err(MpcError::InvalidConfig { field, reason });
+        let positive = [
+            ("dt", self.dt),
+            ("beta", self.beta),
+            ("foot_size", self.foot_size),
+            ("com_height", self.com_height),
+            ("limits.lateral", self.limits.lateral),
+            ("solver.tol_gap", self.solver.tol_gap),
+            ("solver.tol_feas", self.solver.tol_feas),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("must be finite and > 0, got {v}"));
+            }
+        }
+        for (field, v) in [("limits.forward", self.limits.forward), ("limits.backward", self.limits.backward)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("must be finite and >= 0 m, got {v}"));
+            }
+        }
+        if self.limits.forward + self.limits.backward <= 0.0 {
+            return bad("limits.forward", "forward + backward must be > 0 m".to_string());
+        }
+        const MAX_SAMPLES: usize = 100_000;
+        if self.control_horizon == 0 || self.control_horizon > MAX_SAMPLES {
+            return bad("control_horizon", format!("must be in 1..={MAX_SAMPLES}, got {}", self.control_horizon));
+        }
+        if self.prediction_horizon < self.control_horizon || self.prediction_horizon > MAX_SAMPLES {
+            return bad(
+                "prediction_horizon",
+                format!("must be in C..={MAX_SAMPLES} (C = {}), got {}", self.control_horizon, self.prediction_horizon),
+            );
+        }
+        if self.footsteps == 0 || self.footsteps > 64 {
+            return bad("footsteps", format!("must be in 1..=64, got {}", self.footsteps));
+        }
+        if self.solver.max_iter == 0 {
+            return bad("solver.max_iter", "must be >= 1".to_string());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_match_the_seed() {
+        let t = MpcConfig::trot();
+        t.validate().unwrap();
+        assert_eq!((t.control_horizon, t.prediction_horizon, t.footsteps), (160, 320, 3));
+        let w = MpcConfig::walk();
+        w.validate().unwrap();
+        assert_eq!((w.control_horizon, w.prediction_horizon, w.beta), (100, 200, 1e9));
+    }
+
+    #[test]
+    fn rejects_each_bad_field() {
+        let cases: Vec<(&str, MpcConfig)> = vec![
+            ("dt", MpcConfig { dt: 0.0, ..MpcConfig::trot() }),
+            ("dt", MpcConfig { dt: f64::NAN, ..MpcConfig::trot() }),
+            ("beta", MpcConfig { beta: -1.0, ..MpcConfig::trot() }),
+            ("foot_size", MpcConfig { foot_size: f64::INFINITY, ..MpcConfig::trot() }),
+            ("control_horizon", MpcConfig { control_horizon: 0, ..MpcConfig::trot() }),
+            ("prediction_horizon", MpcConfig { prediction_horizon: 100, ..MpcConfig::trot() }),
+            ("footsteps", MpcConfig { footsteps: 0, ..MpcConfig::trot() }),
+            (
+                "limits.lateral",
+                MpcConfig { limits: BipedLimits { lateral: 0.0, ..BipedLimits::default() }, ..MpcConfig::trot() },
+            ),
+            (
+                "limits.forward",
+                MpcConfig { limits: BipedLimits { forward: -0.1, ..BipedLimits::default() }, ..MpcConfig::trot() },
+            ),
+        ];
+        for (want, cfg) in cases {
+            match cfg.validate() {
+                Err(MpcError::InvalidConfig { field, .. }) => assert_eq!(field, want),
+                other => panic!("{want}: expected InvalidConfig, got {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,527 @@
+//! The IS-MPC tick: QP assembly (ZMP positions and footstep deviations as variables) and
+//! its solution with clarabel.
+//!
+//! # Formulation (per axis; x and y are independent since feet never rotate)
+//!
+//! Samples `t_i = t + i dt`, `i = 0..=P`. `c_i` is the planned centre of the ZMP square at `t_i`
+//! ([`crate::square_center`]); `z_0` is the current ZMP. Variables: the ZMP deviations
+//! `u_i = z_i - c_i`, `i = 1..=C`, and the deviations `e_k = f_k - f̂_k` of the `m <= F'`
+//! decision footsteps (feet `j >= 1` with `t <= move_start_j < t + C dt`, the first `F'`);
+//! slots `k >= m` are idle. The ZMP is piecewise linear, `zd_i = (z_{i+1} - z_i) / dt`.
+//!
+//! * Cost (scaled by `dt^2`): `sum_{i=0}^{C-1} (z_{i+1} - z_i)^2 + beta dt^2 sum_k e_k^2`,
+//!   i.e. `dt^2 (||Zd||^2 + beta ||f - f̂||^2)`.
+//! * ZMP: `|u_i - sum_k w_k(t_i) e_k| <= foot_size / 2`, `i = 1..=C`, with
+//!   `w_k = alpha_{j_k} - alpha_{j_k + 1}` the weight of foot `j_k` in the moving square's centre.
+//! * Kinematics: `lo - Δf̂_k <= e_k - e_{k-1} <= hi - Δf̂_k` (`e_{-1} = 0` when the previous
+//!   foot is fixed), `Δf̂_k = f̂_{j_k} - f̂_{j_k - 1}`; idle slots: `|e_k| <= 1`.
+//! * Stability. With `x_u = x + xd / eta` and a constant disturbance `d`,
+//!   `xu' = eta (xu - z) + d / eta`, whose bounded solution is
+//!   `x_u(t) = eta ∫_0^∞ e^{-eta τ} z(t + τ) dτ - d / eta^2`. Integrating by parts with `z`
+//!   piecewise linear and `λ = e^{-eta dt}`:
+//!   ```text
+//!   x_u + d/eta^2 - z_0 = (1 - λ)/(eta dt) · sum_{i>=0} λ^i (z_{i+1} - z_i)
+//!   ```
+//!   Over `[0, C)` the `z_i` are the variables; over `[C, P)` the anticipative tail
+//!   `a_i = c_i + sum_k w_k(t_i) e_k` (square centres, linear in the decision footsteps)
+//!   contributes `sum_{i=C}^{P-1} λ^i (a_{i+1} - a_i)`; beyond `P` the tail is truncated
+//!   (`zd = 0`, factor `s = 1`) or periodic with period `P` (sum over `[0, ∞)` =
+//!   sum over `[0, P)` / (1 - λ^P), so `s = 1 - λ^P`):
+//!   ```text
+//!   sum_{i=0}^{C-1} λ^i (z_{i+1} - z_i) + sum_{i=C}^{P-1} λ^i (a_{i+1} - a_i)
+//!       = s · eta dt / (1 - λ) · (x_u + d/eta^2 - z_0)
+//!   ```
+
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+use crate::config::{MpcConfig, QpLayout, Tail};
+use crate::plan::{square_center, validate_plan, weight, FictitiousFoot};
+use crate::{Lip, MpcError};
+
+/// State and plan handed to one MPC tick.
+#[derive(Debug, Clone, Copy)]
+pub struct MpcInput<'a> {
+    /// Current time, s (same clock as the plan's `move_start`/`move_end`).
+    pub t: f64,
+    /// CoM state: `com[0] = [x, xd]`, `com[1] = [y, yd]` (m, m/s).
+    pub com: [[f64; 2]; 2],
+    /// Current ZMP `[x, y]`, m.
+    pub zmp: [f64; 2],
+    /// Fictitious feet; index 0 is the initial support.
+    pub plan: &'a [FictitiousFoot],
+    /// Known constant extra CoM acceleration `[dx, dy]`, m/s^2 (usually 0).
+    pub extra_accel: [f64; 2],
+}
+
+/// Result of one MPC tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MpcSolution {
+    /// ZMP velocities over the control horizon, m/s, per axis; element 0 is the one to apply.
+    pub zmp_vel: [Vec<f64>; 2],
+    /// Predicted ZMP positions `z_1..z_C`, m, per axis.
+    pub zmp_pred: [Vec<f64>; 2],
+    /// Decision footsteps `(plan index, [x, y])`, m: feet whose move starts in `[t, t + C dt)`, at most `F'`.
+    pub footsteps: Vec<(usize, [f64; 2])>,
+    /// clarabel iterations (summed over the QPs of the tick).
+    pub iterations: u32,
+    /// Wall time of the tick (assembly + solve), µs.
+    pub solve_time_us: f64,
+    /// Worst clarabel status of the tick: `Solved` or `AlmostSolved`.
+    pub status: SolverStatus,
+}
+
+/// Per-tick data shared by the QP blocks.
+#[derive(Debug, Default)]
+struct Tick {
+    /// Planned square centre per axis at samples `0..=P`, m.
+    pc: [Vec<f64>; 2],
+    /// Plan indices of the decision footsteps.
+    dec: Vec<usize>,
+    /// `w[k][i]`: weight of decision foot `k` at sample `i` (`0..=P`).
+    w: Vec<Vec<f64>>,
+    /// Tail coefficient of `e_k` in the stability row.
+    h: Vec<f64>,
+    /// Right-hand side of the stability row per axis (constants moved over), m.
+    stab_rhs: [f64; 2],
+    /// Kinematic bounds `[lo - Δf̂, hi - Δf̂]` per axis and decision foot, m.
+    kin: [Vec<[f64; 2]>; 2],
+    /// Current ZMP per axis, m.
+    z0: [f64; 2],
+}
+
+/// One clarabel problem holding one or two axes.
+struct Block {
+    axes: Vec<usize>,
+    /// Position in `a.nzval` of every triplet, in assembly order.
+    slot: Vec<usize>,
+    vals: Vec<f64>,
+    p: CscMatrix<f64>,
+    a: CscMatrix<f64>,
+    q: Vec<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    solver: Option<DefaultSolver<f64>>,
+}
+
+/// The IS-MPC: holds the QP structure of one configuration; call [`Mpc::solve`] every `dt`.
+pub struct Mpc {
+    cfg: MpcConfig,
+    eta: f64,
+    lambda: f64,
+    /// `g_i` of `u_i` (i = 1..=C) in the stability row.
+    g: Vec<f64>,
+    tick: Tick,
+    blocks: Vec<Block>,
+}
+
+impl std::fmt::Debug for Mpc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mpc").field("cfg", &self.cfg).field("eta", &self.eta).finish()
+    }
+}
+
+impl Mpc {
+    /// Validates `config` and builds the (time-invariant) QP sparsity.
+    pub fn new(config: MpcConfig) -> Result<Self, MpcError> {
+        config.validate()?;
+        let eta = Lip::new(config.com_height)?.eta();
+        let lambda = (-eta * config.dt).exp();
+        let c = config.control_horizon;
+        let mut g = Vec::with_capacity(c);
+        for i in 1..=c {
+            let li1 = lambda.powi(i as i32 - 1);
+            g.push(if i < c { li1 - li1 * lambda } else { li1 });
+        }
+        let mut mpc = Self { cfg: config, eta, lambda, g, tick: Tick::default(), blocks: Vec::new() };
+        let groups: Vec<Vec<usize>> = match config.layout {
+            QpLayout::Block => vec![vec![0, 1]],
+            QpLayout::PerAxis => vec![vec![0], vec![1]],
+        };
+        mpc.tick.w = vec![vec![0.0; config.prediction_horizon + 1]; config.footsteps];
+        mpc.tick.h = vec![0.0; config.footsteps];
+        for axes in groups {
+            let block = mpc.new_block(axes);
+            mpc.blocks.push(block);
+        }
+        Ok(mpc)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &MpcConfig {
+        &self.cfg
+    }
+
+    /// LIP natural frequency `eta = sqrt(g / h_c)`, 1/s.
+    pub fn eta(&self) -> f64 {
+        self.eta
+    }
+
+    fn n_axis(&self) -> usize {
+        self.cfg.control_horizon + self.cfg.footsteps
+    }
+
+    fn n_eq(&self, axes: usize) -> usize {
+        if self.cfg.stability_constraint {
+            axes
+        } else {
+            0
+        }
+    }
+
+    fn new_block(&self, axes: Vec<usize>) -> Block {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let n = axes.len() * self.n_axis();
+        let n_eq = self.n_eq(axes.len());
+        let n_ineq = axes.len() * (2 * c + 2 * nf);
+        let m = n_eq + n_ineq;
+        // Triplets in assembly order, then their CSC positions.
+        let mut rows = Vec::new();
+        let mut cols = Vec::new();
+        self.a_entries(&axes, |r, col, _| {
+            rows.push(r);
+            cols.push(col);
+        });
+        let mut order: Vec<usize> = (0..rows.len()).collect();
+        order.sort_by_key(|&k| (cols[k], rows[k]));
+        let mut slot = vec![0; rows.len()];
+        let mut colptr = vec![0; n + 1];
+        let mut rowval = Vec::with_capacity(rows.len());
+        for (pos, &k) in order.iter().enumerate() {
+            slot[k] = pos;
+            rowval.push(rows[k]);
+            colptr[cols[k] + 1] += 1;
+        }
+        for j in 0..n {
+            colptr[j + 1] += colptr[j];
+        }
+        let nnz = rowval.len();
+        let a = CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]);
+        // P: 2 D'D on u (tridiagonal), 2 beta dt^2 on e; upper triangle.
+        let mut pcol = vec![0usize; n + 1];
+        let mut prow = Vec::new();
+        let mut pval = Vec::new();
+        let wf = 2.0 * self.cfg.beta * self.cfg.dt * self.cfg.dt;
+        for l in 0..axes.len() {
+            let co = l * self.n_axis();
+            for j in 0..c {
+                if j > 0 {
+                    prow.push(co + j - 1);
+                    pval.push(-2.0);
+                }
+                prow.push(co + j);
+                pval.push(if j + 1 < c { 4.0 } else { 2.0 });
+                pcol[co + j + 1] = prow.len();
+            }
+            for k in 0..nf {
+                prow.push(co + c + k);
+                pval.push(wf);
+                pcol[co + c + k + 1] = prow.len();
+            }
+        }
+        let p = CscMatrix::new(n, n, pcol, prow, pval);
+        let mut cones = Vec::new();
+        if n_eq > 0 {
+            cones.push(SupportedConeT::ZeroConeT(n_eq));
+        }
+        cones.push(SupportedConeT::NonnegativeConeT(n_ineq));
+        Block { axes, vals: vec![0.0; slot.len()], slot, p, a, q: vec![0.0; n], b: vec![0.0; m], cones, solver: None }
+    }
+
+    /// Emits `(row, col, value)` of the constraint matrix in a fixed order (same pattern every
+    /// tick; idle slots give explicit zeros). Rows: stability (one per axis, equality), then per
+    /// axis `2C` ZMP rows and `2F'` kinematic rows (`A x <= b` pairs).
+    fn a_entries(&self, axes: &[usize], mut emit: impl FnMut(usize, usize, f64)) {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let n_eq = self.n_eq(axes.len());
+        let m_dec = self.tick.dec.len();
+        for l in 0..axes.len() {
+            let co = l * self.n_axis();
+            let base = n_eq + l * (2 * c + 2 * nf);
+            if self.cfg.stability_constraint {
+                for i in 0..c {
+                    emit(l, co + i, self.g[i]);
+                }
+                for k in 0..nf {
+                    emit(l, co + c + k, if k < m_dec { self.tick.h[k] } else { 0.0 });
+                }
+            }
+            for i in 0..c {
+                let (ru, rl) = (base + 2 * i, base + 2 * i + 1);
+                emit(ru, co + i, 1.0);
+                emit(rl, co + i, -1.0);
+                for k in 0..nf {
+                    let w = if k < m_dec { self.tick.w[k][i + 1] } else { 0.0 };
+                    emit(ru, co + c + k, -w);
+                    emit(rl, co + c + k, w);
+                }
+            }
+            for k in 0..nf {
+                let (ru, rl) = (base + 2 * c + 2 * k, base + 2 * c + 2 * k + 1);
+                emit(ru, co + c + k, 1.0);
+                emit(rl, co + c + k, -1.0);
+                if k > 0 {
+                    let v = if k < m_dec { 1.0 } else { 0.0 };
+                    emit(ru, co + c + k - 1, -v);
+                    emit(rl, co + c + k - 1, v);
+                }
+            }
+        }
+    }
+
+    fn check_input(input: &MpcInput<'_>) -> Result<(), MpcError> {
+        let bad = |field: &'static str, v: String| {
+            Err(MpcError::InvalidInput { field, reason: format!("must be finite, got {v}") })
+        };
+        if !input.t.is_finite() {
+            return bad("t", format!("{}", input.t));
+        }
+        if !input.com.iter().flatten().all(|v| v.is_finite()) {
+            return bad("com", format!("{:?}", input.com));
+        }
+        if !input.zmp.iter().all(|v| v.is_finite()) {
+            return bad("zmp", format!("{:?}", input.zmp));
+        }
+        if !input.extra_accel.iter().all(|v| v.is_finite()) {
+            return bad("extra_accel", format!("{:?}", input.extra_accel));
+        }
+        validate_plan(input.plan)
+    }
+
+    /// Fills [`Tick`] from the input: planned centres, decision feet, weights, tail and
+    /// stability right-hand side, kinematic bounds.
+    fn prepare(&mut self, input: &MpcInput<'_>) {
+        let cfg = self.cfg;
+        let (c, p, dt) = (cfg.control_horizon, cfg.prediction_horizon, cfg.dt);
+        let plan = input.plan;
+        let tk = &mut self.tick;
+        tk.z0 = input.zmp;
+        for a in 0..2 {
+            tk.pc[a].clear();
+        }
+        for i in 0..=p {
+            let ci = square_center(plan, input.t + i as f64 * dt);
+            tk.pc[0].push(ci[0]);
+            tk.pc[1].push(ci[1]);
+        }
+        tk.dec.clear();
+        let horizon_end = input.t + c as f64 * dt;
+        for (j, f) in plan.iter().enumerate().skip(1) {
+            if tk.dec.len() == cfg.footsteps || f.move_start >= horizon_end {
+                break;
+            }
+            if f.move_start >= input.t {
+                tk.dec.push(j);
+            }
+        }
+        let lam = self.lambda;
+        for (k, &j) in tk.dec.iter().enumerate() {
+            let wk = &mut tk.w[k];
+            for (i, w) in wk.iter_mut().enumerate() {
+                *w = weight(plan, j, input.t + i as f64 * dt);
+            }
+            let mut h = 0.0;
+            let mut li = lam.powi(c as i32);
+            for i in c..p {
+                h += li * (wk[i + 1] - wk[i]);
+                li *= lam;
+            }
+            tk.h[k] = h;
+        }
+        let s = match cfg.tail {
+            Tail::Truncated => 1.0,
+            Tail::Periodic => 1.0 - lam.powi(p as i32),
+        };
+        let kfac = self.eta * dt / (1.0 - lam);
+        let lim = cfg.limits;
+        let bounds = [[-lim.backward, lim.forward], [-0.5 * lim.lateral, 0.5 * lim.lateral]];
+        for a in 0..2 {
+            let pc = &tk.pc[a];
+            let z0 = input.zmp[a];
+            let xu = input.com[a][0] + input.com[a][1] / self.eta;
+            let d = input.extra_accel[a] / (self.eta * self.eta);
+            let mut const1 = -z0;
+            for i in 1..=c {
+                const1 += self.g[i - 1] * pc[i];
+            }
+            let mut const2 = 0.0;
+            let mut li = lam.powi(c as i32);
+            for i in c..p {
+                const2 += li * (pc[i + 1] - pc[i]);
+                li *= lam;
+            }
+            tk.stab_rhs[a] = s * kfac * (xu + d - z0) - const1 - const2;
+            tk.kin[a].clear();
+            for &j in &tk.dec {
+                let step = plan[j].center[a] - plan[j - 1].center[a];
+                tk.kin[a].push([bounds[a][0] - step, bounds[a][1] - step]);
+            }
+        }
+    }
+
+    /// One MPC tick: assembles the QP for `input` and solves it.
+    ///
+    /// Errors: invalid input or plan, or any clarabel status other than `Solved`/`AlmostSolved`
+    /// (`MpcError::Solver`, e.g. `PrimalInfeasible` for a CoM state the constraints cannot capture).
+    pub fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcSolution, MpcError> {
+        let start = Instant::now();
+        Self::check_input(input)?;
+        self.prepare(input);
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let nax = self.n_axis();
+        let mut x_all: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut iterations = 0;
+        let mut worst = SolverStatus::Solved;
+        let mut blocks = std::mem::take(&mut self.blocks);
+        let result = (|| {
+            for blk in blocks.iter_mut() {
+                self.fill_block(blk);
+                let (status, iters) = self.run_block(blk, input.t)?;
+                iterations += iters;
+                if status == SolverStatus::AlmostSolved {
+                    worst = status;
+                }
+                let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
+                if x.len() != blk.axes.len() * nax || x.iter().any(|v| !v.is_finite()) {
+                    return Err(MpcError::Solver { status: SolverStatus::NumericalError, t: input.t });
+                }
+                for (l, &a) in blk.axes.iter().enumerate() {
+                    x_all[a] = x[l * nax..(l + 1) * nax].to_vec();
+                }
+                if !self.cfg.solver.reuse_solver {
+                    blk.solver = None;
+                }
+            }
+            Ok(())
+        })();
+        self.blocks = blocks;
+        result?;
+        let tk = &self.tick;
+        let dt = self.cfg.dt;
+        let mut zmp_vel = [Vec::with_capacity(c), Vec::with_capacity(c)];
+        let mut zmp_pred = [Vec::with_capacity(c), Vec::with_capacity(c)];
+        for a in 0..2 {
+            let mut prev = tk.z0[a];
+            for i in 0..c {
+                let z = tk.pc[a][i + 1] + x_all[a][i];
+                zmp_vel[a].push((z - prev) / dt);
+                zmp_pred[a].push(z);
+                prev = z;
+            }
+        }
+        let footsteps = tk
+            .dec
+            .iter()
+            .enumerate()
+            .map(|(k, &j)| {
+                let f = input.plan[j].center;
+                (j, [f[0] + x_all[0][c + k], f[1] + x_all[1][c + k]])
+            })
+            .collect();
+        debug_assert!(tk.dec.len() <= nf);
+        Ok(MpcSolution {
+            zmp_vel,
+            zmp_pred,
+            footsteps,
+            iterations,
+            solve_time_us: start.elapsed().as_secs_f64() * 1e6,
+            status: worst,
+        })
+    }
+
+    /// Writes this tick's `A` values, `q` and `b` into the block.
+    fn fill_block(&self, blk: &mut Block) {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let mut k = 0;
+        let vals = &mut blk.vals;
+        self.a_entries(&blk.axes, |_, _, v| {
+            vals[k] = v;
+            k += 1;
+        });
+        for (t, &s) in blk.slot.iter().enumerate() {
+            blk.a.nzval[s] = blk.vals[t];
+        }
+        let tk = &self.tick;
+        let n_eq = self.n_eq(blk.axes.len());
+        let half = 0.5 * self.cfg.foot_size;
+        let m_dec = tk.dec.len();
+        for (l, &a) in blk.axes.iter().enumerate() {
+            let co = l * self.n_axis();
+            let pc = &tk.pc[a];
+            // r_0 = c_1 - z_0, r_i = c_{i+1} - c_i; q_j = 2 (r_j - r_{j+1}), q_{C-1} = 2 r_{C-1}.
+            let r = |i: usize| {
+                if i == 0 {
+                    pc[1] - tk.z0[a]
+                } else {
+                    pc[i + 1] - pc[i]
+                }
+            };
+            for j in 0..c {
+                blk.q[co + j] = if j + 1 < c { 2.0 * (r(j) - r(j + 1)) } else { 2.0 * r(j) };
+            }
+            for k in 0..nf {
+                blk.q[co + c + k] = 0.0;
+            }
+            if n_eq > 0 {
+                blk.b[l] = tk.stab_rhs[a];
+            }
+            let base = n_eq + l * (2 * c + 2 * nf);
+            for i in 0..2 * c {
+                blk.b[base + i] = half;
+            }
+            for k in 0..nf {
+                let [lo, hi] = if k < m_dec { tk.kin[a][k] } else { [-1.0, 1.0] };
+                blk.b[base + 2 * c + 2 * k] = hi;
+                blk.b[base + 2 * c + 2 * k + 1] = -lo;
+            }
+        }
+    }
+
+    fn settings(&self) -> DefaultSettings<f64> {
+        let o = self.cfg.solver;
+        DefaultSettings {
+            verbose: false,
+            max_iter: o.max_iter,
+            tol_gap_abs: o.tol_gap,
+            tol_gap_rel: o.tol_gap,
+            tol_feas: o.tol_feas,
+            equilibrate_enable: o.equilibrate,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            ..DefaultSettings::default()
+        }
+    }
+
+    /// Solves the block (creating the clarabel solver on first use or when not reused).
+    fn run_block(&self, blk: &mut Block, t: f64) -> Result<(SolverStatus, u32), MpcError> {
+        let setup = |e: String| MpcError::Setup { reason: e, t };
+        match blk.solver.as_mut() {
+            Some(s) => {
+                s.update_q(&blk.q).map_err(|e| setup(e.to_string()))?;
+                s.update_A(&blk.a).map_err(|e| setup(e.to_string()))?;
+                s.update_b(&blk.b).map_err(|e| setup(e.to_string()))?;
+            }
+            None => {
+                let s = DefaultSolver::new(&blk.p, &blk.q, &blk.a, &blk.b, &blk.cones, self.settings())
+                    .map_err(|e| setup(e.to_string()))?;
+                blk.solver = Some(s);
+            }
+        }
+        let Some(s) = blk.solver.as_mut() else {
+            return Err(setup("solver missing".to_string()));
+        };
+        s.solve();
+        let status = s.solution.status;
+        let iters = s.solution.iterations;
+        match status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((status, iters)),
+            _ => {
+                // A failed solve may leave the internal state poor; start afresh next tick.
+                blk.solver = None;
+                Err(MpcError::Solver { status, t })
+            }
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! Closed-loop and constraint checks of the IS-MPC against independent computations.
+
+use quadgait_ismpc::{
+    integrate, square_center, FictitiousFoot, Mpc, MpcConfig, MpcError, MpcInput, QpLayout, SolverStatus, Tail,
+};
+
+/// Straight plan: foot 0 at the origin, foot j at `j * step` along x; each period `t_step`
+/// is half support, half moving phase.
+fn straight_plan(n: usize, step: f64, t_step: f64) -> Vec<FictitiousFoot> {
+    (0..n)
+        .map(|j| FictitiousFoot {
+            center: [j as f64 * step, 0.0],
+            move_start: if j == 0 { 0.0 } else { (j as f64 - 0.5) * t_step },
+            move_end: if j == 0 { 0.0 } else { j as f64 * t_step },
+        })
+        .collect()
+}
+
+/// Worst ZMP excursion outside its square over the predicted samples, m
+/// (the plan already carries the decision footsteps).
+fn square_violation(plan: &[FictitiousFoot], t: f64, dt: f64, pred: &[Vec<f64>; 2], half: f64) -> f64 {
+    let mut worst = f64::NEG_INFINITY;
+    for i in 0..pred[0].len() {
+        let c = square_center(plan, t + (i + 1) as f64 * dt);
+        for a in 0..2 {
+            worst = worst.max((pred[a][i] - c[a]).abs() - half);
+        }
+    }
+    worst
+}
+
+struct Run {
+    /// max |CoM - ZMP| over the run, m (per tick, both axes).
+    max_com_zmp: f64,
+    /// max violation of the ZMP square over every prediction, m.
+    max_violation: f64,
+    /// max |footstep - original plan|, m.
+    max_dev: f64,
+    /// max lateral footstep deviation (signed, largest), m.
+    max_dev_y: f64,
+    ticks: usize,
+}
+
+/// Simulates `seconds` of closed loop with the exact LIP; the decision footsteps are written
+/// back into the plan. Stops early when |CoM - ZMP| exceeds 1 m (divergence).
+/// Footstep deviations are counted from `dev_from` s on.
+fn run(cfg: MpcConfig, t_step: f64, seconds: f64, dist: [f64; 2], dev_from: f64) -> Result<Run, MpcError> {
+    let original = straight_plan(60, 0.075, t_step);
+    let mut plan = original.clone();
+    let mut mpc = Mpc::new(cfg)?;
+    let eta = mpc.eta();
+    let mut com = [[0.0, 0.0], [0.0, 0.0]];
+    let mut zmp = [0.0, 0.0];
+    let mut out = Run { max_com_zmp: 0.0, max_violation: f64::NEG_INFINITY, max_dev: 0.0, max_dev_y: 0.0, ticks: 0 };
+    let n = (seconds / cfg.dt).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * cfg.dt;
+        let sol = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: dist })?;
+        for &(j, f) in &sol.footsteps {
+            plan[j].center = f;
+            if t < dev_from {
+                continue;
+            }
+            out.max_dev = out.max_dev.max((f[0] - original[j].center[0]).abs());
+            out.max_dev = out.max_dev.max((f[1] - original[j].center[1]).abs());
+            out.max_dev_y = out.max_dev_y.max(f[1] - original[j].center[1]);
+        }
+        out.max_violation =
+            out.max_violation.max(square_violation(&plan, t, cfg.dt, &sol.zmp_pred, 0.5 * cfg.foot_size));
+        for a in 0..2 {
+            let zd = sol.zmp_vel[a][0];
+            let (x, xd) = integrate(eta, com[a][0], com[a][1], zmp[a], zd, dist[a], cfg.dt);
+            com[a] = [x, xd];
+            zmp[a] += zd * cfg.dt;
+            out.max_com_zmp = out.max_com_zmp.max((com[a][0] - zmp[a]).abs());
+        }
+        out.ticks = k + 1;
+        if out.max_com_zmp > 1.0 {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+#[test]
+fn stability_constraint_keeps_com_bounded_for_20_s_and_removing_it_diverges() {
+    let on = run(MpcConfig::trot(), 0.8, 20.0, [0.0; 2], 0.0).unwrap();
+    assert_eq!(on.ticks, 2000);
+    assert!(on.max_com_zmp < 0.05, "CoM-ZMP {} m", on.max_com_zmp);
+    let off = run(MpcConfig { stability_constraint: false, ..MpcConfig::trot() }, 0.8, 20.0, [0.0; 2], 0.0).unwrap();
+    assert!(off.max_com_zmp > 1.0, "without the constraint CoM-ZMP only {} m", off.max_com_zmp);
+    assert!(off.ticks < 2000);
+    eprintln!(
+        "stable: max |CoM-ZMP| = {:.4} m over 20 s; unconstrained: > 1 m after {:.2} s",
+        on.max_com_zmp,
+        off.ticks as f64 * 0.01
+    );
+}
+
+#[test]
+fn zmp_inside_square_and_footstep_deviation_is_only_the_beta_regularisation() {
+    // Without disturbance the plan is kept: the only footstep deviation left is the O(1/beta)
+    // pull of the ZMP-velocity cost (shorter steps mean less ZMP motion). Check it is small and
+    // scales as 1/beta (a deviation forced by a constraint would not), after a 2 s start-up.
+    // Ratio window is wide because at beta = 1e9 the ~1e-6 m deviation is near solver accuracy.
+    for (cfg, t_step) in [(MpcConfig::trot(), 0.8), (MpcConfig::walk(), 0.5)] {
+        let r = run(cfg, t_step, 6.0, [0.0; 2], 2.0).unwrap();
+        assert!(r.max_violation < 1e-6, "ZMP outside square by {} m", r.max_violation);
+        assert!(r.max_dev < 2e-4, "footstep deviation {} m", r.max_dev);
+        assert!(r.max_com_zmp < 0.05);
+        let softer = MpcConfig { beta: 0.1 * cfg.beta, ..cfg };
+        let r10 = run(softer, t_step, 6.0, [0.0; 2], 2.0).unwrap();
+        let ratio = r10.max_dev / r.max_dev;
+        assert!((5.0..15.0).contains(&ratio), "dev {} vs {} with beta/10", r.max_dev, r10.max_dev);
+    }
+}
+
+#[test]
+fn known_lateral_disturbance_moves_footsteps_outward_and_stays_bounded() {
+    // 0.5 m/s^2 along y (the seed's 8.4): the ZMP must sit d/eta^2 ~ 2.9 cm beside the CoM,
+    // beyond the 1 cm half square, so the footsteps have to move to +y.
+    let r = run(MpcConfig::trot(), 0.8, 8.0, [0.0, 0.5], 0.0).unwrap();
+    assert_eq!(r.ticks, 800);
+    let eta2 = 9.81 / 0.56;
+    assert!(r.max_dev_y > 0.5 / eta2 - 0.01 - 1e-3, "footsteps moved only {} m", r.max_dev_y);
+    assert!(r.max_com_zmp < 0.1, "CoM-ZMP {}", r.max_com_zmp);
+    assert!(r.max_violation < 1e-6);
+}
+
+#[test]
+fn stability_constraint_holds_on_the_continuous_trajectory() {
+    // Independent check of the discrete stability constraint: rebuild z(t) piecewise linear from
+    // the solution (zmp_pred over C, then the plan's square-centre velocities, then constant),
+    // and integrate eta ∫ e^{-eta τ} z(t+τ) dτ by composite Simpson; it must equal x + xd/eta.
+    for tail in [Tail::Truncated, Tail::Periodic] {
+        let cfg = MpcConfig { tail, ..MpcConfig::trot() };
+        let mut plan = straight_plan(30, 0.075, 0.8);
+        let mut mpc = Mpc::new(cfg).unwrap();
+        let eta = mpc.eta();
+        let t = 1.13;
+        let com = [[0.11, 0.12], [0.004, -0.01]];
+        let zmp = [0.09, 0.0];
+        let sol = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).unwrap();
+        for &(j, f) in &sol.footsteps {
+            plan[j].center = f;
+        }
+        let (c, p, dt) = (cfg.control_horizon, cfg.prediction_horizon, cfg.dt);
+        for a in 0..2 {
+            // Node values z_0..z_P.
+            let mut nodes = vec![zmp[a]];
+            nodes.extend_from_slice(&sol.zmp_pred[a]);
+            for i in c..p {
+                let d = square_center(&plan, t + (i + 1) as f64 * dt)[a] - square_center(&plan, t + i as f64 * dt)[a];
+                let last = nodes[nodes.len() - 1];
+                nodes.push(last + d);
+            }
+            let z_at = |tau: f64| {
+                let s = tau / dt;
+                let i = (s.floor() as usize).min(p - 1);
+                let f = s - i as f64;
+                nodes[i] + f * (nodes[i + 1] - nodes[i])
+            };
+            // Simpson on each sample interval (exact breakpoints), 8 sub-steps.
+            let mut integral = 0.0;
+            for i in 0..p {
+                let m = 8;
+                let h = dt / m as f64;
+                for s in 0..m {
+                    let a0 = i as f64 * dt + s as f64 * h;
+                    let f = |x: f64| (-eta * x).exp() * z_at(x);
+                    integral += h / 6.0 * (f(a0) + 4.0 * f(a0 + h / 2.0) + f(a0 + h));
+                }
+            }
+            let tp = p as f64 * dt;
+            let rhs = match tail {
+                // constant z_P after P
+                Tail::Truncated => eta * integral + (-eta * tp).exp() * nodes[p],
+                // velocities repeat with period P: z(τ + T) = z(τ) + (z_P - z_0)
+                // velocities repeat with period T = P dt: z(τ + T) = z(τ) + (z_P - z_0), so
+                // I = J + q (I + z_P - z_0), q = e^{-eta T}
+                Tail::Periodic => {
+                    let q = (-eta * tp).exp();
+                    (eta * integral + q * (nodes[p] - nodes[0])) / (1.0 - q)
+                }
+            };
+            let xu = com[a][0] + com[a][1] / eta;
+            assert!((rhs - xu).abs() < 1e-6, "{tail:?} axis {a}: {rhs} vs x_u {xu}");
+        }
+    }
+}
+
+#[test]
+fn far_away_com_is_reported_infeasible_with_a_readable_message() {
+    let plan = straight_plan(30, 0.075, 0.8);
+    let mut mpc = Mpc::new(MpcConfig::trot()).unwrap();
+    let err = mpc
+        .solve(&MpcInput {
+            t: 0.0,
+            com: [[0.0, 10.0], [0.0, 0.0]],
+            zmp: [0.0, 0.0],
+            plan: &plan,
+            extra_accel: [0.0; 2],
+        })
+        .unwrap_err();
+    match &err {
+        MpcError::Solver { status, t } => {
+            assert!(matches!(status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible));
+            assert_eq!(*t, 0.0);
+        }
+        other => panic!("expected Solver error, got {other:?}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("PrimalInfeasible") && msg.contains("t = 0 s"), "{msg}");
+    // The same Mpc recovers on a feasible tick afterwards.
+    mpc.solve(&MpcInput { t: 0.0, com: [[0.0, 0.0], [0.0, 0.0]], zmp: [0.0, 0.0], plan: &plan, extra_accel: [0.0; 2] })
+        .unwrap();
+}
+
+#[test]
+fn bad_input_is_an_error_not_a_nan() {
+    let plan = straight_plan(10, 0.075, 0.8);
+    let mut mpc = Mpc::new(MpcConfig::walk()).unwrap();
+    let base = MpcInput { t: 0.0, com: [[0.0, 0.0], [0.0, 0.0]], zmp: [0.0, 0.0], plan: &plan, extra_accel: [0.0; 2] };
+    let e = mpc.solve(&MpcInput { com: [[f64::NAN, 0.0], [0.0, 0.0]], ..base }).unwrap_err();
+    assert!(matches!(e, MpcError::InvalidInput { field: "com", .. }));
+    let e = mpc.solve(&MpcInput { plan: &[], ..base }).unwrap_err();
+    assert!(matches!(e, MpcError::PlanTooShort { got: 0, .. }));
+    let e = mpc.solve(&MpcInput { extra_accel: [0.0, f64::INFINITY], ..base }).unwrap_err();
+    assert!(matches!(e, MpcError::InvalidInput { field: "extra_accel", .. }));
+}
+
+#[test]
+fn layouts_and_solver_reuse_give_the_same_tick() {
+    let plan = straight_plan(30, 0.075, 0.8);
+    let input = MpcInput {
+        t: 0.37,
+        com: [[0.01, 0.05], [0.003, -0.02]],
+        zmp: [0.0, 0.001],
+        plan: &plan,
+        extra_accel: [0.0, 0.1],
+    };
+    let mut reference = None;
+    for layout in [QpLayout::Block, QpLayout::PerAxis] {
+        for reuse in [true, false] {
+            let mut cfg = MpcConfig::trot();
+            cfg.layout = layout;
+            cfg.solver.reuse_solver = reuse;
+            let mut mpc = Mpc::new(cfg).unwrap();
+            // Two ticks so that the reused solver goes through the update path.
+            mpc.solve(&MpcInput { t: 0.36, ..input }).unwrap();
+            let s = mpc.solve(&input).unwrap();
+            match &reference {
+                None => reference = Some(s),
+                Some(r) => {
+                    for a in 0..2 {
+                        for (x, y) in r.zmp_pred[a].iter().zip(&s.zmp_pred[a]) {
+                            assert!((x - y).abs() < 1e-5, "{layout:?} reuse={reuse}: {x} vs {y}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
