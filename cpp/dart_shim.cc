@@ -1,0 +1,386 @@
+// quadgait's DART shim: owns a World (gravity -9.81 m/s^2 along z, a static
+// ground box with its top face at z = 0) and the robot Skeleton parsed from
+// URDF text. Everything fallible throws std::runtime_error with a message.
+#include "quadgait/cpp/dart_shim.h"
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <dart/collision/CollisionObject.hpp>
+#include <dart/collision/CollisionResult.hpp>
+#include <dart/collision/bullet/BulletCollisionDetector.hpp>
+#include <dart/collision/dart/DARTCollisionDetector.hpp>
+#include <dart/collision/fcl/FCLCollisionDetector.hpp>
+#include <dart/collision/ode/OdeCollisionDetector.hpp>
+#include <dart/constraint/ConstraintSolver.hpp>
+#include <dart/dynamics/BodyNode.hpp>
+#include <dart/dynamics/BoxShape.hpp>
+#include <dart/dynamics/FreeJoint.hpp>
+#include <dart/dynamics/ShapeNode.hpp>
+#include <dart/dynamics/Skeleton.hpp>
+#include <dart/dynamics/WeldJoint.hpp>
+#include <dart/simulation/World.hpp>
+#include <dart/utils/urdf/DartLoader.hpp>
+
+#include "quadgait/src/dart.rs.h"
+
+namespace quadgait {
+
+namespace {
+
+using dart::dynamics::BodyNode;
+using dart::dynamics::SkeletonPtr;
+
+constexpr double kGroundSize = 200.0;  // m, edge of the ground box
+constexpr double kGroundThickness = 1.0;  // m
+
+struct TrackedPoint {
+  BodyNode* body;
+  Eigen::Vector3d offset;  // m, in the body frame
+};
+
+void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
+  if (s.size() != n) {
+    throw std::runtime_error(std::string(what) + ": expected " +
+                             std::to_string(n) + " values, got " +
+                             std::to_string(s.size()));
+  }
+  for (double v : s) {
+    if (!std::isfinite(v)) {
+      throw std::runtime_error(std::string(what) + ": non-finite value");
+    }
+  }
+}
+
+Eigen::VectorXd to_eigen(rust::Slice<const double> s) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(s.size()));
+  for (std::size_t i = 0; i < s.size(); ++i) v[static_cast<Eigen::Index>(i)] = s[i];
+  return v;
+}
+
+void push_vec(rust::Vec<double>& out, const Eigen::MatrixXd& m) {
+  // row-major
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) out.push_back(m(r, c));
+}
+
+void set_friction(const SkeletonPtr& skel, double mu) {
+  for (std::size_t i = 0; i < skel->getNumBodyNodes(); ++i) {
+    BodyNode* b = skel->getBodyNode(i);
+    for (std::size_t k = 0; k < b->getNumShapeNodes(); ++k) {
+      auto* aspect = b->getShapeNode(k)->getDynamicsAspect();
+      if (aspect != nullptr) aspect->setFrictionCoeff(mu);
+    }
+  }
+}
+
+}  // namespace
+
+struct DartSim::Impl {
+  dart::simulation::WorldPtr world;
+  SkeletonPtr robot;
+  SkeletonPtr ground;
+  std::vector<TrackedPoint> points;
+  std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
+  Eigen::VectorXd joint_forces;
+  std::uint64_t wall_ns = 0;
+  std::uint64_t steps = 0;
+
+  BodyNode* body(rust::Str name) const {
+    BodyNode* b = robot->getBodyNode(std::string(name));
+    if (b == nullptr) {
+      throw std::runtime_error("no body named '" + std::string(name) +
+                               "' in the robot");
+    }
+    return b;
+  }
+
+  dart::dynamics::FreeJoint* free_joint() const {
+    auto* fj = dynamic_cast<dart::dynamics::FreeJoint*>(
+        robot->getRootBodyNode()->getParentJoint());
+    if (fj == nullptr) {
+      throw std::runtime_error("robot root joint is not a free joint");
+    }
+    return fj;
+  }
+};
+
+DartSim::DartSim(rust::Str urdf_xml, rust::Str base_uri, double timestep,
+                 std::uint8_t collision, double friction)
+    : impl_(std::make_unique<Impl>()) {
+  if (!(timestep > 0.0) || !std::isfinite(timestep)) {
+    throw std::runtime_error("timestep must be positive and finite");
+  }
+  if (!(friction >= 0.0) || !std::isfinite(friction)) {
+    throw std::runtime_error("friction must be non-negative and finite");
+  }
+  dart::utils::DartLoader loader;
+  SkeletonPtr robot = loader.parseSkeletonString(
+      std::string(urdf_xml), dart::common::Uri(std::string(base_uri)));
+  if (!robot) {
+    throw std::runtime_error("DART could not parse the URDF text");
+  }
+  if (robot->getNumBodyNodes() == 0 || robot->getNumDofs() < 6) {
+    throw std::runtime_error("URDF has no floating base");
+  }
+  auto* fj = dynamic_cast<dart::dynamics::FreeJoint*>(
+      robot->getRootBodyNode()->getParentJoint());
+  if (fj == nullptr) {
+    throw std::runtime_error("robot root joint is not a free joint");
+  }
+  impl_->robot = robot;
+
+  // Ground: static box whose top face is the plane z = 0.
+  SkeletonPtr ground = dart::dynamics::Skeleton::create("ground");
+  auto pair = ground->createJointAndBodyNodePair<dart::dynamics::WeldJoint>();
+  auto box = std::make_shared<dart::dynamics::BoxShape>(
+      Eigen::Vector3d(kGroundSize, kGroundSize, kGroundThickness));
+  pair.second->createShapeNodeWith<dart::dynamics::CollisionAspect,
+                                   dart::dynamics::DynamicsAspect>(box);
+  pair.second->setName("ground");
+  Eigen::Isometry3d tf = Eigen::Isometry3d::Identity();
+  tf.translation() = Eigen::Vector3d(0.0, 0.0, -0.5 * kGroundThickness);
+  pair.first->setTransformFromParentBodyNode(tf);
+  impl_->ground = ground;
+
+  set_friction(robot, friction);
+  set_friction(ground, friction);
+
+  auto world = dart::simulation::World::create("quadgait");
+  world->setGravity(Eigen::Vector3d(0.0, 0.0, -9.81));
+  world->setTimeStep(timestep);
+  switch (collision) {
+    case 0:
+      world->getConstraintSolver()->setCollisionDetector(
+          dart::collision::OdeCollisionDetector::create());
+      break;
+    case 1:
+      world->getConstraintSolver()->setCollisionDetector(
+          dart::collision::BulletCollisionDetector::create());
+      break;
+    case 2:
+      world->getConstraintSolver()->setCollisionDetector(
+          dart::collision::FCLCollisionDetector::create());
+      break;
+    case 3:
+      world->getConstraintSolver()->setCollisionDetector(
+          dart::collision::DARTCollisionDetector::create());
+      break;
+    default:
+      throw std::runtime_error("unknown collision detector code " +
+                               std::to_string(collision));
+  }
+  world->addSkeleton(robot);
+  world->addSkeleton(ground);
+  impl_->world = world;
+  impl_->joint_forces = Eigen::VectorXd::Zero(
+      static_cast<Eigen::Index>(robot->getNumDofs()));
+}
+
+DartSim::~DartSim() = default;
+
+rust::Vec<rust::String> DartSim::dof_names() const {
+  rust::Vec<rust::String> out;
+  for (std::size_t i = 0; i < impl_->robot->getNumDofs(); ++i) {
+    out.push_back(rust::String(impl_->robot->getDof(i)->getName()));
+  }
+  return out;
+}
+
+rust::Vec<rust::String> DartSim::body_names() const {
+  rust::Vec<rust::String> out;
+  for (std::size_t i = 0; i < impl_->robot->getNumBodyNodes(); ++i) {
+    out.push_back(rust::String(impl_->robot->getBodyNode(i)->getName()));
+  }
+  return out;
+}
+
+std::size_t DartSim::add_point(rust::Str body, rust::Slice<const double> offset) {
+  require_len(offset, 3, "add_point offset");
+  BodyNode* b = impl_->body(body);
+  impl_->points.push_back({b, Eigen::Vector3d(offset[0], offset[1], offset[2])});
+  return impl_->points.size() - 1;
+}
+
+void DartSim::set_positions(rust::Slice<const double> q) {
+  require_len(q, impl_->robot->getNumDofs(), "set_positions");
+  impl_->robot->setPositions(to_eigen(q));
+}
+
+void DartSim::set_velocities(rust::Slice<const double> dq) {
+  require_len(dq, impl_->robot->getNumDofs(), "set_velocities");
+  impl_->robot->setVelocities(to_eigen(dq));
+}
+
+void DartSim::set_base(rust::Slice<const double> rot_row_major,
+                       rust::Slice<const double> pos,
+                       rust::Slice<const double> lin_vel_world,
+                       rust::Slice<const double> ang_vel_world) {
+  require_len(rot_row_major, 9, "set_base rotation");
+  require_len(pos, 3, "set_base position");
+  require_len(lin_vel_world, 3, "set_base linear velocity");
+  require_len(ang_vel_world, 3, "set_base angular velocity");
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = rot_row_major[3 * i + j];
+  if ((r.transpose() * r - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      r.determinant() < 0.0) {
+    throw std::runtime_error("set_base: rotation matrix is not orthonormal");
+  }
+  Eigen::Isometry3d tf = Eigen::Isometry3d::Identity();
+  tf.linear() = r;
+  tf.translation() = Eigen::Vector3d(pos[0], pos[1], pos[2]);
+  auto* fj = impl_->free_joint();
+  fj->setTransform(tf);
+  fj->setAngularVelocity(
+      Eigen::Vector3d(ang_vel_world[0], ang_vel_world[1], ang_vel_world[2]));
+  fj->setLinearVelocity(
+      Eigen::Vector3d(lin_vel_world[0], lin_vel_world[1], lin_vel_world[2]));
+}
+
+void DartSim::integrate_positions(rust::Slice<const double> dq) {
+  require_len(dq, impl_->robot->getNumDofs(), "integrate_positions");
+  Eigen::VectorXd saved = impl_->robot->getVelocities();
+  impl_->robot->setVelocities(to_eigen(dq));
+  impl_->robot->integratePositions(1.0);
+  impl_->robot->setVelocities(saved);
+}
+
+void DartSim::set_joint_forces(rust::Slice<const double> tau) {
+  require_len(tau, impl_->robot->getNumDofs(), "set_joint_forces");
+  impl_->joint_forces = to_eigen(tau);
+}
+
+void DartSim::set_ext_force(rust::Str body, rust::Slice<const double> force) {
+  require_len(force, 3, "set_ext_force");
+  BodyNode* b = impl_->body(body);
+  Eigen::Vector3d f(force[0], force[1], force[2]);
+  for (auto& entry : impl_->ext_forces) {
+    if (entry.first == b) {
+      entry.second = f;
+      return;
+    }
+  }
+  impl_->ext_forces.emplace_back(b, f);
+}
+
+void DartSim::step(std::uint32_t n) {
+  try {
+    for (std::uint32_t k = 0; k < n; ++k) {
+      impl_->robot->setForces(impl_->joint_forces);
+      for (const auto& entry : impl_->ext_forces) {
+        // world-frame force at the body's centre of mass
+        entry.first->addExtForce(entry.second, entry.first->getLocalCOM(),
+                                 false, true);
+      }
+      auto t0 = std::chrono::steady_clock::now();
+      impl_->world->step();
+      auto t1 = std::chrono::steady_clock::now();
+      impl_->wall_ns += static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0)
+              .count());
+      impl_->steps += 1;
+      if (!impl_->robot->getPositions().allFinite() ||
+          !impl_->robot->getVelocities().allFinite()) {
+        throw std::runtime_error("DART state became non-finite at t = " +
+                                 std::to_string(impl_->world->getTime()) +
+                                 " s");
+      }
+    }
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("DART step failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("DART step failed with an unknown exception");
+  }
+}
+
+RawState DartSim::read_state() const {
+  const auto& skel = impl_->robot;
+  RawState s;
+  s.time = impl_->world->getTime();
+  Eigen::VectorXd q = skel->getPositions();
+  for (Eigen::Index i = 0; i < q.size(); ++i) s.q.push_back(q[i]);
+  Eigen::VectorXd dq = skel->getVelocities();
+  for (Eigen::Index i = 0; i < dq.size(); ++i) s.dq.push_back(dq[i]);
+  BodyNode* root = skel->getRootBodyNode();
+  push_vec(s.base_tf, root->getWorldTransform().matrix());
+  push_vec(s.base_lin_vel, root->getLinearVelocity());
+  push_vec(s.base_ang_vel, root->getAngularVelocity());
+  push_vec(s.com, skel->getCOM());
+  push_vec(s.com_vel, skel->getCOMLinearVelocity());
+  for (const auto& p : impl_->points) {
+    push_vec(s.points_pos, p.body->getWorldTransform() * p.offset);
+    push_vec(s.points_vel, p.body->getLinearVelocity(p.offset));
+  }
+  std::set<std::string> touching;
+  const auto& result = impl_->world->getLastCollisionResult();
+  for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
+    const auto& c = result.getContact(i);
+    const auto* f1 = c.collisionObject1 ? c.collisionObject1->getShapeFrame() : nullptr;
+    const auto* f2 = c.collisionObject2 ? c.collisionObject2->getShapeFrame() : nullptr;
+    if (f1 == nullptr || f2 == nullptr) continue;
+    const auto* s1 = f1->asShapeNode();
+    const auto* s2 = f2->asShapeNode();
+    if (s1 == nullptr || s2 == nullptr) continue;
+    const BodyNode* b1 = s1->getBodyNodePtr();
+    const BodyNode* b2 = s2->getBodyNodePtr();
+    if (b1 == nullptr || b2 == nullptr) continue;
+    bool g1 = b1->getSkeleton() == impl_->ground;
+    bool g2 = b2->getSkeleton() == impl_->ground;
+    if (g1 && b2->getSkeleton() == skel) touching.insert(b2->getName());
+    if (g2 && b1->getSkeleton() == skel) touching.insert(b1->getName());
+  }
+  for (const auto& name : touching) s.ground_contacts.push_back(rust::String(name));
+  return s;
+}
+
+RawDynamics DartSim::read_dynamics() const {
+  const auto& skel = impl_->robot;
+  RawDynamics d;
+  push_vec(d.mass_matrix, skel->getMassMatrix());
+  push_vec(d.coriolis_gravity, skel->getCoriolisAndGravityForces());
+  push_vec(d.com_jacobian, skel->getCOMLinearJacobian());
+  push_vec(d.base_angular_jacobian,
+           skel->getAngularJacobian(skel->getRootBodyNode()));
+  for (const auto& p : impl_->points) {
+    push_vec(d.point_jacobians, skel->getLinearJacobian(p.body, p.offset));
+  }
+  return d;
+}
+
+rust::Vec<double> DartSim::body_transforms() const {
+  rust::Vec<double> out;
+  for (std::size_t i = 0; i < impl_->robot->getNumBodyNodes(); ++i) {
+    push_vec(out, impl_->robot->getBodyNode(i)->getWorldTransform().matrix());
+  }
+  return out;
+}
+
+double DartSim::time() const { return impl_->world->getTime(); }
+double DartSim::timestep() const { return impl_->world->getTimeStep(); }
+std::uint64_t DartSim::physics_wall_ns() const { return impl_->wall_ns; }
+std::uint64_t DartSim::step_count() const { return impl_->steps; }
+
+std::unique_ptr<DartSim> new_dart_sim(rust::Str urdf_xml, rust::Str base_uri,
+                                      double timestep, std::uint8_t collision,
+                                      double friction) {
+  try {
+    return std::make_unique<DartSim>(urdf_xml, base_uri, timestep, collision,
+                                     friction);
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("DART setup failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("DART setup failed with an unknown exception");
+  }
+}
+
+}  // namespace quadgait

@@ -1,0 +1,499 @@
+//! The DART bridge (the only `#[cxx::bridge]` of quadgait) and its safe
+//! wrapper [`Sim`].
+//!
+//! # DOF layout (one layout, used everywhere on the Rust side)
+//! Generalized positions `q` (18): `[r(3), p(3), LF_HAA, LF_HFE, LF_KFE,
+//! LH_HAA, LH_HFE, LH_KFE, RF_..., RH_...]` where `r` is the exponential
+//! coordinates (rad) of the base rotation in the world and `p` the base
+//! origin in the world (m): DART's FreeJoint positions.
+//! Generalized velocities `v` (18): `[ω_b(3), v_b(3), joint rates(12)]` with
+//! ω_b, v_b the base's angular (rad/s) and linear (m/s) velocity expressed in
+//! the base frame (DART's FreeJoint velocities); joints in the same order as
+//! `q`. Jacobians, mass matrix and Coriolis+gravity all use these columns.
+
+use std::path::Path;
+
+use cxx::UniquePtr;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+use crate::error::AppError;
+use crate::robot::{foot_link, joint_names, Robot};
+
+#[cxx::bridge(namespace = "quadgait")]
+mod ffi {
+    /// Snapshot of the robot, DART DOF order; matrices row-major.
+    struct RawState {
+        time: f64,
+        q: Vec<f64>,
+        dq: Vec<f64>,
+        base_tf: Vec<f64>,
+        base_lin_vel: Vec<f64>,
+        base_ang_vel: Vec<f64>,
+        com: Vec<f64>,
+        com_vel: Vec<f64>,
+        points_pos: Vec<f64>,
+        points_vel: Vec<f64>,
+        ground_contacts: Vec<String>,
+    }
+
+    /// Dynamics terms, DART DOF order; matrices row-major.
+    struct RawDynamics {
+        mass_matrix: Vec<f64>,
+        coriolis_gravity: Vec<f64>,
+        com_jacobian: Vec<f64>,
+        base_angular_jacobian: Vec<f64>,
+        point_jacobians: Vec<f64>,
+    }
+
+    unsafe extern "C++" {
+        include!("quadgait/cpp/dart_shim.h");
+
+        type DartSim;
+
+        fn new_dart_sim(
+            urdf_xml: &str,
+            base_uri: &str,
+            timestep: f64,
+            collision: u8,
+            friction: f64,
+        ) -> Result<UniquePtr<DartSim>>;
+        fn dof_names(self: &DartSim) -> Vec<String>;
+        fn body_names(self: &DartSim) -> Vec<String>;
+        fn add_point(self: Pin<&mut DartSim>, body: &str, offset: &[f64]) -> Result<usize>;
+        fn set_positions(self: Pin<&mut DartSim>, q: &[f64]) -> Result<()>;
+        fn set_velocities(self: Pin<&mut DartSim>, dq: &[f64]) -> Result<()>;
+        fn set_base(
+            self: Pin<&mut DartSim>,
+            rot_row_major: &[f64],
+            pos: &[f64],
+            lin_vel_world: &[f64],
+            ang_vel_world: &[f64],
+        ) -> Result<()>;
+        fn integrate_positions(self: Pin<&mut DartSim>, dq: &[f64]) -> Result<()>;
+        fn set_joint_forces(self: Pin<&mut DartSim>, tau: &[f64]) -> Result<()>;
+        fn set_ext_force(self: Pin<&mut DartSim>, body: &str, force: &[f64]) -> Result<()>;
+        fn step(self: Pin<&mut DartSim>, n: u32) -> Result<()>;
+        fn read_state(self: &DartSim) -> Result<RawState>;
+        fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
+        fn body_transforms(self: &DartSim) -> Vec<f64>;
+        fn time(self: &DartSim) -> f64;
+        fn timestep(self: &DartSim) -> f64;
+        fn physics_wall_ns(self: &DartSim) -> u64;
+        fn step_count(self: &DartSim) -> u64;
+    }
+}
+
+/// Number of generalized coordinates: 6 (free base) + 12 joints.
+pub const NDOF: usize = 18;
+/// Name of the body the base force acts on (it carries the base's mass).
+pub const BASE_MASS_BODY: &str = "base_inertia";
+
+/// Collision detector used by DART's constraint solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Collision {
+    #[default]
+    Ode,
+    Bullet,
+    Fcl,
+    Dart,
+}
+
+impl Collision {
+    fn code(self) -> u8 {
+        match self {
+            Collision::Ode => 0,
+            Collision::Bullet => 1,
+            Collision::Fcl => 2,
+            Collision::Dart => 3,
+        }
+    }
+
+    /// Lower-case name ("ode", "bullet", "fcl", "dart").
+    pub fn name(self) -> &'static str {
+        match self {
+            Collision::Ode => "ode",
+            Collision::Bullet => "bullet",
+            Collision::Fcl => "fcl",
+            Collision::Dart => "dart",
+        }
+    }
+}
+
+/// World settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Physics time step, s.
+    pub timestep: f64,
+    pub collision: Collision,
+    /// Coulomb friction coefficient given to every shape (robot and ground).
+    pub friction: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig { timestep: 1e-3, collision: Collision::Ode, friction: 1.0 }
+    }
+}
+
+/// Base pose and twist, world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseState {
+    /// Base origin, m.
+    pub position: [f64; 3],
+    /// Base rotation (base to world), row-major: `rotation[i][j] = R_ij`.
+    pub rotation: [[f64; 3]; 3],
+    /// Linear velocity of the base origin, m/s, world frame.
+    pub lin_vel: [f64; 3],
+    /// Angular velocity, rad/s, world frame.
+    pub ang_vel: [f64; 3],
+}
+
+impl Default for BaseState {
+    fn default() -> Self {
+        BaseState {
+            position: [0.0; 3],
+            rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            lin_vel: [0.0; 3],
+            ang_vel: [0.0; 3],
+        }
+    }
+}
+
+impl BaseState {
+    /// Roll, pitch, yaw (rad) of `rotation` = Rz(yaw) Ry(pitch) Rx(roll).
+    pub fn rpy(&self) -> [f64; 3] {
+        let r = &self.rotation;
+        let pitch = (-r[2][0]).clamp(-1.0, 1.0).asin();
+        let roll = r[2][1].atan2(r[2][2]);
+        let yaw = r[1][0].atan2(r[0][0]);
+        [roll, pitch, yaw]
+    }
+
+    /// Tilt of the base z axis from the world vertical, rad: acos(R_zz).
+    pub fn tilt(&self) -> f64 {
+        self.rotation[2][2].clamp(-1.0, 1.0).acos()
+    }
+}
+
+/// Full kinematic state to put the robot in.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RobotState {
+    pub base: BaseState,
+    /// Joint angles, rad, quadgait order (LF, LH, RF, RH x HAA, HFE, KFE).
+    pub joint_q: [f64; 12],
+    /// Joint rates, rad/s, same order.
+    pub joint_dq: [f64; 12],
+}
+
+/// One snapshot of the simulation, read in one call.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimState {
+    /// Simulated time, s.
+    pub time: f64,
+    pub base: BaseState,
+    /// Generalized positions in quadgait's layout (module doc).
+    pub q: [f64; NDOF],
+    /// Generalized velocities in quadgait's layout (module doc).
+    pub v: [f64; NDOF],
+    /// Whole-body centre of mass, m, world.
+    pub com: [f64; 3],
+    /// CoM velocity, m/s, world.
+    pub com_vel: [f64; 3],
+    /// Foot sphere centres, m, world, [`crate::robot::LEGS`] order.
+    pub feet: [[f64; 3]; 4],
+    /// Foot sphere centre velocities, m/s, world.
+    pub feet_vel: [[f64; 3]; 4],
+    /// Foot body touching the ground after the last step.
+    pub foot_contact: [bool; 4],
+    /// Names of the non-foot bodies touching the ground after the last step.
+    pub other_contacts: Vec<String>,
+}
+
+impl SimState {
+    /// Joint angles, rad, quadgait order.
+    pub fn joint_q(&self) -> [f64; 12] {
+        std::array::from_fn(|i| self.q[6 + i])
+    }
+    /// Joint rates, rad/s, quadgait order.
+    pub fn joint_dq(&self) -> [f64; 12] {
+        std::array::from_fn(|i| self.v[6 + i])
+    }
+}
+
+/// 3 x 18 Jacobian in quadgait's velocity layout.
+pub type Jac = SMatrix<f64, 3, NDOF>;
+
+/// Dynamics terms at the current state (quadgait's layout, module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    /// Joint-space mass matrix M(q), 18 x 18.
+    pub mass_matrix: SMatrix<f64, NDOF, NDOF>,
+    /// Coriolis + gravity h(q, v), so that M v' + h = τ + Σ J^T f.
+    pub coriolis_gravity: SVector<f64, NDOF>,
+    /// CoM linear Jacobian, world frame: ċ = J_c v.
+    pub com_jacobian: Jac,
+    /// Base angular Jacobian, world frame: ω_world = J_ω v.
+    pub base_angular_jacobian: Jac,
+    /// Linear Jacobians of the foot sphere centres, world frame, LEGS order.
+    pub foot_jacobians: [Jac; 4],
+}
+
+/// Pose of one body: name and its world transform, row-major 4 x 4.
+pub type BodyPose = (String, [f64; 16]);
+
+/// A DART world with the robot and the flat ground (top at z = 0).
+pub struct Sim {
+    inner: UniquePtr<ffi::DartSim>,
+    /// `perm[i]` = DART DOF index of quadgait DOF `i`.
+    perm: [usize; NDOF],
+    robot: Robot,
+    effort: [f64; 12],
+    body_names: Vec<String>,
+}
+
+fn check_finite(key: &str, v: &[f64]) -> Result<(), AppError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(AppError::Input { key: key.to_string(), reason: "non-finite value".to_string() })
+    }
+}
+
+impl Sim {
+    /// Read the URDF at `urdf` and build the world. A missing or invalid file
+    /// is an error naming it; DART failures come back as [`AppError::Dart`].
+    pub fn load(urdf: &Path, cfg: &SimConfig) -> Result<Sim, AppError> {
+        let robot = Robot::load(urdf)?;
+        Sim::from_robot(robot, cfg)
+    }
+
+    /// Build the world from an already parsed robot model.
+    pub fn from_robot(robot: Robot, cfg: &SimConfig) -> Result<Sim, AppError> {
+        if !(cfg.timestep.is_finite() && cfg.timestep > 0.0) {
+            return Err(AppError::Input {
+                key: "timestep".into(),
+                reason: format!("{} s is not a positive time step", cfg.timestep),
+            });
+        }
+        if !(cfg.friction.is_finite() && cfg.friction >= 0.0) {
+            return Err(AppError::Input {
+                key: "friction".into(),
+                reason: format!("{} is not a friction coefficient", cfg.friction),
+            });
+        }
+        let base_uri = format!("file://{}", robot.path.parent().map(|p| p.display().to_string()).unwrap_or_default());
+        let mut inner =
+            ffi::new_dart_sim(&robot.urdf_text, &base_uri, cfg.timestep, cfg.collision.code(), cfg.friction)
+                .map_err(|e| AppError::dart("load", e))?;
+        let dofs = inner.dof_names();
+        if dofs.len() != NDOF {
+            return Err(AppError::Urdf {
+                path: robot.path.clone(),
+                reason: format!("DART sees {} DOFs, expected {NDOF}", dofs.len()),
+            });
+        }
+        let mut perm = [0usize; NDOF];
+        for (i, p) in perm.iter_mut().enumerate().take(6) {
+            *p = i;
+        }
+        for (i, name) in joint_names().iter().enumerate() {
+            perm[6 + i] = dofs.iter().position(|d| d == name).ok_or_else(|| AppError::Urdf {
+                path: robot.path.clone(),
+                reason: format!("DART has no DOF named {name}"),
+            })?;
+        }
+        for leg in 0..4 {
+            inner
+                .pin_mut()
+                .add_point(&foot_link(leg), &robot.foot_offsets[leg])
+                .map_err(|e| AppError::dart("add_point", e))?;
+        }
+        let effort = robot.effort_limits();
+        let body_names = inner.body_names();
+        Ok(Sim { inner, perm, robot, effort, body_names })
+    }
+
+    /// The robot model the world was built from.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The 12 leg joint names in DART's DOF order.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.inner.dof_names().into_iter().skip(6).collect()
+    }
+
+    /// `perm[i]` = DART DOF index of quadgait DOF `i` (module doc layout).
+    pub fn dof_permutation(&self) -> [usize; NDOF] {
+        self.perm
+    }
+
+    fn to_dart(&self, ours: &[f64; NDOF]) -> [f64; NDOF] {
+        let mut d = [0.0; NDOF];
+        for (i, &k) in self.perm.iter().enumerate() {
+            d[k] = ours[i];
+        }
+        d
+    }
+
+    fn dart_to_ours(&self, dart: &[f64]) -> [f64; NDOF] {
+        std::array::from_fn(|i| dart.get(self.perm[i]).copied().unwrap_or(f64::NAN))
+    }
+
+    /// Put the robot in `state` (base pose and world-frame twist, joints).
+    pub fn set_state(&mut self, state: &RobotState) -> Result<(), AppError> {
+        check_finite("joint_q", &state.joint_q)?;
+        check_finite("joint_dq", &state.joint_dq)?;
+        let mut q = self.dart_to_ours(&self.inner.read_state().map_err(|e| AppError::dart("read_state", e))?.q);
+        let mut v = [0.0; NDOF];
+        q[6..].copy_from_slice(&state.joint_q);
+        v[6..].copy_from_slice(&state.joint_dq);
+        let (qd, vd) = (self.to_dart(&q), self.to_dart(&v));
+        let mut pin = self.inner.pin_mut();
+        pin.as_mut().set_positions(&qd).map_err(|e| AppError::dart("set_positions", e))?;
+        pin.as_mut().set_velocities(&vd).map_err(|e| AppError::dart("set_velocities", e))?;
+        let rot: Vec<f64> = state.base.rotation.iter().flatten().copied().collect();
+        pin.set_base(&rot, &state.base.position, &state.base.lin_vel, &state.base.ang_vel)
+            .map_err(|e| AppError::dart("set_base", e))
+    }
+
+    /// Set the generalized positions and velocities directly (module layout).
+    pub fn set_qv(&mut self, q: &[f64; NDOF], v: &[f64; NDOF]) -> Result<(), AppError> {
+        let (qd, vd) = (self.to_dart(q), self.to_dart(v));
+        let mut pin = self.inner.pin_mut();
+        pin.as_mut().set_positions(&qd).map_err(|e| AppError::dart("set_positions", e))?;
+        pin.set_velocities(&vd).map_err(|e| AppError::dart("set_velocities", e))
+    }
+
+    /// q ← q ⊕ dq: integrate the generalized velocity `dq` (module layout)
+    /// over 1 s with DART's joint integrators (exact on the free joint's
+    /// rotation). Velocities are left unchanged. Used by the IK.
+    pub fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), AppError> {
+        let d = self.to_dart(dq);
+        self.inner.pin_mut().integrate_positions(&d).map_err(|e| AppError::dart("integrate_positions", e))
+    }
+
+    /// Read the snapshot of the robot (one call into DART).
+    pub fn state(&self) -> Result<SimState, AppError> {
+        let raw = self.inner.read_state().map_err(|e| AppError::dart("read_state", e))?;
+        let get = |v: &Vec<f64>, i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+        let v3 = |v: &Vec<f64>, o: usize| [get(v, o), get(v, o + 1), get(v, o + 2)];
+        let tf = &raw.base_tf;
+        let base = BaseState {
+            position: [get(tf, 3), get(tf, 7), get(tf, 11)],
+            rotation: std::array::from_fn(|i| std::array::from_fn(|j| get(tf, 4 * i + j))),
+            lin_vel: v3(&raw.base_lin_vel, 0),
+            ang_vel: v3(&raw.base_ang_vel, 0),
+        };
+        let mut foot_contact = [false; 4];
+        let mut other_contacts = Vec::new();
+        for name in &raw.ground_contacts {
+            match (0..4).find(|&l| *name == foot_link(l)) {
+                Some(l) => foot_contact[l] = true,
+                None => other_contacts.push(name.clone()),
+            }
+        }
+        Ok(SimState {
+            time: raw.time,
+            base,
+            q: self.dart_to_ours(&raw.q),
+            v: self.dart_to_ours(&raw.dq),
+            com: v3(&raw.com, 0),
+            com_vel: v3(&raw.com_vel, 0),
+            feet: std::array::from_fn(|l| v3(&raw.points_pos, 3 * l)),
+            feet_vel: std::array::from_fn(|l| v3(&raw.points_vel, 3 * l)),
+            foot_contact,
+            other_contacts,
+        })
+    }
+
+    fn jac(&self, raw: &[f64], block: usize) -> Jac {
+        let n = NDOF;
+        Jac::from_fn(|r, c| raw.get(block * 3 * n + r * n + self.perm[c]).copied().unwrap_or(f64::NAN))
+    }
+
+    /// Mass matrix, Coriolis+gravity and Jacobians at the current state.
+    pub fn dynamics(&self) -> Result<Dynamics, AppError> {
+        let raw = self.inner.read_dynamics().map_err(|e| AppError::dart("read_dynamics", e))?;
+        let n = NDOF;
+        let p = self.perm;
+        let m = &raw.mass_matrix;
+        Ok(Dynamics {
+            mass_matrix: SMatrix::from_fn(|r, c| m.get(p[r] * n + p[c]).copied().unwrap_or(f64::NAN)),
+            coriolis_gravity: SVector::from_fn(|r, _| raw.coriolis_gravity.get(p[r]).copied().unwrap_or(f64::NAN)),
+            com_jacobian: self.jac(&raw.com_jacobian, 0),
+            base_angular_jacobian: self.jac(&raw.base_angular_jacobian, 0),
+            foot_jacobians: std::array::from_fn(|l| self.jac(&raw.point_jacobians, l)),
+        })
+    }
+
+    /// Joint torques, N m, quadgait order, held until changed. Each is clamped
+    /// to ±(URDF effort limit) = ±80 N m (ANYmal B's peak limit). Non-finite
+    /// values are an error. Returns the torques actually applied.
+    pub fn set_joint_torques(&mut self, tau: &[f64; 12]) -> Result<[f64; 12], AppError> {
+        check_finite("joint torques", tau)?;
+        let clamped: [f64; 12] = std::array::from_fn(|i| tau[i].clamp(-self.effort[i], self.effort[i]));
+        let mut full = [0.0; NDOF];
+        full[6..].copy_from_slice(&clamped);
+        let d = self.to_dart(&full);
+        self.inner.pin_mut().set_joint_forces(&d).map_err(|e| AppError::dart("set_joint_forces", e))?;
+        Ok(clamped)
+    }
+
+    /// Force on the base, N, world frame, applied at the base body's CoM
+    /// (body [`BASE_MASS_BODY`]), held until changed.
+    pub fn set_base_force(&mut self, force: [f64; 3]) -> Result<(), AppError> {
+        check_finite("base force", &force)?;
+        self.inner.pin_mut().set_ext_force(BASE_MASS_BODY, &force).map_err(|e| AppError::dart("set_ext_force", e))
+    }
+
+    /// Advance `n` physics steps. A non-finite DART state is an error.
+    pub fn step(&mut self, n: u32) -> Result<(), AppError> {
+        self.inner.pin_mut().step(n).map_err(|e| AppError::dart("step", e))
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// Physics time step, s.
+    pub fn timestep(&self) -> f64 {
+        self.inner.timestep()
+    }
+
+    /// Wall time spent inside DART's `World::step`, s (summed over all steps).
+    pub fn physics_wall_s(&self) -> f64 {
+        self.inner.physics_wall_ns() as f64 * 1e-9
+    }
+
+    /// Number of physics steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.inner.step_count()
+    }
+
+    /// World transform of every robot body (row-major 4 x 4), DART body order.
+    pub fn body_poses(&self) -> Vec<BodyPose> {
+        let tf = self.inner.body_transforms();
+        self.body_names
+            .iter()
+            .enumerate()
+            .map(|(b, name)| {
+                let m: [f64; 16] = std::array::from_fn(|k| tf.get(16 * b + k).copied().unwrap_or(f64::NAN));
+                (name.clone(), m)
+            })
+            .collect()
+    }
+}
+
+/// Rotation matrix (row-major) of roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll).
+pub fn rpy_to_rotation(rpy: [f64; 3]) -> [[f64; 3]; 3] {
+    let r = nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+    let m: Matrix3<f64> = r.into_inner();
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+/// Convenience: `[x, y, z]` to a nalgebra vector.
+pub fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}

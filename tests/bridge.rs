@@ -1,0 +1,285 @@
+//! The DART bridge against independent computations: URDF figures, forward
+//! kinematics by hand, free-fall closed form, mass, gravity terms, Jacobians
+//! by finite differences, and the error paths.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Rotation3, Vector3};
+use quadgait::dart::{rpy_to_rotation, BaseState, NDOF};
+use quadgait::robot::{joint_names, Robot};
+use quadgait::{AppError, Collision, RobotState, Sim, SimConfig};
+
+fn urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/anymal_b.urdf")
+}
+
+/// Upstream standing pose from anymal_b_figures.toml, quadgait order.
+const STAND: [f64; 12] = [
+    -0.1, 0.7, -1.0, // LF
+    -0.1, -0.7, 1.0, // LH
+    0.1, 0.7, -1.0, // RF
+    0.1, -0.7, 1.0, // RH
+];
+
+fn sim(cfg: &SimConfig) -> Sim {
+    match Sim::load(&urdf(), cfg) {
+        Ok(s) => s,
+        Err(e) => panic!("load failed: {e}"),
+    }
+}
+
+#[test]
+fn urdf_matches_the_figures() {
+    let r = Robot::load(&urdf()).expect("urdf");
+    // 16.793507758 + 4 (1.42462064 + 1.634976467 + 0.207204302 + 0.140170767 + 0.001) + 0.05 + 1e-6
+    let leg = 1.42462064 + 1.634976467 + 0.207204302 + 0.140170767 + 0.001;
+    let expected = 16.793507758 + 4.0 * leg + 0.05 + 1e-6;
+    assert!((r.total_mass - expected).abs() < 1e-9, "{}", r.total_mass);
+    assert!((r.total_mass - 30.475).abs() < 1e-3);
+    assert_eq!(r.joints.len(), 12);
+    for j in &r.joints {
+        let want = if j.name.ends_with("HAA") { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        assert_eq!(j.axis, want, "{}", j.name);
+        assert_eq!((j.lower, j.upper), (-9.42, 9.42), "{}", j.name);
+        assert_eq!(j.effort, 80.0, "{}", j.name);
+        assert_eq!(j.velocity, 15.0, "{}", j.name);
+    }
+    assert_eq!(r.foot_radius, 0.031);
+    for off in r.foot_offsets {
+        assert_eq!(off, [0.0, 0.0, 0.02325]);
+    }
+    // 22 joints in the file: 12 revolute + 10 fixed.
+    let raw = urdf_rs::read_file(urdf()).expect("urdf-rs");
+    assert_eq!(raw.joints.len(), 22);
+    let revolute = raw.joints.iter().filter(|j| j.joint_type == urdf_rs::JointType::Revolute).count();
+    assert_eq!(revolute, 12);
+    assert!(r.links.iter().all(|l| l.link != "base" || l.shapes.len() == 8));
+}
+
+#[test]
+fn joint_names_are_looked_up_by_name() {
+    let s = sim(&SimConfig::default());
+    let names = s.joint_names();
+    assert_eq!(names.len(), 12);
+    let ours = joint_names();
+    let perm = s.dof_permutation();
+    for (i, n) in ours.iter().enumerate() {
+        assert_eq!(&names[perm[6 + i] - 6], n);
+    }
+}
+
+/// Foot sphere centre of `leg` by hand from the URDF figures: chain of
+/// joint origins (translations only, rpy = 0) and rotations about the axes.
+fn foot_by_hand(base: [f64; 3], leg: usize, q: [f64; 3]) -> Vector3<f64> {
+    let sx = if leg < 2 { 1.0 } else { -1.0 }; // left: +y
+    let fx = if leg % 2 == 0 { 1.0 } else { -1.0 }; // front: +x
+    let haa = Vector3::new(0.277 * fx, 0.116 * sx, 0.0);
+    let hfe = Vector3::new(0.0635 * fx, 0.041 * sx, 0.0);
+    let kfe = Vector3::new(0.0, 0.109 * sx, -0.25);
+    let adapter = Vector3::new(0.1 * fx, -0.02 * sx, 0.0);
+    let foot = Vector3::new(0.0, 0.0, -0.32125 + 0.02325);
+    let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), q[0]);
+    let ry1 = Rotation3::from_axis_angle(&Vector3::y_axis(), q[1]);
+    let ry2 = Rotation3::from_axis_angle(&Vector3::y_axis(), q[2]);
+    Vector3::from(base) + haa + rx * (hfe + ry1 * (kfe + ry2 * (adapter + foot)))
+}
+
+fn standing_state(z: f64) -> RobotState {
+    RobotState {
+        base: BaseState { position: [0.1, -0.2, z], ..BaseState::default() },
+        joint_q: STAND,
+        joint_dq: [0.0; 12],
+    }
+}
+
+#[test]
+fn feet_match_forward_kinematics_by_hand() {
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(0.4792)).expect("set");
+    let st = s.state().expect("state");
+    for leg in 0..4 {
+        let q = [STAND[3 * leg], STAND[3 * leg + 1], STAND[3 * leg + 2]];
+        let want = foot_by_hand([0.1, -0.2, 0.4792], leg, q);
+        let got = Vector3::from(st.feet[leg]);
+        assert!((got - want).norm() < 1e-9, "leg {leg}: {got} vs {want}");
+    }
+    assert_eq!(st.joint_q(), STAND);
+    assert!((st.base.position[2] - 0.4792).abs() < 1e-12);
+}
+
+#[test]
+fn set_state_round_trips_a_rotated_moving_base() {
+    let mut s = sim(&SimConfig::default());
+    let rot = rpy_to_rotation([0.1, -0.2, 0.7]);
+    let mut st = standing_state(1.0);
+    st.base.rotation = rot;
+    st.base.lin_vel = [0.3, -0.1, 0.2];
+    st.base.ang_vel = [0.05, 0.4, -0.2];
+    st.joint_dq = std::array::from_fn(|i| 0.1 * i as f64 - 0.5);
+    s.set_state(&st).expect("set");
+    let got = s.state().expect("state");
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((got.base.rotation[i][j] - rot[i][j]).abs() < 1e-12);
+        }
+        assert!((got.base.lin_vel[i] - st.base.lin_vel[i]).abs() < 1e-12);
+        assert!((got.base.ang_vel[i] - st.base.ang_vel[i]).abs() < 1e-12);
+    }
+    assert_eq!(got.joint_dq(), st.joint_dq);
+    let rpy = got.base.rpy();
+    assert!((rpy[0] - 0.1).abs() < 1e-12 && (rpy[1] + 0.2).abs() < 1e-12 && (rpy[2] - 0.7).abs() < 1e-12);
+}
+
+#[test]
+fn mass_matrix_and_gravity_match_the_total_mass() {
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(0.6)).expect("set");
+    let d = s.dynamics().expect("dyn");
+    let m = s.robot().total_mass;
+    // Translational block of a free base in base coordinates is m I.
+    for i in 0..3 {
+        for j in 0..3 {
+            let want = if i == j { m } else { 0.0 };
+            assert!((d.mass_matrix[(3 + i, 3 + j)] - want).abs() < 1e-9);
+        }
+    }
+    // At rest, level base: the base linear rows of h are the weight m g up.
+    assert!((d.coriolis_gravity[5] - m * 9.81).abs() < 1e-9);
+    assert!(d.coriolis_gravity[3].abs() < 1e-9 && d.coriolis_gravity[4].abs() < 1e-9);
+    // M symmetric.
+    assert!((d.mass_matrix - d.mass_matrix.transpose()).norm() < 1e-9);
+}
+
+#[test]
+fn jacobians_match_finite_differences() {
+    let mut s = sim(&SimConfig::default());
+    let mut st = standing_state(0.5);
+    st.base.rotation = rpy_to_rotation([0.05, 0.1, 0.3]);
+    s.set_state(&st).expect("set");
+    let s0 = s.state().expect("state");
+    let d = s.dynamics().expect("dyn");
+    let dir: [f64; NDOF] = std::array::from_fn(|i| ((i * 7 % 5) as f64 - 2.0) * 0.3);
+    let eps = 1e-6;
+    let step: [f64; NDOF] = std::array::from_fn(|i| dir[i] * eps);
+    s.integrate_positions(&step).expect("integrate");
+    let s1 = s.state().expect("state");
+    let dv = nalgebra::SVector::<f64, NDOF>::from_column_slice(&dir);
+    for leg in 0..4 {
+        let fd = (Vector3::from(s1.feet[leg]) - Vector3::from(s0.feet[leg])) / eps;
+        let jv = d.foot_jacobians[leg] * dv;
+        assert!((fd - jv).norm() < 1e-4, "leg {leg}: {fd} vs {jv}");
+    }
+    let fd = (Vector3::from(s1.com) - Vector3::from(s0.com)) / eps;
+    assert!((fd - d.com_jacobian * dv).norm() < 1e-4);
+}
+
+#[test]
+fn free_fall_follows_semi_implicit_euler() {
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(3.0)).expect("set");
+    let n = 100u32;
+    s.step(n).expect("step");
+    let st = s.state().expect("state");
+    // v_k = -g k dt, z_n = z_0 - g dt^2 n (n + 1) / 2
+    let dt = 1e-3;
+    let drop = 9.81 * dt * dt * f64::from(n) * f64::from(n + 1) / 2.0;
+    assert!((3.0 - st.base.position[2] - drop).abs() < 1e-9, "{}", st.base.position[2]);
+    assert!((st.time - 0.1).abs() < 1e-12);
+    assert!(st.other_contacts.is_empty() && st.foot_contact == [false; 4]);
+    assert_eq!(s.step_count(), 100);
+    assert!(s.physics_wall_s() > 0.0);
+}
+
+#[test]
+fn base_force_pushes_the_com() {
+    // Push up with exactly m g plus 10 N sideways: the CoM (joints free, no
+    // torque, no contact) accelerates at 10/m m/s^2 sideways and not vertically.
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(3.0)).expect("set");
+    let m = s.robot().total_mass;
+    s.set_base_force([0.0, 10.0, m * 9.81]).expect("force");
+    let c0 = s.state().expect("s").com;
+    s.step(200).expect("step");
+    let c1 = s.state().expect("s").com;
+    // semi-implicit Euler: y_n = a dt^2 n (n + 1) / 2
+    let want_y = 10.0 / m * 1e-6 * 200.0 * 201.0 / 2.0;
+    let got_y = c1[1] - c0[1];
+    assert!((got_y - want_y).abs() < 1e-3 * want_y, "{got_y} vs {want_y}");
+    // Without the force the CoM would drop g t^2 / 2 = 196 mm; the legs swing
+    // under gravity relative to the held base, and the step's discretisation
+    // of that motion moves the CoM by some 50 um.
+    assert!((c1[2] - c0[2]).abs() < 1e-4, "{}", c1[2] - c0[2]);
+}
+
+#[test]
+fn torques_are_clamped_to_the_effort_limit() {
+    let mut s = sim(&SimConfig::default());
+    let tau: [f64; 12] = std::array::from_fn(|i| if i % 2 == 0 { 500.0 } else { -30.0 });
+    let got = s.set_joint_torques(&tau).expect("tau");
+    for i in 0..12 {
+        let want = if i % 2 == 0 { 80.0 } else { -30.0 };
+        assert_eq!(got[i], want);
+    }
+    assert!(s.set_joint_torques(&[f64::NAN; 12]).is_err());
+}
+
+#[test]
+fn body_poses_cover_every_link() {
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(0.4792)).expect("set");
+    let poses = s.body_poses();
+    assert_eq!(poses.len(), s.robot().links.len());
+    let base = poses.iter().find(|(n, _)| n == "base").expect("base");
+    assert_eq!(base.1[3], 0.1);
+    assert_eq!(base.1[7], -0.2);
+    assert_eq!(base.1[11], 0.4792);
+    assert_eq!(base.1[15], 1.0);
+}
+
+#[test]
+fn every_collision_detector_loads() {
+    for c in [Collision::Ode, Collision::Bullet, Collision::Fcl, Collision::Dart] {
+        let mut s = sim(&SimConfig { collision: c, ..SimConfig::default() });
+        s.set_state(&standing_state(0.4792)).expect("set");
+        s.step(5).expect("step");
+    }
+}
+
+#[test]
+fn missing_urdf_is_an_error_naming_the_file() {
+    let p = Path::new("/nonexistent/robot.urdf");
+    match Sim::load(p, &SimConfig::default()) {
+        Err(e) => assert!(e.to_string().contains("/nonexistent/robot.urdf"), "{e}"),
+        Ok(_) => panic!("loaded a missing file"),
+    }
+}
+
+#[test]
+fn bad_urdf_text_is_an_error_not_a_crash() {
+    let p = Path::new("bad.urdf");
+    assert!(matches!(Robot::from_text(p, "<robot name='x'><link".to_string()), Err(AppError::Urdf { .. })));
+    // Hand DART text that it cannot parse, bypassing urdf-rs.
+    let mut r = Robot::load(&urdf()).expect("urdf");
+    r.urdf_text = "this is not xml".to_string();
+    match Sim::from_robot(r, &SimConfig::default()) {
+        Err(AppError::Dart { .. }) => {}
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("DART accepted garbage"),
+    }
+}
+
+#[test]
+fn bad_config_and_state_are_errors() {
+    let bad = SimConfig { timestep: -1.0, ..SimConfig::default() };
+    assert!(Sim::load(&urdf(), &bad).is_err());
+    let mut s = sim(&SimConfig::default());
+    let mut st = standing_state(0.5);
+    st.base.rotation[0][0] = 2.0;
+    assert!(matches!(s.set_state(&st), Err(AppError::Dart { .. })));
+    st = standing_state(0.5);
+    st.joint_q[3] = f64::NAN;
+    assert!(s.set_state(&st).is_err());
+    assert!(s.set_base_force([f64::INFINITY, 0.0, 0.0]).is_err());
+}
