@@ -9,6 +9,7 @@
 //! Quaternions are stored `[w, x, y, z]` (Hamilton convention, rotating link-frame vectors into the world).
 //! Rotations from roll-pitch-yaw follow URDF: `R = Rz(yaw) * Ry(pitch) * Rx(roll)`.
 
+pub mod demo;
 mod font;
 mod geom;
 mod plots;

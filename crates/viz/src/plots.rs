@@ -81,6 +81,16 @@ const W: u32 = 1000;
 const H: u32 = 800;
 const FONT: &str = "sans-serif";
 
+/// Tick label with 2 to 3 decimals and no "-0.00" (adding +0.0 turns -0.0 into +0.0).
+fn tick(v: &f64) -> String {
+    let r = (v * 1000.0).round() / 1000.0 + 0.0;
+    if (r * 100.0 - (r * 100.0).round()).abs() < 1e-9 {
+        format!("{r:.2}")
+    } else {
+        format!("{r:.3}")
+    }
+}
+
 fn perr(path: &Path, e: impl std::fmt::Display) -> VizError {
     VizError::Plot { path: path.display().to_string(), message: e.to_string() }
 }
@@ -191,6 +201,8 @@ where
         .x_desc("x [m]")
         .y_desc("y [m]")
         .label_style((FONT, 15))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     let blue = RGBColor(40, 90, 220);
@@ -360,6 +372,8 @@ where
         let r = range(sweep.points.iter().map(|p| p.distance).chain([0.0]), 0.05).ok_or("no y")?;
         (r, "distance [m]".to_string())
     };
+    // headroom for the legend in the upper right corner
+    let yr = (yr.0, yr.1 + 0.18 * (yr.1 - yr.0));
     let mut chart = ChartBuilder::on(&area)
         .margin(15)
         .x_label_area_size(45)
@@ -404,6 +418,39 @@ mod tests {
         assert!(x0 <= 0.0 && x1 >= 3.0 && y0 <= -0.2 && y1 >= 0.2);
         // wide data: x range is kept exactly, y is grown
         assert!((x1 - x0 - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tick_labels_have_no_negative_zero() {
+        assert_eq!(tick(&-0.0000001), "0.00");
+        assert_eq!(tick(&-0.25), "-0.25");
+        assert_eq!(tick(&0.125), "0.125");
+    }
+
+    #[test]
+    fn xy_plot_has_equal_axis_scale_in_pixels() {
+        // a long thin plan: 3 m along x, 0.4 m along y
+        let plan = PlanPlot {
+            title: "equal".into(),
+            footholds: (0..30)
+                .map(|i| Foothold {
+                    leg: i % 4,
+                    xy: [0.1 * i as f64, if i % 2 == 0 { 0.2 } else { -0.2 }],
+                    side: 0.02,
+                    t_touchdown: None,
+                })
+                .collect(),
+            zmp_squares: vec![],
+            samples: vec![],
+        };
+        let mut buf = vec![0u8; 3 * 1000 * 800];
+        let root = BitMapBackend::with_buffer(&mut buf, (1000, 800)).into_drawing_area();
+        let (sx, sy) = match draw_plan_xy(&root, &plan) {
+            Ok(s) => s,
+            Err(e) => panic!("drawing failed: {e}"),
+        };
+        assert!(sx > 100.0, "scale {sx} px/m too small");
+        assert!((sx - sy).abs() / sx < 0.01, "x {sx} px/m vs y {sy} px/m");
     }
 
     #[test]
