@@ -25,7 +25,7 @@ pub use params::{FootplanParams, KinematicBox};
 pub use plan::{Footplan, Step};
 pub use replace::{needs_replacement, replace_feet, SUPPORT_WEIGHT};
 pub use swing::swing_point;
-pub use timeline::{fictitious_feet, FictitiousFoot, Phase, PhaseKind, Timeline, Timing, TIME_EPS};
+pub use timeline::{fictitious_feet, FictitiousFoot, FootState, Phase, PhaseKind, Timeline, Timing, TIME_EPS};
 
 /// Planar point or vector, m.
 pub type V2 = nalgebra::Vector2<f64>;

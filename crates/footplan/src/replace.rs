@@ -11,8 +11,10 @@ use crate::params::KinematicBox;
 
 /// Weight `w` of the support-point error against the foot displacement in [`replace_feet`]
 /// (dimensionless, both terms in m^2). Large, so the target is reached first when the boxes allow:
-/// the residual of a reachable target is about `2 n / (w |M|^2)` of the offset (~1e-5).
-pub const SUPPORT_WEIGHT: f64 = 1e5;
+/// a reachable offset is left short by the fraction `n / (n + w sigma^2)`, with `sigma` the gain
+/// of `u` on the support point (1/4 for walk, `1 / sin(angle between diagonals)` >= 1 for trot),
+/// i.e. at most 1.6e-5.
+pub const SUPPORT_WEIGHT: f64 = 1e6;
 
 /// Disturbance check (seed section 7): true when the support point of `planned_after`
 /// ([`support_point`]) is farther than `tol` (m) from `target` (the predicted ZMP, m).

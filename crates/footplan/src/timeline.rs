@@ -148,6 +148,15 @@ impl Phase {
     }
 }
 
+/// Reference of one foot: position (m) and velocity (m/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootState {
+    /// Position, m.
+    pub pos: Vector3<f64>,
+    /// Velocity, m/s.
+    pub vel: Vector3<f64>,
+}
+
 /// A footplan with its timing: the phase, ZMP box centre and foot trajectories at any time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Timeline {
@@ -243,31 +252,27 @@ impl Timeline {
 
     /// Position (m) and velocity (m/s) of every foot at time `t`, indexed by [`Leg::index`]:
     /// footholds at height `ground_z`, swinging feet on [`swing_point`] with height `apex`.
-    pub fn feet_at(
-        &self,
-        t: f64,
-        apex: f64,
-        ground_z: f64,
-    ) -> Result<[(Vector3<f64>, Vector3<f64>); 4], FootplanError> {
+    pub fn feet_at(&self, t: f64, apex: f64, ground_z: f64) -> Result<[FootState; 4], FootplanError> {
         finite("ground_z", ground_z)?;
         let phase = self.phase_at(t)?;
         let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
         let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, ground_z);
-        let mut out = [(Vector3::zeros(), Vector3::zeros()); 4];
+        let mut out = [FootState { pos: Vector3::zeros(), vel: Vector3::zeros() }; 4];
         for leg in Leg::ALL {
-            out[leg.index()] = (lift(&stance[leg.index()]), Vector3::zeros());
+            out[leg.index()] = FootState { pos: lift(&stance[leg.index()]), vel: Vector3::zeros() };
         }
         if let (PhaseKind::Swing, Some(k)) = (phase.kind, phase.step) {
             let step = &self.plan.steps()[k];
             for leg in &step.moving {
                 let i = leg.index();
-                out[i] = swing_point(
+                let (pos, vel) = swing_point(
                     lift(&step.feet_before[i]),
                     lift(&step.feet_after[i]),
                     phase.swing_fraction,
                     apex,
                     self.timing.swing_time,
                 )?;
+                out[i] = FootState { pos, vel };
             }
         }
         Ok(out)

@@ -155,7 +155,7 @@ fn feet_at_lifts_only_the_swinging_feet() {
     let t0 = TROT_T.step_start(1);
     let feet = tl.feet_at(t0 + TROT_T.swing_time / 2.0, apex, 0.01).expect("valid");
     for leg in Leg::ALL {
-        let (p, v) = feet[leg.index()];
+        let (p, v) = (feet[leg.index()].pos, feet[leg.index()].vel);
         let (a, b) = (step.feet_before[leg.index()], step.feet_after[leg.index()]);
         if step.moving.contains(&leg) {
             assert!((p.z - (0.01 + apex)).abs() < 1e-15);
@@ -170,7 +170,7 @@ fn feet_at_lifts_only_the_swinging_feet() {
     let before_td = tl.feet_at(t0 + TROT_T.swing_time - 1e-9, apex, 0.0).expect("valid");
     let after_td = tl.feet_at(t0 + TROT_T.swing_time, apex, 0.0).expect("valid");
     for leg in Leg::ALL {
-        assert!((before_td[leg.index()].0 - after_td[leg.index()].0).norm() < 1e-9);
+        assert!((before_td[leg.index()].pos - after_td[leg.index()].pos).norm() < 1e-9);
     }
     assert!(tl.feet_at(1.0, apex, f64::NAN).is_err());
 }
