@@ -21,7 +21,7 @@ mod timeline;
 pub use biped::{biped_limits, centroid, diagonal_crossing, support_point, BipedLimits};
 pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
-pub use params::{FootplanParams, KinematicBox};
+pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
 pub use plan::{Footplan, Step};
 pub use replace::{needs_replacement, replace_feet, SUPPORT_WEIGHT};
 pub use swing::swing_point;

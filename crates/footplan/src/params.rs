@@ -64,6 +64,9 @@ impl KinematicBox {
     }
 }
 
+/// Largest number of steps a plan may have (a 20 s trial needs well under 100).
+pub const MAX_STEPS: usize = 100_000;
+
 /// Everything that defines a nominal footplan (seed sections 3-5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FootplanParams {
@@ -79,14 +82,22 @@ pub struct FootplanParams {
     pub half_width: f64,
     /// Kinematic box of every foot.
     pub kin: KinematicBox,
-    /// Number of steps (swing events) in the plan; 0 gives a plan that holds the initial stance.
+    /// Number of steps (swing events) in the plan, at most [`MAX_STEPS`]; 0 gives a plan that
+    /// holds the initial stance.
     pub steps: usize,
 }
 
 impl FootplanParams {
     /// Errors on a non-finite heading, or a non-finite or non-positive length
-    /// (`step_length`, `length`, `half_width`, the four box limits).
+    /// (`step_length`, `length`, `half_width`, the four box limits), or more than [`MAX_STEPS`] steps.
     pub fn validate(&self) -> Result<(), FootplanError> {
+        if self.steps > MAX_STEPS {
+            return Err(FootplanError::InvalidParam {
+                name: "steps",
+                value: self.steps as f64,
+                reason: "must be <= MAX_STEPS (100000)",
+            });
+        }
         positive("step_length", self.step_length)?;
         finite("heading_rad", self.heading_rad)?;
         positive("length", self.length)?;
@@ -173,5 +184,7 @@ mod tests {
         let mut p = good;
         p.steps = 0; // a standing plan is allowed
         assert!(p.validate().is_ok());
+        p.steps = usize::MAX;
+        assert!(matches!(p.validate(), Err(FootplanError::InvalidParam { name: "steps", .. })));
     }
 }

@@ -19,13 +19,16 @@ pub struct Step {
     pub feet_before: [Vector2<f64>; 4],
     /// Footholds after the step.
     pub feet_after: [Vector2<f64>; 4],
-    /// Displacement of every moving foot, m: `scale * a * (cos phi, sin phi)` with
-    /// `a = disp_A / 2` for the dummy step and `a = disp_A` otherwise.
+    /// Nominal displacement of every moving foot, m: `scale * a * (cos phi, sin phi)` with
+    /// `a = disp_A / 2` for the dummy step and `a = disp_A` otherwise. After
+    /// [`Footplan::replace_landing`] of this step, `feet_after - feet_before` may differ from it.
     pub displacement: Vector2<f64>,
     /// Factor in (0, 1] applied to the nominal displacement (1 = not shortened).
     pub scale: f64,
     /// True for the half-length first step.
     pub dummy: bool,
+    /// True when the landing was changed by [`Footplan::replace_landing`].
+    pub replaced: bool,
 }
 
 /// A nominal quadruped footplan.
@@ -67,9 +70,60 @@ impl Footplan {
             for leg in &moving {
                 feet[leg.index()] += displacement;
             }
-            steps.push(Step { index: k, moving, feet_before: before, feet_after: feet, displacement, scale, dummy });
+            steps.push(Step {
+                index: k,
+                moving,
+                feet_before: before,
+                feet_after: feet,
+                displacement,
+                scale,
+                dummy,
+                replaced: false,
+            });
         }
         Ok(Footplan { params: *params, initial, scale, steps })
+    }
+
+    /// Changes the landing of step `k` to `feet_after` (e.g. from [`crate::replace_feet`]) and
+    /// re-chains the later steps: each keeps its displacement, now from the new footholds, so each
+    /// later foot move stays inside its kinematic box.
+    ///
+    /// Errors if `k` is past the end, a point is not finite, or a leg that stands during step `k`
+    /// would move (more than 1e-12 m).
+    pub fn replace_landing(&mut self, k: usize, feet_after: [Vector2<f64>; 4]) -> Result<(), FootplanError> {
+        let n = self.steps.len();
+        let Some(step) = self.steps.get_mut(k) else {
+            return Err(FootplanError::InvalidParam {
+                name: "k",
+                value: k as f64,
+                reason: "must be a step index of the plan",
+            });
+        };
+        for p in &feet_after {
+            crate::error::finite_point("feet_after", p)?;
+        }
+        for leg in Leg::ALL {
+            let i = leg.index();
+            if !step.moving.contains(&leg) && (feet_after[i] - step.feet_before[i]).norm() > 1e-12 {
+                return Err(FootplanError::InvalidMovingLegs {
+                    kind: self.params.kind,
+                    legs: vec![leg],
+                    reason: "a leg that stands during the step cannot be re-placed",
+                });
+            }
+        }
+        step.feet_after = feet_after;
+        step.replaced = true;
+        let mut feet = feet_after;
+        for j in (k + 1)..n {
+            let s = &mut self.steps[j];
+            s.feet_before = feet;
+            for leg in &s.moving {
+                feet[leg.index()] += s.displacement;
+            }
+            s.feet_after = feet;
+        }
+        Ok(())
     }
 
     /// The parameters the plan was built from.

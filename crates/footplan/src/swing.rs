@@ -13,7 +13,7 @@ use crate::error::{finite, positive, FootplanError};
 ///   `apex` m above the straight line at `s = 1/2`);
 /// - velocity: `d/dt = (d/ds) / T`; it is zero outside (0, 1), where the foot stands.
 ///
-/// Errors on non-finite inputs, `apex < 0`, or `duration <= 0`.
+/// Errors on non-finite inputs, `apex < 0`, `duration <= 0`, or a result that overflows.
 pub fn swing_point(
     from: Vector3<f64>,
     to: Vector3<f64>,
@@ -43,6 +43,10 @@ pub fn swing_point(
     } else {
         Vector3::zeros()
     };
+    if pos.iter().chain(vel.iter()).any(|v| !v.is_finite()) {
+        // only reachable with coordinates near f64::MAX, where differences overflow
+        return Err(FootplanError::NonFinitePoint { name: "swing_point result", x: pos.x, y: pos.y });
+    }
     Ok((pos, vel))
 }
 
@@ -110,5 +114,7 @@ mod tests {
         assert!(swing_point(a, b, 0.5, 0.02, 0.0).is_err());
         assert!(swing_point(a, b, 0.5, 0.02, f64::INFINITY).is_err());
         assert!(swing_point(Vector3::new(f64::NAN, 0.0, 0.0), b, 0.5, 0.02, 0.5).is_err());
+        let huge = Vector3::new(f64::MAX, 0.0, 0.0);
+        assert!(swing_point(huge, -huge, 0.5, 0.02, 0.5).is_err());
     }
 }

@@ -172,6 +172,17 @@ impl Timeline {
         Ok(Timeline { plan, timing, feet })
     }
 
+    /// [`Footplan::replace_landing`] on the timeline's plan, then recomputes the fictitious feet.
+    /// On error nothing changes.
+    pub fn replace_landing(&mut self, k: usize, feet_after: [Vector2<f64>; 4]) -> Result<(), FootplanError> {
+        let mut plan = self.plan.clone();
+        plan.replace_landing(k, feet_after)?;
+        let feet = fictitious_feet(&plan, plan.kind(), &self.timing)?;
+        self.plan = plan;
+        self.feet = feet;
+        Ok(())
+    }
+
     /// The footplan.
     pub fn plan(&self) -> &Footplan {
         &self.plan

@@ -2,6 +2,8 @@
 
 use std::f64::consts::PI;
 
+use quadgait_footplan::{Timeline, Timing};
+
 use nalgebra::Vector2;
 use quadgait_footplan::{
     centroid, diagonal_crossing, needs_replacement, replace_feet, support_point, Footplan, FootplanError,
@@ -154,4 +156,49 @@ fn bad_inputs_are_errors() {
         Err(FootplanError::Qp { status }) => assert!(status.contains("Infeasible"), "status {status}"),
         other => panic!("expected a QP status error, got {other:?}"),
     }
+}
+
+#[test]
+fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
+    let p = FootplanParams {
+        kind: GaitKind::Trot,
+        step_length: 0.1,
+        heading_rad: 0.3,
+        length: C,
+        half_width: B,
+        kin: TIGHT,
+        steps: 6,
+    };
+    let timing = Timing { initial_stance: 0.5, step_time: 0.8, swing_time: 0.5 };
+    let mut tl = Timeline::new(Footplan::new(&p).expect("valid"), timing).expect("valid");
+    let nominal = tl.plan().clone();
+    let k = 2;
+    let s = nominal.steps()[k].clone();
+    let target = diagonal_crossing(&s.feet_after).expect("crossing") + Vector2::new(0.0, 0.05);
+    let new = replace_feet(GaitKind::Trot, &s.feet_before, &s.feet_after, &s.moving, &TIGHT, target).expect("solved");
+    tl.replace_landing(k, new).expect("valid replacement");
+    let steps = tl.plan().steps();
+    assert!(steps[k].replaced && !steps[k + 1].replaced);
+    assert_eq!(steps[k].feet_after, new);
+    // earlier steps untouched, later ones shifted by the replacement and still chained
+    assert_eq!(&steps[..k], &nominal.steps()[..k]);
+    for j in (k + 1)..steps.len() {
+        assert_eq!(steps[j].feet_before, steps[j - 1].feet_after);
+        for leg in &steps[j].moving {
+            let d = steps[j].feet_after[leg.index()] - steps[j].feet_before[leg.index()];
+            assert!((d - nominal.steps()[j].displacement).norm() < 1e-15);
+            assert!(TIGHT.contains(*leg, &d, 1e-12));
+        }
+    }
+    let f = tl.fictitious_feet();
+    assert!((f[k + 1].center - diagonal_crossing(&new).expect("crossing")).norm() < 1e-15);
+    assert!((f[k + 1].center - target).norm() < (diagonal_crossing(&s.feet_after).expect("crossing") - target).norm());
+    // a standing leg may not be moved, and nothing changes on error
+    let before = tl.clone();
+    let mut bad = new;
+    let standing = Leg::ALL.into_iter().find(|l| !s.moving.contains(l)).expect("two legs stand");
+    bad[standing.index()].x += 0.01;
+    assert!(tl.replace_landing(k, bad).is_err());
+    assert!(tl.replace_landing(99, new).is_err());
+    assert_eq!(tl, before);
 }
