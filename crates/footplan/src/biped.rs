@@ -64,6 +64,67 @@ pub fn support_point(kind: GaitKind, feet: &[Vector2<f64>; 4]) -> Option<Vector2
     }
 }
 
+/// Signed distance (m) from `p` to the edge of the support polygon: the convex hull of the feet
+/// not in `airborne`; positive inside, negative outside, 0 on the edge. A support of two feet is
+/// a segment (the margin is then minus the distance to it), one foot a point. `None` when no foot
+/// stands or an input is not finite.
+pub fn support_margin(feet: &[Vector2<f64>; 4], airborne: &[Leg], p: Vector2<f64>) -> Option<f64> {
+    let finite = |q: &Vector2<f64>| q.x.is_finite() && q.y.is_finite();
+    if !finite(&p) {
+        return None;
+    }
+    let mut pts: Vec<Vector2<f64>> =
+        Leg::ALL.iter().filter(|l| !airborne.contains(l)).map(|l| feet[l.index()]).collect();
+    if pts.is_empty() || !pts.iter().all(finite) {
+        return None;
+    }
+    let hull = convex_hull(&mut pts);
+    let seg_dist = |a: &Vector2<f64>, b: &Vector2<f64>| {
+        let ab = b - a;
+        let l2 = ab.norm_squared();
+        let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (p - (a + ab * t)).norm()
+    };
+    let m = hull.len();
+    if m == 1 {
+        return Some(-(p - hull[0]).norm());
+    }
+    if m == 2 {
+        return Some(-seg_dist(&hull[0], &hull[1]));
+    }
+    let edges = (0..m).map(|i| (hull[i], hull[(i + 1) % m]));
+    // hull is counter-clockwise: a point is inside when it is left of every edge
+    let inside = edges.clone().map(|(a, b)| cross(&(b - a), &(p - a)) / (b - a).norm()).fold(f64::INFINITY, f64::min);
+    if inside >= 0.0 {
+        Some(inside)
+    } else {
+        Some(-edges.map(|(a, b)| seg_dist(&a, &b)).fold(f64::INFINITY, f64::min))
+    }
+}
+
+/// Convex hull, counter-clockwise, without collinear or repeated points (Andrew's monotone chain).
+fn convex_hull(pts: &mut [Vector2<f64>]) -> Vec<Vector2<f64>> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let chain = |it: &mut dyn Iterator<Item = &Vector2<f64>>| {
+        let mut h: Vec<Vector2<f64>> = Vec::new();
+        for q in it {
+            while h.len() >= 2 && cross(&(h[h.len() - 1] - h[h.len() - 2]), &(q - h[h.len() - 2])) <= 0.0 {
+                h.pop();
+            }
+            h.push(*q);
+        }
+        h.pop(); // the last point of each chain starts the other one
+        h
+    };
+    let mut hull = chain(&mut pts.iter());
+    hull.extend(chain(&mut pts.iter().rev()));
+    if hull.is_empty() {
+        // all points equal
+        hull.extend(pts.first().copied());
+    }
+    hull
+}
+
 /// Kinematic limits of the fictitious foot relative to the previous one, m (seed Figure 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BipedLimits {
@@ -126,6 +187,28 @@ mod tests {
         nan[0].x = f64::NAN;
         assert_eq!(diagonal_crossing(&nan), None);
         assert_eq!(support_point(GaitKind::Walk, &nan), None);
+    }
+
+    #[test]
+    fn support_margin_of_rectangle_triangle_and_segment() {
+        let (c, b) = (0.8, 0.2);
+        let f = rect(c, b);
+        let mid = Vector2::new(c / 2.0, 0.0);
+        // rectangle: nearest edges are the long sides, b away
+        assert!((support_margin(&f, &[], mid).expect("stance") - b).abs() < 1e-15);
+        // outside by 0.1 beyond the front edge
+        assert!((support_margin(&f, &[], Vector2::new(c + 0.1, 0.0)).expect("stance") + 0.1).abs() < 1e-15);
+        // LH lifted: the centre lies on the RH-LF diagonal, the triangle's edge
+        assert!(support_margin(&f, &[Leg::LH], mid).expect("stance").abs() < 1e-15);
+        // trot swing: two feet, the centre is on the standing diagonal; off it, minus the distance
+        assert!(support_margin(&f, &[Leg::LH, Leg::RF], mid).expect("stance").abs() < 1e-15);
+        let off = Vector2::new(c / 2.0, 0.05);
+        let dist = 0.05 * c / (c * c + 4.0 * b * b).sqrt(); // vertical gap times cos of the slope
+        assert!((support_margin(&f, &[Leg::LH, Leg::RF], off).expect("stance") + dist).abs() < 1e-15);
+        assert_eq!(support_margin(&f, &Leg::ALL, mid), None);
+        // duplicated points do not break the hull
+        let same = [Vector2::new(1.0, 1.0); 4];
+        assert!((support_margin(&same, &[], Vector2::new(1.0, 2.0)).expect("stance") + 1.0).abs() < 1e-15);
     }
 
     #[test]

@@ -18,7 +18,7 @@ mod replace;
 mod swing;
 mod timeline;
 
-pub use biped::{biped_limits, centroid, diagonal_crossing, support_point, BipedLimits};
+pub use biped::{biped_limits, centroid, diagonal_crossing, support_margin, support_point, BipedLimits};
 pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};

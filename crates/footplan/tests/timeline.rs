@@ -2,7 +2,8 @@
 
 use nalgebra::Vector2;
 use quadgait_footplan::{
-    fictitious_feet, Footplan, FootplanError, FootplanParams, GaitKind, KinematicBox, Leg, PhaseKind, Timeline, Timing,
+    fictitious_feet, support_margin, Footplan, FootplanError, FootplanParams, GaitKind, KinematicBox, Leg, PhaseKind,
+    Timeline, Timing,
 };
 
 const B: f64 = 0.259394;
@@ -198,6 +199,36 @@ fn phase_boundary_ticks_at_multiples_of_the_sample_time_fall_in_the_next_phase()
         if want == PhaseKind::Swing {
             assert_eq!(p.step, Some(k as usize));
             assert!((p.swing_fraction - c as f64 / 50.0).abs() < 1e-9, "t = {t}");
+        }
+    }
+}
+
+#[test]
+fn walk_held_centroid_leaves_the_three_feet_triangle_by_the_closed_form() {
+    // Known limit of the seed's walk rule (section 5: ZMP held at the previous centroid through the
+    // swing). phi = 0, step 1 (RF swings) after the LH dummy step: the held centroid is
+    // (C/2 + A/8, 0) while the triangle LH, LF, RH ends at the RH-LF diagonal, which at that x is at
+    // y = B A / (4 C). The centroid is outside by that gap times cos(slope) = C / sqrt(C^2 + 4 B^2):
+    // margin = -B A / (4 sqrt(C^2 + 4 B^2)) (about -6 mm here).
+    let a = 0.1;
+    let tl = Timeline::new(plan(GaitKind::Walk, a, 0.0, 4), WALK_T).expect("valid");
+    let t = WALK_T.step_start(1) + WALK_T.swing_time / 2.0;
+    let phase = tl.phase_at(t).expect("finite t");
+    assert_eq!(phase.airborne, vec![Leg::RF]);
+    let stance = tl.plan().stance(phase.completed).expect("in plan");
+    let zmp = tl.zmp_center_at(t).expect("finite t");
+    let m = support_margin(&stance, &phase.airborne, zmp).expect("three feet stand");
+    let want = -B * a / (4.0 * (C * C + 4.0 * B * B).sqrt());
+    assert!((m - want).abs() < 1e-12, "margin {m}, closed form {want}");
+    // and the trot box always stays on its two-feet support line
+    let tt = Timeline::new(plan(GaitKind::Trot, 0.15, 0.0, 4), TROT_T).expect("valid");
+    for i in 0..=20 {
+        let t = TROT_T.step_start(2) + TROT_T.swing_time * i as f64 / 20.0;
+        let ph = tt.phase_at(t).expect("finite t");
+        if ph.kind == PhaseKind::Swing {
+            let st = tt.plan().stance(ph.completed).expect("in plan");
+            let m = support_margin(&st, &ph.airborne, tt.zmp_center_at(t).expect("finite")).expect("two feet");
+            assert!(m.abs() < 1e-12, "t = {t}: margin {m}");
         }
     }
 }
