@@ -20,8 +20,8 @@ fn box_at(size: [f64; 3], xyz: [f64; 3]) -> Collision {
 
 /// Robot geometry: `base` (one box 0.6 x 0.3 x 0.15 m), then per leg `XX_THIGH` (cylinder r 0.03, 0.22 m,
 /// hanging down from its frame), `XX_SHANK` (same) and `XX_FOOT` (sphere r 0.03); with `extra` = true also
-/// `XX_HIP` (sphere r 0.05) per leg, `imu` (small box) and `base_inertia` (no shapes): 19 links with
-/// shapes + 1 without. Link frames of thigh and shank sit at their upper joint.
+/// `XX_HIP` (sphere r 0.05) and `XX_KNEE` (sphere r 0.04) per leg, `imu` (small box) and `base_inertia`
+/// (no shapes): 22 links with shapes + 1 without, as many as ANYmal B. Link frames of thigh and shank sit at their upper joint.
 pub fn robot(extra: bool) -> RobotGeometry {
     let mut links =
         vec![LinkGeometry { name: "base".into(), collisions: vec![box_at([0.6, 0.3, 0.15], [0.0, 0.0, 0.0])] }];
@@ -38,6 +38,12 @@ pub fn robot(extra: bool) -> RobotGeometry {
             });
         }
         links.push(LinkGeometry { name: format!("{leg}_THIGH"), collisions: vec![seg(0.035)] });
+        if extra {
+            links.push(LinkGeometry {
+                name: format!("{leg}_KNEE"),
+                collisions: vec![Collision { shape: Shape::Sphere { radius: 0.04 }, xyz: [0.0; 3], rpy: [0.0; 3] }],
+            });
+        }
         links.push(LinkGeometry { name: format!("{leg}_SHANK"), collisions: vec![seg(0.025)] });
         links.push(LinkGeometry {
             name: format!("{leg}_FOOT"),
@@ -97,6 +103,9 @@ pub fn trial(duration: f64, dt: f64, extra: bool, fall: bool) -> ReplayData {
                 poses.push(world(&ident, hip));
             }
             poses.push(world(&r_th, hip));
+            if extra {
+                poses.push(world(&ident, knee));
+            }
             poses.push(world(&r_sh, knee));
             poses.push(world(&ident, foot));
         }

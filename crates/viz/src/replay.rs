@@ -84,8 +84,9 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
         "fellAt": data.fell_at,
         "legColours": LEG_COLOURS,
     });
-    // "</" inside a JSON string could close the script element: escape the slash (still valid JSON).
-    let meta = meta.to_string().replace("</", "<\\/");
+    // '<' occurs in JSON only inside strings; as \u003c it can neither close the script element nor
+    // open a "<!--" / "<script" escape state (still the same JSON value).
+    let meta = meta.to_string().replace('<', "\\u003c");
 
     let t = f32_le(data.frames.iter().map(|f| f.t as f32));
     let pose = f32_le(data.frames.iter().flat_map(|f| {

@@ -1,0 +1,121 @@
+//! The replay page in a real headless Chromium: loads without errors, draws with WebGL (SwiftShader), and
+//! falls back to a 2D top view when WebGL is refused. Skips, saying so, only if Chromium is not installed.
+
+mod common;
+
+use common::{distinct_colours, luma_variance, read_png, tmp_dir};
+use quadgait_viz::{demo, write_replay_html};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn chromium() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("QUADGAIT_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
+        .iter()
+        .map(PathBuf::from)
+        .find(|p| p.exists())
+}
+
+/// Runs Chromium headless on `url` with `extra` arguments; returns (stdout, stderr). Kills it after 120 s.
+fn run(chrome: &Path, profile: &Path, url: &str, extra: &[&str]) -> (String, String) {
+    let mut cmd = Command::new(chrome);
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-unsafe-swiftshader",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        "--enable-logging=stderr",
+        "--v=0",
+        "--virtual-time-budget=4000",
+        "--window-size=1000,700",
+    ])
+    .arg(format!("--user-data-dir={}", profile.display()))
+    .args(extra)
+    .arg(url)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
+    let child = cmd.spawn().expect("start chromium");
+    let id = child.id();
+    let start = Instant::now();
+    // a watchdog thread kills this one child (by its pid) if it hangs
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let watchdog = std::thread::spawn(move || {
+        if rx.recv_timeout(Duration::from_secs(120)).is_err() {
+            let _ = Command::new("kill").arg("-9").arg(id.to_string()).status();
+        }
+    });
+    let out = child.wait_with_output().expect("wait chromium");
+    let _ = tx.send(());
+    let _ = watchdog.join();
+    eprintln!("chromium {:?} took {:.1} s", extra, start.elapsed().as_secs_f64());
+    (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// Console lines Chromium logged for the page, minus the GPU driver's performance notes (software GL
+/// reads pixels back for the headless compositor: not the page's doing).
+fn page_console_problems(stderr: &str) -> Vec<String> {
+    stderr
+        .lines()
+        .filter(|l| l.contains("CONSOLE") || l.contains("Uncaught"))
+        .filter(|l| !l.contains("GL Driver Message"))
+        .map(str::to_string)
+        .collect()
+}
+
+fn status(dom: &str) -> String {
+    let tag = "<div id=\"status\">";
+    match dom.find(tag) {
+        Some(i) => dom[i + tag.len()..].split('<').next().unwrap_or("").to_string(),
+        None => String::new(),
+    }
+}
+
+#[test]
+fn replay_page_loads_in_headless_chromium_without_errors_and_draws() {
+    let Some(chrome) = chromium() else {
+        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+        return;
+    };
+    let dir = tmp_dir("browser");
+    let page = dir.join("replay.html");
+    write_replay_html(&page, &demo::trial(20.0, 0.01, true, true)).expect("write page");
+    let url = format!("file://{}", page.display());
+
+    for (mode, url, expect) in
+        [("webgl", url.clone(), "rendered webgl"), ("fallback", format!("{url}#nowebgl"), "rendered 2d-fallback")]
+    {
+        let profile = dir.join(format!("profile-{mode}"));
+        let (dom, err) = run(&chrome, &profile, &url, &["--dump-dom"]);
+        assert!(
+            dom.contains("<body data-status=\"ok\""),
+            "{mode}: page status not ok; status {:?}\n{}",
+            status(&dom),
+            err
+        );
+        assert!(status(&dom).starts_with(expect), "{mode}: status {:?}", status(&dom));
+        assert!(dom.contains("<div id=\"errors\"></div>"), "{mode}: errors recorded in the page");
+        assert!(!dom.contains("<title>ERROR"), "{mode}: error in title");
+        let problems = page_console_problems(&err);
+        assert!(problems.is_empty(), "{mode}: console messages: {problems:#?}");
+
+        let shot = dir.join(format!("{mode}.png"));
+        let (_, err) = run(&chrome, &profile, &url, &[&format!("--screenshot={}", shot.display())]);
+        let problems = page_console_problems(&err);
+        assert!(problems.is_empty(), "{mode} screenshot: console messages: {problems:#?}");
+        let img = read_png(&shot);
+        assert_eq!((img.width, img.height), (1000, 700));
+        // the view canvas starts below the 38 px tool bar
+        let v = luma_variance(&img, 0, 60, 1000, 650);
+        assert!(v > 30.0, "{mode}: canvas luminance variance {v}: blank?");
+        assert!(distinct_colours(&img) > 50, "{mode}: too few colours");
+        eprintln!("{mode}: status {:?}, canvas variance {v:.0}", status(&dom));
+    }
+}
