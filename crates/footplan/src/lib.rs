@@ -3,11 +3,37 @@
 //! Frame: x forward, y left, z up; lengths in m, times in s, angles in rad. Arrays `[_; 4]` are
 //! indexed by [`Leg::index`] (LF, LH, RF, RH).
 //!
-//! - [`Footplan`]: nominal steps for trot or walk along a heading, shortened to the kinematic boxes.
-//! - [`support_point`], [`diagonal_crossing`], [`centroid`], [`biped_limits`]: the ideal biped.
-//! - [`Timeline`], [`fictitious_feet`]: timing, fictitious ZMP feet, phase queries.
+//! - [`Footplan`]: nominal steps for trot or walk along a heading, shortened to the kinematic
+//!   boxes; [`Footplan::replace_landing`] after a foot replacement.
+//! - [`support_point`], [`diagonal_crossing`], [`centroid`], [`biped_limits`]: the ideal biped;
+//!   [`support_margin`]: distance of a point to the support polygon.
+//! - [`Timeline`], [`fictitious_feet`]: timing, fictitious ZMP feet and their moving constraint,
+//!   phase queries, foot references.
 //! - [`swing_point`]: swing-foot trajectory.
-//! - [`replace_feet`]: foot replacement QP after a disturbance (clarabel).
+//! - [`needs_replacement`], [`replace_feet`]: disturbance check and foot-replacement QP (clarabel).
+//!
+//! ```
+//! use quadgait_footplan::*;
+//! let params = FootplanParams {
+//!     kind: GaitKind::Trot,
+//!     step_length: 0.15,
+//!     heading_rad: 0.0,
+//!     length: 0.74,
+//!     half_width: 0.2,
+//!     kin: KinematicBox { forward: 0.2, backward: 0.1, inside: 0.05, outside: 0.08 },
+//!     steps: 10,
+//! };
+//! let plan = Footplan::new(&params)?;
+//! let timing = Timing { initial_stance: 0.5, step_time: 0.8, swing_time: 0.5 };
+//! let tl = Timeline::new(plan, timing)?;
+//! let phase = tl.phase_at(0.75)?; // middle of the first swing
+//! assert_eq!(phase.airborne, vec![Leg::LH, Leg::RF]);
+//! let zmp = tl.zmp_center_at(0.75)?; // halfway between the first two fictitious feet
+//! let feet = tl.feet_at(0.75, 0.02, 0.0)?; // LH and RF at the 2 cm apex
+//! assert!((feet[Leg::LH.index()].pos.z - 0.02).abs() < 1e-12);
+//! # let _ = zmp;
+//! # Ok::<(), FootplanError>(())
+//! ```
 
 mod biped;
 mod error;
