@@ -88,13 +88,13 @@ pub fn trial(duration: f64, dt: f64, extra: bool, fall: bool) -> ReplayData {
         };
         let ident = rpy_to_matrix([0.0; 3]);
         let mut poses = vec![world(&ident, [0.0; 3])];
-        for i in 0..4 {
+        for (i, hip_xy) in HIP.iter().enumerate() {
             // diagonal pairs LF+RH and RF+LH swing in antiphase: hip pitch oscillates
             let phase = if i == 0 || i == 3 { 0.0 } else { std::f64::consts::PI };
             let w = std::f64::consts::TAU / PERIOD;
             let q_hip = 0.25 * (w * t + phase).sin();
             let q_knee = -0.5 - 0.2 * (w * t + phase).cos().max(0.0);
-            let hip = [HIP[i][0], HIP[i][1], -0.07];
+            let hip = [hip_xy[0], hip_xy[1], -0.07];
             let r_th = rpy_to_matrix([0.0, q_hip, 0.0]);
             let knee = add(hip, mul_mv(&r_th, [0.0, 0.0, -0.22]));
             let r_sh = mul_mm(&r_th, &rpy_to_matrix([0.0, -q_knee, 0.0]));

@@ -63,7 +63,7 @@ pub fn rpy_to_matrix(rpy: [f64; 3]) -> Mat3 {
 /// `R = I + 2w[v]x + 2[v]x^2` with `v = (x, y, z)`.
 pub fn quat_to_matrix(q: [f64; 4]) -> Mat3 {
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    if !(n > 1e-12) {
+    if n.is_nan() || n <= 1e-12 {
         return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     }
     let (w, x, y, z) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);

@@ -193,6 +193,11 @@ pub struct ReplayData {
     pub fell_at: Option<f64>,
 }
 
+/// `x` is finite and > 0.
+pub(crate) fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
 fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -246,7 +251,7 @@ impl ReplayData {
             }
         }
         for (i, fh) in self.footholds.iter().enumerate() {
-            if !finite(&fh.xy) || !(fh.side.is_finite() && fh.side > 0.0) || fh.leg > 3 {
+            if !(finite(&fh.xy) && positive(fh.side)) || fh.leg > 3 {
                 return Err(invalid(format!("foothold {i}: bad centre, side or leg index")));
             }
             if fh.t_touchdown.is_some_and(|t| !t.is_finite()) {

@@ -107,7 +107,7 @@ fn range(vals: impl Iterator<Item = f64>, min_pad: f64) -> Option<(f64, f64)> {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    if !(lo <= hi) {
+    if lo.is_nan() || hi.is_nan() || lo > hi {
         return None;
     }
     let pad = (0.05 * (hi - lo)).max(min_pad);
@@ -117,12 +117,12 @@ fn range(vals: impl Iterator<Item = f64>, min_pad: f64) -> Option<(f64, f64)> {
 fn check_plan(plan: &PlanPlot) -> Result<(), VizError> {
     let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
     for f in &plan.footholds {
-        if !fin(&f.xy) || !(f.side.is_finite() && f.side > 0.0) || f.leg > 3 {
+        if !(fin(&f.xy) && crate::positive(f.side)) || f.leg > 3 {
             return Err(invalid("plan: bad foothold"));
         }
     }
     for z in &plan.zmp_squares {
-        if !fin(&z.center) || !(z.side.is_finite() && z.side > 0.0) || !z.theta.is_finite() {
+        if !(fin(&z.center) && crate::positive(z.side) && z.theta.is_finite()) {
             return Err(invalid("plan: bad ZMP square"));
         }
     }

@@ -194,7 +194,7 @@ impl Canvas {
     fn fill(&mut self, tri: &[Vec3; 3], c: [u8; 3], shadow: bool) {
         let p: Vec<(f64, f64, f64)> = tri.iter().map(|v| self.project(*v)).collect();
         let area = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[2].0 - p[0].0) * (p[1].1 - p[0].1);
-        if !(area.abs() > 1e-12) {
+        if area.is_nan() || area.abs() <= 1e-12 {
             return;
         }
         let (w, h) = (self.img.width as f64, self.img.height as f64);
@@ -289,7 +289,7 @@ pub fn render_frame(
     if width < 8 || height < 8 || width > MAX_SIDE || height > MAX_SIDE {
         return Err(invalid(format!("image size {width}x{height} outside 8..={MAX_SIDE}")));
     }
-    if !(cam.px_per_m.is_finite() && cam.px_per_m > 0.0) || !cam.target.iter().all(|x| x.is_finite()) {
+    if !(crate::positive(cam.px_per_m) && cam.target.iter().all(|x| x.is_finite())) {
         return Err(invalid("camera not finite"));
     }
     let frame = data.frames.get(index).ok_or_else(|| invalid(format!("frame {index} of {}", data.frames.len())))?;
