@@ -94,67 +94,62 @@ impl Camera {
         (fwd, right, up)
     }
 
-    /// The camera (default view direction: eye at azimuth -65 deg, elevation 28 deg) that fits
-    /// every link position over the whole run, every foothold and the CoM path, grown by the largest
-    /// primitive, into a `width` x `height` image with a 6 % margin.
+    /// The camera (default view direction: eye at azimuth -65 deg, elevation 28 deg) that fits, with a
+    /// 6 % margin, into a `width` x `height` image: the corners of every collision primitive's local box
+    /// at its logged pose over the run (at most ~500 frames sampled evenly, last one included), every
+    /// link origin, the CoM path and the footholds.
     pub fn fit(data: &ReplayData, width: usize, height: usize) -> Camera {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        let mut grow = |p: Vec3| {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
+        let mut pts: Vec<Vec3> = Vec::new();
+        let n = data.frames.len();
+        let stride = n.div_ceil(500).max(1);
+        let picks = (0..n).step_by(stride).chain(n.checked_sub(1));
+        for fi in picks {
+            let f = &data.frames[fi];
+            for (link, pose) in data.robot.links.iter().zip(&f.poses) {
+                let xf = Xf::from_pose(pose);
+                pts.push(xf.t);
+                for c in &link.collisions {
+                    let h = match c.shape {
+                        crate::Shape::Box { size } => scale(size, 0.5),
+                        crate::Shape::Cylinder { radius, length } => [radius, radius, 0.5 * length],
+                        crate::Shape::Sphere { radius } => [radius; 3],
+                    };
+                    let x = xf.compose(&Xf::from_origin(c.xyz, c.rpy));
+                    for i in 0..8 {
+                        let sgn = |b: usize| if i & b == 0 { -1.0 } else { 1.0 };
+                        pts.push(x.apply([sgn(1) * h[0], sgn(2) * h[1], sgn(4) * h[2]]));
+                    }
+                }
             }
+        }
+        pts.extend(data.frames.iter().map(|f| f.com));
+        pts.extend(data.footholds.iter().map(|fh| [fh.xy[0], fh.xy[1], 0.0]));
+        pts.retain(|p| p.iter().all(|v| v.is_finite()));
+        if pts.is_empty() {
+            pts = vec![[-0.5, -0.5, 0.0], [0.5, 0.5, 0.5]];
+        }
+        let mut cam = Camera {
+            target: [0.0; 3],
+            azimuth: (-65.0f64).to_radians(),
+            elevation: 28.0f64.to_radians(),
+            px_per_m: 1.0,
         };
-        for f in &data.frames {
-            for p in &f.poses {
-                grow(p.position.map(f64::from));
-            }
-            grow(f.com);
-        }
-        for fh in &data.footholds {
-            grow([fh.xy[0], fh.xy[1], 0.0]);
-        }
-        lo[2] = lo[2].min(0.0);
-        if !lo[0].is_finite() {
-            lo = [-0.5; 3];
-            hi = [0.5; 3];
-        }
-        let pad = data
-            .robot
-            .links
-            .iter()
-            .flat_map(|l| l.collisions.iter())
-            .map(|c| {
-                let r = match c.shape {
-                    crate::Shape::Box { size } => 0.5 * dot(size, size).sqrt(),
-                    crate::Shape::Cylinder { radius, length } => (radius * radius + 0.25 * length * length).sqrt(),
-                    crate::Shape::Sphere { radius } => radius,
-                };
-                r + dot(c.xyz, c.xyz).sqrt()
-            })
-            .fold(0.05_f64, f64::max);
-        for k in 0..3 {
-            lo[k] -= pad;
-            hi[k] += pad;
-        }
-        lo[2] = lo[2].max(-0.05);
-        let target = scale(add(lo, hi), 0.5);
-        let mut cam =
-            Camera { target, azimuth: (-65.0f64).to_radians(), elevation: 28.0f64.to_radians(), px_per_m: 1.0 };
         let (_, right, up) = cam.basis();
-        let (mut ex, mut ey) = (1e-6_f64, 1e-6_f64);
-        for i in 0..8 {
-            let c = [
-                if i & 1 == 0 { lo[0] } else { hi[0] },
-                if i & 2 == 0 { lo[1] } else { hi[1] },
-                if i & 4 == 0 { lo[2] } else { hi[2] },
-            ];
-            let d = sub(c, target);
-            ex = ex.max(dot(d, right).abs());
-            ey = ey.max(dot(d, up).abs());
+        let (mut r0, mut r1, mut u0, mut u1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let mut mean = [0.0; 3];
+        for p in &pts {
+            let (r, u) = (dot(*p, right), dot(*p, up));
+            (r0, r1, u0, u1) = (r0.min(r), r1.max(r), u0.min(u), u1.max(u));
+            mean = add(mean, scale(*p, 1.0 / pts.len() as f64));
         }
-        cam.px_per_m = 0.94 * (0.5 * width as f64 / ex).min(0.5 * height as f64 / ey);
+        // target: the point near the cloud's mean whose projection is the middle of the screen extents
+        let c = add(
+            mean,
+            add(scale(right, 0.5 * (r0 + r1) - dot(mean, right)), scale(up, 0.5 * (u0 + u1) - dot(mean, up))),
+        );
+        let (ex, ey) = ((r1 - r0).max(0.05), (u1 - u0).max(0.05));
+        cam.target = c;
+        cam.px_per_m = 0.94 * (width as f64 / ex).min(height as f64 / ey);
         cam
     }
 }

@@ -168,3 +168,21 @@ fn bad_input_is_rejected_not_panicking() {
     let r = render_snapshots("/nonexistent-dir/x.png", &good, 1, 1, 64, 64);
     assert!(matches!(r, Err(VizError::Io { .. })), "{r:?}");
 }
+
+#[test]
+fn fitted_camera_keeps_the_whole_path_in_view() {
+    // 20 s at 0.1 m/s: 2 m of travel, and a fall at the end
+    let d = demo::trial(20.0, 0.01, true, true);
+    let (w, h) = (400, 300);
+    let cam = Camera::fit(&d, w, h);
+    let (mut xmin, mut xmax, mut ymin, mut ymax) = (usize::MAX, 0, usize::MAX, 0);
+    for f in &d.frames {
+        for p in &f.poses {
+            let (x, y) = project(&cam, w, h, p.position.map(f64::from));
+            assert!(x < w && y < h, "link origin at t = {} projects to ({x}, {y}) outside {w}x{h}", f.t);
+            (xmin, xmax, ymin, ymax) = (xmin.min(x), xmax.max(x), ymin.min(y), ymax.max(y));
+        }
+    }
+    // and the fit is tight: the link origins span at least half of the limiting dimension
+    assert!(xmax - xmin > w / 2 || ymax - ymin > h / 2, "path spans only {}x{} px", xmax - xmin, ymax - ymin);
+}
