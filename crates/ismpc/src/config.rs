@@ -54,6 +54,10 @@ pub struct SolverOptions {
     pub max_iter: u32,
     /// Ruiz equilibration on/off.
     pub equilibrate: bool,
+    /// Iterative refinement steps of each KKT solve (0 disables it; clarabel default 10).
+    pub refine_max_iter: u32,
+    /// Relative tolerance of the iterative refinement (absolute: 10x; clarabel default 1e-13).
+    pub refine_tol: f64,
     /// `true`: build the clarabel solver once and overwrite its data every tick
     /// (`update_q/update_A/update_b`); `false`: build a new solver every tick.
     pub reuse_solver: bool,
@@ -61,7 +65,15 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        Self { tol_gap: 1e-8, tol_feas: 1e-8, max_iter: 100, equilibrate: true, reuse_solver: true }
+        Self {
+            tol_gap: 1e-6,
+            tol_feas: 1e-6,
+            max_iter: 100,
+            equilibrate: true,
+            refine_max_iter: 0,
+            refine_tol: 1e-13,
+            reuse_solver: true,
+        }
     }
 }
 
@@ -109,7 +121,7 @@ impl MpcConfig {
             limits: BipedLimits::default(),
             tail: Tail::Truncated,
             stability_constraint: true,
-            layout: QpLayout::Block,
+            layout: QpLayout::PerAxis,
             solver: SolverOptions::default(),
         }
     }
@@ -132,6 +144,7 @@ impl MpcConfig {
             ("limits.lateral", self.limits.lateral),
             ("solver.tol_gap", self.solver.tol_gap),
             ("solver.tol_feas", self.solver.tol_feas),
+            ("solver.refine_tol", self.solver.refine_tol),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -140,7 +153,7 @@ impl MpcConfig {
         }
         for (field, v) in [("limits.forward", self.limits.forward), ("limits.backward", self.limits.backward)] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(field, format!("must be finite and >= 0 m, got {v}"));
+                return bad(field, format!("must be finite and >= 0, got {v}"));
             }
         }
         if self.limits.forward + self.limits.backward <= 0.0 {

@@ -9,8 +9,8 @@
 //! decision footsteps (feet `j >= 1` with `t <= move_start_j < t + C dt`, the first `F'`);
 //! slots `k >= m` are idle. The ZMP is piecewise linear, `zd_i = (z_{i+1} - z_i) / dt`.
 //!
-//! * Cost (scaled by `dt^2`): `sum_{i=0}^{C-1} (z_{i+1} - z_i)^2 + beta dt^2 sum_k e_k^2`,
-//!   i.e. `dt^2 (||Zd||^2 + beta ||f - f̂||^2)`.
+//! * Cost: `||Zd||^2 + beta ||f - f̂||^2 = sum_{i=0}^{C-1} (z_{i+1} - z_i)^2 / dt^2 + beta sum_k e_k^2`
+//!   ((m/s)^2; x and y summed).
 //! * ZMP: `|u_i - sum_k w_k(t_i) e_k| <= foot_size / 2`, `i = 1..=C`, with
 //!   `w_k = alpha_{j_k} - alpha_{j_k + 1}` the weight of foot `j_k` in the moving square's centre.
 //! * Kinematics: `lo - Δf̂_k <= e_k - e_{k-1} <= hi - Δf̂_k` (`e_{-1} = 0` when the previous
@@ -199,20 +199,21 @@ impl Mpc {
         }
         let nnz = rowval.len();
         let a = CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]);
-        // P: 2 D'D on u (tridiagonal), 2 beta dt^2 on e; upper triangle.
+        // P: 2 D'D / dt^2 on u (tridiagonal), 2 beta on e; upper triangle.
         let mut pcol = vec![0usize; n + 1];
         let mut prow = Vec::new();
         let mut pval = Vec::new();
-        let wf = 2.0 * self.cfg.beta * self.cfg.dt * self.cfg.dt;
+        let wf = 2.0 * self.cfg.beta;
+        let wz = 1.0 / (self.cfg.dt * self.cfg.dt);
         for l in 0..axes.len() {
             let co = l * self.n_axis();
             for j in 0..c {
                 if j > 0 {
                     prow.push(co + j - 1);
-                    pval.push(-2.0);
+                    pval.push(-2.0 * wz);
                 }
                 prow.push(co + j);
-                pval.push(if j + 1 < c { 4.0 } else { 2.0 });
+                pval.push(if j + 1 < c { 4.0 * wz } else { 2.0 * wz });
                 pcol[co + j + 1] = prow.len();
             }
             for k in 0..nf {
@@ -450,7 +451,7 @@ impl Mpc {
         for (l, &a) in blk.axes.iter().enumerate() {
             let co = l * self.n_axis();
             let pc = &tk.pc[a];
-            // r_0 = c_1 - z_0, r_i = c_{i+1} - c_i; q_j = 2 (r_j - r_{j+1}), q_{C-1} = 2 r_{C-1}.
+            // r_0 = c_1 - z_0, r_i = c_{i+1} - c_i; q_j = 2 (r_j - r_{j+1}) / dt^2, q_{C-1} = 2 r_{C-1} / dt^2.
             let r = |i: usize| {
                 if i == 0 {
                     pc[1] - tk.z0[a]
@@ -488,6 +489,10 @@ impl Mpc {
             tol_gap_rel: o.tol_gap,
             tol_feas: o.tol_feas,
             equilibrate_enable: o.equilibrate,
+            iterative_refinement_enable: o.refine_max_iter > 0,
+            iterative_refinement_max_iter: o.refine_max_iter.max(1),
+            iterative_refinement_reltol: o.refine_tol,
+            iterative_refinement_abstol: 10.0 * o.refine_tol,
             presolve_enable: false,
             input_sparse_dropzeros: false,
             ..DefaultSettings::default()

@@ -1,0 +1,96 @@
+//! Tuning sweep: median tick time of a closed-loop trot / walk for several solver settings.
+//! `cargo run -p quadgait-ismpc --release --example tune`
+use quadgait_ismpc::*;
+
+fn plan(t_step: f64) -> Vec<FictitiousFoot> {
+    (0..60)
+        .map(|j| FictitiousFoot {
+            center: [j as f64 * 0.075, 0.0],
+            move_start: if j == 0 { 0.0 } else { (j as f64 - 0.5) * t_step },
+            move_end: j as f64 * t_step,
+        })
+        .collect()
+}
+
+fn median_run(cfg: MpcConfig, t_step: f64, ticks: usize) -> Result<(f64, f64, f64), MpcError> {
+    let mut plan = plan(t_step);
+    let mut mpc = Mpc::new(cfg)?;
+    let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+    let mut times = Vec::new();
+    let mut iters = 0.0;
+    let mut maxdiff: f64 = 0.0;
+    for k in 0..ticks {
+        let t = k as f64 * cfg.dt;
+        let s = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] })?;
+        times.push(s.solve_time_us);
+        for &(j, f) in &s.footsteps {
+            plan[j].center = f;
+        }
+        iters += s.iterations as f64;
+        for a in 0..2 {
+            let zd = s.zmp_vel[a][0];
+            let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
+            com[a] = [x, xd];
+            zmp[a] += zd * cfg.dt;
+            maxdiff = maxdiff.max((com[a][0] - zmp[a]).abs());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((times[times.len() / 2], iters / ticks as f64, maxdiff))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let ticks = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(300);
+    if args.get(2).map(String::as_str) == Some("one") {
+        let mut cfg = MpcConfig::trot();
+        cfg.layout = QpLayout::PerAxis;
+        cfg.solver.tol_gap = 1e-5;
+        cfg.solver.tol_feas = 1e-5;
+        cfg.solver.equilibrate = false;
+        println!("{:?}", median_run(cfg, 0.8, ticks));
+        return;
+    }
+    if args.get(2).map(String::as_str) == Some("refine") {
+        for layout in [QpLayout::Block, QpLayout::PerAxis] {
+            for (rmax, rtol) in [(10, 1e-13), (3, 1e-13), (1, 1e-10), (0, 1e-13), (10, 1e-9)] {
+                for tol in [1e-8, 1e-6, 1e-5] {
+                    for eq in [true, false] {
+                        let mut cfg = MpcConfig::trot();
+                        cfg.layout = layout;
+                        cfg.solver.tol_gap = tol;
+                        cfg.solver.tol_feas = tol;
+                        cfg.solver.equilibrate = eq;
+                        cfg.solver.refine_max_iter = rmax;
+                        cfg.solver.refine_tol = rtol;
+                        let r = median_run(cfg, 0.8, ticks);
+                        println!("{layout:?} refine {rmax}/{rtol:e} tol {tol:e} equil {eq}: {r:?}");
+                    }
+                }
+            }
+        }
+        return;
+    }
+    for (name, base, ts) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
+        for layout in [QpLayout::Block, QpLayout::PerAxis] {
+            for reuse in [true, false] {
+                for tol in [1e-8, 1e-6, 1e-5] {
+                    for eq in [true, false] {
+                        let mut cfg = base;
+                        cfg.layout = layout;
+                        cfg.solver.reuse_solver = reuse;
+                        cfg.solver.tol_gap = tol;
+                        cfg.solver.tol_feas = tol;
+                        cfg.solver.equilibrate = eq;
+                        match median_run(cfg, ts, ticks) {
+                            Ok((m, it, d)) => println!(
+                                "{name} {layout:?} reuse={reuse} tol={tol:e} equil={eq}: median {m:.0} us, {it:.1} it, max|c-z| {d:.4}"
+                            ),
+                            Err(e) => println!("{name} {layout:?} reuse={reuse} tol={tol:e} equil={eq}: {e}"),
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
