@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <mutex>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -79,6 +80,14 @@ void set_friction(const SkeletonPtr& skel, double mu) {
   }
 }
 
+// ODE (and DART's collision detectors around it) keep process-wide state:
+// two worlds created, stepped or destroyed in parallel threads corrupt it
+// (seen as ODE's aabbBound assertion). One mutex serializes those calls.
+std::mutex& dart_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 }  // namespace
 
 struct DartSim::Impl {
@@ -113,6 +122,7 @@ struct DartSim::Impl {
 DartSim::DartSim(rust::Str urdf_xml, rust::Str base_uri, double timestep,
                  std::uint8_t collision, double friction)
     : impl_(std::make_unique<Impl>()) {
+  std::lock_guard<std::mutex> lock(dart_mutex());
   if (!(timestep > 0.0) || !std::isfinite(timestep)) {
     throw std::runtime_error("timestep must be positive and finite");
   }
@@ -182,7 +192,10 @@ DartSim::DartSim(rust::Str urdf_xml, rust::Str base_uri, double timestep,
       static_cast<Eigen::Index>(robot->getNumDofs()));
 }
 
-DartSim::~DartSim() = default;
+DartSim::~DartSim() {
+  std::lock_guard<std::mutex> lock(dart_mutex());
+  impl_.reset();
+}
 
 rust::Vec<rust::String> DartSim::dof_names() const {
   rust::Vec<rust::String> out;
@@ -278,9 +291,11 @@ void DartSim::step(std::uint32_t n) {
         entry.first->addExtForce(entry.second, entry.first->getLocalCOM(),
                                  false, true);
       }
+      std::unique_lock<std::mutex> lock(dart_mutex());
       auto t0 = std::chrono::steady_clock::now();
       impl_->world->step();
       auto t1 = std::chrono::steady_clock::now();
+      lock.unlock();
       impl_->wall_ns += static_cast<std::uint64_t>(
           std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0)
               .count());

@@ -19,9 +19,12 @@ pub enum AppError {
     /// DART refused a call (setup, state, step).
     #[error("DART {op}: {message}")]
     Dart { op: &'static str, message: String },
-    /// The scenario file or an override is invalid.
-    #[error("{path}: {message}")]
-    Scenario { path: PathBuf, message: String },
+    /// The scenario file or an override is invalid (names file and key).
+    #[error(transparent)]
+    Scenario {
+        #[from]
+        source: quadgait_scenario::ScenarioError,
+    },
     /// A value given to the library is out of its domain.
     #[error("invalid input `{key}`: {reason}")]
     Input { key: String, reason: String },

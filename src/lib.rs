@@ -9,3 +9,5 @@ pub mod robot;
 pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimState};
 pub use error::AppError;
 pub use robot::Robot;
+pub mod ik;
+pub mod trial;

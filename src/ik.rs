@@ -1,0 +1,137 @@
+//! Whole-body inverse kinematics by damped least squares on DART's
+//! Jacobians, iterated on the [`Sim`] itself.
+//!
+//! Tasks (18 rows, world frame): CoM position (3), base orientation (3),
+//! four foot sphere centres (12). One iteration:
+//! `e = [c* − c; log(R* Rᵀ); p*_i − p_i]`, `J = [J_com; J_ω; J_feet]`,
+//! `Δv = Jᵀ (J Jᵀ + λ I)⁻¹ e` with λ = [`IkOptions::damping`] (m², rad²),
+//! then `q ← q ⊕ Δv` with DART's free-joint integrator.
+
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector};
+
+use crate::dart::{v3, BaseState, RobotState, Sim, NDOF};
+use crate::error::AppError;
+use crate::robot::LEGS;
+
+/// Targets of the whole-body IK, world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkTargets {
+    /// CoM position, m.
+    pub com: [f64; 3],
+    /// Base rotation (base to world), row-major.
+    pub base_rotation: [[f64; 3]; 3],
+    /// Foot sphere centres, m, [`LEGS`] order.
+    pub feet: [[f64; 3]; 4],
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// λ added to the diagonal of J Jᵀ (m² for position rows, rad² for orientation).
+    pub damping: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Converged when every position error is below this (m) and the
+    /// orientation error below this (rad).
+    pub tolerance: f64,
+    /// Largest |Δv| component per iteration (rad or m); the step is scaled down to it.
+    pub max_step: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions { damping: 1e-6, max_iterations: 200, tolerance: 1e-6, max_step: 0.2 }
+    }
+}
+
+/// Result of [`solve`]: the reached configuration and what is left of the error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSolution {
+    /// Configuration reached (zero velocities).
+    pub state: RobotState,
+    /// Largest position miss among the CoM and the feet, m.
+    pub position_miss: f64,
+    /// Orientation miss, rad (angle of R* Rᵀ).
+    pub orientation_miss: f64,
+    /// Name of the task with the largest position miss ("com", "LF_FOOT", ...).
+    pub worst_task: String,
+    pub iterations: usize,
+    pub converged: bool,
+}
+
+fn rotation(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| m[i][j])
+}
+
+/// Solve the IK starting from `start`. Leaves `sim` in the solution with
+/// zero velocities. Fails only on DART errors or non-finite input; a target
+/// out of reach is a solution with `converged == false` and its miss.
+pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOptions) -> Result<IkSolution, AppError> {
+    let finite = targets.com.iter().all(|x| x.is_finite())
+        && targets.feet.iter().flatten().all(|x| x.is_finite())
+        && targets.base_rotation.iter().flatten().all(|x| x.is_finite());
+    if !finite {
+        return Err(AppError::Input { key: "ik targets".into(), reason: "non-finite value".into() });
+    }
+    if !(opt.damping.is_finite() && opt.damping >= 0.0) {
+        return Err(AppError::Input { key: "ik damping".into(), reason: format!("{} is not >= 0", opt.damping) });
+    }
+    let mut rest = *start;
+    rest.base.lin_vel = [0.0; 3];
+    rest.base.ang_vel = [0.0; 3];
+    rest.joint_dq = [0.0; 12];
+    sim.set_state(&rest)?;
+    let r_target = rotation(&targets.base_rotation);
+    let mut iterations = 0;
+    loop {
+        let st = sim.state()?;
+        let mut e = SVector::<f64, NDOF>::zeros();
+        let ec = v3(targets.com) - v3(st.com);
+        e.fixed_rows_mut::<3>(0).copy_from(&ec);
+        let r_err = Rotation3::from_matrix_unchecked(r_target * rotation(&st.base.rotation).transpose());
+        let eo = r_err.scaled_axis();
+        e.fixed_rows_mut::<3>(3).copy_from(&eo);
+        let mut worst = (ec.norm(), "com".to_string());
+        for (leg, name) in LEGS.iter().enumerate() {
+            let ef = v3(targets.feet[leg]) - v3(st.feet[leg]);
+            e.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&ef);
+            if ef.norm() > worst.0 {
+                worst = (ef.norm(), format!("{name}_FOOT"));
+            }
+        }
+        let converged = worst.0 < opt.tolerance && eo.norm() < opt.tolerance;
+        if converged || iterations >= opt.max_iterations || !e.iter().all(|x| x.is_finite()) {
+            let base = BaseState { lin_vel: [0.0; 3], ang_vel: [0.0; 3], ..st.base };
+            return Ok(IkSolution {
+                state: RobotState { base, joint_q: st.joint_q(), joint_dq: [0.0; 12] },
+                position_miss: worst.0,
+                orientation_miss: eo.norm(),
+                worst_task: worst.1,
+                iterations,
+                converged,
+            });
+        }
+        let d = sim.dynamics()?;
+        let mut j = SMatrix::<f64, NDOF, NDOF>::zeros();
+        j.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
+        j.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
+        for leg in 0..4 {
+            j.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
+        }
+        let a = j * j.transpose() + SMatrix::<f64, NDOF, NDOF>::identity() * opt.damping;
+        let Some(y) = a.lu().solve(&e) else {
+            return Err(AppError::Input {
+                key: "ik".into(),
+                reason: "singular task matrix (set a positive damping)".into(),
+            });
+        };
+        let mut dv = j.transpose() * y;
+        let big = dv.amax();
+        if big > opt.max_step {
+            dv *= opt.max_step / big;
+        }
+        let step: [f64; NDOF] = std::array::from_fn(|i| dv[i]);
+        sim.integrate_positions(&step)?;
+        iterations += 1;
+    }
+}

@@ -1,0 +1,521 @@
+//! DART trial: IK stance, a physics loop at the scenario's physics rate with
+//! a [`Controller`] called every MPC tick, joint torques every physics step,
+//! pushes, fall detection, and the outputs (summary.json, trial.csv, body
+//! pose frames for a replay writer).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use crate::dart::{rpy_to_rotation, BaseState, BodyPose, Collision, Dynamics, RobotState, Sim, SimConfig, SimState};
+use crate::error::AppError;
+use crate::ik::{self, IkOptions, IkSolution, IkTargets};
+use crate::robot::{joint_names, Robot, LEGS};
+
+/// Upstream standing pose (ANYmal B SRDF "standing"), quadgait order: front
+/// knees negative, hind knees positive (the "><" configuration).
+pub const STANDING_POSE: [f64; 12] = [
+    -0.1, 0.7, -1.0, // LF
+    -0.1, -0.7, 1.0, // LH
+    0.1, 0.7, -1.0, // RF
+    0.1, -0.7, 1.0, // RH
+];
+/// Base height of the upstream standing pose, m.
+pub const STANDING_BASE_Z: f64 = 0.4792;
+/// Largest IK miss accepted for a stance, m.
+pub const STANCE_TOLERANCE: f64 = 1e-4;
+
+/// What a controller asks of the joints until its next tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// Joint angles, rad, quadgait order.
+    pub joint_q: [f64; 12],
+    /// Joint rates, rad/s.
+    pub joint_dq: [f64; 12],
+    /// Feet meant to be on the ground (carry the body), [`LEGS`] order.
+    pub stance: [bool; 4],
+}
+
+/// A gait controller, called once per MPC tick (every `mpc_timestep`).
+pub trait Controller {
+    /// References for the interval starting at `state.time`.
+    fn tick(&mut self, state: &SimState) -> Result<Reference, AppError>;
+}
+
+/// Issue 2's controller: hold the IK stance on all four feet.
+#[derive(Debug, Clone)]
+pub struct StandController {
+    pub reference: Reference,
+}
+
+impl StandController {
+    pub fn new(joint_q: [f64; 12]) -> Self {
+        StandController { reference: Reference { joint_q, joint_dq: [0.0; 12], stance: [true; 4] } }
+    }
+}
+
+impl Controller for StandController {
+    fn tick(&mut self, _state: &SimState) -> Result<Reference, AppError> {
+        Ok(self.reference)
+    }
+}
+
+/// Joint PD gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    /// N m/rad.
+    pub kp: f64,
+    /// N m s/rad.
+    pub kd: f64,
+}
+
+/// Stance-contact balance feedforward, N m, quadgait order.
+///
+/// With h = Coriolis + gravity and J_c the stacked linear Jacobians of the
+/// stance feet, the base rows of the static balance `h = Sᵀτ + J_cᵀ f` give
+/// `J_c,baseᵀ f = h_base`, solved for the least-norm contact forces
+/// `f = A⁺ h_base` (A = J_c,baseᵀ, 6 × 3k); then `τ_ff = h_joints − J_c,jointsᵀ f`.
+/// No stance foot: τ_ff = h_joints.
+pub fn balance_feedforward(d: &Dynamics, stance: &[bool; 4]) -> [f64; 12] {
+    let h = &d.coriolis_gravity;
+    let mut tau: [f64; 12] = std::array::from_fn(|i| h[6 + i]);
+    for (leg, f) in contact_forces(d, stance).iter().enumerate() {
+        let f = nalgebra::Vector3::from(*f);
+        let jt_f = d.foot_jacobians[leg].transpose() * f; // 18
+        for (i, t) in tau.iter_mut().enumerate() {
+            *t -= jt_f[6 + i];
+        }
+    }
+    tau
+}
+
+/// Least-norm contact forces (N, world frame, [`LEGS`] order; zero for
+/// swing feet) solving the base rows `J_c,baseᵀ f = h_base`: `f = Aᵀ (A Aᵀ)⁻¹ h_base`
+/// with A = J_c,baseᵀ (a 1e-9 ridge keeps a lone foot's singular A Aᵀ solvable).
+pub fn contact_forces(d: &Dynamics, stance: &[bool; 4]) -> [[f64; 3]; 4] {
+    let h = &d.coriolis_gravity;
+    let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+    let mut out = [[0.0; 3]; 4];
+    if legs.is_empty() {
+        return out;
+    }
+    let k = 3 * legs.len();
+    let a = DMatrix::from_fn(6, k, |r, c| d.foot_jacobians[legs[c / 3]][(c % 3, r)]);
+    let hb = DVector::from_fn(6, |r, _| h[r]);
+    let aat = &a * a.transpose() + DMatrix::identity(6, 6) * 1e-9;
+    let Some(y) = aat.lu().solve(&hb) else {
+        return out;
+    };
+    let f = a.transpose() * y;
+    for (i, &leg) in legs.iter().enumerate() {
+        out[leg] = [f[3 * i], f[3 * i + 1], f[3 * i + 2]];
+    }
+    out
+}
+
+/// Joint torques: `τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff` with τ_ff from
+/// [`balance_feedforward`], N m, before the effort clamp of [`Sim`].
+pub fn joint_torques(reference: &Reference, state: &SimState, d: &Dynamics, g: &Gains) -> [f64; 12] {
+    let ff = balance_feedforward(d, &reference.stance);
+    let q = state.joint_q();
+    let dq = state.joint_dq();
+    std::array::from_fn(|i| g.kp * (reference.joint_q[i] - q[i]) + g.kd * (reference.joint_dq[i] - dq[i]) + ff[i])
+}
+
+/// An external force on the base, world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PushSpec {
+    /// s.
+    pub start: f64,
+    /// s; 0 = none.
+    pub duration: f64,
+    /// N.
+    pub force: [f64; 3],
+}
+
+impl PushSpec {
+    /// Force at time `t` (s): `force` on [start, start + duration), else 0.
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        if self.duration > 0.0 && t >= self.start - 1e-12 && t < self.start + self.duration - 1e-12 {
+            self.force
+        } else {
+            [0.0; 3]
+        }
+    }
+}
+
+/// Fall thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FallLimits {
+    /// Base origin below this, m.
+    pub min_base_height: f64,
+    /// |roll| or |pitch| beyond this, degrees.
+    pub max_tilt_deg: f64,
+}
+
+/// Everything the loop needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialConfig {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Controller period, s (a whole number of physics steps).
+    pub mpc_timestep: f64,
+    pub sim: SimConfig,
+    pub gains: Gains,
+    pub push: PushSpec,
+    pub fall: FallLimits,
+}
+
+/// Why a trial stopped early.
+pub fn fall_reason(state: &SimState, limits: &FallLimits) -> Option<String> {
+    let z = state.base.position[2];
+    if z < limits.min_base_height {
+        return Some(format!("base height {z:.3} m below fall.min_base_height {} m", limits.min_base_height));
+    }
+    let [roll, pitch, _] = state.base.rpy();
+    let tilt = roll.abs().max(pitch.abs()).to_degrees();
+    if tilt > limits.max_tilt_deg {
+        return Some(format!(
+            "tilt {tilt:.1} deg (roll {:.1}, pitch {:.1}) beyond fall.max_tilt_deg {}",
+            roll.to_degrees(),
+            pitch.to_degrees(),
+            limits.max_tilt_deg
+        ));
+    }
+    if !state.other_contacts.is_empty() {
+        return Some(format!("{} touching the ground", state.other_contacts.join(", ")));
+    }
+    None
+}
+
+/// summary.json.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub fell: bool,
+    pub fall_time_s: Option<f64>,
+    pub fall_reason: Option<String>,
+    /// Simulated time reached, s.
+    pub duration_s: f64,
+    pub com_start: [f64; 3],
+    pub com_end: [f64; 3],
+    pub min_base_height_m: f64,
+    /// Largest |roll| or |pitch|, degrees.
+    pub max_tilt_deg: f64,
+    /// Largest horizontal slide of a foot since its touchdown while in contact, m.
+    pub max_foot_slip_m: f64,
+    /// Largest |τ| applied (after the clamp), N m.
+    pub peak_joint_torque_nm: f64,
+    /// Wall time of the whole loop, s.
+    pub wall_s: f64,
+    /// Wall time inside DART's World::step, s.
+    pub physics_wall_s: f64,
+    /// Simulated time / wall time.
+    pub realtime_factor: f64,
+    pub physics_steps: u64,
+    pub collision: String,
+}
+
+/// One trial.csv row (every MPC tick).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub time: f64,
+    pub base_pos: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub base_rpy: [f64; 3],
+    pub com: [f64; 3],
+    pub feet: [[f64; 3]; 4],
+    pub contact: [bool; 4],
+}
+
+/// Body poses at one instant (for a 3D replay).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// s.
+    pub time: f64,
+    pub poses: Vec<BodyPose>,
+}
+
+/// What a trial produced.
+#[derive(Debug, Clone)]
+pub struct TrialOutcome {
+    pub summary: Summary,
+    pub rows: Vec<Row>,
+    pub frames: Vec<Frame>,
+}
+
+fn row(st: &SimState) -> Row {
+    Row {
+        time: st.time,
+        base_pos: st.base.position,
+        base_rpy: st.base.rpy(),
+        com: st.com,
+        feet: st.feet,
+        contact: st.foot_contact,
+    }
+}
+
+/// Run the loop from the sim's current state: every physics step reads the
+/// state, computes torques from the current [`Reference`], applies the push,
+/// steps DART once and checks for a fall; the controller is called every
+/// `mpc_timestep`. Stops at `duration` or at the first fall.
+pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) -> Result<TrialOutcome, AppError> {
+    let dt = sim.timestep();
+    let per_tick = (cfg.mpc_timestep / dt).round().max(1.0) as u64;
+    let n_steps = (cfg.duration / dt).round() as u64;
+    let wall0 = Instant::now();
+    let phys0 = sim.physics_wall_s();
+    let steps0 = sim.step_count();
+    let mut st = sim.state()?;
+    let com_start = st.com;
+    let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
+    let mut frames = Vec::with_capacity(rows.capacity());
+    let mut reference = controller.tick(&st)?;
+    let mut min_z = st.base.position[2];
+    let mut max_tilt: f64 = 0.0;
+    let mut max_slip: f64 = 0.0;
+    let mut peak_tau: f64 = 0.0;
+    let mut anchors: [Option<[f64; 2]>; 4] = [None; 4];
+    let mut fall: Option<(f64, String)> = None;
+    for k in 0..n_steps {
+        if k % per_tick == 0 {
+            if k > 0 {
+                reference = controller.tick(&st)?;
+            }
+            rows.push(row(&st));
+            frames.push(Frame { time: st.time, poses: sim.body_poses() });
+        }
+        let d = sim.dynamics()?;
+        let tau = joint_torques(&reference, &st, &d, &cfg.gains);
+        let applied = sim.set_joint_torques(&tau)?;
+        peak_tau = applied.iter().fold(peak_tau, |m, t| m.max(t.abs()));
+        sim.set_base_force(cfg.push.at(st.time))?;
+        sim.step(1)?;
+        st = sim.state()?;
+        min_z = min_z.min(st.base.position[2]);
+        let [roll, pitch, _] = st.base.rpy();
+        max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
+        for (leg, anchor) in anchors.iter_mut().enumerate() {
+            let xy = [st.feet[leg][0], st.feet[leg][1]];
+            if st.foot_contact[leg] {
+                let a = *anchor.get_or_insert(xy);
+                max_slip = max_slip.max((xy[0] - a[0]).hypot(xy[1] - a[1]));
+            } else {
+                *anchor = None;
+            }
+        }
+        if let Some(reason) = fall_reason(&st, &cfg.fall) {
+            fall = Some((st.time, reason));
+            break;
+        }
+    }
+    rows.push(row(&st));
+    frames.push(Frame { time: st.time, poses: sim.body_poses() });
+    sim.set_base_force([0.0; 3])?;
+    let wall_s = wall0.elapsed().as_secs_f64();
+    let duration_s = st.time;
+    let summary = Summary {
+        fell: fall.is_some(),
+        fall_time_s: fall.as_ref().map(|f| f.0),
+        fall_reason: fall.map(|f| f.1),
+        duration_s,
+        com_start,
+        com_end: st.com,
+        min_base_height_m: min_z,
+        max_tilt_deg: max_tilt,
+        max_foot_slip_m: max_slip,
+        peak_joint_torque_nm: peak_tau,
+        wall_s,
+        physics_wall_s: sim.physics_wall_s() - phys0,
+        realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },
+        physics_steps: sim.step_count() - steps0,
+        collision: cfg.sim.collision.name().to_string(),
+    };
+    Ok(TrialOutcome { summary, rows, frames })
+}
+
+/// Stance from the scenario: feet at (±length/2, ±half_width) around the
+/// CoM's ground projection (the origin), sphere centres at z = foot radius,
+/// base level with yaw 0, CoM at (0, 0, com_height). All in m.
+pub fn stance_targets(robot: &Robot, com_height: f64, length: f64, half_width: f64) -> IkTargets {
+    let r = robot.foot_radius;
+    let feet = std::array::from_fn(|leg| {
+        let fx = if leg % 2 == 0 { 1.0 } else { -1.0 }; // LF, RF front
+        let sy = if leg < 2 { 1.0 } else { -1.0 }; // LF, LH left
+        [fx * length / 2.0, sy * half_width, r]
+    });
+    IkTargets { com: [0.0, 0.0, com_height], base_rotation: rpy_to_rotation([0.0; 3]), feet }
+}
+
+/// Knee joints whose sign differs from [`STANDING_POSE`] (a flipped knee).
+pub fn flipped_knees(joint_q: &[f64; 12]) -> Vec<String> {
+    let names = joint_names();
+    (0..4)
+        .map(|leg| 3 * leg + 2)
+        .filter(|&i| joint_q[i] * STANDING_POSE[i] <= 0.0)
+        .map(|i| format!("{} = {:+.3} rad", names[i], joint_q[i]))
+        .collect()
+}
+
+/// The stance the robot holds: IK from the upstream standing pose; a miss
+/// above [`STANCE_TOLERANCE`] or a flipped knee is [`AppError::Ik`].
+pub fn solve_stance(
+    sim: &mut Sim,
+    source: &Path,
+    com_height: f64,
+    length: f64,
+    half_width: f64,
+    damping: f64,
+) -> Result<IkSolution, AppError> {
+    let targets = stance_targets(sim.robot(), com_height, length, half_width);
+    let start = RobotState {
+        base: BaseState { position: [0.0, 0.0, STANDING_BASE_Z + (com_height - 0.46)], ..BaseState::default() },
+        joint_q: STANDING_POSE,
+        joint_dq: [0.0; 12],
+    };
+    let opt = IkOptions { damping: damping.max(1e-9), ..IkOptions::default() };
+    let sol = ik::solve(sim, &start, &targets, &opt)?;
+    let context = format!("robot.length {length} m, robot.half_width {half_width} m, robot.com_height {com_height} m");
+    let flipped = flipped_knees(&sol.state.joint_q);
+    if sol.position_miss > STANCE_TOLERANCE || sol.orientation_miss > STANCE_TOLERANCE {
+        return Err(AppError::Ik {
+            path: source.to_path_buf(),
+            miss_mm: sol.position_miss * 1e3,
+            context,
+            reason: format!(
+                "{} out of reach with a level base{}",
+                sol.worst_task,
+                if flipped.is_empty() { String::new() } else { format!(" (knees flip: {})", flipped.join(", ")) }
+            ),
+        });
+    }
+    if !flipped.is_empty() {
+        return Err(AppError::Ik {
+            path: source.to_path_buf(),
+            miss_mm: sol.position_miss * 1e3,
+            context,
+            reason: format!("the solution flips a knee: {}", flipped.join(", ")),
+        });
+    }
+    Ok(sol)
+}
+
+fn collision_of(c: quadgait_scenario::Collision) -> Collision {
+    match c {
+        quadgait_scenario::Collision::Ode => Collision::Ode,
+        quadgait_scenario::Collision::Bullet => Collision::Bullet,
+        quadgait_scenario::Collision::Fcl => Collision::Fcl,
+        quadgait_scenario::Collision::Dart => Collision::Dart,
+    }
+}
+
+/// The loop settings of a scenario.
+pub fn config_of(s: &quadgait_scenario::Scenario) -> TrialConfig {
+    TrialConfig {
+        duration: s.trial.duration,
+        mpc_timestep: s.mpc.timestep,
+        sim: SimConfig {
+            timestep: s.trial.physics_timestep,
+            collision: collision_of(s.trial.collision),
+            friction: s.trial.friction,
+        },
+        gains: Gains { kp: s.control.kp, kd: s.control.kd },
+        push: PushSpec { start: s.push.start, duration: s.push.duration, force: s.push.force },
+        fall: FallLimits { min_base_height: s.fall.min_base_height, max_tilt_deg: s.fall.max_tilt_deg },
+    }
+}
+
+/// Hook for a replay writer (quadgait-viz): called after the outputs are
+/// written with the outcome (body pose frames), the robot model (collision
+/// shapes per link) and the output folder.
+pub type ReplayHook<'a> = &'a dyn Fn(&TrialOutcome, &Robot, &Path) -> Result<(), AppError>;
+
+/// Load a scenario, solve the stance, run the standing trial, write
+/// `out/summary.json` and `out/trial.csv`, then call `replay` if given.
+pub fn run_scenario(
+    path: &Path,
+    overrides: &[String],
+    out: &Path,
+    replay: Option<ReplayHook<'_>>,
+) -> Result<TrialOutcome, AppError> {
+    let scenario = quadgait_scenario::Scenario::load(path, overrides)?;
+    let outcome_and_robot = run_loaded(&scenario, None)?;
+    write_outputs(&outcome_and_robot.0, out)?;
+    if let Some(hook) = replay {
+        hook(&outcome_and_robot.0, &outcome_and_robot.1, out)?;
+    }
+    Ok(outcome_and_robot.0)
+}
+
+/// Run an already loaded scenario (the standing controller; `collision`
+/// overrides the scenario's detector). Returns the outcome and the robot.
+pub fn run_loaded(
+    scenario: &quadgait_scenario::Scenario,
+    collision: Option<Collision>,
+) -> Result<(TrialOutcome, Robot), AppError> {
+    let mut cfg = config_of(scenario);
+    if let Some(c) = collision {
+        cfg.sim.collision = c;
+    }
+    let mut sim = Sim::load(&scenario.robot.urdf, &cfg.sim)?;
+    let r = &scenario.robot;
+    let stance =
+        solve_stance(&mut sim, &scenario.source, r.com_height, r.length, r.half_width, scenario.control.ik_damping)?;
+    sim.set_state(&stance.state)?;
+    let mut controller = StandController::new(stance.state.joint_q);
+    let outcome = run(&mut sim, &mut controller, &cfg)?;
+    Ok((outcome, sim.robot().clone()))
+}
+
+fn io_err(path: PathBuf) -> impl FnOnce(std::io::Error) -> AppError {
+    move |source| AppError::Io { path, source }
+}
+
+/// Write `dir/summary.json` and `dir/trial.csv` (creating `dir`).
+pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir.to_path_buf()))?;
+    let sp = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&outcome.summary)
+        .map_err(|e| AppError::Io { path: sp.clone(), source: std::io::Error::other(e) })?;
+    std::fs::write(&sp, json + "\n").map_err(io_err(sp.clone()))?;
+    let cp = dir.join("trial.csv");
+    let mut text = String::from("time_s,base_x,base_y,base_z,roll,pitch,yaw,com_x,com_y,com_z");
+    for leg in LEGS {
+        text.push_str(&format!(",{leg}_x,{leg}_y,{leg}_z"));
+    }
+    for leg in LEGS {
+        text.push_str(&format!(",{leg}_contact"));
+    }
+    text.push('\n');
+    for r in &outcome.rows {
+        let mut line = format!("{:.3}", r.time);
+        for v in r.base_pos.iter().chain(&r.base_rpy).chain(&r.com).chain(r.feet.iter().flatten()) {
+            line.push_str(&format!(",{v:.6}"));
+        }
+        for c in r.contact {
+            line.push_str(if c { ",1" } else { ",0" });
+        }
+        line.push('\n');
+        text.push_str(&line);
+    }
+    let mut f = std::fs::File::create(&cp).map_err(io_err(cp.clone()))?;
+    f.write_all(text.as_bytes()).map_err(io_err(cp))?;
+    Ok(())
+}
+
+/// Median of a non-empty slice (NaN-free input), else 0.
+pub fn median(v: &[f64]) -> f64 {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return 0.0;
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}

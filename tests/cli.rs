@@ -1,0 +1,119 @@
+//! The real binary: standing trial, a hard shove, and bad input (exit 2).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_quadgait"))
+}
+
+fn stand_toml() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stand.toml")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("quadgait-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run quadgait")
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("json")
+}
+
+#[test]
+fn twenty_second_standing_trial_does_not_fall() {
+    let out = tmp("stand");
+    let o = run(&["trial", stand_toml().to_str().expect("utf8"), "--out", out.to_str().expect("utf8")]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["fell"], false);
+    assert!(s["fall_time_s"].is_null());
+    assert!((s["duration_s"].as_f64().expect("dur") - 20.0).abs() < 1e-6);
+    let c0 = s["com_start"][2].as_f64().expect("c0");
+    let c1 = s["com_end"][2].as_f64().expect("c1");
+    assert!((c0 - 0.50).abs() < 1e-4 && (c1 - 0.50).abs() < 5e-3, "{c0} {c1}");
+    assert!(s["max_tilt_deg"].as_f64().expect("tilt") < 1.0);
+    assert!(s["max_foot_slip_m"].as_f64().expect("slip") < 2e-3);
+    let tau = s["peak_joint_torque_nm"].as_f64().expect("tau");
+    assert!(tau > 1.0 && tau <= 80.0, "{tau}");
+    for key in ["wall_s", "physics_wall_s", "realtime_factor", "min_base_height_m"] {
+        assert!(s[key].as_f64().expect(key) > 0.0, "{key}");
+    }
+    // One row per 10 ms from t = 0 plus the final state: 2000 + 1.
+    let csv = std::fs::read_to_string(out.join("trial.csv")).expect("csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 2001);
+    assert_eq!(lines[0].split(',').count(), 26);
+    assert!(lines[2].starts_with("0.010,"));
+    assert!(lines[2].ends_with(",1,1,1,1"), "{}", lines[2]);
+}
+
+#[test]
+fn hard_shove_is_a_fall_with_exit_1() {
+    let out = tmp("shove");
+    let o = run(&[
+        "trial",
+        stand_toml().to_str().expect("utf8"),
+        "--set",
+        "push.start=2",
+        "--set",
+        "push.duration=0.25",
+        "--set",
+        "push.force=[0, 900, 0]",
+        "--out",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["fell"], true);
+    let t = s["fall_time_s"].as_f64().expect("time");
+    assert!(t > 2.0 && t < 3.0, "{t}");
+    assert!(s["fall_reason"].as_str().expect("reason").len() > 5);
+    assert!(s["duration_s"].as_f64().expect("dur") < 3.0);
+}
+
+fn expect_exit_2(args: &[&str], needles: &[&str]) {
+    let o = run(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: `{n}` not in {err}");
+    }
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn bad_input_exits_2_naming_file_and_key() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let malformed = dir.join("malformed.toml");
+    std::fs::write(&malformed, "[trial\nduration = 1\n").expect("write");
+    let m = malformed.to_str().expect("utf8");
+    expect_exit_2(&["trial", m], &["malformed.toml"]);
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(&unknown, "[trial]\nspeed = 1\n").expect("write");
+    expect_exit_2(&["trial", unknown.to_str().expect("utf8")], &["unknown.toml", "speed"]);
+    expect_exit_2(&["trial", "/nonexistent/dir/none.toml"], &["/nonexistent/dir/none.toml"]);
+    let st = stand_toml();
+    let st = st.to_str().expect("utf8");
+    expect_exit_2(&["trial", st, "--set", "robot.com_height=-0.5"], &["stand.toml", "robot.com_height"]);
+    expect_exit_2(
+        &["trial", st, "--set", "robot.com_height=0.56", "--set", "robot.length=0.93"],
+        &["stand.toml", "IK misses the stance by", "mm", "robot.com_height 0.56"],
+    );
+    let no_urdf = dir.join("nourdf.toml");
+    std::fs::write(&no_urdf, "[robot]\nurdf = \"missing.urdf\"\n").expect("write");
+    expect_exit_2(&["trial", no_urdf.to_str().expect("utf8")], &["missing.urdf"]);
+    let bad_urdf = dir.join("bad.urdf");
+    std::fs::write(&bad_urdf, "<robot name='x'><link name='a'>").expect("write");
+    let bad_urdf_toml = dir.join("badurdf.toml");
+    std::fs::write(&bad_urdf_toml, "[robot]\nurdf = \"bad.urdf\"\n").expect("write");
+    expect_exit_2(&["trial", bad_urdf_toml.to_str().expect("utf8")], &["bad.urdf"]);
+}

@@ -1,0 +1,174 @@
+//! IK stance, balance feedforward and fall rules against hand computations.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Rotation3, Vector3};
+use quadgait::dart::BaseState;
+use quadgait::ik::{self, IkOptions};
+use quadgait::trial::{
+    balance_feedforward, contact_forces, fall_reason, flipped_knees, median, solve_stance, stance_targets, FallLimits,
+    PushSpec, STANDING_POSE,
+};
+use quadgait::{AppError, RobotState, Sim, SimConfig, SimState};
+
+fn urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/anymal_b.urdf")
+}
+
+fn sim() -> Sim {
+    Sim::load(&urdf(), &SimConfig::default()).expect("load")
+}
+
+/// Foot sphere centre by hand from the URDF figures (base level at `base`).
+fn foot_by_hand(base: [f64; 3], leg: usize, q: [f64; 3]) -> Vector3<f64> {
+    let sy = if leg < 2 { 1.0 } else { -1.0 };
+    let fx = if leg % 2 == 0 { 1.0 } else { -1.0 };
+    let haa = Vector3::new(0.277 * fx, 0.116 * sy, 0.0);
+    let hfe = Vector3::new(0.0635 * fx, 0.041 * sy, 0.0);
+    let kfe = Vector3::new(0.0, 0.109 * sy, -0.25);
+    let adapter = Vector3::new(0.1 * fx, -0.02 * sy, 0.0);
+    let foot = Vector3::new(0.0, 0.0, -0.32125 + 0.02325);
+    let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), q[0]);
+    let ry1 = Rotation3::from_axis_angle(&Vector3::y_axis(), q[1]);
+    let ry2 = Rotation3::from_axis_angle(&Vector3::y_axis(), q[2]);
+    Vector3::from(base) + haa + rx * (hfe + ry1 * (kfe + ry2 * (adapter + foot)))
+}
+
+#[test]
+fn default_stance_is_reached_with_level_base_and_unflipped_knees() {
+    let mut s = sim();
+    let sol = solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
+    assert!(sol.converged && sol.position_miss < 1e-6);
+    let st = s.state().expect("state");
+    assert!((st.com[2] - 0.50).abs() < 1e-6 && st.com[0].abs() < 1e-6 && st.com[1].abs() < 1e-6);
+    assert!(st.base.tilt() < 1e-6 && st.base.rpy()[2].abs() < 1e-6);
+    // Feet by hand from the solved joint angles and base position.
+    let q = sol.state.joint_q;
+    for leg in 0..4 {
+        let p = foot_by_hand(sol.state.base.position, leg, [q[3 * leg], q[3 * leg + 1], q[3 * leg + 2]]);
+        let fx = if leg % 2 == 0 { 0.44 } else { -0.44 };
+        let sy = if leg < 2 { 0.259 } else { -0.259 };
+        assert!((p - Vector3::new(fx, sy, 0.031)).norm() < 1e-6, "leg {leg}: {p}");
+        // Knees keep the upstream signs; the colleague measured about 0.56 rad.
+        assert!(q[3 * leg + 2] * STANDING_POSE[3 * leg + 2] > 0.0);
+        assert!((q[3 * leg + 2].abs() - 0.56).abs() < 0.05, "knee {}", q[3 * leg + 2]);
+    }
+}
+
+#[test]
+fn unreachable_stance_reports_the_miss_in_mm_and_the_keys() {
+    let mut s = sim();
+    let e = solve_stance(&mut s, Path::new("seed.toml"), 0.56, 0.93, 0.259, 1e-6)
+        .expect_err("the seed stance is out of reach with a level base");
+    let AppError::Ik { miss_mm, .. } = &e else { panic!("not an IK error: {e}") };
+    // The colleague measured 9-17 mm for lengths 0.88-0.93 m at CoM 0.56 m.
+    assert!(*miss_mm > 5.0 && *miss_mm < 20.0, "{miss_mm}");
+    let msg = e.to_string();
+    for part in ["seed.toml", "IK misses the stance by", "robot.com_height 0.56", "robot.length 0.93"] {
+        assert!(msg.contains(part), "{msg}");
+    }
+}
+
+#[test]
+fn ik_reaches_a_tilted_target_posture() {
+    // General IK: a rolled and yawed base over the default footprint.
+    let mut s = sim();
+    let mut t = stance_targets(s.robot(), 0.48, 0.88, 0.259);
+    t.base_rotation = quadgait::dart::rpy_to_rotation([0.05, 0.0, 0.1]);
+    let start = RobotState {
+        base: BaseState { position: [0.0, 0.0, 0.5], ..BaseState::default() },
+        joint_q: STANDING_POSE,
+        joint_dq: [0.0; 12],
+    };
+    let sol = ik::solve(&mut s, &start, &t, &IkOptions::default()).expect("ik");
+    assert!(sol.converged, "{sol:?}");
+    let rpy = s.state().expect("state").base.rpy();
+    assert!((rpy[0] - 0.05).abs() < 1e-6 && rpy[1].abs() < 1e-6 && (rpy[2] - 0.1).abs() < 1e-6);
+}
+
+#[test]
+fn contact_forces_carry_the_weight_and_cancel_sideways() {
+    let mut s = sim();
+    solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
+    let d = s.dynamics().expect("dyn");
+    let m = s.robot().total_mass;
+    let f = contact_forces(&d, &[true; 4]);
+    let sum: Vector3<f64> = f.iter().map(|x| Vector3::from(*x)).sum();
+    // Newton at rest: the feet carry m g.
+    assert!((sum - Vector3::new(0.0, 0.0, m * 9.81)).norm() < 1e-6, "{sum}");
+    // Symmetric stance around the CoM: each foot carries about a quarter.
+    for fl in f {
+        assert!((fl[2] - m * 9.81 / 4.0).abs() < 0.1 * m * 9.81 / 4.0, "{fl:?}");
+    }
+    // Three feet still carry the weight; the swing foot carries nothing.
+    let f3 = contact_forces(&d, &[true, true, true, false]);
+    let sum3: f64 = f3.iter().map(|x| x[2]).sum();
+    assert!((sum3 - m * 9.81).abs() < 1e-6 && f3[3] == [0.0; 3]);
+    // The feedforward balances the joint rows: h_j - J_j^T f.
+    let tau = balance_feedforward(&d, &[true; 4]);
+    let mut resid = d.coriolis_gravity.clone_owned();
+    for (leg, fl) in f.iter().enumerate() {
+        resid -= d.foot_jacobians[leg].transpose() * Vector3::from(*fl);
+    }
+    for i in 0..12 {
+        assert!((tau[i] - resid[6 + i]).abs() < 1e-9);
+    }
+    for i in 0..6 {
+        assert!(resid[i].abs() < 1e-6, "base row {i}: {}", resid[i]);
+    }
+}
+
+fn state_at(z: f64, rpy: [f64; 3], others: Vec<String>) -> SimState {
+    let mut s = sim();
+    s.set_state(&RobotState {
+        base: BaseState {
+            position: [0.0, 0.0, z],
+            rotation: quadgait::dart::rpy_to_rotation(rpy),
+            ..BaseState::default()
+        },
+        joint_q: STANDING_POSE,
+        joint_dq: [0.0; 12],
+    })
+    .expect("set");
+    let mut st = s.state().expect("state");
+    st.other_contacts = others;
+    st
+}
+
+#[test]
+fn fall_rules_fire_on_height_tilt_and_body_contact() {
+    let lim = FallLimits { min_base_height: 0.25, max_tilt_deg: 30.0 };
+    assert_eq!(fall_reason(&state_at(0.5, [0.0; 3], vec![]), &lim), None);
+    let low = fall_reason(&state_at(0.2, [0.0; 3], vec![]), &lim).expect("low");
+    assert!(low.contains("fall.min_base_height"), "{low}");
+    let d31 = 31f64.to_radians();
+    assert!(fall_reason(&state_at(0.5, [d31, 0.0, 0.0], vec![]), &lim).is_some());
+    assert!(fall_reason(&state_at(0.5, [0.0, -d31, 0.0], vec![]), &lim).is_some());
+    // Yaw is not a fall.
+    assert_eq!(fall_reason(&state_at(0.5, [0.0, 0.0, 1.5], vec![]), &lim), None);
+    let knee = fall_reason(&state_at(0.5, [0.0; 3], vec!["LF_SHANK".into()]), &lim).expect("contact");
+    assert!(knee.contains("LF_SHANK"), "{knee}");
+}
+
+#[test]
+fn flipped_knees_are_named() {
+    assert!(flipped_knees(&STANDING_POSE).is_empty());
+    let mut q = STANDING_POSE;
+    q[5] = -0.3; // LH_KFE
+    let f = flipped_knees(&q);
+    assert_eq!(f.len(), 1);
+    assert!(f[0].starts_with("LH_KFE"));
+}
+
+#[test]
+fn push_window_and_median() {
+    let p = PushSpec { start: 2.0, duration: 0.25, force: [0.0, 900.0, 0.0] };
+    assert_eq!(p.at(1.999), [0.0; 3]);
+    assert_eq!(p.at(2.0), [0.0, 900.0, 0.0]);
+    assert_eq!(p.at(2.249), [0.0, 900.0, 0.0]);
+    assert_eq!(p.at(2.25), [0.0; 3]);
+    assert_eq!(PushSpec::default().at(0.0), [0.0; 3]);
+    assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+    assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+    assert_eq!(median(&[]), 0.0);
+}
