@@ -21,6 +21,9 @@ fn chromium() -> Option<PathBuf> {
 
 /// Runs Chromium headless on `url` with `extra` arguments; returns (stdout, stderr). Kills it after 120 s.
 fn run(chrome: &Path, profile: &Path, url: &str, extra: &[&str]) -> (String, String) {
+    // one browser at a time: the machine is small and shared
+    static ONE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = ONE.lock().unwrap_or_else(|e| e.into_inner());
     let mut cmd = Command::new(chrome);
     cmd.args([
         "--headless",
@@ -118,4 +121,64 @@ fn replay_page_loads_in_headless_chromium_without_errors_and_draws() {
         assert!(distinct_colours(&img) > 50, "{mode}: too few colours");
         eprintln!("{mode}: status {:?}, canvas variance {v:.0}", status(&dom));
     }
+}
+
+fn element_text<'a>(dom: &'a str, open: &str) -> &'a str {
+    match dom.find(open) {
+        Some(i) => dom[i + open.len()..].split('<').next().unwrap_or(""),
+        None => "",
+    }
+}
+
+#[test]
+fn replay_page_opens_at_the_time_in_the_address_and_shows_the_fall() {
+    let Some(chrome) = chromium() else {
+        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+        return;
+    };
+    let dir = tmp_dir("browser-time");
+    let page = dir.join("replay.html");
+    let d = demo::trial(10.0, 0.01, false, true); // falls at 7 s
+    write_replay_html(&page, &d).expect("write page");
+    let mut shots = Vec::new();
+    for (t, label, fell) in [(0.505, "t = 0.50 s / 10.00 s", false), (9.505, "t = 9.50 s / 10.00 s", true)] {
+        let url = format!("file://{}#t={t}", page.display());
+        let profile = dir.join(format!("profile-{t}"));
+        let (dom, err) = run(&chrome, &profile, &url, &["--dump-dom"]);
+        assert!(dom.contains("<body data-status=\"ok\""), "t={t}: status {:?}\n{err}", status(&dom));
+        assert_eq!(element_text(&dom, "<span id=\"time\">"), label, "t={t}");
+        // paused: the button offers Play
+        assert_eq!(element_text(&dom, "<button id=\"play\">"), "Play");
+        let fell_shown = dom.contains("<span id=\"fell\" style=\"display: inline;\">FELL at 7.00 s");
+        assert_eq!(fell_shown, fell, "t={t}: FELL badge shown {fell_shown}");
+        let shot = dir.join(format!("t{t}.png"));
+        run(&chrome, &profile, &url, &[&format!("--screenshot={}", shot.display())]);
+        shots.push(read_png(&shot));
+    }
+    // the two instants look different in the canvas (standing vs lying)
+    let (a, b) = (&shots[0], &shots[1]);
+    let differ =
+        (60..650).flat_map(|y| (0..1000).map(move |x| (x, y))).filter(|&(x, y)| a.px(x, y) != b.px(x, y)).count();
+    assert!(differ > 5000, "only {differ} px differ between t = 0.5 s and t = 9.5 s");
+}
+
+#[test]
+fn replay_page_with_one_frame_no_footholds_no_zmp_loads_without_errors() {
+    let Some(chrome) = chromium() else {
+        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+        return;
+    };
+    let dir = tmp_dir("browser-min");
+    let mut d = demo::trial(0.0, 0.01, false, false);
+    d.frames.truncate(1);
+    d.frames[0].zmp = None;
+    d.footholds.clear();
+    assert_eq!(d.frames.len(), 1);
+    let page = dir.join("min.html");
+    write_replay_html(&page, &d).expect("write page");
+    let (dom, err) = run(&chrome, &dir.join("profile"), &format!("file://{}", page.display()), &["--dump-dom"]);
+    assert!(dom.contains("<body data-status=\"ok\""), "status {:?}\n{err}", status(&dom));
+    assert!(status(&dom).starts_with("rendered webgl frames=1 "), "status {:?}", status(&dom));
+    let problems = page_console_problems(&err);
+    assert!(problems.is_empty(), "console messages: {problems:#?}");
 }
