@@ -8,6 +8,19 @@
 //! Units are SI throughout (m, s, rad). World frame: z up, ground plane z = 0.
 //! Quaternions are stored `[w, x, y, z]` (Hamilton convention, rotating link-frame vectors into the world).
 //! Rotations from roll-pitch-yaw follow URDF: `R = Rz(yaw) * Ry(pitch) * Rx(roll)`.
+//!
+//! Filling [`ReplayData`]: one [`LinkGeometry`] per URDF link (its `<collision>` primitives with their
+//! `<origin>`), then per logged instant one [`Pose`] per link in the same order ([`Pose::from_isometry`]
+//! takes DART's world transform), the CoM, the ZMP if known; planned [`Foothold`]s; `fell_at`.
+//! Every entry point validates its input first and returns [`VizError::Invalid`] on non-finite numbers,
+//! zero quaternions, mismatched pose counts or decreasing times.
+//!
+//! System packages (Debian): to build, `libfontconfig1-dev libfreetype-dev` (plotters' `ttf` text);
+//! to draw plot text, a sans-serif font known to fontconfig (`fonts-dejavu-core`); for the browser tests,
+//! `chromium` (they print `SKIPPED` and pass when it is missing).
+//!
+//! The replay page reads `#t=SECONDS` (open paused at that time) and `#nowebgl` (force the 2D top view)
+//! from its address.
 
 pub mod demo;
 mod font;
