@@ -51,6 +51,65 @@ fn main() {
         println!("{:?}", median_run(cfg, 0.8, ticks));
         return;
     }
+    if args.get(2).map(String::as_str) == Some("tol") {
+        // Accuracy vs a tight reference on the same closed-loop states.
+        for (gap, feas) in [(1e-6, 1e-6), (1e-5, 1e-6), (1e-4, 1e-6), (1e-5, 1e-5), (1e-4, 1e-5), (1e-3, 1e-6)] {
+            let mut cfg = MpcConfig::trot();
+            cfg.solver.tol_gap = gap;
+            cfg.solver.tol_feas = feas;
+            let mut refc = MpcConfig::trot();
+            refc.solver.tol_gap = 1e-9;
+            refc.solver.tol_feas = 1e-9;
+            refc.solver.refine_max_iter = 10;
+            let mut plan = plan(0.8);
+            let mut mpc = Mpc::new(cfg).unwrap();
+            let mut reference = Mpc::new(refc).unwrap();
+            let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+            let (mut times, mut it, mut err) = (vec![], 0.0, 0.0f64);
+            let mut viol = 0.0f64;
+            for k in 0..ticks {
+                let t = k as f64 * 0.01;
+                let inp = MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] };
+                let s = mpc.solve(&inp).unwrap();
+                if let Ok(r) = reference.solve(&inp) {
+                    for a in 0..2 {
+                        for i in 0..s.zmp_pred[a].len() {
+                            err = err.max((s.zmp_pred[a][i] - r.zmp_pred[a][i]).abs());
+                        }
+                    }
+                }
+                for i in 0..s.zmp_pred[0].len() {
+                    let c = square_center(&plan, t + (i + 1) as f64 * 0.01);
+                    for a in 0..2 {
+                        viol = viol.max((s.zmp_pred[a][i] - c[a]).abs() - 0.01);
+                    }
+                }
+                times.push(s.solve_time_us);
+                it += s.iterations as f64;
+                for &(j, f) in &s.footsteps {
+                    plan[j].center = f;
+                }
+                for a in 0..2 {
+                    let zd = s.zmp_vel[a][0];
+                    let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, 0.01);
+                    com[a] = [x, xd];
+                    zmp[a] += zd * 0.01;
+                }
+            }
+            times.sort_by(f64::total_cmp);
+            println!("gap {gap:e} feas {feas:e}: median {:.0} us, {:.1} it, max |z - z_ref| {err:.2e} m, square violation {viol:.1e}", times[times.len() / 2], it / ticks as f64);
+        }
+        return;
+    }
+    if args.get(2).map(String::as_str) == Some("fp") {
+        for layout in [QpLayout::Block, QpLayout::PerAxis] {
+            for f in [1, 3] {
+                let cfg = MpcConfig { footsteps: f, layout, ..MpcConfig::trot() };
+                println!("{layout:?} F'={f}: {:?}", median_run(cfg, 0.8, ticks));
+            }
+        }
+        return;
+    }
     if args.get(2).map(String::as_str) == Some("refine") {
         for layout in [QpLayout::Block, QpLayout::PerAxis] {
             for (rmax, rtol) in [(10, 1e-13), (3, 1e-13), (1, 1e-10), (0, 1e-13), (10, 1e-9)] {

@@ -1,18 +1,23 @@
-//! The IS-MPC tick: QP assembly (ZMP positions and footstep deviations as variables) and
-//! its solution with clarabel.
+//! The IS-MPC tick: QP assembly (ZMP offsets and footstep deviations as variables) and its
+//! solution with clarabel.
 //!
 //! # Formulation (per axis; x and y are independent since feet never rotate)
 //!
-//! Samples `t_i = t + i dt`, `i = 0..=P`. `c_i` is the planned centre of the ZMP square at `t_i`
-//! ([`crate::square_center`]); `z_0` is the current ZMP. Variables: the ZMP deviations
-//! `u_i = z_i - c_i`, `i = 1..=C`, and the deviations `e_k = f_k - f̂_k` of the `m <= F'`
-//! decision footsteps (feet `j >= 1` with `t <= move_start_j < t + C dt`, the first `F'`);
-//! slots `k >= m` are idle. The ZMP is piecewise linear, `zd_i = (z_{i+1} - z_i) / dt`.
+//! Samples `t_i = t + i dt`, `i = 0..=P`. `c_i` is the planned centre of the ZMP square at
+//! `t_i` ([`crate::square_center`]); `z_0` is the current ZMP. Variables: the deviations
+//! `e_k = f_k - f̂_k` of the `m <= F'` decision footsteps (feet `j >= 1` with
+//! `t <= move_start_j < t + C dt`, the first `F'`; slots `k >= m` are idle) and the ZMP's
+//! offsets from the centre of its moving square, `u_i = z_i - c_i - sum_k w_k(t_i) e_k`,
+//! `i = 1..=C`, where `w_k = alpha_{j_k} - alpha_{j_k + 1}` is the weight of foot `j_k` in the
+//! square's centre. The ZMP is piecewise linear, `zd_i = (z_{i+1} - z_i) / dt`. This makes the
+//! ZMP constraints plain bounds (one entry per row) and moves the footsteps into the cost,
+//! which measured faster with clarabel than coupling them into every ZMP row.
 //!
-//! * Cost: `||Zd||^2 + beta ||f - f̂||^2 = sum_{i=0}^{C-1} (z_{i+1} - z_i)^2 / dt^2 + beta sum_k e_k^2`
-//!   ((m/s)^2; x and y summed).
-//! * ZMP: `|u_i - sum_k w_k(t_i) e_k| <= foot_size / 2`, `i = 1..=C`, with
-//!   `w_k = alpha_{j_k} - alpha_{j_k + 1}` the weight of foot `j_k` in the moving square's centre.
+//! * Cost: `||Zd||^2 + beta ||f - f̂||^2 = sum_{i=0}^{C-1} (z_{i+1} - z_i)^2 / dt^2
+//!   + beta sum_k e_k^2` ((m/s)^2), with
+//!   `z_{i+1} - z_i = u_{i+1} - u_i + (c_{i+1} - c_i) + sum_k (w_k(t_{i+1}) - w_k(t_i)) e_k`
+//!   (`u_0 = 0`, `c_0 := z_0`, `w_k(t_0) := 0`): the Hessian couples every `u_i` with every `e_k`.
+//! * ZMP: `|u_i| <= foot_size / 2`, `i = 1..=C`.
 //! * Kinematics: `lo - Δf̂_k <= e_k - e_{k-1} <= hi - Δf̂_k` (`e_{-1} = 0` when the previous
 //!   foot is fixed), `Δf̂_k = f̂_{j_k} - f̂_{j_k - 1}`; idle slots: `|e_k| <= 1`.
 //! * Stability. With `x_u = x + xd / eta` and a constant disturbance `d`,
@@ -22,7 +27,7 @@
 //!   ```text
 //!   x_u + d/eta^2 - z_0 = (1 - λ)/(eta dt) · sum_{i>=0} λ^i (z_{i+1} - z_i)
 //!   ```
-//!   Over `[0, C)` the `z_i` are the variables; over `[C, P)` the anticipative tail
+//!   Over `[0, C)` the `z_i` come from the variables; over `[C, P)` the anticipative tail
 //!   `a_i = c_i + sum_k w_k(t_i) e_k` (square centres, linear in the decision footsteps)
 //!   contributes `sum_{i=C}^{P-1} λ^i (a_{i+1} - a_i)`; beyond `P` the tail is truncated
 //!   (`zd = 0`, factor `s = 1`) or periodic with period `P` (sum over `[0, ∞)` =
@@ -31,6 +36,8 @@
 //!   sum_{i=0}^{C-1} λ^i (z_{i+1} - z_i) + sum_{i=C}^{P-1} λ^i (a_{i+1} - a_i)
 //!       = s · eta dt / (1 - λ) · (x_u + d/eta^2 - z_0)
 //!   ```
+//!   i.e. `sum_{i=1}^{C} g_i u_i + sum_k h_k e_k = rhs` with `g_i = λ^{i-1} - λ^i`
+//!   (`g_C = λ^{C-1}`) and `h_k` collecting `g_i w_k(t_i)` and the tail's `λ^i Δw_k`.
 
 use std::time::Instant;
 
@@ -82,8 +89,10 @@ struct Tick {
     dec: Vec<usize>,
     /// `w[k][i]`: weight of decision foot `k` at sample `i` (`0..=P`).
     w: Vec<Vec<f64>>,
-    /// Tail coefficient of `e_k` in the stability row.
+    /// Coefficient `h_k` of `e_k` in the stability row (control part and tail).
     h: Vec<f64>,
+    /// `wd[k][i]`: coefficient of `e_k` in `z_{i+1} - z_i`, `i = 0..C`.
+    wd: Vec<Vec<f64>>,
     /// Right-hand side of the stability row per axis (constants moved over), m.
     stab_rhs: [f64; 2],
     /// Kinematic bounds `[lo - Δf̂, hi - Δf̂]` per axis and decision foot, m.
@@ -95,9 +104,9 @@ struct Tick {
 /// One clarabel problem holding one or two axes.
 struct Block {
     axes: Vec<usize>,
-    /// Position in `a.nzval` of every triplet, in assembly order.
+    /// Position in `a.nzval` / `p.nzval` of every triplet, in assembly order.
     slot: Vec<usize>,
-    vals: Vec<f64>,
+    pslot: Vec<usize>,
     p: CscMatrix<f64>,
     a: CscMatrix<f64>,
     q: Vec<f64>,
@@ -142,6 +151,7 @@ impl Mpc {
         };
         mpc.tick.w = vec![vec![0.0; config.prediction_horizon + 1]; config.footsteps];
         mpc.tick.h = vec![0.0; config.footsteps];
+        mpc.tick.wd = vec![vec![0.0; config.control_horizon]; config.footsteps];
         for axes in groups {
             let block = mpc.new_block(axes);
             mpc.blocks.push(block);
@@ -177,58 +187,26 @@ impl Mpc {
         let n_eq = self.n_eq(axes.len());
         let n_ineq = axes.len() * (2 * c + 2 * nf);
         let m = n_eq + n_ineq;
-        // Triplets in assembly order, then their CSC positions.
         let mut rows = Vec::new();
         let mut cols = Vec::new();
         self.a_entries(&axes, |r, col, _| {
             rows.push(r);
             cols.push(col);
         });
-        let mut order: Vec<usize> = (0..rows.len()).collect();
-        order.sort_by_key(|&k| (cols[k], rows[k]));
-        let mut slot = vec![0; rows.len()];
-        let mut colptr = vec![0; n + 1];
-        let mut rowval = Vec::with_capacity(rows.len());
-        for (pos, &k) in order.iter().enumerate() {
-            slot[k] = pos;
-            rowval.push(rows[k]);
-            colptr[cols[k] + 1] += 1;
-        }
-        for j in 0..n {
-            colptr[j + 1] += colptr[j];
-        }
-        let nnz = rowval.len();
-        let a = CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]);
-        // P: 2 D'D / dt^2 on u (tridiagonal), 2 beta on e; upper triangle.
-        let mut pcol = vec![0usize; n + 1];
-        let mut prow = Vec::new();
-        let mut pval = Vec::new();
-        let wf = 2.0 * self.cfg.beta;
-        let wz = 1.0 / (self.cfg.dt * self.cfg.dt);
-        for l in 0..axes.len() {
-            let co = l * self.n_axis();
-            for j in 0..c {
-                if j > 0 {
-                    prow.push(co + j - 1);
-                    pval.push(-2.0 * wz);
-                }
-                prow.push(co + j);
-                pval.push(if j + 1 < c { 4.0 * wz } else { 2.0 * wz });
-                pcol[co + j + 1] = prow.len();
-            }
-            for k in 0..nf {
-                prow.push(co + c + k);
-                pval.push(wf);
-                pcol[co + c + k + 1] = prow.len();
-            }
-        }
-        let p = CscMatrix::new(n, n, pcol, prow, pval);
+        let (a, slot) = csc_pattern(m, n, &rows, &cols);
+        rows.clear();
+        cols.clear();
+        self.p_entries(&axes, |r, col, _| {
+            rows.push(r);
+            cols.push(col);
+        });
+        let (p, pslot) = csc_pattern(n, n, &rows, &cols);
         let mut cones = Vec::new();
         if n_eq > 0 {
             cones.push(SupportedConeT::ZeroConeT(n_eq));
         }
         cones.push(SupportedConeT::NonnegativeConeT(n_ineq));
-        Block { axes, vals: vec![0.0; slot.len()], slot, p, a, q: vec![0.0; n], b: vec![0.0; m], cones, solver: None }
+        Block { axes, slot, pslot, p, a, q: vec![0.0; n], b: vec![0.0; m], cones, solver: None }
     }
 
     /// Emits `(row, col, value)` of the constraint matrix in a fixed order (same pattern every
@@ -253,11 +231,6 @@ impl Mpc {
                 let (ru, rl) = (base + 2 * i, base + 2 * i + 1);
                 emit(ru, co + i, 1.0);
                 emit(rl, co + i, -1.0);
-                for k in 0..nf {
-                    let w = if k < m_dec { self.tick.w[k][i + 1] } else { 0.0 };
-                    emit(ru, co + c + k, -w);
-                    emit(rl, co + c + k, w);
-                }
             }
             for k in 0..nf {
                 let (ru, rl) = (base + 2 * c + 2 * k, base + 2 * c + 2 * k + 1);
@@ -267,6 +240,37 @@ impl Mpc {
                     let v = if k < m_dec { 1.0 } else { 0.0 };
                     emit(ru, co + c + k - 1, -v);
                     emit(rl, co + c + k - 1, v);
+                }
+            }
+        }
+    }
+
+    /// Emits the upper triangle of the cost Hessian in a fixed order: per axis the
+    /// tridiagonal `2 D'D / dt^2` on `u`, then for each `e_k` its coupling `2 D'W / dt^2` with
+    /// every `u_j` and `2 W'W / dt^2 + 2 beta I` among the `e` (`W[i][k] = wd[k][i]`).
+    fn p_entries(&self, axes: &[usize], mut emit: impl FnMut(usize, usize, f64)) {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
+        let wd = &self.tick.wd;
+        for l in 0..axes.len() {
+            let co = l * self.n_axis();
+            for j in 0..c {
+                if j > 0 {
+                    emit(co + j - 1, co + j, -wz);
+                }
+                emit(co + j, co + j, if j + 1 < c { 2.0 * wz } else { wz });
+            }
+            for k in 0..nf {
+                let wk = &wd[k];
+                for j in 0..c {
+                    // (D'W)[j][k] = W[j][k] - W[j+1][k], last row W[C-1][k].
+                    let v = if j + 1 < c { wk[j] - wk[j + 1] } else { wk[j] };
+                    emit(co + j, co + c + k, wz * v);
+                }
+                for (k2, wk2) in wd.iter().enumerate().take(k + 1) {
+                    let dot: f64 = wk2.iter().zip(wk).map(|(a, b)| a * b).sum();
+                    let diag = if k2 == k { 2.0 * self.cfg.beta } else { 0.0 };
+                    emit(co + c + k2, co + c + k, wz * dot + diag);
                 }
             }
         }
@@ -308,6 +312,9 @@ impl Mpc {
             tk.pc[1].push(ci[1]);
         }
         tk.dec.clear();
+        for wdk in tk.wd.iter_mut() {
+            wdk.iter_mut().for_each(|v| *v = 0.0);
+        }
         let horizon_end = input.t + c as f64 * dt;
         for (j, f) in plan.iter().enumerate().skip(1) {
             if tk.dec.len() == cfg.footsteps || f.move_start >= horizon_end {
@@ -329,7 +336,16 @@ impl Mpc {
                 h += li * (wk[i + 1] - wk[i]);
                 li *= lam;
             }
+            // Control part: z_i carries w_k(t_i) e_k with weight g_i.
+            for i in 1..=c {
+                h += self.g[i - 1] * wk[i];
+            }
             tk.h[k] = h;
+            let wdk = &mut tk.wd[k];
+            wdk[0] = wk[1];
+            for i in 1..c {
+                wdk[i] = wk[i + 1] - wk[i];
+            }
         }
         let s = match cfg.tail {
             Tail::Truncated => 1.0,
@@ -406,7 +422,10 @@ impl Mpc {
         for a in 0..2 {
             let mut prev = tk.z0[a];
             for i in 0..c {
-                let z = tk.pc[a][i + 1] + x_all[a][i];
+                let mut z = tk.pc[a][i + 1] + x_all[a][i];
+                for k in 0..tk.dec.len() {
+                    z += tk.w[k][i + 1] * x_all[a][c + k];
+                }
                 zmp_vel[a].push((z - prev) / dt);
                 zmp_pred[a].push(z);
                 prev = z;
@@ -436,14 +455,17 @@ impl Mpc {
     fn fill_block(&self, blk: &mut Block) {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let mut k = 0;
-        let vals = &mut blk.vals;
+        let (slot, nz) = (&blk.slot, &mut blk.a.nzval);
         self.a_entries(&blk.axes, |_, _, v| {
-            vals[k] = v;
+            nz[slot[k]] = v;
             k += 1;
         });
-        for (t, &s) in blk.slot.iter().enumerate() {
-            blk.a.nzval[s] = blk.vals[t];
-        }
+        let mut k = 0;
+        let (slot, nz) = (&blk.pslot, &mut blk.p.nzval);
+        self.p_entries(&blk.axes, |_, _, v| {
+            nz[slot[k]] = v;
+            k += 1;
+        });
         let tk = &self.tick;
         let n_eq = self.n_eq(blk.axes.len());
         let half = 0.5 * self.cfg.foot_size;
@@ -459,11 +481,14 @@ impl Mpc {
                     pc[i + 1] - pc[i]
                 }
             };
+            let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
             for j in 0..c {
-                blk.q[co + j] = if j + 1 < c { 2.0 * (r(j) - r(j + 1)) } else { 2.0 * r(j) };
+                blk.q[co + j] = if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) };
             }
             for k in 0..nf {
-                blk.q[co + c + k] = 0.0;
+                // (2/dt^2) W'r
+                let v: f64 = (0..c).map(|i| tk.wd[k][i] * r(i)).sum();
+                blk.q[co + c + k] = wz * v;
             }
             if n_eq > 0 {
                 blk.b[l] = tk.stab_rhs[a];
@@ -504,6 +529,7 @@ impl Mpc {
         let setup = |e: String| MpcError::Setup { reason: e, t };
         match blk.solver.as_mut() {
             Some(s) => {
+                s.update_P(&blk.p).map_err(|e| setup(e.to_string()))?;
                 s.update_q(&blk.q).map_err(|e| setup(e.to_string()))?;
                 s.update_A(&blk.a).map_err(|e| setup(e.to_string()))?;
                 s.update_b(&blk.b).map_err(|e| setup(e.to_string()))?;
@@ -529,4 +555,24 @@ impl Mpc {
             }
         }
     }
+}
+
+/// CSC pattern of the triplets `(rows[k], cols[k])` (no duplicates) and the CSC position of
+/// each triplet.
+fn csc_pattern(m: usize, n: usize, rows: &[usize], cols: &[usize]) -> (CscMatrix<f64>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by_key(|&k| (cols[k], rows[k]));
+    let mut slot = vec![0; rows.len()];
+    let mut colptr = vec![0; n + 1];
+    let mut rowval = Vec::with_capacity(rows.len());
+    for (pos, &k) in order.iter().enumerate() {
+        slot[k] = pos;
+        rowval.push(rows[k]);
+        colptr[cols[k] + 1] += 1;
+    }
+    for j in 0..n {
+        colptr[j + 1] += colptr[j];
+    }
+    let nnz = rowval.len();
+    (CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), slot)
 }

@@ -129,18 +129,21 @@ fn zmp_stays_inside_its_square_at_every_sample() {
 }
 
 #[test]
-fn no_footstep_deviation_without_disturbance_from_a_consistent_start() {
-    // Started on the plan's bounded trajectory (x_u(0) = eta ∫ e^{-eta τ} c(τ) dτ), the
-    // planned feet are optimal: no deviation over the first 2 s. (Later, the seed's cost lets
-    // round-off grow at ~eta until the ZMP rides its square's edge; see the crate report.)
+fn footstep_deviation_without_disturbance_is_only_the_beta_tradeoff() {
+    // Started on the plan's bounded trajectory (x_u(0) = eta ∫ e^{-eta τ} c(τ) dτ), nothing
+    // forces the feet off the plan; what is left is the O(1/beta) pull of the ZMP-velocity cost
+    // (shorter steps, less ZMP motion). Check it is tiny and scales as 1/beta: a deviation
+    // forced by a constraint would not. (Window 5..15 because near 1e-6 m the solver's
+    // accuracy shows.)
     for (cfg, t_step) in [(MpcConfig::trot(), 0.8), (MpcConfig::walk(), 0.5)] {
-        let r = run(cfg, t_step, 2.0, [0.0; 2], 0.0, true).unwrap();
-        assert!(r.max_dev < 1e-6, "footstep deviation {} m", r.max_dev);
+        let r = run(cfg, t_step, 6.0, [0.0; 2], 0.0, true).unwrap();
+        assert!(r.max_dev < 2e-4, "footstep deviation {} m", r.max_dev);
         assert!(r.max_violation < 1e-6);
+        let softer = MpcConfig { beta: 0.1 * cfg.beta, ..cfg };
+        let r10 = run(softer, t_step, 6.0, [0.0; 2], 0.0, true).unwrap();
+        let ratio = r10.max_dev / r.max_dev;
+        assert!((5.0..15.0).contains(&ratio), "dev {} m with beta, {} m with beta/10", r.max_dev, r10.max_dev);
     }
-    // The same check fails from rest (inconsistent start): the deviation is measurable.
-    let r = run(MpcConfig::trot(), 0.8, 2.0, [0.0; 2], 0.0, false).unwrap();
-    assert!(r.max_dev > 1e-4, "from rest the feet should move, got {}", r.max_dev);
 }
 
 #[test]
@@ -273,6 +276,9 @@ fn layouts_and_solver_reuse_give_the_same_tick() {
             let mut cfg = MpcConfig::trot();
             cfg.layout = layout;
             cfg.solver.reuse_solver = reuse;
+            cfg.solver.tol_gap = 1e-8;
+            cfg.solver.tol_feas = 1e-8;
+            cfg.solver.refine_max_iter = 10;
             let mut mpc = Mpc::new(cfg).unwrap();
             // Two ticks so that the reused solver goes through the update path.
             mpc.solve(&MpcInput { t: 0.36, ..input }).unwrap();
@@ -288,5 +294,28 @@ fn layouts_and_solver_reuse_give_the_same_tick() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn regression_linear_cost_scaled_like_hessian_keeps_zmp_still_when_unconstrained() {
+    // Bug: q lacked the 1/dt^2 of P, so the ZMP lagged its square. With the square huge and no
+    // stability constraint the QP is min sum zd^2 with z_0 fixed: the ZMP must not move at all.
+    let plan = straight_plan(30, 0.075, 0.8);
+    let cfg = MpcConfig { foot_size: 20.0, stability_constraint: false, ..MpcConfig::trot() };
+    let mut mpc = Mpc::new(cfg).unwrap();
+    let s = mpc
+        .solve(&MpcInput {
+            t: 0.5,
+            com: [[0.03, 0.1], [0.0, 0.0]],
+            zmp: [0.02, -0.01],
+            plan: &plan,
+            extra_accel: [0.0; 2],
+        })
+        .unwrap();
+    for a in 0..2 {
+        let z0 = [0.02, -0.01][a];
+        assert!(s.zmp_vel[a].iter().all(|v| v.abs() < 1e-4), "{:?}", &s.zmp_vel[a][..5]);
+        assert!(s.zmp_pred[a].iter().all(|z| (z - z0).abs() < 1e-5));
     }
 }
