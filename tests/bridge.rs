@@ -283,3 +283,28 @@ fn bad_config_and_state_are_errors() {
     assert!(s.set_state(&st).is_err());
     assert!(s.set_base_force([f64::INFINITY, 0.0, 0.0]).is_err());
 }
+
+/// Regression: worlds built, stepped on the ground and dropped in parallel
+/// threads aborted the process with ODE's "aabbBound >= dMinIntExact"
+/// assertion (ODE keeps process-wide state); the shim now serializes them.
+#[test]
+fn parallel_worlds_do_not_trip_odes_aabb_assertion() {
+    let handles: Vec<_> = (0..4)
+        .map(|_| {
+            std::thread::spawn(|| {
+                let mut falls = 0.0;
+                for _ in 0..6 {
+                    let mut s = sim(&SimConfig::default());
+                    s.set_state(&standing_state(0.52)).expect("set");
+                    s.step(60).expect("step");
+                    falls += s.state().expect("state").base.position[2];
+                }
+                falls
+            })
+        })
+        .collect();
+    for h in handles {
+        let z = h.join().expect("thread");
+        assert!(z.is_finite() && z > 0.0);
+    }
+}
