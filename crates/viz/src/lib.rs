@@ -280,3 +280,47 @@ impl ReplayData {
 
 /// Colours of the four legs LF, RF, LH, RH (sRGB).
 pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [255, 127, 14]];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pose_from_matrix_and_isometry_give_back_the_rotation() {
+        let r = rpy_to_matrix([0.3, -0.7, 2.1]);
+        let p = Pose::from_matrix([1.0, 2.0, 3.0], r);
+        let back = quat_to_matrix(p.rotation.map(f64::from));
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((back[i][j] - r[i][j]).abs() < 1e-6, "({i},{j}): {} vs {}", back[i][j], r[i][j]);
+            }
+        }
+        let iso =
+            nalgebra::Isometry3::new(nalgebra::Vector3::new(1.0, 2.0, 3.0), nalgebra::Vector3::new(0.0, 0.0, 0.5));
+        let q = Pose::from_isometry(&iso);
+        // rotation of 0.5 rad about z: w = cos 0.25, z = sin 0.25
+        assert!((q.rotation[0] - 0.25f32.cos()).abs() < 1e-6 && (q.rotation[3] - 0.25f32.sin()).abs() < 1e-6);
+        assert_eq!(q.position, [1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn replay_data_round_trips_through_json_in_the_urdf_like_shape_form() {
+        let d = demo::trial(0.05, 0.01, true, true);
+        let s = serde_json::to_string(&d).expect("serialise");
+        let back: ReplayData = serde_json::from_str(&s).expect("parse");
+        // serde_json's default float parsing may differ by an ulp: compare structure and values to 1e-12
+        assert_eq!(back.robot, d.robot);
+        assert_eq!(back.frames.len(), d.frames.len());
+        assert_eq!(back.fell_at.is_some(), d.fell_at.is_some());
+        for (a, b) in back.frames.iter().zip(&d.frames) {
+            assert!((a.t - b.t).abs() < 1e-12 && (a.com[2] - b.com[2]).abs() < 1e-12);
+            assert_eq!(a.poses, b.poses, "f32 poses are exact");
+        }
+        // a collision is written like the figures file: {"shape": "cylinder", "radius", "length", "xyz", "rpy"}
+        let c: Collision = serde_json::from_str(
+            r#"{"shape":"cylinder","length":0.1,"radius":0.05,"xyz":[0.227,0.116,0],"rpy":[0,1.5708,0]}"#,
+        )
+        .expect("collision");
+        assert_eq!(c.shape, Shape::Cylinder { radius: 0.05, length: 0.1 });
+    }
+}
