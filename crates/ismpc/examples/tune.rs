@@ -51,6 +51,41 @@ fn main() {
         println!("{:?}", median_run(cfg, 0.8, ticks));
         return;
     }
+    if args.get(2).map(String::as_str) == Some("cmp") {
+        for (name, base, ts) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
+            for layout in [QpLayout::PerAxis, QpLayout::Block] {
+                let cfg = MpcConfig { layout, ..base };
+                let mut plan = plan(ts);
+                let mut mpc = Mpc::new(cfg).unwrap();
+                let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+                let (mut times, mut it) = (vec![], 0.0);
+                for k in 0..ticks {
+                    let t = k as f64 * cfg.dt;
+                    let s = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).unwrap();
+                    times.push(s.solve_time_us);
+                    it += s.iterations as f64;
+                    for &(j, f) in &s.footsteps {
+                        plan[j].center = f;
+                    }
+                    for a in 0..2 {
+                        let zd = s.zmp_vel[a][0];
+                        let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
+                        com[a] = [x, xd];
+                        zmp[a] += zd * cfg.dt;
+                    }
+                }
+                times.sort_by(f64::total_cmp);
+                println!(
+                    "{name} {layout:?}: min {:.0} median {:.0} us, {:.1} it/tick, kkt {:?}",
+                    times[0],
+                    times[times.len() / 2],
+                    it / ticks as f64,
+                    mpc.kkt_nnz()
+                );
+            }
+        }
+        return;
+    }
     if args.get(2).map(String::as_str) == Some("tol") {
         // Accuracy vs a tight reference on the same closed-loop states.
         for (gap, feas) in [(1e-6, 1e-6), (1e-5, 1e-6), (1e-4, 1e-6), (1e-5, 1e-5), (1e-4, 1e-5), (1e-3, 1e-6)] {

@@ -164,6 +164,16 @@ impl Mpc {
         &self.cfg
     }
 
+    /// Diagnostics: `(nnz of the KKT matrix, nnz of its LDL factor)` of each clarabel problem
+    /// (empty before the first [`Mpc::solve`] or when the solver is not reused).
+    pub fn kkt_nnz(&self) -> Vec<(usize, usize)> {
+        self.blocks
+            .iter()
+            .filter_map(|b| b.solver.as_ref())
+            .map(|s| (s.info.linsolver.nnzA, s.info.linsolver.nnzL))
+            .collect()
+    }
+
     /// LIP natural frequency `eta = sqrt(g / h_c)`, 1/s.
     pub fn eta(&self) -> f64 {
         self.eta
