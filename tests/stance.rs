@@ -172,3 +172,40 @@ fn push_window_and_median() {
     assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
     assert_eq!(median(&[]), 0.0);
 }
+
+fn pushed_stand(friction: f64) -> quadgait::trial::TrialOutcome {
+    use quadgait::trial::{run, Gains, StandController, TrialConfig};
+    let cfg = TrialConfig {
+        duration: 0.5,
+        mpc_timestep: 0.01,
+        sim: SimConfig { friction, ..SimConfig::default() },
+        gains: Gains { kp: 300.0, kd: 10.0 },
+        push: PushSpec { start: 0.0, duration: 10.0, force: [0.0, 50.0, 0.0] },
+        fall: FallLimits { min_base_height: 0.25, max_tilt_deg: 30.0 },
+    };
+    let mut s = Sim::load(&urdf(), &cfg.sim).expect("load");
+    let sol = solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
+    s.set_state(&sol.state).expect("set");
+    let mut c = StandController::new(sol.state.joint_q);
+    run(&mut s, &mut c, &cfg).expect("run")
+}
+
+#[test]
+fn friction_coefficient_reaches_the_contacts() {
+    // 50 N sideways for 0.5 s: without friction nothing holds the robot, so
+    // the CoM slides y = (F/m) t^2 / 2 = 0.205 m; with mu = 1 it stays.
+    let m = 30.475;
+    let want = 0.5 * 50.0 / m * 0.25;
+    let slide = pushed_stand(0.0);
+    let dy = slide.summary.com_end[1] - slide.summary.com_start[1];
+    assert!((dy - want).abs() < 0.15 * want, "{dy} vs {want}");
+    assert!(slide.summary.max_foot_slip_m > 0.1);
+    let hold = pushed_stand(1.0);
+    let dy = hold.summary.com_end[1] - hold.summary.com_start[1];
+    assert!(dy.abs() < 0.02, "{dy}");
+    assert!(hold.summary.max_foot_slip_m < 2e-3);
+    assert!(!hold.summary.fell);
+    // One row per 10 ms plus the last: 50 + 1; one pose frame each.
+    assert_eq!(hold.rows.len(), 51);
+    assert_eq!(hold.frames.len(), 51);
+}
