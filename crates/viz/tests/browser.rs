@@ -182,3 +182,53 @@ fn replay_page_with_one_frame_no_footholds_no_zmp_loads_without_errors() {
     let problems = page_console_problems(&err);
     assert!(problems.is_empty(), "console messages: {problems:#?}");
 }
+
+#[test]
+fn replay_script_uses_the_same_pose_and_rpy_conventions_as_rust() {
+    let Some(chrome) = chromium() else {
+        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+        return;
+    };
+    use quadgait_viz::{quat_to_matrix, rpy_to_matrix};
+    let dir = tmp_dir("browser-selftest");
+    // fallen (rolled base, pitched legs) and every primitive given its own non-trivial origin rotation
+    let mut d = demo::trial(3.0, 0.01, false, true);
+    for (i, l) in d.robot.links.iter_mut().enumerate() {
+        for c in &mut l.collisions {
+            c.rpy = [0.3 + 0.1 * i as f64, -0.5 + 0.05 * i as f64, 1.1 - 0.2 * i as f64];
+            c.xyz = [0.01 * i as f64, -0.02, 0.03];
+        }
+    }
+    let page = dir.join("selftest.html");
+    write_replay_html(&page, &d).expect("write page");
+    let url = format!("file://{}#selftest", page.display());
+    let (dom, err) = run(&chrome, &dir.join("profile"), &url, &["--dump-dom"]);
+    assert!(dom.contains("<body data-status=\"ok\""), "status {:?}\n{err}", status(&dom));
+    let json = element_text(&dom, "<pre id=\"selftest\" style=\"display: none;\">");
+    let got: serde_json::Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("selftest JSON {json:?}: {e}"));
+    let got = got.as_array().expect("array");
+    let last = d.frames.last().expect("frames");
+    let mut k = 0;
+    let mv = |m: &[[f64; 3]; 3], v: [f64; 3]| [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]);
+    for (l, pose) in d.robot.links.iter().zip(&last.poses) {
+        let rq = quat_to_matrix(pose.rotation.map(f64::from));
+        let p = pose.position.map(f64::from);
+        for c in &l.collisions {
+            let rr = rpy_to_matrix(c.rpy);
+            let o = mv(&rq, c.xyz);
+            let expect = [
+                ("origin", [o[0] + p[0], o[1] + p[1], o[2] + p[2]]),
+                ("xAxis", mv(&rq, [rr[0][0], rr[1][0], rr[2][0]])),
+                ("zAxis", mv(&rq, [rr[0][2], rr[1][2], rr[2][2]])),
+            ];
+            for (key, e) in expect {
+                for a in 0..3 {
+                    let g = got[k][key][a].as_f64().expect("number");
+                    assert!((g - e[a]).abs() < 1e-4, "link {} {key}[{a}]: page {g}, rust {}", l.name, e[a]);
+                }
+            }
+            k += 1;
+        }
+    }
+    assert_eq!(k, got.len());
+}
