@@ -166,6 +166,20 @@ struct Canvas {
 }
 
 impl Canvas {
+    fn new(cam: &Camera, width: usize, height: usize) -> Canvas {
+        let (fwd, right, up) = cam.basis();
+        Canvas {
+            img: Image::new(width, height, BACKGROUND),
+            depth: vec![f64::INFINITY; width * height],
+            shadowed: vec![false; width * height],
+            fwd,
+            right,
+            up,
+            cam: *cam,
+            light: normalize([0.35, 0.25, 1.0]),
+        }
+    }
+
     fn project(&self, p: Vec3) -> (f64, f64, f64) {
         let d = sub(p, self.cam.target);
         (
@@ -288,20 +302,7 @@ pub fn render_frame(
         return Err(invalid("camera not finite"));
     }
     let frame = data.frames.get(index).ok_or_else(|| invalid(format!("frame {index} of {}", data.frames.len())))?;
-    let mut cv = {
-        let c = *cam;
-        let (fwd, right, up) = c.basis();
-        Canvas {
-            img: Image::new(width, height, BACKGROUND),
-            depth: vec![f64::INFINITY; width * height],
-            shadowed: vec![false; width * height],
-            fwd,
-            right,
-            up,
-            cam: c,
-            light: normalize([0.35, 0.25, 1.0]),
-        }
-    };
+    let mut cv = Canvas::new(cam, width, height);
 
     // Ground: checkered tiles covering what the camera sees of the plane z = 0, clipped to a sane count.
     let half_w = 0.5 * width as f64 / cam.px_per_m;
@@ -419,4 +420,59 @@ pub fn snapshot_image(
         out.blit(&tile, (s % cols) * tw + 1, (s / cols) * th + 1);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn top_view() -> Camera {
+        // looking straight down is outside (0, pi/2); 80 deg is close enough: screen up ~ world +y
+        Camera {
+            target: [0.0; 3],
+            azimuth: -std::f64::consts::FRAC_PI_2,
+            elevation: 80f64.to_radians(),
+            px_per_m: 100.0,
+        }
+    }
+
+    fn square(z: f64, h: f64) -> [[Vec3; 3]; 2] {
+        let q = [[-h, -h, z], [h, -h, z], [h, h, z], [-h, h, z]];
+        [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    }
+
+    #[test]
+    fn z_buffer_keeps_the_nearer_surface_whatever_the_draw_order() {
+        let (red, blue) = ([200, 0, 0], [0, 0, 200]);
+        for near_first in [true, false] {
+            let mut cv = Canvas::new(&top_view(), 64, 64);
+            let (near, far) = (square(0.2, 0.1), square(0.0, 0.2));
+            let order: Vec<(&[[Vec3; 3]; 2], [u8; 3])> =
+                if near_first { vec![(&near, red), (&far, blue)] } else { vec![(&far, blue), (&near, red)] };
+            for (sq, c) in order {
+                for t in sq {
+                    cv.fill(t, c, false);
+                }
+            }
+            // centre pixel: the nearer (higher) red square; its shading keeps blue at 0
+            let p = cv.img.get(32, 32).expect("inside");
+            assert!(p[0] > 0 && p[2] == 0, "near_first={near_first}: centre {p:?}");
+            // 15 px off centre (0.15 m): only the larger, farther blue square
+            let q = cv.img.get(32 + 15, 32).expect("inside");
+            assert!(q[2] > 0 && q[0] == 0, "near_first={near_first}: edge {q:?}");
+        }
+    }
+
+    #[test]
+    fn lambert_shading_follows_the_light() {
+        let cv = Canvas::new(&top_view(), 8, 8);
+        // a face turned to the light is brighter than one at grazing angle; both within [0.35, 1] of the colour
+        let lit = cv.shade(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [200, 200, 200]);
+        let graze = cv.shade(&[[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [200, 200, 200]);
+        // n = +z: k = 0.35 + 0.65 * l_z with l = (0.35, 0.25, 1)/|.|
+        let l = normalize([0.35, 0.25, 1.0]);
+        let k = 0.35 + 0.65 * l[2];
+        assert_eq!(lit[0], (200.0 * k).round() as u8);
+        assert!(graze[0] < lit[0] && graze[0] >= 70, "{graze:?} vs {lit:?}");
+    }
 }
