@@ -235,6 +235,10 @@ pub struct Row {
 pub struct Frame {
     /// s.
     pub time: f64,
+    /// Whole-body CoM, m, world.
+    pub com: [f64; 3],
+    /// Every robot body's world transform, DART body order (= URDF link
+    /// names; shapes per link in [`Robot::links`]).
     pub poses: Vec<BodyPose>,
 }
 
@@ -285,7 +289,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
                 reference = controller.tick(&st)?;
             }
             rows.push(row(&st));
-            frames.push(Frame { time: st.time, poses: sim.body_poses() });
+            frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
         let d = sim.dynamics()?;
         let tau = joint_torques(&reference, &st, &d, &cfg.gains);
@@ -312,7 +316,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         }
     }
     rows.push(row(&st));
-    frames.push(Frame { time: st.time, poses: sim.body_poses() });
+    frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
     sim.set_base_force([0.0; 3])?;
     let wall_s = wall0.elapsed().as_secs_f64();
     let duration_s = st.time;
