@@ -53,7 +53,7 @@ fn main() {
     }
     if args.get(2).map(String::as_str) == Some("cmp") {
         for (name, base, ts) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
-            for layout in [QpLayout::PerAxis, QpLayout::Block] {
+            for layout in [QpLayout::PerAxis, QpLayout::PerAxisParallel, QpLayout::Block] {
                 let cfg = MpcConfig { layout, ..base };
                 let mut plan = plan(ts);
                 let mut mpc = Mpc::new(cfg).unwrap();
@@ -115,8 +115,8 @@ fn main() {
                 }
                 for i in 0..s.zmp_pred[0].len() {
                     let c = square_center(&plan, t + (i + 1) as f64 * 0.01);
-                    for a in 0..2 {
-                        viol = viol.max((s.zmp_pred[a][i] - c[a]).abs() - 0.01);
+                    for (a, ca) in c.iter().enumerate() {
+                        viol = viol.max((s.zmp_pred[a][i] - ca).abs() - 0.01);
                     }
                 }
                 times.push(s.solve_time_us);

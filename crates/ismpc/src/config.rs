@@ -41,6 +41,8 @@ pub enum QpLayout {
     Block,
     /// One QP per axis (two clarabel calls per tick).
     PerAxis,
+    /// One QP per axis, the two solved at the same time on two threads (scoped thread per tick).
+    PerAxisParallel,
 }
 
 /// clarabel settings exposed for tuning (the rest are clarabel's defaults).

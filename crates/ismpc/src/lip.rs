@@ -58,8 +58,9 @@ pub fn integrate(eta: f64, x: f64, xd: f64, z: f64, zd: f64, d: f64, dt: f64) ->
 mod tests {
     use super::*;
 
-    /// RK4 of `x'' = eta^2 (x - z - zd t) + d` with step `h`, independent of the closed form.
-    fn rk4(eta: f64, x: f64, xd: f64, z: f64, zd: f64, d: f64, dt: f64, h: f64) -> (f64, f64) {
+    /// RK4 of `x'' = eta^2 (x - z - zd t) + d` with a 1e-5 s step, independent of the closed form.
+    fn rk4(eta: f64, x: f64, xd: f64, z: f64, zd: f64, d: f64, dt: f64) -> (f64, f64) {
+        let h = 1e-5;
         let f = |t: f64, s: [f64; 2]| [s[1], eta * eta * (s[0] - z - zd * t) + d];
         let n = (dt / h).round() as usize;
         let h = dt / n as f64;
@@ -88,7 +89,7 @@ mod tests {
         ];
         for (x, xd, z, zd, d, dt) in cases {
             let (xc, xdc) = lip.step(x, xd, z, zd, d, dt);
-            let (xr, xdr) = rk4(lip.eta(), x, xd, z, zd, d, dt, 1e-5);
+            let (xr, xdr) = rk4(lip.eta(), x, xd, z, zd, d, dt);
             assert!((xc - xr).abs() < 1e-9 * (1.0 + xr.abs()), "x {xc} vs {xr}");
             assert!((xdc - xdr).abs() < 1e-9 * (1.0 + xdr.abs()), "xd {xdc} vs {xdr}");
         }

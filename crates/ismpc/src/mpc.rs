@@ -101,6 +101,9 @@ struct Tick {
     z0: [f64; 2],
 }
 
+/// `(status, iterations, x)` of one solved block.
+type BlockResult = Result<(SolverStatus, u32, Vec<f64>), MpcError>;
+
 /// One clarabel problem holding one or two axes.
 struct Block {
     axes: Vec<usize>,
@@ -147,7 +150,7 @@ impl Mpc {
         let mut mpc = Self { cfg: config, eta, lambda, g, tick: Tick::default(), blocks: Vec::new() };
         let groups: Vec<Vec<usize>> = match config.layout {
             QpLayout::Block => vec![vec![0, 1]],
-            QpLayout::PerAxis => vec![vec![0], vec![1]],
+            QpLayout::PerAxis | QpLayout::PerAxisParallel => vec![vec![0], vec![1]],
         };
         mpc.tick.w = vec![vec![0.0; config.prediction_horizon + 1]; config.footsteps];
         mpc.tick.h = vec![0.0; config.footsteps];
@@ -347,9 +350,7 @@ impl Mpc {
                 li *= lam;
             }
             // Control part: z_i carries w_k(t_i) e_k with weight g_i.
-            for i in 1..=c {
-                h += self.g[i - 1] * wk[i];
-            }
+            h += self.g.iter().zip(&wk[1..=c]).map(|(g, w)| g * w).sum::<f64>();
             tk.h[k] = h;
             let wdk = &mut tk.wd[k];
             wdk[0] = wk[1];
@@ -364,15 +365,12 @@ impl Mpc {
         let kfac = self.eta * dt / (1.0 - lam);
         let lim = cfg.limits;
         let bounds = [[-lim.backward, lim.forward], [-0.5 * lim.lateral, 0.5 * lim.lateral]];
-        for a in 0..2 {
+        for (a, bounds_a) in bounds.iter().enumerate() {
             let pc = &tk.pc[a];
             let z0 = input.zmp[a];
             let xu = input.com[a][0] + input.com[a][1] / self.eta;
             let d = input.extra_accel[a] / (self.eta * self.eta);
-            let mut const1 = -z0;
-            for i in 1..=c {
-                const1 += self.g[i - 1] * pc[i];
-            }
+            let const1 = -z0 + self.g.iter().zip(&pc[1..=c]).map(|(g, c)| g * c).sum::<f64>();
             let mut const2 = 0.0;
             let mut li = lam.powi(c as i32);
             for i in c..p {
@@ -383,7 +381,7 @@ impl Mpc {
             tk.kin[a].clear();
             for &j in &tk.dec {
                 let step = plan[j].center[a] - plan[j - 1].center[a];
-                tk.kin[a].push([bounds[a][0] - step, bounds[a][1] - step]);
+                tk.kin[a].push([bounds_a[0] - step, bounds_a[1] - step]);
             }
         }
     }
@@ -402,29 +400,41 @@ impl Mpc {
         let mut iterations = 0;
         let mut worst = SolverStatus::Solved;
         let mut blocks = std::mem::take(&mut self.blocks);
-        let result = (|| {
-            for blk in blocks.iter_mut() {
-                self.fill_block(blk);
-                let (status, iters) = self.run_block(blk, input.t)?;
-                iterations += iters;
-                if status == SolverStatus::AlmostSolved {
-                    worst = status;
+        let this = &*self;
+        let t = input.t;
+        let results: Vec<BlockResult> = if this.cfg.layout == QpLayout::PerAxisParallel && blocks.len() == 2 {
+            let (first, rest) = blocks.split_at_mut(1);
+            std::thread::scope(|scope| {
+                let handle = scope.spawn(|| this.process_block(&mut first[0], t));
+                let second = this.process_block(&mut rest[0], t);
+                let first =
+                    handle.join().unwrap_or(Err(MpcError::Setup { reason: "solver thread panicked".to_string(), t }));
+                vec![first, second]
+            })
+        } else {
+            blocks.iter_mut().map(|blk| this.process_block(blk, t)).collect()
+        };
+        let mut failure = None;
+        for (blk, res) in blocks.iter().zip(results) {
+            match res {
+                Ok((status, iters, x)) => {
+                    iterations += iters;
+                    if status == SolverStatus::AlmostSolved {
+                        worst = status;
+                    }
+                    for (l, &a) in blk.axes.iter().enumerate() {
+                        x_all[a] = x[l * nax..(l + 1) * nax].to_vec();
+                    }
                 }
-                let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
-                if x.len() != blk.axes.len() * nax || x.iter().any(|v| !v.is_finite()) {
-                    return Err(MpcError::Solver { status: SolverStatus::NumericalError, t: input.t });
-                }
-                for (l, &a) in blk.axes.iter().enumerate() {
-                    x_all[a] = x[l * nax..(l + 1) * nax].to_vec();
-                }
-                if !self.cfg.solver.reuse_solver {
-                    blk.solver = None;
+                Err(e) => {
+                    failure.get_or_insert(e);
                 }
             }
-            Ok(())
-        })();
+        }
         self.blocks = blocks;
-        result?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
         let tk = &self.tick;
         let dt = self.cfg.dt;
         let mut zmp_vel = [Vec::with_capacity(c), Vec::with_capacity(c)];
@@ -459,6 +469,20 @@ impl Mpc {
             solve_time_us: start.elapsed().as_secs_f64() * 1e6,
             status: worst,
         })
+    }
+
+    /// Fills, solves and reads back one block: `(status, iterations, x)`.
+    fn process_block(&self, blk: &mut Block, t: f64) -> BlockResult {
+        self.fill_block(blk);
+        let (status, iters) = self.run_block(blk, t)?;
+        let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
+        if !self.cfg.solver.reuse_solver {
+            blk.solver = None;
+        }
+        if x.len() != blk.axes.len() * self.n_axis() || x.iter().any(|v| !v.is_finite()) {
+            return Err(MpcError::Solver { status: SolverStatus::NumericalError, t });
+        }
+        Ok((status, iters, x))
     }
 
     /// Writes this tick's `A` values, `q` and `b` into the block.

@@ -20,11 +20,9 @@ fn straight_plan(n: usize, step: f64, t_step: f64) -> Vec<FictitiousFoot> {
 /// (the plan already carries the decision footsteps).
 fn square_violation(plan: &[FictitiousFoot], t: f64, dt: f64, pred: &[Vec<f64>; 2], half: f64) -> f64 {
     let mut worst = f64::NEG_INFINITY;
-    for i in 0..pred[0].len() {
+    for (i, (zx, zy)) in pred[0].iter().zip(&pred[1]).enumerate() {
         let c = square_center(plan, t + (i + 1) as f64 * dt);
-        for a in 0..2 {
-            worst = worst.max((pred[a][i] - c[a]).abs() - half);
-        }
+        worst = worst.max((zx - c[0]).abs() - half).max((zy - c[1]).abs() - half);
     }
     worst
 }
@@ -271,7 +269,7 @@ fn layouts_and_solver_reuse_give_the_same_tick() {
         extra_accel: [0.0, 0.1],
     };
     let mut reference = None;
-    for layout in [QpLayout::Block, QpLayout::PerAxis] {
+    for layout in [QpLayout::Block, QpLayout::PerAxis, QpLayout::PerAxisParallel] {
         for reuse in [true, false] {
             let mut cfg = MpcConfig::trot();
             cfg.layout = layout;
