@@ -3,12 +3,30 @@
 
 use std::path::PathBuf;
 
-/// A fresh folder under the system temp dir, unique per process and name.
-pub fn tmp_dir(name: &str) -> PathBuf {
+/// A fresh folder under the system temp dir, unique per process and name; removed when dropped unless
+/// the test is failing (then it is kept for a look).
+pub struct TmpDir(PathBuf);
+
+impl std::ops::Deref for TmpDir {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.0
+    }
+}
+
+impl Drop for TmpDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+pub fn tmp_dir(name: &str) -> TmpDir {
     let d = std::env::temp_dir().join(format!("quadgait-viz-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("create temp dir");
-    d
+    TmpDir(d)
 }
 
 /// A decoded PNG as RGB8.
