@@ -39,7 +39,11 @@ pub struct Reference {
     pub stance: [bool; 4],
 }
 
-/// A gait controller, called once per MPC tick (every `mpc_timestep`).
+/// A gait controller, called once per MPC tick (every `mpc_timestep`); the
+/// loop turns its [`Reference`] into torques every physics step
+/// ([`joint_torques`]). A controller that needs IK must run it on its own
+/// kinematic [`Sim`] (e.g. `Sim::from_robot(robot.clone(), &cfg)`): [`ik::solve`]
+/// moves the Sim it is given.
 pub trait Controller {
     /// References for the interval starting at `state.time`.
     fn tick(&mut self, state: &SimState) -> Result<Reference, AppError>;
@@ -462,6 +466,16 @@ pub fn run_loaded(
     let mut cfg = config_of(scenario);
     if let Some(c) = collision {
         cfg.sim.collision = c;
+    }
+    if scenario.gait.kind != quadgait_scenario::GaitKind::Stand {
+        // Plug the walking controller in here (a `Controller` built from the planner).
+        return Err(AppError::Input {
+            key: "gait.kind".into(),
+            reason: format!(
+                "{}: only \"stand\" runs in DART so far (no walking controller yet)",
+                scenario.source.display()
+            ),
+        });
     }
     let mut sim = Sim::load(&scenario.robot.urdf, &cfg.sim)?;
     let r = &scenario.robot;
