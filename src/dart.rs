@@ -83,6 +83,9 @@ mod ffi {
     }
 }
 
+/// Errors of [`Sim`] are the root package's one error type.
+pub type SimError = AppError;
+
 /// Number of generalized coordinates: 6 (free base) + 12 joints.
 pub const NDOF: usize = 18;
 /// Name of the body the base force acts on (it carries the base's mass).

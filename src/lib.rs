@@ -1,13 +1,20 @@
 //! quadgait: IS-MPC quadruped gaits checked on ANYmal B in DART.
 //!
-//! This root package is the only place that knows DART (module [`dart`]).
+//! This root package is the only place that knows DART:
+//! - [`dart`]: the cxx bridge and the safe [`Sim`] wrapper (DOF layout in its docs:
+//!   `q = [rot(3), pos(3), LF_HAA, LF_HFE, LF_KFE, LH_.., RF_.., RH_..]`);
+//! - [`robot`]: the URDF read with urdf-rs (joints, limits, mass, feet, collision shapes);
+//! - [`ik`]: damped least-squares whole-body IK on DART's Jacobians;
+//! - [`trial`]: the DART trial loop, the standing controller, fall detection and outputs.
+//!
+//! Leg order everywhere: LF, LH, RF, RH; per leg HAA, HFE, KFE.
 
 pub mod dart;
 pub mod error;
+pub mod ik;
 pub mod robot;
+pub mod trial;
 
-pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimState};
+pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimError, SimState};
 pub use error::AppError;
 pub use robot::Robot;
-pub mod ik;
-pub mod trial;
