@@ -53,8 +53,16 @@ fn main() {
     }
     if args.get(2).map(String::as_str) == Some("cmp") {
         for (name, base, ts) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
-            for layout in [QpLayout::PerAxis, QpLayout::PerAxisParallel, QpLayout::Block] {
-                let cfg = MpcConfig { layout, ..base };
+            for (layout, eq, gap) in [
+                (QpLayout::PerAxis, true, 1e-6),
+                (QpLayout::PerAxis, false, 1e-6),
+                (QpLayout::PerAxis, true, 1e-5),
+                (QpLayout::PerAxisParallel, true, 1e-6),
+                (QpLayout::Block, true, 1e-6),
+            ] {
+                let mut cfg = MpcConfig { layout, ..base };
+                cfg.solver.equilibrate = eq;
+                cfg.solver.tol_gap = gap;
                 let mut plan = plan(ts);
                 let mut mpc = Mpc::new(cfg).unwrap();
                 let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);

@@ -71,7 +71,7 @@ impl Default for SolverOptions {
             tol_gap: 1e-6,
             tol_feas: 1e-6,
             max_iter: 100,
-            equilibrate: true,
+            equilibrate: false,
             refine_max_iter: 0,
             refine_tol: 1e-13,
             reuse_solver: true,
