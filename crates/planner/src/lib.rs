@@ -1,1 +1,493 @@
-//! (in progress)
+//! The gait planner of quadgait, advanced one MPC tick at a time.
+//!
+//! It joins the quadruped footplan and its ideal biped (`quadgait-footplan`) with the IS-MPC
+//! (`quadgait-ismpc`), runs the disturbance check and the foot replacement QP after every solve
+//! (seed section 7), and gives the references a whole-body controller tracks: CoM position,
+//! velocity and acceleration on the LIP, the ZMP, and the four feet (stance feet fixed, swing feet on
+//! the quadratic height profile). Frame: the seed's (x forward, y left, z up; the initial hind feet at
+//! x = 0, the CoM at (disp_C / 2, 0)); feet are ground points (z = 0 when standing). Units: m, s.
+//!
+//! One tick (`dt` = the MPC's sampling time):
+//! 1. the CoM state is the measured one when given (state feedback), else the planner's own LIP;
+//! 2. the IS-MPC is solved on the current fictitious plan;
+//! 3. disturbance check: when the MPC moves the next fictitious footstep by more than
+//!    `replace_tolerance` from the support point of the planned stance, `changed` is raised and the
+//!    moving feet of that step (two in trot, one in walk) are re-placed by
+//!    [`quadgait_footplan::replace_feet`] so that the support point follows the MPC; later footholds
+//!    of those legs shift with them and the fictitious plan is updated;
+//! 4. the LIP is advanced by `dt` with the first ZMP velocity (plus the scenario's CoM acceleration
+//!    disturbance, seed section 8.4, when configured).
+//!
+//! Between ticks, [`Planner::sample`] interpolates the references exactly (LIP closed form, swing profile).
+
+use nalgebra::{Vector2, Vector3};
+use quadgait_footplan as fp;
+use quadgait_ismpc as ismpc;
+
+pub use fp::{KinematicBox, Leg, Timing};
+pub use ismpc::{MpcConfig, Tail};
+
+/// Everything that can go wrong while planning.
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    #[error("footplan: {0}")]
+    Footplan(#[from] fp::FootplanError),
+    #[error("IS-MPC: {0}")]
+    Mpc(#[from] ismpc::MpcError),
+    #[error("invalid planner setting `{name}` = {value}: {reason}")]
+    InvalidConfig { name: &'static str, value: f64, reason: &'static str },
+    #[error("measured CoM state is not finite at t = {t} s")]
+    NonFiniteMeasurement { t: f64 },
+}
+
+/// Which gait to plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gait {
+    /// No steps: the MPC holds the ZMP at the initial support point.
+    Stand,
+    Trot,
+    Walk,
+}
+
+/// A CoM acceleration added to the planner's LIP on `[start, start + duration)` (seed section 8.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    /// s.
+    pub start: f64,
+    /// s.
+    pub duration: f64,
+    /// m/s², [x, y].
+    pub accel: [f64; 2],
+}
+
+/// Planner settings (the root package fills them from a scenario).
+#[derive(Debug, Clone)]
+pub struct PlannerConfig {
+    pub gait: Gait,
+    /// disp_A, m.
+    pub step_length: f64,
+    /// phi, rad.
+    pub heading_rad: f64,
+    /// disp_C, m.
+    pub length: f64,
+    /// disp_B, m.
+    pub half_width: f64,
+    /// Kinematic box of each foot (F, B, I, O), m.
+    pub kin: KinematicBox,
+    pub timing: Timing,
+    /// Apex of the swing height profile, m.
+    pub swing_height: f64,
+    /// IS-MPC settings; its `limits` are replaced by the ideal biped's ([`fp::biped_limits`]).
+    pub mpc: MpcConfig,
+    /// Time the plan must cover, s (the trial's duration; steps are added for the prediction horizon).
+    pub duration: f64,
+    pub disturbance: Option<Disturbance>,
+    /// Footstep deviation (m) of the MPC that raises `changed`. Default: half the foot square,
+    /// i.e. the ZMP would leave the planned square.
+    pub replace_tolerance: f64,
+}
+
+impl PlannerConfig {
+    /// The seed's settings (Table 1, sections 4, 5 and 8) for `gait` along `heading_deg` with
+    /// `step_length`: trot 0.8 s steps with 0.5 s swings, C = 160, P = 320, beta = 1e7; walk 0.5 s
+    /// steps with 0.3 s swings, C = 100, P = 200, beta = 1e9; F = B = 0.5 m, I = O = 0.4 m; 0.02 m
+    /// feet; disp_C = 0.88 m, disp_B = 0.259 m, h_c = 0.50 m (reachable by ANYmal B); 0.5 s of
+    /// initial stance; 20 s; a 0.03 m swing apex.
+    pub fn seed(gait: Gait, heading_deg: f64, step_length: f64) -> PlannerConfig {
+        let (mpc, step_time, swing_time) = match gait {
+            Gait::Walk => (MpcConfig::walk(), 0.5, 0.3),
+            _ => (MpcConfig::trot(), 0.8, 0.5),
+        };
+        let foot_size = 0.02;
+        PlannerConfig {
+            gait,
+            step_length,
+            heading_rad: heading_deg.to_radians(),
+            length: 0.88,
+            half_width: 0.259,
+            kin: KinematicBox { forward: 0.5, backward: 0.5, inside: 0.4, outside: 0.4 },
+            timing: Timing { initial_stance: 0.5, step_time, swing_time },
+            swing_height: 0.03,
+            mpc: MpcConfig { com_height: 0.50, foot_size, ..mpc },
+            duration: 20.0,
+            disturbance: None,
+            replace_tolerance: foot_size / 2.0,
+        }
+    }
+}
+
+/// Measured or planned CoM state, m and m/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComState {
+    pub pos: [f64; 3],
+    pub vel: [f64; 3],
+}
+
+/// The references at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reference {
+    /// s.
+    pub t: f64,
+    /// CoM position, m (z = com_height).
+    pub com: [f64; 3],
+    /// m/s.
+    pub com_vel: [f64; 3],
+    /// LIP acceleration eta² (c - z), m/s².
+    pub com_acc: [f64; 3],
+    /// ZMP, m.
+    pub zmp: [f64; 2],
+    /// Centre of the ZMP's admissible square (moving constraint), m.
+    pub zmp_center: [f64; 2],
+    /// Foot ground points, indexed by [`Leg::index`] (LF, LH, RF, RH), m.
+    pub feet: [[f64; 3]; 4],
+    /// m/s.
+    pub feet_vel: [[f64; 3]; 4],
+    /// True for a foot on the ground.
+    pub contact: [bool; 4],
+}
+
+/// What one tick did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickReport {
+    /// References at the tick's start time.
+    pub reference: Reference,
+    /// The disturbance check re-placed feet at this tick.
+    pub changed: bool,
+    /// Wall time of the MPC solve, µs.
+    pub solve_us: f64,
+    pub iterations: u32,
+    /// Distance of the ZMP outside its admissible square, m (0 inside).
+    pub zmp_violation: f64,
+}
+
+/// One planned foothold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Foothold {
+    /// Step that puts the foot there (None for the initial stance).
+    pub step: Option<usize>,
+    pub leg: Leg,
+    /// m.
+    pub pos: [f64; 2],
+    /// True when foot replacement moved it from the nominal plan.
+    pub replaced: bool,
+}
+
+/// The tick-by-tick planner.
+pub struct Planner {
+    cfg: PlannerConfig,
+    kind: fp::GaitKind,
+    timeline: fp::Timeline,
+    /// `stances[n]` = the four feet after `n` steps (current plan, replacements included).
+    stances: Vec<[Vector2<f64>; 4]>,
+    replaced: Vec<[bool; 4]>,
+    fict: Vec<ismpc::FictitiousFoot>,
+    mpc: ismpc::Mpc,
+    eta: f64,
+    tick: usize,
+    /// CoM [x, y] as [pos, vel] at the current tick's start.
+    com: [[f64; 2]; 2],
+    zmp: [f64; 2],
+    /// ZMP velocity applied during the current tick, m/s.
+    zmp_vel: [f64; 2],
+    /// (CoM, ZMP, t) at the start of the last tick, after feedback: what [`Planner::sample`] integrates from.
+    segment: ([[f64; 2]; 2], [f64; 2], f64),
+    changed_count: usize,
+}
+
+impl Planner {
+    /// Builds the footplan, the fictitious plan and the MPC.
+    pub fn new(cfg: PlannerConfig) -> Result<Planner, PlannerError> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(PlannerError::InvalidConfig { name, value: v, reason: "must be finite and > 0" })
+            }
+        };
+        positive("duration", cfg.duration)?;
+        positive("mpc.dt", cfg.mpc.dt)?;
+        if !(cfg.replace_tolerance.is_finite() && cfg.replace_tolerance > 0.0) {
+            return Err(PlannerError::InvalidConfig {
+                name: "replace_tolerance",
+                value: cfg.replace_tolerance,
+                reason: "must be finite and > 0",
+            });
+        }
+        if !(cfg.swing_height.is_finite() && cfg.swing_height >= 0.0) {
+            return Err(PlannerError::InvalidConfig {
+                name: "swing_height",
+                value: cfg.swing_height,
+                reason: "must be finite and >= 0",
+            });
+        }
+        cfg.timing.validate()?;
+        let kind = match cfg.gait {
+            Gait::Walk => fp::GaitKind::Walk,
+            _ => fp::GaitKind::Trot,
+        };
+        let horizon = cfg.duration + cfg.mpc.prediction_horizon as f64 * cfg.mpc.dt;
+        let steps = match cfg.gait {
+            Gait::Stand => 0,
+            _ => ((horizon - cfg.timing.initial_stance).max(0.0) / cfg.timing.step_time).ceil() as usize + 2,
+        };
+        let params = fp::FootplanParams {
+            kind,
+            // A standing plan has no step; the footplan still wants a positive length.
+            step_length: if cfg.gait == Gait::Stand { cfg.step_length.max(1e-3) } else { cfg.step_length },
+            heading_rad: cfg.heading_rad,
+            length: cfg.length,
+            half_width: cfg.half_width,
+            kin: cfg.kin,
+            steps,
+        };
+        let plan = fp::Footplan::new(&params)?;
+        let mut stances = vec![plan.initial_feet()];
+        stances.extend(plan.steps().iter().map(|s| s.feet_after));
+        let timeline = fp::Timeline::new(plan, cfg.timing)?;
+        let fict = timeline
+            .fictitious_feet()
+            .iter()
+            .map(|f| ismpc::FictitiousFoot {
+                center: [f.center.x, f.center.y],
+                move_start: f.move_start,
+                move_end: f.move_end,
+            })
+            .collect::<Vec<_>>();
+        let limits = fp::biped_limits(&cfg.kin);
+        let mut mpc_cfg = cfg.mpc;
+        mpc_cfg.limits =
+            ismpc::BipedLimits { forward: limits.forward, backward: limits.backward, lateral: limits.lateral };
+        let mpc = ismpc::Mpc::new(mpc_cfg)?;
+        let eta = mpc.eta();
+        let com0 = params.initial_com();
+        let zmp = fict[0].center;
+        Ok(Planner {
+            replaced: vec![[false; 4]; stances.len()],
+            cfg: PlannerConfig { mpc: mpc_cfg, ..cfg },
+            kind,
+            timeline,
+            stances,
+            fict,
+            mpc,
+            eta,
+            tick: 0,
+            com: [[com0.x, 0.0], [com0.y, 0.0]],
+            zmp,
+            zmp_vel: [0.0; 2],
+            segment: ([[com0.x, 0.0], [com0.y, 0.0]], zmp, 0.0),
+            changed_count: 0,
+        })
+    }
+
+    /// The settings in force (with the ideal biped's limits filled in).
+    pub fn config(&self) -> &PlannerConfig {
+        &self.cfg
+    }
+
+    /// Time of the next tick, s.
+    pub fn time(&self) -> f64 {
+        self.tick as f64 * self.cfg.mpc.dt
+    }
+
+    /// Ticks with a foot replacement so far.
+    pub fn changed_count(&self) -> usize {
+        self.changed_count
+    }
+
+    /// The current fictitious plan (index 0: the initial support).
+    pub fn fictitious_feet(&self) -> &[ismpc::FictitiousFoot] {
+        &self.fict
+    }
+
+    /// Every foothold of the current plan that is touched before `until` (s), in step order.
+    pub fn footholds(&self, until: f64) -> Vec<Foothold> {
+        let mut out: Vec<Foothold> = Leg::ALL
+            .iter()
+            .map(|&leg| {
+                let p = self.stances[0][leg.index()];
+                Foothold { step: None, leg, pos: [p.x, p.y], replaced: false }
+            })
+            .collect();
+        for (k, step) in self.timeline.plan().steps().iter().enumerate() {
+            if self.cfg.timing.step_start(k) >= until {
+                break;
+            }
+            for &leg in &step.moving {
+                let p = self.stances[k + 1][leg.index()];
+                out.push(Foothold { step: Some(k), leg, pos: [p.x, p.y], replaced: self.replaced[k + 1][leg.index()] });
+            }
+        }
+        out
+    }
+
+    /// Centre of the ZMP's admissible square at `t` (moving constraint included), m.
+    pub fn zmp_center(&self, t: f64) -> [f64; 2] {
+        ismpc::square_center(&self.fict, t)
+    }
+
+    /// One MPC tick at [`Planner::time`]: feedback, solve, disturbance check, LIP advance.
+    pub fn tick(&mut self, measured: Option<&ComState>) -> Result<TickReport, PlannerError> {
+        let t = self.time();
+        if let Some(m) = measured {
+            if m.pos.iter().chain(m.vel.iter()).any(|v| !v.is_finite()) {
+                return Err(PlannerError::NonFiniteMeasurement { t });
+            }
+            self.com = [[m.pos[0], m.vel[0]], [m.pos[1], m.vel[1]]];
+        }
+        let input = ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
+        let sol = self.mpc.solve(&input)?;
+        let changed = self.disturbance_check(t, &sol.footsteps)?;
+        self.lock_footsteps(t, &sol.footsteps);
+        if changed {
+            self.changed_count += 1;
+        }
+        self.zmp_vel = [sol.zmp_vel[0][0], sol.zmp_vel[1][0]];
+        self.segment = (self.com, self.zmp, t);
+        let reference = self.sample(t)?;
+        let zmp_violation = self.zmp_violation(t, self.zmp);
+        // Advance the planner's LIP to the next tick.
+        let dt = self.cfg.mpc.dt;
+        let d = self.disturbance_at(t);
+        for axis in 0..2 {
+            let [x, xd] = self.com[axis];
+            let (x1, xd1) = ismpc::integrate(self.eta, x, xd, self.zmp[axis], self.zmp_vel[axis], d[axis], dt);
+            self.com[axis] = [x1, xd1];
+            self.zmp[axis] += self.zmp_vel[axis] * dt;
+        }
+        self.tick += 1;
+        Ok(TickReport { reference, changed, solve_us: sol.solve_time_us, iterations: sol.iterations, zmp_violation })
+    }
+
+    /// References at `t` within the last tick's interval `[t_k, t_k + dt]` (exact LIP closed form with
+    /// the applied ZMP velocity, swing profiles). Before the first tick: the initial references.
+    pub fn sample(&self, t: f64) -> Result<Reference, PlannerError> {
+        if !t.is_finite() {
+            return Err(PlannerError::InvalidConfig { name: "t", value: t, reason: "must be finite" });
+        }
+        let (com, zmp, t0) = self.segment;
+        let tau = t - t0;
+        let mut c = [0.0; 3];
+        let mut cv = [0.0; 3];
+        let mut ca = [0.0; 3];
+        let mut z = [0.0; 2];
+        for axis in 0..2 {
+            let (x, xd) =
+                ismpc::integrate(self.eta, com[axis][0], com[axis][1], zmp[axis], self.zmp_vel[axis], 0.0, tau);
+            z[axis] = zmp[axis] + self.zmp_vel[axis] * tau;
+            c[axis] = x;
+            cv[axis] = xd;
+            ca[axis] = self.eta * self.eta * (x - z[axis]);
+        }
+        c[2] = self.cfg.mpc.com_height;
+        let (feet, feet_vel, contact) = self.feet_at(t)?;
+        Ok(Reference {
+            t,
+            com: c,
+            com_vel: cv,
+            com_acc: ca,
+            zmp: z,
+            zmp_center: self.zmp_center(t),
+            feet,
+            feet_vel,
+            contact,
+        })
+    }
+
+    /// Foot ground points, velocities and contact flags at `t` from the current stances.
+    fn feet_at(&self, t: f64) -> Result<([[f64; 3]; 4], [[f64; 3]; 4], [bool; 4]), PlannerError> {
+        let phase = self.timeline.phase_at(t)?;
+        let mut feet = [[0.0; 3]; 4];
+        let mut vel = [[0.0; 3]; 4];
+        let mut contact = [true; 4];
+        let n = phase.completed.min(self.stances.len() - 1);
+        for leg in Leg::ALL {
+            let i = leg.index();
+            if phase.in_air(leg) {
+                let from = self.stances[n][i];
+                let to = self.stances[(n + 1).min(self.stances.len() - 1)][i];
+                let (p, v) = fp::swing_point(
+                    Vector3::new(from.x, from.y, 0.0),
+                    Vector3::new(to.x, to.y, 0.0),
+                    phase.swing_fraction,
+                    self.cfg.swing_height,
+                    self.cfg.timing.swing_time,
+                )?;
+                feet[i] = [p.x, p.y, p.z];
+                vel[i] = [v.x, v.y, v.z];
+                contact[i] = false;
+            } else {
+                let p = self.stances[n][i];
+                feet[i] = [p.x, p.y, 0.0];
+            }
+        }
+        Ok((feet, vel, contact))
+    }
+
+    /// The disturbance check and foot replacement of seed section 7; true when feet were re-placed.
+    ///
+    /// The MPC's first decision footstep `f_j` (its step `j - 1` has not lifted off) is compared with
+    /// the support point `s_j` of the planned stance; when `|f_j - s_j| > replace_tolerance` the
+    /// moving feet of step `j - 1` are re-placed by the replacement QP so that the new stance's
+    /// support point is `f_j`, as near as the kinematic boxes (and in trot the standing diagonal)
+    /// allow. Later footholds of those legs keep their planned displacements, and the fictitious
+    /// plan follows the new stances. It reports `true` only when a foot really moved (> 1 mm).
+    fn disturbance_check(&mut self, t: f64, footsteps: &[(usize, [f64; 2])]) -> Result<bool, PlannerError> {
+        let Some(&(j, f)) = footsteps.first() else {
+            return Ok(false);
+        };
+        let k = j - 1;
+        let target = Vector2::from(f);
+        let planned = Vector2::from(self.fict[j].center);
+        if (target - planned).norm() <= self.cfg.replace_tolerance || t >= self.cfg.timing.step_start(k) {
+            return Ok(false);
+        }
+        let moving = self.timeline.plan().steps()[k].moving.clone();
+        let new_after =
+            fp::replace_feet(self.kind, &self.stances[k], &self.stances[k + 1], &moving, &self.cfg.kin, target)?;
+        let mut moved: f64 = 0.0;
+        for &leg in &moving {
+            let i = leg.index();
+            let delta = new_after[i] - self.stances[k + 1][i];
+            moved = moved.max(delta.norm());
+            for n in k + 1..self.stances.len() {
+                self.stances[n][i] += delta;
+            }
+            self.replaced[k + 1][i] = true;
+        }
+        for n in j..self.fict.len() {
+            let s = fp::support_point(self.kind, &self.stances[n])
+                .ok_or(fp::FootplanError::DegenerateSupport { context: "planner replacement" })?;
+            self.fict[n].center = [s.x, s.y];
+        }
+        Ok(moved > 1e-3)
+    }
+
+    /// IS-MPC keeps the footstep it chose: a fictitious foot whose move starts before the next tick
+    /// leaves the decision variables, so it is fixed where the MPC put it (its deviation from the
+    /// quadruped's support point is below `replace_tolerance`, or the feet were re-placed for it).
+    fn lock_footsteps(&mut self, t: f64, footsteps: &[(usize, [f64; 2])]) {
+        let next = t + self.cfg.mpc.dt;
+        for &(j, f) in footsteps {
+            if self.fict[j].move_start < next - 1e-9 {
+                self.fict[j].center = f;
+            }
+        }
+    }
+
+    /// The configured CoM acceleration disturbance at `t`, m/s².
+    fn disturbance_at(&self, t: f64) -> [f64; 2] {
+        match self.cfg.disturbance {
+            Some(d) if t >= d.start && t < d.start + d.duration => d.accel,
+            _ => [0.0; 2],
+        }
+    }
+
+    /// Euclidean distance from `z` to the admissible square at `t`, m (0 inside).
+    pub fn zmp_violation(&self, t: f64, z: [f64; 2]) -> f64 {
+        let c = self.zmp_center(t);
+        let h = self.cfg.mpc.foot_size / 2.0;
+        let dx = ((z[0] - c[0]).abs() - h).max(0.0);
+        let dy = ((z[1] - c[1]).abs() - h).max(0.0);
+        dx.hypot(dy)
+    }
+}

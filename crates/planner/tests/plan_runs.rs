@@ -1,0 +1,87 @@
+//! Whole planner runs on the LIP alone (the seed's MATLAB simulations, section 8).
+use quadgait_planner::{Disturbance, Gait, Planner, PlannerConfig};
+
+struct Run {
+    com_start: [f64; 3],
+    com_end: [f64; 3],
+    max_violation: f64,
+    changed: usize,
+    max_com_zmp: f64,
+}
+
+fn run(cfg: PlannerConfig) -> Run {
+    let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
+    let mut p = Planner::new(cfg).unwrap();
+    let first = p.sample(0.0).unwrap();
+    let mut last = first;
+    let mut max_violation: f64 = 0.0;
+    let mut max_com_zmp: f64 = 0.0;
+    for _ in 0..ticks {
+        let r = p.tick(None).unwrap();
+        max_violation = max_violation.max(r.zmp_violation);
+        let d = (r.reference.com[0] - r.reference.zmp[0]).hypot(r.reference.com[1] - r.reference.zmp[1]);
+        max_com_zmp = max_com_zmp.max(d);
+        last = r.reference;
+    }
+    Run { com_start: first.com, com_end: last.com, max_violation, changed: p.changed_count(), max_com_zmp }
+}
+
+fn heading_of(r: &Run) -> f64 {
+    (r.com_end[1] - r.com_start[1]).atan2(r.com_end[0] - r.com_start[0]).to_degrees()
+}
+
+#[test]
+fn seed_gaits_keep_the_zmp_in_its_square_and_go_where_they_head() {
+    for (gait, heading, step) in [
+        (Gait::Trot, 0.0, 0.15),
+        (Gait::Trot, 90.0, 0.15),
+        (Gait::Trot, 45.0, 0.10),
+        (Gait::Walk, 0.0, 0.10),
+        (Gait::Walk, 90.0, 0.10),
+        (Gait::Walk, 45.0, 0.10),
+        (Gait::Trot, -135.0, 0.10),
+    ] {
+        let r = run(PlannerConfig::seed(gait, heading, step));
+        let dist = (r.com_end[0] - r.com_start[0]).hypot(r.com_end[1] - r.com_start[1]);
+        assert!(r.max_violation < 1e-5, "{gait:?} {heading}: ZMP {} m outside its square", r.max_violation);
+        assert_eq!(r.changed, 0, "{gait:?} {heading}: no disturbance, nothing to re-place");
+        assert!(dist > 0.5, "{gait:?} {heading}: CoM moved only {dist} m");
+        let err = (heading_of(&r) - heading + 540.0).rem_euclid(360.0) - 180.0;
+        assert!(err.abs() < 3.0, "{gait:?} {heading}: went along {} deg", heading_of(&r));
+        assert!(r.max_com_zmp < 0.15, "{gait:?} {heading}: CoM strayed {} m from the ZMP", r.max_com_zmp);
+    }
+}
+
+#[test]
+fn standing_holds_the_com_still() {
+    let r = run(PlannerConfig { duration: 3.0, ..PlannerConfig::seed(Gait::Stand, 0.0, 0.15) });
+    for i in 0..3 {
+        assert!((r.com_end[i] - r.com_start[i]).abs() < 1e-9, "{:?} -> {:?}", r.com_start, r.com_end);
+    }
+}
+
+fn disturbed(accel_y: f64) -> Run {
+    let mut cfg = PlannerConfig::seed(Gait::Trot, 0.0, 0.15);
+    cfg.mpc.com_height = 0.56;
+    cfg.length = 0.9303;
+    cfg.half_width = 0.259394;
+    // The fifth step starts at 0.5 + 4 * 0.8 = 3.7 s.
+    cfg.disturbance = Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
+    run(cfg)
+}
+
+#[test]
+fn seed_disturbance_finding_holds() {
+    // Seed section 8.4: 0.4 m/s² along y during the fifth step needs no replacement, 0.5 m/s² does.
+    let small = disturbed(0.4);
+    let large = disturbed(0.5);
+    assert_eq!(small.changed, 0, "0.4 m/s² re-placed feet");
+    assert!(large.changed > 0, "0.5 m/s² re-placed no foot");
+    assert!(small.max_violation < 1e-5 && large.max_violation < 1e-5);
+    // Both keep trotting forward afterwards (each 0.8 s step moves a pair by 0.15 m, the body by 0.075 m:
+    // about 1.8 m in 20 s).
+    for (name, r) in [("0.4", &small), ("0.5", &large)] {
+        assert!(r.com_end[0] - r.com_start[0] > 1.5, "{name}: {:?} -> {:?}", r.com_start, r.com_end);
+        assert!(r.com_end[1].abs() < 0.3, "{name}: {:?}", r.com_end);
+    }
+}
