@@ -55,6 +55,29 @@ fn bench_one(c: &mut Criterion, name: &str, cfg: MpcConfig, t_step: f64) {
     let ticks: Vec<Tick> = ticks.into_iter().skip(100).collect();
     assert!(!ticks.is_empty(), "closed loop failed while recording");
     let mut mpc = Mpc::new(cfg).expect("valid config");
+    // One pass first: report the iteration count of the replayed ticks.
+    let mut iters = 0u64;
+    let mut times = Vec::with_capacity(ticks.len());
+    for &(t, com, zmp) in &ticks {
+        let s = mpc
+            .solve(&MpcInput {
+                t,
+                com,
+                zmp,
+                plan: &plan,
+                extra_accel: [0.0; 2],
+            })
+            .expect("tick solves");
+        iters += u64::from(s.iterations);
+        times.push(s.solve_time_us);
+    }
+    times.sort_by(f64::total_cmp);
+    eprintln!(
+        "{name}: {} recorded ticks, {:.1} clarabel iterations/tick, one-pass median {:.0} us",
+        ticks.len(),
+        iters as f64 / ticks.len() as f64,
+        times[times.len() / 2]
+    );
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {

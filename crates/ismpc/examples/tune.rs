@@ -51,6 +51,12 @@ fn main() {
         println!("{:?}", median_run(cfg, 0.8, ticks));
         return;
     }
+    if let Some(which) = args.get(2).and_then(|s| s.strip_prefix("cpu-")) {
+        // Default config only, for `perf stat -e task-clock` (CPU time is robust to load).
+        let (cfg, ts) = if which == "walk" { (MpcConfig::walk(), 0.5) } else { (MpcConfig::trot(), 0.8) };
+        println!("{which}: {:?}", median_run(cfg, ts, ticks));
+        return;
+    }
     if args.get(2).map(String::as_str) == Some("cmp") {
         for (name, base, ts) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
             for (layout, eq, gap) in [
