@@ -186,3 +186,29 @@ fn fitted_camera_keeps_the_whole_path_in_view() {
     // and the fit is tight: the link origins span at least half of the limiting dimension
     assert!(xmax - xmin > w / 2 || ymax - ymin > h / 2, "path spans only {}x{} px", xmax - xmin, ymax - ymin);
 }
+
+#[test]
+fn extreme_but_finite_values_do_not_panic() {
+    let dir = tmp_dir("extreme");
+    let base = demo::trial(0.5, 0.01, false, false);
+    let mut far = base.clone();
+    far.frames[10].poses[0].position = [1e30, -1e30, 1e30];
+    let mut huge_com = base.clone();
+    huge_com.frames[3].com = [1e300, -1e300, 1e300];
+    let mut tiny = base.clone();
+    for l in &mut tiny.robot.links {
+        for c in &mut l.collisions {
+            c.shape = quadgait_viz::Shape::Sphere { radius: 1e-300 };
+        }
+    }
+    for (what, d) in [("far link", far), ("huge CoM", huge_com), ("tiny shapes", tiny)] {
+        // any outcome but a panic is acceptable; an image, if made, has the asked size
+        let r = std::panic::catch_unwind(|| quadgait_viz::snapshot_image(&d, 3, 2, 300, 200));
+        match r {
+            Ok(Ok(img)) => assert_eq!((img.width, img.height), (300, 200), "{what}"),
+            Ok(Err(e)) => eprintln!("{what}: rejected: {e}"),
+            Err(_) => panic!("{what}: panicked"),
+        }
+        let _ = render_snapshots(dir.join("x.png"), &d, 1, 1, 64, 64);
+    }
+}
