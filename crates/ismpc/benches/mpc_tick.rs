@@ -59,15 +59,7 @@ fn bench_one(c: &mut Criterion, name: &str, cfg: MpcConfig, t_step: f64) {
     let mut iters = 0u64;
     let mut times = Vec::with_capacity(ticks.len());
     for &(t, com, zmp) in &ticks {
-        let s = mpc
-            .solve(&MpcInput {
-                t,
-                com,
-                zmp,
-                plan: &plan,
-                extra_accel: [0.0; 2],
-            })
-            .expect("tick solves");
+        let s = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).expect("tick solves");
         iters += u64::from(s.iterations);
         times.push(s.solve_time_us);
     }

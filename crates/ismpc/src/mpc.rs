@@ -70,7 +70,8 @@ pub struct MpcSolution {
     pub zmp_vel: [Vec<f64>; 2],
     /// Predicted ZMP positions `z_1..z_C`, m, per axis.
     pub zmp_pred: [Vec<f64>; 2],
-    /// Decision footsteps `(plan index, [x, y])`, m: feet whose move starts in `[t, t + C dt)`, at most `F'`.
+    /// Decision footsteps `(plan index, [x, y])`, m: feet whose move starts in `[t, t + C dt)`,
+    /// at most `F'`. Write them back into the plan (see [`Mpc::solve`]).
     pub footsteps: Vec<(usize, [f64; 2])>,
     /// clarabel iterations (summed over the QPs of the tick).
     pub iterations: u32,
@@ -387,6 +388,11 @@ impl Mpc {
     }
 
     /// One MPC tick: assembles the QP for `input` and solves it.
+    ///
+    /// A foot stops being a decision variable once its move has started, so the caller must
+    /// write [`MpcSolution::footsteps`] back into its plan before the next tick (otherwise a
+    /// deviation chosen earlier is lost and the next QP may be infeasible). Apply
+    /// `zmp_vel[a][0]` over `[t, t + dt]`; [`crate::integrate`] gives the matching LIP motion.
     ///
     /// Errors: invalid input or plan, or any clarabel status other than `Solved`/`AlmostSolved`
     /// (`MpcError::Solver`, e.g. `PrimalInfeasible` for a CoM state the constraints cannot capture).

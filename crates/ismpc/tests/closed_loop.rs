@@ -41,16 +41,9 @@ struct Run {
 
 /// Simulates `seconds` of closed loop with the exact LIP; the decision footsteps are written
 /// back into the plan. Stops early when |CoM - ZMP| exceeds 1 m (divergence).
-/// Footstep deviations are counted from `dev_from` s on. `consistent`: start with the CoM
+/// `consistent`: start with the CoM
 /// velocity that puts the DCM on the plan's bounded solution (else at rest).
-fn run(
-    cfg: MpcConfig,
-    t_step: f64,
-    seconds: f64,
-    dist: [f64; 2],
-    dev_from: f64,
-    consistent: bool,
-) -> Result<Run, MpcError> {
+fn run(cfg: MpcConfig, t_step: f64, seconds: f64, dist: [f64; 2], consistent: bool) -> Result<Run, MpcError> {
     let original = straight_plan(60, 0.075, t_step);
     let mut plan = original.clone();
     let mut mpc = Mpc::new(cfg)?;
@@ -77,9 +70,6 @@ fn run(
         let sol = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: dist })?;
         for &(j, f) in &sol.footsteps {
             plan[j].center = f;
-            if t < dev_from {
-                continue;
-            }
             out.max_dev = out.max_dev.max((f[0] - original[j].center[0]).abs());
             out.max_dev = out.max_dev.max((f[1] - original[j].center[1]).abs());
             out.max_dev_y = out.max_dev_y.max(f[1] - original[j].center[1]);
@@ -103,11 +93,10 @@ fn run(
 
 #[test]
 fn stability_constraint_keeps_com_bounded_for_20_s_and_removing_it_diverges() {
-    let on = run(MpcConfig::trot(), 0.8, 20.0, [0.0; 2], 0.0, false).unwrap();
+    let on = run(MpcConfig::trot(), 0.8, 20.0, [0.0; 2], false).unwrap();
     assert_eq!(on.ticks, 2000);
     assert!(on.max_com_zmp < 0.05, "CoM-ZMP {} m", on.max_com_zmp);
-    let off =
-        run(MpcConfig { stability_constraint: false, ..MpcConfig::trot() }, 0.8, 20.0, [0.0; 2], 0.0, false).unwrap();
+    let off = run(MpcConfig { stability_constraint: false, ..MpcConfig::trot() }, 0.8, 20.0, [0.0; 2], false).unwrap();
     assert!(off.max_com_zmp > 1.0, "without the constraint CoM-ZMP only {} m", off.max_com_zmp);
     assert!(off.ticks < 2000);
     eprintln!(
@@ -120,7 +109,7 @@ fn stability_constraint_keeps_com_bounded_for_20_s_and_removing_it_diverges() {
 #[test]
 fn zmp_stays_inside_its_square_at_every_sample() {
     for (cfg, t_step) in [(MpcConfig::trot(), 0.8), (MpcConfig::walk(), 0.5)] {
-        let r = run(cfg, t_step, 6.0, [0.0; 2], 0.0, false).unwrap();
+        let r = run(cfg, t_step, 6.0, [0.0; 2], false).unwrap();
         assert!(r.max_violation < 1e-6, "ZMP outside square by {} m", r.max_violation);
         assert!(r.max_com_zmp < 0.05);
     }
@@ -134,11 +123,11 @@ fn footstep_deviation_without_disturbance_is_only_the_beta_tradeoff() {
     // forced by a constraint would not. (Window 5..15 because near 1e-6 m the solver's
     // accuracy shows.)
     for (cfg, t_step) in [(MpcConfig::trot(), 0.8), (MpcConfig::walk(), 0.5)] {
-        let r = run(cfg, t_step, 6.0, [0.0; 2], 0.0, true).unwrap();
+        let r = run(cfg, t_step, 6.0, [0.0; 2], true).unwrap();
         assert!(r.max_dev < 2e-4, "footstep deviation {} m", r.max_dev);
         assert!(r.max_violation < 1e-6);
         let softer = MpcConfig { beta: 0.1 * cfg.beta, ..cfg };
-        let r10 = run(softer, t_step, 6.0, [0.0; 2], 0.0, true).unwrap();
+        let r10 = run(softer, t_step, 6.0, [0.0; 2], true).unwrap();
         let ratio = r10.max_dev / r.max_dev;
         assert!((5.0..15.0).contains(&ratio), "dev {} m with beta, {} m with beta/10", r.max_dev, r10.max_dev);
     }
@@ -148,7 +137,7 @@ fn footstep_deviation_without_disturbance_is_only_the_beta_tradeoff() {
 fn known_lateral_disturbance_moves_footsteps_outward_and_stays_bounded() {
     // 0.5 m/s^2 along y (the seed's 8.4): the ZMP must sit d/eta^2 ~ 2.9 cm beside the CoM,
     // beyond the 1 cm half square, so the footsteps have to move to +y.
-    let r = run(MpcConfig::trot(), 0.8, 8.0, [0.0, 0.5], 0.0, false).unwrap();
+    let r = run(MpcConfig::trot(), 0.8, 8.0, [0.0, 0.5], false).unwrap();
     assert_eq!(r.ticks, 800);
     let eta2 = 9.81 / 0.56;
     assert!(r.max_dev_y > 0.5 / eta2 - 0.01 - 1e-3, "footsteps moved only {} m", r.max_dev_y);
