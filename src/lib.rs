@@ -13,6 +13,7 @@ pub mod dart;
 pub mod error;
 pub mod ik;
 pub mod robot;
+pub mod setup;
 pub mod trial;
 
 pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimError, SimState};

@@ -1,0 +1,65 @@
+//! From a scenario to the planner's settings: the one place where scenario keys meet
+//! `quadgait-planner` (shared by `quadgait plan` and the DART trials).
+
+use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, Tail, Timing};
+use quadgait_scenario::{GaitKind, Scenario};
+
+use crate::error::AppError;
+
+/// Planner settings of a scenario: stance (robot.*), gait (gait.*), kinematic box (kinematics.*),
+/// IS-MPC (mpc.*), the plan's length (trial.duration) and the LIP disturbance (disturbance.*).
+pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
+    let gait = match s.gait.kind {
+        GaitKind::Stand => Gait::Stand,
+        GaitKind::Trot => Gait::Trot,
+        GaitKind::Walk => Gait::Walk,
+    };
+    let base = match gait {
+        Gait::Walk => MpcConfig::walk(),
+        _ => MpcConfig::trot(),
+    };
+    let mpc = MpcConfig {
+        dt: s.mpc.timestep,
+        control_horizon: s.control_horizon(),
+        prediction_horizon: s.prediction_horizon(),
+        footsteps: s.mpc.footsteps,
+        beta: s.beta(),
+        foot_size: s.robot.foot_size,
+        com_height: s.robot.com_height,
+        tail: match s.mpc.tail {
+            quadgait_scenario::Tail::Truncated => Tail::Truncated,
+            quadgait_scenario::Tail::Periodic => Tail::Periodic,
+        },
+        stability_constraint: s.mpc.stability_constraint,
+        ..base
+    };
+    mpc.validate().map_err(|e| AppError::Input { key: format!("{}: mpc", s.source.display()), reason: e.to_string() })?;
+    let d = &s.disturbance;
+    Ok(PlannerConfig {
+        gait,
+        step_length: s.gait.step_length,
+        heading_rad: s.gait.heading_rad(),
+        length: s.robot.length,
+        half_width: s.robot.half_width,
+        kin: KinematicBox {
+            forward: s.kinematics.forward,
+            backward: s.kinematics.backward,
+            inside: s.kinematics.inside,
+            outside: s.kinematics.outside,
+        },
+        timing: Timing {
+            initial_stance: s.gait.initial_stance,
+            step_time: s.gait.step_time(),
+            swing_time: s.gait.swing_time(),
+        },
+        swing_height: s.gait.swing_height,
+        mpc,
+        duration: s.trial.duration,
+        disturbance: (d.duration > 0.0 && d.accel != [0.0; 2]).then_some(Disturbance {
+            start: d.start,
+            duration: d.duration,
+            accel: d.accel,
+        }),
+        replace_tolerance: s.robot.foot_size / 2.0,
+    })
+}
