@@ -2,6 +2,14 @@
 //! Debian's DART 6.12 libraries by name.
 
 fn main() {
+    // Fail early with the fix, not with a missing header deep in the C++ build.
+    let found = std::process::Command::new("pkg-config").args(["--exists", "dart"]).status().is_ok_and(|s| s.success());
+    if !found {
+        panic!(
+            "DART 6.12 not found by pkg-config: install Debian's libdart-dev libdart-utils-urdf-dev \
+             libdart-collision-ode-dev libdart-collision-bullet-dev pkg-config (./dev.sh setup does it)"
+        );
+    }
     let mut build = cxx_build::bridge("src/dart.rs");
     build.file("cpp/dart_shim.cc");
     // pkg-config's flags for dart inject -std=c++11; add ours after them.
