@@ -39,20 +39,14 @@ case "$cmd" in
   setup)
     install_missing "${APT_PACKAGES[@]}"; need_cargo
     cargo build --release --workspace ;;
-  trial)
+  trial | plan)
     install_missing "${APT_PACKAGES[@]}"; need_cargo
     cargo build --release -q
     scenario="${1:-scenarios/trot_phi0.toml}"
     [ $# -gt 0 ] && shift
     name="$(basename "$scenario" .toml)"
-    exec ./target/release/quadgait trial "$scenario" --out "out/$name" "$@" ;;
-  plan)
-    install_missing "${APT_PACKAGES[@]}"; need_cargo
-    cargo build --release -q
-    scenario="${1:-scenarios/trot_phi0.toml}"
-    [ $# -gt 0 ] && shift
-    name="$(basename "$scenario" .toml)"
-    exec ./target/release/quadgait plan "$scenario" --out "out/plan_$name" "$@" ;;
+    [ "$cmd" = plan ] && name="plan_$name"
+    exec ./target/release/quadgait "$cmd" "$scenario" --out "out/$name" "$@" ;;
   test)
     install_missing "${APT_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; need_cargo
     cargo test --release --workspace
