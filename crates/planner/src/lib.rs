@@ -20,7 +20,7 @@
 //!
 //! Between ticks, [`Planner::sample`] interpolates the references exactly (LIP closed form, swing profile).
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 use quadgait_footplan as fp;
 use quadgait_ismpc as ismpc;
 
@@ -172,14 +172,19 @@ pub struct Foothold {
     pub replaced: bool,
 }
 
+/// Feet at one time, [`Leg::index`] order: ground points (m), velocities (m/s), contact flags.
+struct FeetAt {
+    pos: [[f64; 3]; 4],
+    vel: [[f64; 3]; 4],
+    contact: [bool; 4],
+}
+
 /// The tick-by-tick planner.
 pub struct Planner {
     cfg: PlannerConfig,
     kind: fp::GaitKind,
+    /// Footplan and timing; foot replacements are written into it.
     timeline: fp::Timeline,
-    /// `stances[n]` = the four feet after `n` steps (current plan, replacements included).
-    stances: Vec<[Vector2<f64>; 4]>,
-    replaced: Vec<[bool; 4]>,
     fict: Vec<ismpc::FictitiousFoot>,
     mpc: ismpc::Mpc,
     eta: f64,
@@ -241,8 +246,6 @@ impl Planner {
             steps,
         };
         let plan = fp::Footplan::new(&params)?;
-        let mut stances = vec![plan.initial_feet()];
-        stances.extend(plan.steps().iter().map(|s| s.feet_after));
         let timeline = fp::Timeline::new(plan, cfg.timing)?;
         let fict = timeline
             .fictitious_feet()
@@ -262,11 +265,9 @@ impl Planner {
         let com0 = params.initial_com();
         let zmp = fict[0].center;
         Ok(Planner {
-            replaced: vec![[false; 4]; stances.len()],
             cfg: PlannerConfig { mpc: mpc_cfg, ..cfg },
             kind,
             timeline,
-            stances,
             fict,
             mpc,
             eta,
@@ -301,20 +302,22 @@ impl Planner {
 
     /// Every foothold of the current plan that is touched before `until` (s), in step order.
     pub fn footholds(&self, until: f64) -> Vec<Foothold> {
+        let plan = self.timeline.plan();
+        let initial = plan.initial_feet();
         let mut out: Vec<Foothold> = Leg::ALL
             .iter()
             .map(|&leg| {
-                let p = self.stances[0][leg.index()];
+                let p = initial[leg.index()];
                 Foothold { step: None, leg, pos: [p.x, p.y], replaced: false }
             })
             .collect();
-        for (k, step) in self.timeline.plan().steps().iter().enumerate() {
+        for (k, step) in plan.steps().iter().enumerate() {
             if self.cfg.timing.step_start(k) >= until {
                 break;
             }
             for &leg in &step.moving {
-                let p = self.stances[k + 1][leg.index()];
-                out.push(Foothold { step: Some(k), leg, pos: [p.x, p.y], replaced: self.replaced[k + 1][leg.index()] });
+                let p = step.feet_after[leg.index()];
+                out.push(Foothold { step: Some(k), leg, pos: [p.x, p.y], replaced: step.replaced });
             }
         }
         out
@@ -348,9 +351,9 @@ impl Planner {
         // Advance the planner's LIP to the next tick.
         let dt = self.cfg.mpc.dt;
         let d = self.disturbance_at(t);
-        for axis in 0..2 {
+        for (axis, d) in d.into_iter().enumerate() {
             let [x, xd] = self.com[axis];
-            let (x1, xd1) = ismpc::integrate(self.eta, x, xd, self.zmp[axis], self.zmp_vel[axis], d[axis], dt);
+            let (x1, xd1) = ismpc::integrate(self.eta, x, xd, self.zmp[axis], self.zmp_vel[axis], d, dt);
             self.com[axis] = [x1, xd1];
             self.zmp[axis] += self.zmp_vel[axis] * dt;
         }
@@ -379,7 +382,7 @@ impl Planner {
             ca[axis] = self.eta * self.eta * (x - z[axis]);
         }
         c[2] = self.cfg.mpc.com_height;
-        let (feet, feet_vel, contact) = self.feet_at(t)?;
+        let feet = self.feet_at(t)?;
         Ok(Reference {
             t,
             com: c,
@@ -387,40 +390,21 @@ impl Planner {
             com_acc: ca,
             zmp: z,
             zmp_center: self.zmp_center(t),
-            feet,
-            feet_vel,
-            contact,
+            feet: feet.pos,
+            feet_vel: feet.vel,
+            contact: feet.contact,
         })
     }
 
-    /// Foot ground points, velocities and contact flags at `t` from the current stances.
-    fn feet_at(&self, t: f64) -> Result<([[f64; 3]; 4], [[f64; 3]; 4], [bool; 4]), PlannerError> {
+    /// Foot ground points, velocities and contact flags at `t` from the current footplan.
+    fn feet_at(&self, t: f64) -> Result<FeetAt, PlannerError> {
+        let states = self.timeline.feet_at(t, self.cfg.swing_height, 0.0)?;
         let phase = self.timeline.phase_at(t)?;
-        let mut feet = [[0.0; 3]; 4];
-        let mut vel = [[0.0; 3]; 4];
-        let mut contact = [true; 4];
-        let n = phase.completed.min(self.stances.len() - 1);
-        for leg in Leg::ALL {
-            let i = leg.index();
-            if phase.in_air(leg) {
-                let from = self.stances[n][i];
-                let to = self.stances[(n + 1).min(self.stances.len() - 1)][i];
-                let (p, v) = fp::swing_point(
-                    Vector3::new(from.x, from.y, 0.0),
-                    Vector3::new(to.x, to.y, 0.0),
-                    phase.swing_fraction,
-                    self.cfg.swing_height,
-                    self.cfg.timing.swing_time,
-                )?;
-                feet[i] = [p.x, p.y, p.z];
-                vel[i] = [v.x, v.y, v.z];
-                contact[i] = false;
-            } else {
-                let p = self.stances[n][i];
-                feet[i] = [p.x, p.y, 0.0];
-            }
-        }
-        Ok((feet, vel, contact))
+        Ok(FeetAt {
+            pos: states.map(|f| [f.pos.x, f.pos.y, f.pos.z]),
+            vel: states.map(|f| [f.vel.x, f.vel.y, f.vel.z]),
+            contact: Leg::ALL.map(|leg| !phase.in_air(leg)),
+        })
     }
 
     /// The disturbance check and foot replacement of seed section 7; true when feet were re-placed.
@@ -430,7 +414,7 @@ impl Planner {
     /// moving feet of step `j - 1` are re-placed by the replacement QP so that the new stance's
     /// support point is `f_j`, as near as the kinematic boxes (and in trot the standing diagonal)
     /// allow. Later footholds of those legs keep their planned displacements, and the fictitious
-    /// plan follows the new stances. It reports `true` only when a foot really moved (> 1 mm).
+    /// plan follows the new footholds. It reports `true` only when a foot really moved (> 1 mm).
     fn disturbance_check(&mut self, t: f64, footsteps: &[(usize, [f64; 2])]) -> Result<bool, PlannerError> {
         let Some(&(j, f)) = footsteps.first() else {
             return Ok(false);
@@ -441,23 +425,16 @@ impl Planner {
         if (target - planned).norm() <= self.cfg.replace_tolerance || t >= self.cfg.timing.step_start(k) {
             return Ok(false);
         }
-        let moving = self.timeline.plan().steps()[k].moving.clone();
+        let step = &self.timeline.plan().steps()[k];
         let new_after =
-            fp::replace_feet(self.kind, &self.stances[k], &self.stances[k + 1], &moving, &self.cfg.kin, target)?;
-        let mut moved: f64 = 0.0;
-        for &leg in &moving {
-            let i = leg.index();
-            let delta = new_after[i] - self.stances[k + 1][i];
-            moved = moved.max(delta.norm());
-            for n in k + 1..self.stances.len() {
-                self.stances[n][i] += delta;
-            }
-            self.replaced[k + 1][i] = true;
-        }
-        for n in j..self.fict.len() {
-            let s = fp::support_point(self.kind, &self.stances[n])
-                .ok_or(fp::FootplanError::DegenerateSupport { context: "planner replacement" })?;
-            self.fict[n].center = [s.x, s.y];
+            fp::replace_feet(self.kind, &step.feet_before, &step.feet_after, &step.moving, &self.cfg.kin, target)?;
+        let moved =
+            step.moving.iter().map(|l| (new_after[l.index()] - step.feet_after[l.index()]).norm()).fold(0.0, f64::max);
+        // Later steps keep their planned displacements; the fictitious plan follows from foot j on
+        // (the feet before it are already fixed where the MPC put them).
+        self.timeline.replace_landing(k, new_after)?;
+        for (n, f) in self.timeline.fictitious_feet().iter().enumerate().skip(j) {
+            self.fict[n].center = [f.center.x, f.center.y];
         }
         Ok(moved > 1e-3)
     }

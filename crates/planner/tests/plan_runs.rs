@@ -85,3 +85,31 @@ fn seed_disturbance_finding_holds() {
         assert!(r.com_end[1].abs() < 0.3, "{name}: {:?}", r.com_end);
     }
 }
+
+/// Regression: footsteps the MPC had moved slightly were reset to the plan when their move started,
+/// and 0.8 s later the DCM had amplified the 3 mm into an 8 cm footstep change (seen at t = 1.31 s
+/// with the seed's stance and no disturbance at all).
+#[test]
+fn chosen_footsteps_are_kept_when_their_move_starts() {
+    let mut r = disturbed(0.0);
+    assert_eq!(r.changed, 0);
+    r = run(PlannerConfig { duration: 6.0, ..PlannerConfig::seed(Gait::Walk, 0.0, 0.10) });
+    assert_eq!(r.changed, 0);
+}
+
+#[test]
+fn sampling_between_ticks_meets_the_next_tick() {
+    let mut p = Planner::new(PlannerConfig { duration: 3.0, ..PlannerConfig::seed(Gait::Trot, 30.0, 0.15) }).unwrap();
+    let dt = p.config().mpc.dt;
+    for _ in 0..150 {
+        p.tick(None).unwrap();
+    }
+    let end_of_tick = p.sample(p.time()).unwrap();
+    let next = p.tick(None).unwrap().reference;
+    for i in 0..3 {
+        assert!((end_of_tick.com[i] - next.com[i]).abs() < 1e-12, "com {i}");
+        assert!((end_of_tick.com_vel[i] - next.com_vel[i]).abs() < 1e-12, "com_vel {i}");
+    }
+    assert!((end_of_tick.zmp[0] - next.zmp[0]).abs() < 1e-12);
+    assert!((p.time() - end_of_tick.t - dt).abs() < 1e-12);
+}
