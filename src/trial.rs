@@ -246,12 +246,27 @@ pub struct Frame {
     pub poses: Vec<BodyPose>,
 }
 
+/// A foothold of the trial, world frame of the trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialFoothold {
+    /// Leg index in [`LEGS`] order: 0 LF, 1 LH, 2 RF, 3 RH.
+    pub leg: usize,
+    /// Foot centre on the ground, m.
+    pub xy: [f64; 2],
+    /// Planned touchdown time, s; `None` for a foot already down at the start.
+    pub t_touchdown: Option<f64>,
+}
+
 /// What a trial produced.
 #[derive(Debug, Clone)]
 pub struct TrialOutcome {
     pub summary: Summary,
     pub rows: Vec<Row>,
     pub frames: Vec<Frame>,
+    /// Footholds (planned for a gait; the four stance feet for a stand).
+    pub footholds: Vec<TrialFoothold>,
+    /// ZMP on the ground per frame (same length as `frames`), m; `None` when not known.
+    pub zmp: Vec<Option<[f64; 2]>>,
 }
 
 fn row(st: &SimState) -> Row {
@@ -278,6 +293,9 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let steps0 = sim.step_count();
     let mut st = sim.state()?;
     let com_start = st.com;
+    let footholds: Vec<TrialFoothold> = (0..4)
+        .map(|leg| TrialFoothold { leg, xy: [st.feet[leg][0], st.feet[leg][1]], t_touchdown: None })
+        .collect();
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
     let mut frames = Vec::with_capacity(rows.capacity());
     let mut reference = controller.tick(&st)?;
@@ -341,7 +359,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),
     };
-    Ok(TrialOutcome { summary, rows, frames })
+    let zmp = vec![None; frames.len()];
+    Ok(TrialOutcome { summary, rows, frames, footholds, zmp })
 }
 
 /// Stance from the scenario: feet at (±length/2, ±half_width) around the
