@@ -5,8 +5,8 @@ use crate::{
     Collision, Foothold, Frame, LinkGeometry, PlanPlot, PlanSample, Pose, ReplayData, RobotGeometry, Shape, ZmpBox,
 };
 
-const HIP: [[f64; 2]; 4] = [[0.3, 0.2], [0.3, -0.2], [-0.3, 0.2], [-0.3, -0.2]];
-const LEGS: [&str; 4] = ["LF", "RF", "LH", "RH"];
+const HIP: [[f64; 2]; 4] = [[0.3, 0.2], [-0.3, 0.2], [0.3, -0.2], [-0.3, -0.2]];
+const LEGS: [&str; 4] = crate::LEG_NAMES;
 /// Body height above the ground while standing (m).
 pub const BODY_Z: f64 = 0.45;
 /// Forward speed (m/s).
@@ -89,7 +89,7 @@ pub fn trial(duration: f64, dt: f64, extra: bool, fall: bool) -> ReplayData {
         let ident = rpy_to_matrix([0.0; 3]);
         let mut poses = vec![world(&ident, [0.0; 3])];
         for (i, hip_xy) in HIP.iter().enumerate() {
-            // diagonal pairs LF+RH and RF+LH swing in antiphase: hip pitch oscillates
+            // diagonal pairs LF+RH (0, 3) and LH+RF (1, 2) swing in antiphase: hip pitch oscillates
             let phase = if i == 0 || i == 3 { 0.0 } else { std::f64::consts::PI };
             let w = std::f64::consts::TAU / PERIOD;
             let q_hip = 0.25 * (w * t + phase).sin();

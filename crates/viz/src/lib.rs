@@ -179,7 +179,7 @@ pub struct Frame {
 /// A planned foothold: a square of side `side` centred at `xy` on the ground.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Foothold {
-    /// Leg index, 0..4, in the order LF, RF, LH, RH (used for the colour).
+    /// Leg index, 0..4, in quadgait's order LF, LH, RF, RH ([`LEG_NAMES`]; used for the colour).
     pub leg: usize,
     /// Centre on the ground (m).
     pub xy: [f64; 2],
@@ -278,8 +278,11 @@ impl ReplayData {
     }
 }
 
-/// Colours of the four legs LF, RF, LH, RH (sRGB).
-pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [31, 119, 180], [44, 160, 44], [255, 127, 14]];
+/// The four legs in quadgait's order: the index of [`Foothold::leg`] and [`LEG_COLOURS`].
+pub const LEG_NAMES: [&str; 4] = ["LF", "LH", "RF", "RH"];
+
+/// Colours of the four legs LF, LH, RF, RH (sRGB): red, green, blue, orange.
+pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [44, 160, 44], [31, 119, 180], [255, 127, 14]];
 
 #[cfg(test)]
 mod tests {

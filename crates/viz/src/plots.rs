@@ -227,7 +227,7 @@ where
                 let h = 0.5 * f.side;
                 Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], col.mix(0.8).filled())
             }))?
-            .label(["LF", "RF", "LH", "RH"][leg])
+            .label(crate::LEG_NAMES[leg])
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
     }
     if !plan.samples.is_empty() {

@@ -268,10 +268,10 @@ impl Canvas {
     }
 }
 
-/// Colour of a link: the leg colour for names starting LF/RF/LH/RH, a slate grey otherwise.
+/// Colour of a link: the leg colour for names starting with a [`crate::LEG_NAMES`] prefix, a slate grey otherwise.
 pub(crate) fn link_colour(name: &str) -> [u8; 3] {
     let up = name.to_ascii_uppercase();
-    for (i, p) in ["LF", "RF", "LH", "RH"].iter().enumerate() {
+    for (i, p) in crate::LEG_NAMES.iter().enumerate() {
         if up.starts_with(p) {
             let c = LEG_COLOURS[i];
             // lighten toward white by a third so the legs read well under shading
@@ -425,6 +425,19 @@ pub fn snapshot_image(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn leg_order_was_lf_rf_lh_rh_not_quadgaits_lf_lh_rf_rh() {
+        // quadgait's leg 1 is LH (left hind), green; leg 2 is RF (right front), blue
+        assert_eq!(crate::LEG_NAMES, ["LF", "LH", "RF", "RH"]);
+        assert_eq!(LEG_COLOURS[1], [44, 160, 44]);
+        assert_eq!(LEG_COLOURS[2], [31, 119, 180]);
+        // a link named after leg i takes leg i's colour, lightened by a third toward white
+        let lighten = |c: [u8; 3]| c.map(|v| v + (255 - v) / 3);
+        assert_eq!(link_colour("LH_SHANK"), lighten([44, 160, 44]));
+        assert_eq!(link_colour("RF_THIGH"), lighten([31, 119, 180]));
+        assert_eq!(link_colour("base"), [150, 160, 175]);
+    }
 
     fn top_view() -> Camera {
         // looking straight down is outside (0, pi/2); 80 deg is close enough: screen up ~ world +y

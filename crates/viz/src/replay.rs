@@ -83,6 +83,7 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
         "footholds": footholds,
         "fellAt": data.fell_at,
         "legColours": LEG_COLOURS,
+        "legNames": crate::LEG_NAMES,
     });
     // '<' occurs in JSON only inside strings; as \u003c it can neither close the script element nor
     // open a "<!--" / "<script" escape state (still the same JSON value).
