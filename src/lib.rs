@@ -6,6 +6,7 @@
 //! - [`robot`]: the URDF read with urdf-rs (joints, limits, mass, feet, collision shapes);
 //! - [`ik`]: damped least-squares whole-body IK on DART's Jacobians;
 //! - [`trial`]: the DART trial loop, the standing controller, fall detection and outputs.
+//! - [`sweep`]: `quadgait sweep`, many trials of one scenario as parallel child processes.
 //!
 //! Leg order everywhere: LF, LH, RF, RH; per leg HAA, HFE, KFE.
 
@@ -14,6 +15,7 @@ pub mod error;
 pub mod ik;
 pub mod robot;
 pub mod setup;
+pub mod sweep;
 pub mod trial;
 
 pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimError, SimState};

@@ -29,6 +29,17 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run many trials of one scenario (a sweep file: base, set, [grid] or [[case]]).
+    Sweep {
+        /// Sweep TOML file.
+        sweep: PathBuf,
+        /// Trials at the same time (default: available cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder (default: out/sweep_<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Time the standing trial per collision detector (ode, bullet).
     Bench {
         /// Scenario TOML file (default: scenarios/stand.toml).
@@ -105,6 +116,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Trial { scenario, set, out } => run_trial(&scenario, &set, out),
         Command::Bench { scenario, runs, set } => run_bench(scenario, runs, &set).map(|()| false),
+        Command::Sweep { sweep, jobs, out } => return quadgait::sweep::cli(&sweep, jobs, out.as_deref()),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,
