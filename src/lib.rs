@@ -5,6 +5,8 @@
 //!   `q = [rot(3), pos(3), LF_HAA, LF_HFE, LF_KFE, LH_.., RF_.., RH_..]`);
 //! - [`robot`]: the URDF read with urdf-rs (joints, limits, mass, feet, collision shapes);
 //! - [`ik`]: damped least-squares whole-body IK on DART's Jacobians;
+//! - [`plan_cmd`]: `quadgait plan`, the planner alone (no DART) and its CSV, JSON and plots;
+//! - [`replay`]: a trial's replay page and snapshots through quadgait-viz;
 //! - [`trial`]: the DART trial loop, the standing controller, fall detection and outputs.
 //! - [`sweep`]: `quadgait sweep`, many trials of one scenario as parallel child processes.
 //!
@@ -13,6 +15,8 @@
 pub mod dart;
 pub mod error;
 pub mod ik;
+pub mod plan_cmd;
+pub mod replay;
 pub mod robot;
 pub mod setup;
 pub mod sweep;

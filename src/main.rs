@@ -40,6 +40,17 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run the planner alone (no robot) for trial.duration and plot the plan.
+    Plan {
+        /// Scenario TOML file.
+        scenario: PathBuf,
+        /// Override a scenario key, e.g. --set robot.com_height=0.56.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default: out/plan_<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Time the standing trial per collision detector (ode, bullet).
     Bench {
         /// Scenario TOML file (default: scenarios/stand.toml).
@@ -59,8 +70,7 @@ fn default_out(scenario: &Path) -> PathBuf {
 
 fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bool, AppError> {
     let out = out.unwrap_or_else(|| default_out(scenario));
-    // Replay hook: quadgait-viz plugs in here (trial::ReplayHook).
-    let outcome = trial::run_scenario(scenario, set, &out, None)?;
+    let outcome = trial::run_scenario(scenario, set, &out, Some(&quadgait::replay::write_visuals))?;
     let s = &outcome.summary;
     match (&s.fall_time_s, &s.fall_reason) {
         (Some(t), Some(why)) => println!("fell at {t:.3} s: {why}"),
@@ -115,6 +125,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Trial { scenario, set, out } => run_trial(&scenario, &set, out),
+        Command::Plan { scenario, set, out } => return quadgait::plan_cmd::cli(&scenario, &set, out.as_deref()),
         Command::Bench { scenario, runs, set } => run_bench(scenario, runs, &set).map(|()| false),
         Command::Sweep { sweep, jobs, out } => return quadgait::sweep::cli(&sweep, jobs, out.as_deref()),
     };

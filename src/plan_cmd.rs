@@ -1,0 +1,356 @@
+//! `quadgait plan`: the planner alone (no robot, no URDF, no IK) for `trial.duration`, with its outputs.
+//!
+//! Outputs in the chosen folder:
+//! - `plan.csv`: one row per MPC tick, the references at the tick's start (m, m/s): `t, com_x, com_y,
+//!   com_z, com_vx, com_vy, com_vz, zmp_x, zmp_y, center_x, center_y` (the admissible square's centre),
+//!   then `LF_x, LF_y, LF_z, LH_.., RF_.., RH_..`, `LF_contact, ..` (1 on the ground) and `changed` (1
+//!   when the disturbance check re-placed feet at that tick);
+//! - `footsteps.csv`: `step, leg, x, y, replaced`, every foothold touched before the end (step -1: the
+//!   initial stance);
+//! - `summary.json` ([`PlanSummary`]);
+//! - `plan_xy.png` and `plan_time.png` (the seed's Figures 8-15).
+//!
+//! Exit codes of [`cli`]: 0 planned to the end, 1 the planner failed on the way (the summary is still
+//! written, with `error`), 2 bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use quadgait_planner::{Planner, PlannerError, Reference};
+use quadgait_scenario::Scenario;
+use quadgait_viz as viz;
+use serde::Serialize;
+
+use crate::error::AppError;
+use crate::robot::LEGS;
+
+/// Percentiles of the MPC solve time, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SolveTimes {
+    pub median: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+/// summary.json of `quadgait plan`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanSummary {
+    pub scenario: String,
+    pub gait: String,
+    /// Planned time, s (ticks × mpc.timestep).
+    pub duration_s: f64,
+    /// CoM at t = 0 and at the end of the last tick, m.
+    pub com_start: [f64; 3],
+    pub com_end: [f64; 3],
+    /// |com_end − com_start| in the ground plane, m.
+    pub distance_m: f64,
+    /// atan2(Δy, Δx) of the CoM, degrees.
+    pub heading_deg: f64,
+    /// Largest distance of the ZMP outside its admissible square, m, checked at each tick's start, middle
+    /// and end.
+    pub max_zmp_violation_m: f64,
+    /// Ticks at which the disturbance check re-placed feet.
+    pub changed_count: usize,
+    /// Times of those ticks, s.
+    pub changed_at_s: Vec<f64>,
+    pub mpc_solve_us: SolveTimes,
+    /// Largest number of solver iterations in one tick.
+    pub max_iterations: u32,
+    /// 1 when an MPC solve failed (the run stopped there), else 0.
+    pub qp_failures: usize,
+    /// Ticks completed.
+    pub ticks: usize,
+    /// Footholds placed (initial stance included).
+    pub footholds: usize,
+    /// Wall time of the planning loop, s.
+    pub wall_s: f64,
+    /// Why the run stopped early.
+    pub error: Option<String>,
+}
+
+/// One tick of the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanTick {
+    pub reference: Reference,
+    pub changed: bool,
+}
+
+/// What a planning run produced.
+#[derive(Debug, Clone)]
+pub struct PlanOutcome {
+    pub summary: PlanSummary,
+    pub ticks: Vec<PlanTick>,
+    /// Footholds of the final plan touched before the end.
+    pub footholds: Vec<quadgait_planner::Foothold>,
+    /// Fictitious feet reached before the end: centre (m).
+    pub squares: Vec<[f64; 2]>,
+    /// ZMP square side, m.
+    pub foot_size: f64,
+    /// CoM, ZMP and the admissible square (min, max) sampled every half tick, for the plots.
+    pub samples: Vec<viz::PlanSample>,
+}
+
+/// Value at quantile `q` ∈ [0, 1] (nearest rank: the ⌈q n⌉-th smallest) of finite values; 0 when none.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return 0.0;
+    }
+    s.sort_by(f64::total_cmp);
+    let rank = (q.clamp(0.0, 1.0) * s.len() as f64).ceil() as usize;
+    s[rank.clamp(1, s.len()) - 1]
+}
+
+fn gait_name(s: &Scenario) -> String {
+    format!("{:?}", s.gait.kind).to_lowercase()
+}
+
+/// Run the planner of a loaded scenario for `trial.duration` (round(duration / mpc.timestep) ticks,
+/// open loop on its own LIP). Bad settings are [`AppError`]; a failing tick stops the run and is
+/// reported in the outcome's `summary.error` (`qp_failures` = 1 for an MPC failure).
+pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
+    let cfg = crate::setup::planner_config(s)?;
+    let dt = cfg.mpc.dt;
+    let foot_size = cfg.mpc.foot_size;
+    let half = foot_size / 2.0;
+    let n_ticks = (s.trial.duration / dt).round() as usize;
+    let mut planner = Planner::new(cfg)
+        .map_err(|e| AppError::Input { key: s.source.display().to_string(), reason: e.to_string() })?;
+    let first = planner.sample(0.0).map_err(planner_input(s))?;
+    let mut ticks = Vec::with_capacity(n_ticks);
+    let mut samples = Vec::with_capacity(2 * n_ticks + 1);
+    let mut solve_us = Vec::with_capacity(n_ticks);
+    let mut changed_at = Vec::new();
+    let mut max_violation: f64 = 0.0;
+    let mut max_iter = 0;
+    let mut error = None;
+    let mut qp_failures = 0;
+    let mut last = first;
+    let wall0 = Instant::now();
+    let sample_of = |r: &Reference| {
+        let c = r.zmp_center;
+        viz::PlanSample {
+            t: r.t,
+            com: [r.com[0], r.com[1]],
+            zmp: r.zmp,
+            zmp_min: Some([c[0] - half, c[1] - half]),
+            zmp_max: Some([c[0] + half, c[1] + half]),
+        }
+    };
+    for _ in 0..n_ticks {
+        let rep = match planner.tick(None) {
+            Ok(r) => r,
+            Err(e) => {
+                if matches!(e, PlannerError::Mpc(_)) {
+                    qp_failures = 1;
+                }
+                error = Some(format!("t = {:.3} s: {e}", planner.time()));
+                break;
+            }
+        };
+        let t = rep.reference.t;
+        solve_us.push(rep.solve_us);
+        max_iter = max_iter.max(rep.iterations);
+        max_violation = max_violation.max(rep.zmp_violation);
+        if rep.changed {
+            changed_at.push(t);
+        }
+        samples.push(sample_of(&rep.reference));
+        // Between ticks the ZMP and the square's centre are linear in time: check the middle and the end.
+        for tau in [0.5 * dt, dt] {
+            let r = planner.sample(t + tau).map_err(planner_input(s))?;
+            max_violation = max_violation.max(planner.zmp_violation(r.t, r.zmp));
+            if tau < dt {
+                samples.push(sample_of(&r));
+            } else {
+                last = r;
+            }
+        }
+        ticks.push(PlanTick { reference: rep.reference, changed: rep.changed });
+    }
+    let wall_s = wall0.elapsed().as_secs_f64();
+    if error.is_none() {
+        samples.push(sample_of(&last));
+    }
+    let end_t = ticks.len() as f64 * dt;
+    let footholds = planner.footholds(end_t);
+    let squares = planner.fictitious_feet().iter().filter(|f| f.move_end <= end_t + 1e-9).map(|f| f.center).collect();
+    let (dx, dy) = (last.com[0] - first.com[0], last.com[1] - first.com[1]);
+    let summary = PlanSummary {
+        scenario: s.source.display().to_string(),
+        gait: gait_name(s),
+        duration_s: end_t,
+        com_start: first.com,
+        com_end: last.com,
+        distance_m: dx.hypot(dy),
+        heading_deg: if dx.hypot(dy) > 1e-9 { dy.atan2(dx).to_degrees() } else { 0.0 },
+        max_zmp_violation_m: max_violation,
+        changed_count: planner.changed_count(),
+        changed_at_s: changed_at,
+        mpc_solve_us: SolveTimes {
+            median: quantile(&solve_us, 0.5),
+            p99: quantile(&solve_us, 0.99),
+            max: quantile(&solve_us, 1.0),
+        },
+        max_iterations: max_iter,
+        qp_failures,
+        ticks: ticks.len(),
+        footholds: footholds.len(),
+        wall_s,
+        error,
+    };
+    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, samples })
+}
+
+fn planner_input(s: &Scenario) -> impl Fn(PlannerError) -> AppError + '_ {
+    move |e| AppError::Input { key: s.source.display().to_string(), reason: e.to_string() }
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> AppError + '_ {
+    move |source| AppError::Io { path: path.to_path_buf(), source }
+}
+
+fn viz_err(path: &Path) -> impl FnOnce(viz::VizError) -> AppError + '_ {
+    move |e| AppError::Io { path: path.to_path_buf(), source: std::io::Error::other(e.to_string()) }
+}
+
+/// Text of plan.csv (header and one row per tick).
+pub fn plan_csv(ticks: &[PlanTick]) -> String {
+    let mut out = String::from("t,com_x,com_y,com_z,com_vx,com_vy,com_vz,zmp_x,zmp_y,center_x,center_y");
+    for leg in LEGS {
+        out.push_str(&format!(",{leg}_x,{leg}_y,{leg}_z"));
+    }
+    for leg in LEGS {
+        out.push_str(&format!(",{leg}_contact"));
+    }
+    out.push_str(",changed\n");
+    for k in ticks {
+        let r = &k.reference;
+        out.push_str(&format!("{:.4}", r.t));
+        for v in r.com.iter().chain(&r.com_vel).chain(&r.zmp).chain(&r.zmp_center).chain(r.feet.iter().flatten()) {
+            out.push_str(&format!(",{v:.6}"));
+        }
+        for c in r.contact {
+            out.push_str(if c { ",1" } else { ",0" });
+        }
+        out.push_str(if k.changed { ",1\n" } else { ",0\n" });
+    }
+    out
+}
+
+/// Text of footsteps.csv.
+pub fn footsteps_csv(footholds: &[quadgait_planner::Foothold]) -> String {
+    let mut out = String::from("step,leg,x,y,replaced\n");
+    for f in footholds {
+        let step = f.step.map_or(-1, |k| k as i64);
+        out.push_str(&format!("{step},{},{:.6},{:.6},{}\n", f.leg.name(), f.pos[0], f.pos[1], u8::from(f.replaced)));
+    }
+    out
+}
+
+/// The plot data of a run.
+pub fn plan_plot(o: &PlanOutcome, title: &str) -> viz::PlanPlot {
+    viz::PlanPlot {
+        title: title.to_string(),
+        footholds: o
+            .footholds
+            .iter()
+            .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None })
+            .collect(),
+        zmp_squares: o.squares.iter().map(|&c| viz::ZmpBox { center: c, side: o.foot_size, theta: 0.0 }).collect(),
+        samples: o.samples.clone(),
+    }
+}
+
+/// Write summary.json, plan.csv, footsteps.csv and (when there is at least one sample) the two PNGs.
+pub fn write_plan_outputs(o: &PlanOutcome, dir: &Path, title: &str) -> Result<(), AppError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let sp = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&o.summary)
+        .map_err(|e| AppError::Io { path: sp.clone(), source: std::io::Error::other(e) })?;
+    std::fs::write(&sp, json + "\n").map_err(io_err(&sp))?;
+    let cp = dir.join("plan.csv");
+    std::fs::write(&cp, plan_csv(&o.ticks)).map_err(io_err(&cp))?;
+    let fp = dir.join("footsteps.csv");
+    std::fs::write(&fp, footsteps_csv(&o.footholds)).map_err(io_err(&fp))?;
+    if !o.samples.is_empty() {
+        let plot = plan_plot(o, title);
+        let xy = dir.join("plan_xy.png");
+        viz::plot_plan_xy(&xy, &plot).map_err(viz_err(&xy))?;
+        let tp = dir.join("plan_time.png");
+        viz::plot_plan_time(&tp, &plot).map_err(viz_err(&tp))?;
+    }
+    Ok(())
+}
+
+fn default_out(scenario: &Path) -> PathBuf {
+    let stem = scenario.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "scenario".into());
+    Path::new("out").join(format!("plan_{stem}"))
+}
+
+/// Caption of the plots: gait, heading and step length.
+fn title_of(s: &Scenario, path: &Path) -> String {
+    let name = path.file_stem().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    format!(
+        "{name}: {}, phi = {} deg, step {} m, {} s",
+        gait_name(s),
+        s.gait.heading_deg,
+        s.gait.step_length,
+        s.trial.duration
+    )
+}
+
+/// `quadgait plan SCENARIO [--set K=V].. [--out DIR]`: plan, write, print a short summary.
+pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
+    let out = out.map_or_else(|| default_out(scenario), Path::to_path_buf);
+    let run = || -> Result<PlanSummary, AppError> {
+        let s = Scenario::load(scenario, set)?;
+        let o = run_plan(&s)?;
+        write_plan_outputs(&o, &out, &title_of(&s, scenario))?;
+        Ok(o.summary)
+    };
+    match run() {
+        Err(e) => {
+            eprintln!("quadgait: {e}");
+            ExitCode::from(2)
+        }
+        Ok(sum) => {
+            println!(
+                "{} ticks ({:.2} s): CoM moved {:.3} m along {:.1} deg; max ZMP violation {:.2e} m; {} replacement tick(s)",
+                sum.ticks, sum.duration_s, sum.distance_m, sum.heading_deg, sum.max_zmp_violation_m, sum.changed_count
+            );
+            println!(
+                "MPC solve median {:.0} us, p99 {:.0} us, max {:.0} us; wall {:.2} s; outputs in {}",
+                sum.mpc_solve_us.median,
+                sum.mpc_solve_us.p99,
+                sum.mpc_solve_us.max,
+                sum.wall_s,
+                out.display()
+            );
+            match sum.error {
+                Some(e) => {
+                    eprintln!("quadgait: planner failed at {e}");
+                    ExitCode::from(1)
+                }
+                None => ExitCode::SUCCESS,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantile_is_the_nearest_rank() {
+        // 1..=100: the median by nearest rank is the 50th value, p99 the 99th
+        let v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.5), 50.0);
+        assert_eq!(quantile(&v, 0.99), 99.0);
+        assert_eq!(quantile(&v, 1.0), 100.0);
+        assert_eq!(quantile(&[f64::NAN, 3.0], 0.5), 3.0);
+        assert_eq!(quantile(&[], 0.5), 0.0);
+    }
+}

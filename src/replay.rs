@@ -1,0 +1,161 @@
+//! Trial → quadgait-viz: `replay.html` (3D replay page) and `snapshots.png` (six frames, 3 × 2) of a
+//! DART trial, written by the trial's replay hook ([`write_visuals`] is a [`crate::trial::ReplayHook`]).
+
+use std::path::Path;
+
+use quadgait_viz as viz;
+
+use crate::error::AppError;
+use crate::robot::{Robot, ShapeKind};
+use crate::trial::TrialOutcome;
+
+/// Side of a drawn foothold square, m (the scenario's default `robot.foot_size`).
+pub const FOOTHOLD_SIDE: f64 = 0.02;
+/// Largest embedded pose payload, bytes before base64 (4/3 larger on the page): keeps a replay < 5 MB.
+pub const MAX_POSE_BYTES: usize = 3_000_000;
+/// Snapshot grid and image size, px.
+pub const SNAPSHOT_GRID: (usize, usize) = (3, 2);
+pub const SNAPSHOT_SIZE: (usize, usize) = (1200, 800);
+
+fn invalid(what: String) -> AppError {
+    AppError::Input { key: "replay".into(), reason: what }
+}
+
+/// The drawable geometry: every URDF link that has a DART body in `names` (body order of the frames)
+/// and at least one collision shape, in URDF order, with the index of its body in each frame.
+pub fn geometry(robot: &Robot, names: &[&str]) -> (viz::RobotGeometry, Vec<usize>) {
+    let mut links = Vec::new();
+    let mut index = Vec::new();
+    for l in &robot.links {
+        let Some(i) = names.iter().position(|n| *n == l.link) else { continue };
+        if l.shapes.is_empty() {
+            continue;
+        }
+        let collisions = l
+            .shapes
+            .iter()
+            .map(|s| viz::Collision {
+                shape: match s.kind {
+                    ShapeKind::Box { size } => viz::Shape::Box { size },
+                    ShapeKind::Cylinder { radius, length } => viz::Shape::Cylinder { radius, length },
+                    ShapeKind::Sphere { radius } => viz::Shape::Sphere { radius },
+                },
+                xyz: s.xyz,
+                rpy: s.rpy,
+            })
+            .collect();
+        links.push(viz::LinkGeometry { name: l.link.clone(), collisions });
+        index.push(i);
+    }
+    (viz::RobotGeometry { links }, index)
+}
+
+/// World pose of a row-major 4 × 4 transform `[R p; 0 1]` (m); `None` if not finite.
+pub fn pose_of(m: &[f64; 16]) -> Option<viz::Pose> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let r = [[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]];
+    Some(viz::Pose::from_matrix([m[3], m[7], m[11]], r))
+}
+
+/// Every `stride`-th frame (and the last) such that `frames × links × 28 bytes` ≤ [`MAX_POSE_BYTES`].
+pub fn frame_stride(frames: usize, links: usize) -> usize {
+    let per_frame = (links * 28).max(1);
+    let allowed = (MAX_POSE_BYTES / per_frame).max(2);
+    frames.div_ceil(allowed).max(1)
+}
+
+/// ReplayData of a trial: geometry from the URDF's collision shapes, poses per frame in link order,
+/// CoM and ZMP traces, footholds and the fall time.
+pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result<viz::ReplayData, AppError> {
+    let first = outcome.frames.first().ok_or_else(|| invalid("the trial logged no frame".into()))?;
+    let names: Vec<&str> = first.poses.iter().map(|(n, _)| n.as_str()).collect();
+    let (geom, index) = geometry(robot, &names);
+    let n = outcome.frames.len();
+    let stride = frame_stride(n, geom.links.len());
+    let picks: Vec<usize> = (0..n).step_by(stride).chain(((n - 1) % stride != 0).then_some(n - 1)).collect();
+    let mut frames = Vec::with_capacity(picks.len());
+    for &k in &picks {
+        let f = &outcome.frames[k];
+        let mut poses = Vec::with_capacity(index.len());
+        for (&i, link) in index.iter().zip(&geom.links) {
+            let (name, m) = f.poses.get(i).ok_or_else(|| invalid(format!("frame {k}: no pose of {}", link.name)))?;
+            if *name != link.name {
+                return Err(invalid(format!("frame {k}: body {i} is {name}, expected {}", link.name)));
+            }
+            poses.push(pose_of(m).ok_or_else(|| invalid(format!("frame {k}: non-finite pose of {name}")))?);
+        }
+        let zmp = outcome.zmp.get(k).copied().flatten();
+        frames.push(viz::Frame { t: f.time, poses, com: f.com, zmp });
+    }
+    let dt = match outcome.frames.get(1) {
+        Some(f1) if f1.time > first.time => (f1.time - first.time) * stride as f64,
+        _ => 0.01,
+    };
+    let footholds = outcome
+        .footholds
+        .iter()
+        .map(|f| viz::Foothold { leg: f.leg, xy: f.xy, side: FOOTHOLD_SIDE, t_touchdown: f.t_touchdown })
+        .collect();
+    let data = viz::ReplayData {
+        title: title.to_string(),
+        dt,
+        robot: geom,
+        frames,
+        footholds,
+        fell_at: outcome.summary.fall_time_s,
+    };
+    data.validate().map_err(|e| invalid(e.to_string()))?;
+    Ok(data)
+}
+
+fn viz_err(path: &Path) -> impl FnOnce(viz::VizError) -> AppError + '_ {
+    move |e| AppError::Io { path: path.to_path_buf(), source: std::io::Error::other(e.to_string()) }
+}
+
+/// The replay hook: `dir/replay.html` and `dir/snapshots.png` of a trial.
+pub fn write_visuals(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Result<(), AppError> {
+    let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let s = &outcome.summary;
+    let verdict = match s.fall_time_s {
+        Some(t) => format!("fell at {t:.2} s"),
+        None => format!("{:.1} s, stood", s.duration_s),
+    };
+    let data = replay_data(outcome, robot, &format!("{name}: {verdict}"))?;
+    let html = dir.join("replay.html");
+    viz::write_replay_html(&html, &data).map_err(viz_err(&html))?;
+    let png = dir.join("snapshots.png");
+    let ((c, r), (w, h)) = (SNAPSHOT_GRID, SNAPSHOT_SIZE);
+    viz::render_snapshots(&png, &data, c, r, w, h).map_err(viz_err(&png))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pose_of_reads_a_row_major_transform() {
+        // rotation of 90 deg about z, then a translation (1, 2, 3): x_link maps to +y_world
+        let m = [0.0, -1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0];
+        let p = pose_of(&m).expect("finite");
+        assert_eq!(p.position, [1.0, 2.0, 3.0]);
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        let q = p.rotation;
+        assert!((q[0] - s).abs() < 1e-6 && q[1].abs() < 1e-6 && q[2].abs() < 1e-6 && (q[3] - s).abs() < 1e-6);
+        let mut bad = m;
+        bad[5] = f64::NAN;
+        assert!(pose_of(&bad).is_none());
+    }
+
+    #[test]
+    fn frame_stride_keeps_the_pose_payload_under_its_cap() {
+        for (frames, links) in [(2001, 22), (20001, 22), (1, 22), (5, 0), (200_001, 40)] {
+            let s = frame_stride(frames, links);
+            let kept = frames.div_ceil(s) + 1;
+            assert!(kept * links * 28 <= MAX_POSE_BYTES + links * 28, "{frames} x {links}: stride {s}");
+        }
+        assert_eq!(frame_stride(2001, 22), 1, "a 20 s trial at 100 Hz fits whole");
+    }
+}
