@@ -551,8 +551,8 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
         let mut failures = 0usize;
         for r in rx {
             failures += usize::from(r.failed());
-            pb.inc(1);
             pb.set_message(failures.to_string());
+            pb.inc(1);
             let line = format!(
                 "[{}/{total}] trial {} {}: {}",
                 results.len() + 1,
@@ -568,7 +568,8 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
             results.push(r);
         }
     });
-    pb.finish();
+    // The per-trial lines stay; the summary line follows.
+    pb.finish_and_clear();
     results.sort_by_key(|r| r.index);
     let interrupted = results.len() < total;
     SweepReport { results, total, interrupted }
