@@ -359,8 +359,38 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),
     };
+    if summary.fell {
+        // Frames only: a failure here just ends the replay at the fall.
+        let _ = settle_after_fall(sim, &reference, &cfg.gains, per_tick, &mut frames);
+    }
     let zmp = vec![None; frames.len()];
     Ok(TrialOutcome { summary, rows, frames, footholds, zmp })
+}
+
+/// Simulated time logged after a fall for the replay (frames only, not rows or summary), s.
+pub const FALL_SETTLE_S: f64 = 1.0;
+
+/// After a fall: step [`FALL_SETTLE_S`] more with the last reference held and no push, logging a frame
+/// every `per_tick` steps, so that a replay shows where the robot ends up.
+fn settle_after_fall(
+    sim: &mut Sim,
+    reference: &Reference,
+    gains: &Gains,
+    per_tick: u64,
+    frames: &mut Vec<Frame>,
+) -> Result<(), AppError> {
+    let n = (FALL_SETTLE_S / sim.timestep()).round() as u64;
+    for k in 1..=n {
+        let st = sim.state()?;
+        let d = sim.dynamics()?;
+        sim.set_joint_torques(&joint_torques(reference, &st, &d, gains))?;
+        sim.step(1)?;
+        if k % per_tick == 0 {
+            let st = sim.state()?;
+            frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
+        }
+    }
+    Ok(())
 }
 
 /// Stance from the scenario: feet at (±length/2, ±half_width) around the
