@@ -666,15 +666,16 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
     let axes: Vec<usize> = (0..sweep.keys.len())
         .filter(|&k| {
             let vals: Vec<Option<f64>> =
-                sweep.trials.iter().map(|t| t.values[k].as_ref().and_then(plot_value)).collect();
-            let first = vals.iter().flatten().next();
-            vals.iter().any(|v| v.is_some()) && vals.iter().flatten().any(|v| Some(v) != first)
+                sweep.trials.iter().map(|t| t.values.get(k).and_then(Option::as_ref).and_then(plot_value)).collect();
+            let mut numbers = vals.iter().flatten();
+            let first = numbers.next();
+            first.is_some() && numbers.any(|v| Some(v) != first)
         })
         .take(2)
         .collect();
     // A vector key is plotted by its norm: say so on the axis.
     let label = |k: usize| {
-        let vector = sweep.trials.iter().any(|t| matches!(t.values[k], Some(toml::Value::Array(_))));
+        let vector = sweep.trials.iter().any(|t| matches!(t.values.get(k), Some(Some(toml::Value::Array(_)))));
         if vector {
             format!("|{}|", sweep.keys[k])
         } else {
@@ -691,7 +692,7 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
             let values: Option<Vec<f64>> = if axes.is_empty() {
                 Some(vec![r.index as f64])
             } else {
-                axes.iter().map(|&k| t.values[k].as_ref().and_then(plot_value)).collect()
+                axes.iter().map(|&k| t.values.get(k).and_then(Option::as_ref).and_then(plot_value)).collect()
             };
             Some(quadgait_viz::SweepPoint {
                 values: values?,

@@ -223,6 +223,35 @@ fn summary_without_distance_uses_the_com_displacement() {
 }
 
 #[test]
+fn plot_axes_are_the_varying_numeric_keys() {
+    let fake = |s: &Sweep| -> Vec<TrialResult> {
+        (0..s.trials.len())
+            .map(|i| TrialResult {
+                index: i,
+                exit_code: Some(0),
+                fell: Some(i % 2 == 1),
+                distance_m: Some(0.5 * i as f64),
+                ..TrialResult::default()
+            })
+            .collect()
+    };
+    // A constant key and a string key are no axes; of three varying keys the first two are.
+    let text = "base = \"b\"\n[grid]\n\"k.c\" = [7.0]\n\"k.s\" = [\"u\", \"v\"]\n\"k.x\" = [1.0, 2.0]\n\
+                \"k.y\" = [3, 4]\n\"k.z\" = [5.0, 6.0]\n";
+    let s = Sweep::parse_str(text, Path::new("x.toml")).expect("parse");
+    let p = sweep_plot(&s, &fake(&s));
+    assert_eq!(p.keys, ["k.x", "k.y"]);
+    assert_eq!(p.points.len(), 16);
+    // trial 5 = (s 0, x 1, y 0, z 1) in mixed radix 2-2-2-2: x = 2.0, y = 3
+    assert_eq!((p.points[5].values.clone(), p.points[5].fell, p.points[5].distance), (vec![2.0, 3.0], true, 2.5));
+    // Nothing varies: the trial number is the axis, distance the ordinate.
+    let s = Sweep::parse_str("base = \"b\"\n[[case]]\nset = []\n[[case]]\nset = []\n", Path::new("x.toml")).expect("p");
+    let p = sweep_plot(&s, &fake(&s));
+    assert_eq!(p.keys, ["trial"]);
+    assert_eq!(p.points.iter().map(|q| q.values[0]).collect::<Vec<_>>(), [0.0, 1.0]);
+}
+
+#[test]
 fn csv_fields_with_commas_are_quoted_and_trial_folders_are_padded() {
     assert_eq!(csv_field("[0.0, 1.0]"), "\"[0.0, 1.0]\"");
     assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
