@@ -65,6 +65,51 @@ impl Image {
         writer.write_image_data(&self.data).map_err(png_err)?;
         writer.finish().map_err(png_err)
     }
+
+    /// Reads an 8-bit RGB, RGBA, grey or grey-alpha PNG (alpha dropped, grey spread to RGB), e.g. to check
+    /// a written plot or snapshot.
+    pub fn read_png(path: &Path) -> Result<Image, VizError> {
+        let ps = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|e| VizError::Io { path: ps.clone(), source: e })?;
+        let png_err = |e: png::DecodingError| VizError::Png { path: ps.clone(), message: e.to_string() };
+        let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().map_err(png_err)?;
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).map_err(png_err)?;
+        if info.bit_depth != png::BitDepth::Eight {
+            return Err(VizError::Png { path: ps, message: format!("{:?} bit depth, 8 expected", info.bit_depth) });
+        }
+        let ch = match info.color_type {
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+            png::ColorType::Grayscale => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            other => return Err(VizError::Png { path: ps, message: format!("colour type {other:?} not supported") }),
+        };
+        let (w, h) = (info.width as usize, info.height as usize);
+        let mut data = Vec::with_capacity(3 * w * h);
+        for y in 0..h {
+            let row = buf
+                .get(y * info.line_size..y * info.line_size + ch * w)
+                .ok_or_else(|| VizError::Png { path: ps.clone(), message: "short image data".into() })?;
+            for px in row.chunks_exact(ch) {
+                if ch < 3 {
+                    data.extend_from_slice(&[px[0]; 3]);
+                } else {
+                    data.extend_from_slice(&px[..3]);
+                }
+            }
+        }
+        Ok(Image { width: w, height: h, data })
+    }
+
+    /// Variance of the luminance `(r + g + b) / 3` over the whole image (0 for a blank one).
+    pub fn luma_variance(&self) -> f64 {
+        let n = (self.width * self.height).max(1) as f64;
+        let luma: Vec<f64> =
+            self.data.chunks_exact(3).map(|c| (f64::from(c[0]) + f64::from(c[1]) + f64::from(c[2])) / 3.0).collect();
+        let mean = luma.iter().sum::<f64>() / n;
+        luma.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n
+    }
 }
 
 /// Orthographic camera looking at `target` from direction (azimuth, elevation).
@@ -425,6 +470,25 @@ pub fn snapshot_image(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn read_png_gives_back_what_write_png_wrote() {
+        let mut img = Image::new(7, 5, [10, 20, 30]);
+        let i = 3 * (2 * 7 + 3);
+        img.data[i..i + 3].copy_from_slice(&[200, 100, 50]);
+        let p = std::env::temp_dir().join(format!("quadgait-viz-readback-{}.png", std::process::id()));
+        img.write_png(&p).expect("write");
+        let back = Image::read_png(&p).expect("read");
+        let _ = std::fs::remove_file(&p);
+        assert_eq!((back.width, back.height), (7, 5));
+        assert_eq!(back.data, img.data);
+        // one pixel of luma 350/3 among 34 of luma 20: variance = p (1 - p) d^2 with p = 1/35
+        let d = 350.0 / 3.0 - 20.0;
+        let expect = (1.0 / 35.0) * (34.0 / 35.0) * d * d;
+        assert!((back.luma_variance() - expect).abs() < 1e-9, "{} vs {expect}", back.luma_variance());
+        assert_eq!(Image::new(4, 4, [9, 9, 9]).luma_variance(), 0.0);
+        assert!(Image::read_png(Path::new("/nonexistent/x.png")).is_err());
+    }
 
     #[test]
     fn leg_order_was_lf_rf_lh_rh_not_quadgaits_lf_lh_rf_rh() {
