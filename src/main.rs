@@ -122,7 +122,21 @@ fn run_bench(scenario: Option<PathBuf>, runs: usize, set: &[String]) -> Result<(
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // A usage error is bad input: one line, exit 2 (clap's own text spans several lines).
+        Err(e) if e.use_stderr() => {
+            let text = e.to_string();
+            let head: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
+            eprintln!("quadgait: {} (see --help)", head.join(" ").trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+        // --help and --version
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
     let result = match cli.command {
         Command::Trial { scenario, set, out } => run_trial(&scenario, &set, out),
         Command::Plan { scenario, set, out } => return quadgait::plan_cmd::cli(&scenario, &set, out.as_deref()),
