@@ -8,6 +8,7 @@
 //! - [`plan_cmd`]: `quadgait plan`, the planner alone (no DART) and its CSV, JSON and plots;
 //! - [`replay`]: a trial's replay page and snapshots through quadgait-viz;
 //! - [`trial`]: the DART trial loop, the standing controller, fall detection and outputs.
+//! - [`walk`]: the walking controller (planner + whole-body IK per MPC tick) and the gait figures.
 //! - [`sweep`]: `quadgait sweep`, many trials of one scenario as parallel child processes.
 //!
 //! Leg order everywhere: LF, LH, RF, RH; per leg HAA, HFE, KFE.
@@ -21,6 +22,7 @@ pub mod robot;
 pub mod setup;
 pub mod sweep;
 pub mod trial;
+pub mod walk;
 
 pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimError, SimState};
 pub use error::AppError;

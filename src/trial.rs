@@ -39,6 +39,13 @@ pub struct Reference {
     pub stance: [bool; 4],
 }
 
+impl Reference {
+    /// The reference `elapsed` s after its tick: `q*(t) = q* + q̇* · elapsed` (rad), rates held.
+    pub fn at(&self, elapsed: f64) -> Reference {
+        Reference { joint_q: std::array::from_fn(|i| self.joint_q[i] + self.joint_dq[i] * elapsed), ..*self }
+    }
+}
+
 /// A gait controller, called once per MPC tick (every `mpc_timestep`); the
 /// loop turns its [`Reference`] into torques every physics step
 /// ([`joint_torques`]). A controller that needs IK must run it on its own
@@ -208,7 +215,8 @@ pub struct Summary {
     pub min_base_height_m: f64,
     /// Largest |roll| or |pitch|, degrees.
     pub max_tilt_deg: f64,
-    /// Largest horizontal slide of a foot since its touchdown while in contact, m.
+    /// Largest horizontal slide of a stance foot (in contact and in the reference's stance set)
+    /// since its touchdown, m.
     pub max_foot_slip_m: f64,
     /// Largest |τ| applied (after the clamp), N m.
     pub peak_joint_torque_nm: f64,
@@ -220,6 +228,9 @@ pub struct Summary {
     pub realtime_factor: f64,
     pub physics_steps: u64,
     pub collision: String,
+    /// Gait figures and verdict (walking controller only; flattened into summary.json).
+    #[serde(flatten)]
+    pub gait: Option<crate::walk::GaitMetrics>,
 }
 
 /// One trial.csv row (every MPC tick).
@@ -293,12 +304,12 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let steps0 = sim.step_count();
     let mut st = sim.state()?;
     let com_start = st.com;
-    let footholds: Vec<TrialFoothold> = (0..4)
-        .map(|leg| TrialFoothold { leg, xy: [st.feet[leg][0], st.feet[leg][1]], t_touchdown: None })
-        .collect();
+    let footholds: Vec<TrialFoothold> =
+        (0..4).map(|leg| TrialFoothold { leg, xy: [st.feet[leg][0], st.feet[leg][1]], t_touchdown: None }).collect();
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
     let mut frames = Vec::with_capacity(rows.capacity());
     let mut reference = controller.tick(&st)?;
+    let mut t_tick = st.time;
     let mut min_z = st.base.position[2];
     let mut max_tilt: f64 = 0.0;
     let mut max_slip: f64 = 0.0;
@@ -309,12 +320,13 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         if k % per_tick == 0 {
             if k > 0 {
                 reference = controller.tick(&st)?;
+                t_tick = st.time;
             }
             rows.push(row(&st));
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
         let d = sim.dynamics()?;
-        let tau = joint_torques(&reference, &st, &d, &cfg.gains);
+        let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
         let applied = sim.set_joint_torques(&tau)?;
         peak_tau = applied.iter().fold(peak_tau, |m, t| m.max(t.abs()));
         sim.set_base_force(cfg.push.at(st.time))?;
@@ -325,7 +337,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
         for (leg, anchor) in anchors.iter_mut().enumerate() {
             let xy = [st.feet[leg][0], st.feet[leg][1]];
-            if st.foot_contact[leg] {
+            // A stance foot: in contact and meant to carry the body (a swing foot's scuff is not slip).
+            if st.foot_contact[leg] && reference.stance[leg] {
                 let a = *anchor.get_or_insert(xy);
                 max_slip = max_slip.max((xy[0] - a[0]).hypot(xy[1] - a[1]));
             } else {
@@ -358,6 +371,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),
+        gait: None,
     };
     if summary.fell {
         // Frames only: a failure here just ends the replay at the fall.
@@ -517,14 +531,7 @@ pub fn run_loaded(
         cfg.sim.collision = c;
     }
     if scenario.gait.kind != quadgait_scenario::GaitKind::Stand {
-        // Plug the walking controller in here (a `Controller` built from the planner).
-        return Err(AppError::Input {
-            key: "gait.kind".into(),
-            reason: format!(
-                "{}: only \"stand\" runs in DART so far (no walking controller yet)",
-                scenario.source.display()
-            ),
-        });
+        return crate::walk::run_gait(scenario, cfg, &crate::walk::WalkOptions::of_scenario(scenario));
     }
     let mut sim = Sim::load(&scenario.robot.urdf, &cfg.sim)?;
     let r = &scenario.robot;

@@ -1,0 +1,611 @@
+//! The walking controller: the IS-MPC planner ([`quadgait_planner::Planner`]) closed on DART's
+//! measured CoM, a whole-body IK per MPC tick, and the trial's gait figures.
+//!
+//! # Frames
+//! The planner works in the seed's frame: the initial CoM ground projection at (length/2, 0),
+//! feet as ground points (z = 0 standing). The trial's stance puts the CoM over the world origin
+//! and the foot sphere centres at z = r (foot radius). One map, used both ways:
+//! `world = planner − (length/2, 0, 0)` for the CoM and ZMP, and `world = planner − (length/2, 0, −r)`
+//! for the feet (a ground point lifted by r is the sphere centre). Velocities are the same in both.
+//!
+//! # One tick (every `mpc.timestep`)
+//! 1. planner tick with the measured CoM position and velocity (state feedback), or none (open
+//!    loop on the planner's own LIP);
+//! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
+//!    flags) at their measured positions ([`StanceFeet::Measured`]) or their planned footholds;
+//!    swing feet on the planner's swing profile. The IK ([`ik::solve`]) runs a few Newton
+//!    iterations on a kinematic [`Sim`], warm-started from the previous tick's solution;
+//! 3. joint rates: `v* = Jᵀ (J Jᵀ + λ I)⁻¹ ẋ*` (damped J⁺ ẋ*) with `ẋ* = [ċ*, ω* = 0, ṗ*_feet]`
+//!    (stance feet 0) and J the IK's 18 × 18 task Jacobian at the solution;
+//! 4. joint angles clamped to the URDF limits. The loop ([`crate::trial::run`]) interpolates
+//!    `q*(t) = q* + q̇* (t − t_tick)` every physics step and adds PD and the stance-contact
+//!    feedforward with the planner's contact flags as the stance set.
+
+use std::time::Instant;
+
+use nalgebra::{SMatrix, SVector};
+use quadgait_planner::{ComState, Planner, PlannerConfig};
+use serde::Serialize;
+
+use crate::dart::{rpy_to_rotation, RobotState, Sim, SimConfig, SimState, NDOF};
+use crate::error::AppError;
+use crate::ik::{self, IkOptions, IkTargets};
+use crate::robot::Robot;
+use crate::trial::{self, Controller, PushSpec, Reference, TrialConfig, TrialFoothold, TrialOutcome};
+
+/// Where the IK puts the stance feet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StanceFeet {
+    /// At their measured sphere centres (the IK then commands the body relative to where the
+    /// feet really are: base position and yaw feedback).
+    Measured,
+    /// At the planned footholds (+ r).
+    Planned,
+}
+
+/// Controller settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkOptions {
+    /// Give the planner the measured CoM (state feedback) every tick (`mpc.feedback`).
+    pub feedback: bool,
+    pub stance_feet: StanceFeet,
+    /// Newton iterations of the IK per tick (warm start).
+    pub ik_iterations: usize,
+    /// IK damping λ, m² (`control.ik_damping`).
+    pub ik_damping: f64,
+    /// State given to the planner: `c_fb = c_own + α (c_measured − c_own)` for the position
+    /// (α = this) and the velocity ([`WalkOptions::feedback_gain_vel`]), c_own the planner's own
+    /// LIP state at the tick. 1 = plain state feedback.
+    pub feedback_gain: f64,
+    pub feedback_gain_vel: f64,
+    /// Feed the measured state back only when the plan and DART both have the four feet down
+    /// and the last contact change is `settle_s` old (else the tick plans from its own state).
+    pub quad_gate: bool,
+    /// s.
+    pub settle_s: f64,
+}
+
+impl Default for WalkOptions {
+    fn default() -> Self {
+        WalkOptions {
+            feedback: true,
+            stance_feet: StanceFeet::Measured,
+            ik_iterations: 3,
+            ik_damping: 1e-4,
+            feedback_gain: 1.0,
+            feedback_gain_vel: 0.0,
+            quad_gate: true,
+            settle_s: 0.1,
+        }
+    }
+}
+
+/// What one tick saw and asked, world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickLog {
+    /// s.
+    pub t: f64,
+    /// Measured CoM, m.
+    pub com_measured: [f64; 3],
+    /// Measured CoM velocity, m/s.
+    pub com_vel_measured: [f64; 3],
+    /// Planner's CoM reference at `t`, m.
+    pub com_ref: [f64; 3],
+    /// m/s.
+    pub com_vel_ref: [f64; 3],
+    /// Planner's CoM reference at the next tick's time from this tick's segment, m.
+    pub com_predicted: [f64; 3],
+    /// Planner's ZMP at `t`, m (ground).
+    pub zmp: [f64; 2],
+    /// MPC solve wall time, µs.
+    pub solve_us: f64,
+    pub changed: bool,
+    /// Largest IK position miss after the tick's iterations, m.
+    pub ik_miss: f64,
+}
+
+/// Map from the planner's frame to the world (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameMap {
+    /// Planner x of the world origin: length/2, m.
+    pub x0: f64,
+    /// Foot sphere radius, m.
+    pub foot_radius: f64,
+}
+
+impl FrameMap {
+    /// CoM or ZMP point: `world = planner − (x0, 0, 0)`, m.
+    pub fn point(&self, p: [f64; 3]) -> [f64; 3] {
+        [p[0] - self.x0, p[1], p[2]]
+    }
+    /// Foot ground point to sphere centre: `world = planner − (x0, 0, −r)`, m.
+    pub fn foot(&self, p: [f64; 3]) -> [f64; 3] {
+        [p[0] - self.x0, p[1], p[2] + self.foot_radius]
+    }
+    /// World CoM to the planner's frame: `planner = world + (x0, 0, 0)`, m.
+    pub fn to_planner(&self, p: [f64; 3]) -> [f64; 3] {
+        [p[0] + self.x0, p[1], p[2]]
+    }
+}
+
+/// The planner + IK controller of a gait trial.
+pub struct WalkController {
+    planner: Planner,
+    opts: WalkOptions,
+    map: FrameMap,
+    ik_sim: Sim,
+    last: RobotState,
+    limits: [(f64, f64); 12],
+    /// One entry per tick.
+    pub log: Vec<TickLog>,
+    /// Wall time in the planner ticks, s.
+    pub planner_wall_s: f64,
+    /// Wall time in the IK and the rate solve, s.
+    pub ik_wall_s: f64,
+    /// Ticks whose QP from the measured state was infeasible (planned from the own LIP state).
+    pub fallback_ticks: usize,
+    /// When and why the first fallback happened.
+    pub first_fallback: Option<String>,
+    /// Ticks that fed the measured state back.
+    pub feedback_ticks: usize,
+    last_contact: [bool; 4],
+    last_switch: f64,
+}
+
+fn planner_err(e: quadgait_planner::PlannerError) -> AppError {
+    AppError::Input { key: "planner".into(), reason: e.to_string() }
+}
+
+impl WalkController {
+    /// A controller starting from the solved stance `start` (the robot is there at t = 0).
+    /// `length` is the scenario's robot.length (planner frame offset, m).
+    pub fn new(
+        planner: Planner,
+        robot: &Robot,
+        sim_cfg: &SimConfig,
+        start: RobotState,
+        length: f64,
+        opts: WalkOptions,
+    ) -> Result<WalkController, AppError> {
+        if opts.ik_iterations == 0 {
+            return Err(AppError::Input { key: "ik_iterations".into(), reason: "must be >= 1".into() });
+        }
+        if !(length.is_finite() && length > 0.0) {
+            return Err(AppError::Input { key: "robot.length".into(), reason: format!("{length} m is not > 0") });
+        }
+        let ik_sim = Sim::from_robot(robot.clone(), sim_cfg)?;
+        let limits = std::array::from_fn(|i| robot.joints.get(i).map_or((-f64::MAX, f64::MAX), |j| (j.lower, j.upper)));
+        Ok(WalkController {
+            planner,
+            opts,
+            map: FrameMap { x0: length / 2.0, foot_radius: robot.foot_radius },
+            ik_sim,
+            last: start,
+            limits,
+            log: Vec::new(),
+            planner_wall_s: 0.0,
+            ik_wall_s: 0.0,
+            fallback_ticks: 0,
+            first_fallback: None,
+            feedback_ticks: 0,
+            last_contact: [true; 4],
+            last_switch: 0.0,
+        })
+    }
+
+    pub fn planner(&self) -> &Planner {
+        &self.planner
+    }
+
+    pub fn frame_map(&self) -> FrameMap {
+        self.map
+    }
+}
+
+impl Controller for WalkController {
+    fn tick(&mut self, st: &SimState) -> Result<Reference, AppError> {
+        let w0 = Instant::now();
+        // The planner's own LIP state now (its last segment's end): the open-loop fallback.
+        let own = self.planner.sample(self.planner.time()).map_err(planner_err)?;
+        if own.contact != self.last_contact {
+            self.last_switch = st.time;
+            self.last_contact = own.contact;
+        }
+        let gate = !self.opts.quad_gate
+            || (own.contact == [true; 4]
+                && st.foot_contact == [true; 4]
+                && st.time - self.last_switch >= self.opts.settle_s - 1e-9);
+        let (a, b) = if gate { (self.opts.feedback_gain, self.opts.feedback_gain_vel) } else { (0.0, 0.0) };
+        self.feedback_ticks += usize::from(gate && self.opts.feedback);
+        let mp = self.map.to_planner(st.com);
+        let measured = ComState {
+            pos: std::array::from_fn(|i| own.com[i] + a * (mp[i] - own.com[i])),
+            vel: std::array::from_fn(|i| own.com_vel[i] + b * (st.com_vel[i] - own.com_vel[i])),
+        };
+        let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
+            Ok(rep) => rep,
+            Err(quadgait_planner::PlannerError::Mpc(e)) if self.opts.feedback => {
+                // An infeasible QP from the measured state: this tick plans from the planner's own
+                // state instead (counted in `fallback_ticks`).
+                self.fallback_ticks += 1;
+                if self.first_fallback.is_none() {
+                    self.first_fallback = Some(format!("t = {:.3} s: {e}", st.time));
+                }
+                self.planner.tick(Some(&ComState { pos: own.com, vel: own.com_vel })).map_err(planner_err)?
+            }
+            Err(e) => return Err(planner_err(e)),
+        };
+        let r = rep.reference;
+        let w1 = Instant::now();
+        self.planner_wall_s += (w1 - w0).as_secs_f64();
+
+        let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
+            if r.contact[leg] && self.opts.stance_feet == StanceFeet::Measured {
+                st.feet[leg]
+            } else {
+                self.map.foot(r.feet[leg])
+            }
+        });
+        let targets = IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0; 3]), feet };
+        let opt = IkOptions {
+            damping: self.opts.ik_damping,
+            max_iterations: self.opts.ik_iterations,
+            tolerance: 1e-7,
+            max_step: 0.2,
+        };
+        let sol = ik::solve(&mut self.ik_sim, &self.last, &targets, &opt)?;
+        // Rates from the task velocities at the solution (ik::solve leaves the Sim there).
+        let d = self.ik_sim.dynamics()?;
+        let mut j = SMatrix::<f64, NDOF, NDOF>::zeros();
+        j.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
+        j.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
+        let mut xd = SVector::<f64, NDOF>::zeros();
+        xd[0] = r.com_vel[0];
+        xd[1] = r.com_vel[1];
+        for leg in 0..4 {
+            j.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
+            if !r.contact[leg] {
+                for k in 0..3 {
+                    xd[6 + 3 * leg + k] = r.feet_vel[leg][k];
+                }
+            }
+        }
+        let a = j * j.transpose() + SMatrix::<f64, NDOF, NDOF>::identity() * self.opts.ik_damping;
+        let v = match a.lu().solve(&xd) {
+            Some(y) => j.transpose() * y,
+            None => SVector::<f64, NDOF>::zeros(),
+        };
+        let mut joint_q = sol.state.joint_q;
+        for (q, (lo, hi)) in joint_q.iter_mut().zip(self.limits) {
+            *q = q.clamp(lo, hi);
+        }
+        let joint_dq: [f64; 12] = std::array::from_fn(|i| if v[6 + i].is_finite() { v[6 + i] } else { 0.0 });
+        self.last = RobotState { joint_q, ..sol.state };
+        self.ik_wall_s += w1.elapsed().as_secs_f64();
+        let z = self.map.point([r.zmp[0], r.zmp[1], 0.0]);
+        let next = self.planner.sample(r.t + self.planner.config().mpc.dt).map_err(planner_err)?;
+        self.log.push(TickLog {
+            com_predicted: self.map.point(next.com),
+            t: st.time,
+            com_measured: st.com,
+            com_ref: self.map.point(r.com),
+            com_vel_measured: st.com_vel,
+            com_vel_ref: r.com_vel,
+            zmp: [z[0], z[1]],
+            solve_us: rep.solve_us,
+            changed: rep.changed,
+            ik_miss: sol.position_miss,
+        });
+        Ok(Reference { joint_q, joint_dq, stance: r.contact })
+    }
+}
+
+/// Median, 99th percentile (nearest rank) and maximum, µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SolveStats {
+    pub median: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+/// Median, p99 (nearest rank: the ⌈0.99 n⌉-th smallest) and max of finite samples; zeros when none.
+pub fn solve_stats(v: &[f64]) -> SolveStats {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return SolveStats { median: 0.0, p99: 0.0, max: 0.0 };
+    }
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    let rank = ((0.99 * n as f64).ceil() as usize).clamp(1, n);
+    SolveStats { median: trial::median(&s), p99: s[rank - 1], max: s[n - 1] }
+}
+
+/// One pass/fail figure: `ok = value <= limit`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Criterion {
+    pub value: f64,
+    pub limit: f64,
+    pub ok: bool,
+}
+
+impl Criterion {
+    /// `ok` when `value <= limit` (a NaN value fails).
+    pub fn at_most(value: f64, limit: f64) -> Criterion {
+        Criterion { value, limit, ok: value <= limit }
+    }
+    /// `ok` when `value < limit` (a NaN value fails).
+    pub fn below(value: f64, limit: f64) -> Criterion {
+        Criterion { value, limit, ok: value < limit }
+    }
+}
+
+/// The dynamic-realizability criteria of a gait trial (issue 4 point 4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Criteria {
+    /// Seconds fallen short of the duration (0 = ran to the end), limit 0.
+    pub fell_s: Criterion,
+    /// |distance / plan_distance − 1|, limit 0.20.
+    pub distance_error: Criterion,
+    /// |heading − plan_heading|, degrees (wrapped to [0, 180]), limit 5.
+    pub heading_error_deg: Criterion,
+    /// Largest stance-foot slide, m, limit 0.02.
+    pub foot_slip_m: Criterion,
+    /// Largest applied |τ|, N m, must stay below the URDF effort limit (saturation fails).
+    pub peak_joint_torque_nm: Criterion,
+}
+
+impl Criteria {
+    pub fn all_ok(&self) -> bool {
+        [self.fell_s, self.distance_error, self.heading_error_deg, self.foot_slip_m, self.peak_joint_torque_nm]
+            .iter()
+            .all(|c| c.ok)
+    }
+}
+
+/// Gait figures added to summary.json (flattened into it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GaitMetrics {
+    /// |CoM_end − CoM_start| in the ground plane, m.
+    pub distance_m: f64,
+    /// atan2 of that displacement, degrees.
+    pub heading_deg: f64,
+    /// Displacement of the planner's own CoM (open loop on its LIP, same plan, same time), m.
+    pub plan_distance_m: f64,
+    pub plan_heading_deg: f64,
+    /// RMS over the ticks of |measured CoM − planned CoM| (xy, the open-loop plan), m.
+    pub com_tracking_rmse_m: f64,
+    /// RMS over the ticks of |measured CoM − the CoM the previous tick predicted| (xy), m.
+    pub com_tick_error_rmse_m: f64,
+    pub mpc_ticks: usize,
+    pub mpc_solve_us: SolveStats,
+    pub changed_count: usize,
+    /// Ticks planned from the planner's own state after an infeasible QP from the measured one.
+    pub mpc_fallback_ticks: usize,
+    /// Ticks that fed the measured CoM state to the planner.
+    pub mpc_feedback_ticks: usize,
+    pub mpc_first_fallback: Option<String>,
+    /// Largest IK position miss after a tick's iterations, m.
+    pub max_ik_miss_m: f64,
+    /// Wall time in the planner ticks / in the IK, s.
+    pub planner_wall_s: f64,
+    pub ik_wall_s: f64,
+    /// Wall time of the open-loop reference run (after the trial, not in `wall_s`), s.
+    pub reference_run_wall_s: f64,
+    pub passed: bool,
+    pub criteria: Criteria,
+}
+
+/// Planar displacement `b − a`: (distance m, heading degrees).
+pub fn displacement(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    (dx.hypot(dy), dy.atan2(dx).to_degrees())
+}
+
+/// |a − b| wrapped to [0, 180] degrees.
+pub fn heading_error_deg(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
+}
+
+/// The planner run open loop (its own LIP) over the ticks of `log`: CoM references at each
+/// tick time, world frame (one MPC tick per entry).
+pub fn open_loop_com(cfg: &PlannerConfig, map: FrameMap, ticks: usize) -> Result<Vec<[f64; 3]>, AppError> {
+    let mut p = Planner::new(cfg.clone()).map_err(planner_err)?;
+    let mut out = Vec::with_capacity(ticks + 1);
+    for _ in 0..ticks {
+        out.push(map.point(p.tick(None).map_err(planner_err)?.reference.com));
+    }
+    Ok(out)
+}
+
+/// Gait figures of a finished trial. `plan_com[k]` is the open-loop plan at tick k, `end` the
+/// trial's final state (CoM measured at `summary.duration_s`).
+pub fn gait_metrics(
+    summary: &trial::Summary,
+    ctrl: &WalkController,
+    plan_com: &[[f64; 3]],
+    plan_end: [f64; 3],
+    effort_limit: f64,
+    duration: f64,
+) -> GaitMetrics {
+    let (distance_m, heading_deg) = displacement(summary.com_start, summary.com_end);
+    let plan_start = plan_com.first().copied().unwrap_or(summary.com_start);
+    let (plan_distance_m, plan_heading_deg) = displacement(plan_start, plan_end);
+    let xy_err = |a: [f64; 3], b: [f64; 3]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+    let rms = |sum: f64, n: usize| if n > 0 { (sum / n as f64).sqrt() } else { 0.0 };
+    let n = ctrl.log.len().min(plan_com.len());
+    let sum: f64 = (0..n).map(|k| xy_err(ctrl.log[k].com_measured, plan_com[k])).sum();
+    let com_tracking_rmse_m = rms(sum, n);
+    // With feedback the reference at tick k+1 is the measured CoM itself; compare the measured CoM
+    // there with what tick k's reference segment predicted for that time.
+    let mut tick_sum = 0.0;
+    let mut tick_n = 0;
+    for w in ctrl.log.windows(2) {
+        tick_sum += xy_err(w[1].com_measured, w[0].com_predicted);
+        tick_n += 1;
+    }
+    let solve: Vec<f64> = ctrl.log.iter().map(|l| l.solve_us).collect();
+    let criteria = Criteria {
+        fell_s: Criterion::at_most(if summary.fell { (duration - summary.duration_s).max(1e-3) } else { 0.0 }, 0.0),
+        distance_error: Criterion::at_most(
+            if plan_distance_m > 1e-9 { (distance_m / plan_distance_m - 1.0).abs() } else { distance_m },
+            0.20,
+        ),
+        heading_error_deg: Criterion::at_most(heading_error_deg(heading_deg, plan_heading_deg), 5.0),
+        foot_slip_m: Criterion::below(summary.max_foot_slip_m, 0.02),
+        peak_joint_torque_nm: Criterion::below(summary.peak_joint_torque_nm, effort_limit),
+    };
+    GaitMetrics {
+        distance_m,
+        heading_deg,
+        plan_distance_m,
+        plan_heading_deg,
+        com_tracking_rmse_m,
+        com_tick_error_rmse_m: rms(tick_sum, tick_n),
+        mpc_ticks: ctrl.log.len(),
+        mpc_solve_us: solve_stats(&solve),
+        changed_count: ctrl.planner.changed_count(),
+        mpc_fallback_ticks: ctrl.fallback_ticks,
+        mpc_feedback_ticks: ctrl.feedback_ticks,
+        mpc_first_fallback: ctrl.first_fallback.clone(),
+        max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
+        planner_wall_s: ctrl.planner_wall_s,
+        ik_wall_s: ctrl.ik_wall_s,
+        reference_run_wall_s: 0.0,
+        passed: criteria.all_ok(),
+        criteria,
+    }
+}
+
+impl WalkOptions {
+    /// `mpc.feedback` and `control.ik_damping` of a scenario, other settings default.
+    pub fn of_scenario(s: &quadgait_scenario::Scenario) -> WalkOptions {
+        let mut o =
+            WalkOptions { feedback: s.mpc.feedback, ik_damping: s.control.ik_damping, ..WalkOptions::default() };
+        // Development knobs (measured in the report), not scenario keys.
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
+        if let Some(v) = env("QUADGAIT_FB_POS") {
+            o.feedback_gain = v.clamp(0.0, 1.0);
+        }
+        if let Some(v) = env("QUADGAIT_FB_VEL") {
+            o.feedback_gain_vel = v.clamp(0.0, 1.0);
+        }
+        if let Some(v) = env("QUADGAIT_IK_ITERS") {
+            o.ik_iterations = (v as usize).max(1);
+        }
+        if let Some(v) = env("QUADGAIT_SETTLE") {
+            o.settle_s = v.max(0.0);
+        }
+        if std::env::var("QUADGAIT_NO_GATE").is_ok() {
+            o.quad_gate = false;
+        }
+        if std::env::var("QUADGAIT_STANCE_PLANNED").is_ok() {
+            o.stance_feet = StanceFeet::Planned;
+        }
+        o
+    }
+}
+
+/// `disturbance.*` as the physically equivalent force on the base: `F = m_total · a` (N, world
+/// x/y) on the disturbance window. The planner's LIP then gets no disturbance of its own: with
+/// feedback it sees the push through the measured CoM. Both a push and a disturbance set is an error.
+pub fn disturbance_push(
+    s: &quadgait_scenario::Scenario,
+    total_mass: f64,
+    push: PushSpec,
+) -> Result<PushSpec, AppError> {
+    let d = &s.disturbance;
+    if !(d.duration > 0.0 && d.accel != [0.0; 2]) {
+        return Ok(push);
+    }
+    if push.duration > 0.0 {
+        return Err(AppError::Input {
+            key: "disturbance".into(),
+            reason: format!("{}: push.* and disturbance.* together are not supported in a trial", s.source.display()),
+        });
+    }
+    Ok(PushSpec {
+        start: d.start,
+        duration: d.duration,
+        force: [total_mass * d.accel[0], total_mass * d.accel[1], 0.0],
+    })
+}
+
+/// A gait trial of a loaded scenario with the walking controller: stance IK, planner, the loop,
+/// then the open-loop reference run for the plan figures, the footholds and the per-frame ZMP.
+pub fn run_gait(
+    scenario: &quadgait_scenario::Scenario,
+    mut cfg: TrialConfig,
+    opts: &WalkOptions,
+) -> Result<(TrialOutcome, Robot), AppError> {
+    let mut sim = Sim::load(&scenario.robot.urdf, &cfg.sim)?;
+    let r = &scenario.robot;
+    let stance = trial::solve_stance(
+        &mut sim,
+        &scenario.source,
+        r.com_height,
+        r.length,
+        r.half_width,
+        scenario.control.ik_damping,
+    )?;
+    sim.set_state(&stance.state)?;
+    let robot = sim.robot().clone();
+    cfg.push = disturbance_push(scenario, robot.total_mass, cfg.push)?;
+    let mut pcfg = crate::setup::planner_config(scenario)?;
+    pcfg.disturbance = None;
+    let planner = Planner::new(pcfg.clone()).map_err(planner_err)?;
+    let mut ctrl = WalkController::new(planner, &robot, &cfg.sim, stance.state, r.length, *opts)?;
+    let mut outcome = trial::run(&mut sim, &mut ctrl, &cfg)?;
+    let map = ctrl.frame_map();
+    let w0 = Instant::now();
+    let ticks = ctrl.log.len();
+    let plan_com = open_loop_com(&pcfg, map, ticks + 1)?;
+    // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop
+    // ends on a tick boundary when it runs to the end).
+    let end_tick = ((outcome.summary.duration_s / cfg.mpc_timestep).round() as usize).min(plan_com.len() - 1);
+    let plan_end = plan_com[end_tick];
+    let effort = robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
+    let mut m = gait_metrics(&outcome.summary, &ctrl, &plan_com, plan_end, effort, cfg.duration);
+    m.reference_run_wall_s = w0.elapsed().as_secs_f64();
+    outcome.summary.gait = Some(m);
+    let timing = ctrl.planner().config().timing;
+    outcome.footholds = ctrl
+        .planner()
+        .footholds(outcome.summary.duration_s)
+        .iter()
+        .map(|f| {
+            let p = map.point([f.pos[0], f.pos[1], 0.0]);
+            TrialFoothold {
+                leg: f.leg.index(),
+                xy: [p[0], p[1]],
+                t_touchdown: f.step.map(|k| timing.step_start(k) + timing.swing_time),
+            }
+        })
+        .collect();
+    if let Ok(path) = std::env::var("QUADGAIT_WALK_LOG") {
+        let mut text = String::from("t,cx,cy,cz,rx,ry,vx,vy,rvx,rvy,zx,zy,solve_us,changed,ik_miss\n");
+        for l in &ctrl.log {
+            text.push_str(&format!(
+                "{:.3},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.0},{},{:.2e}\n",
+                l.t,
+                l.com_measured[0],
+                l.com_measured[1],
+                l.com_measured[2],
+                l.com_ref[0],
+                l.com_ref[1],
+                l.com_vel_measured[0],
+                l.com_vel_measured[1],
+                l.com_vel_ref[0],
+                l.com_vel_ref[1],
+                l.zmp[0],
+                l.zmp[1],
+                l.solve_us,
+                u8::from(l.changed),
+                l.ik_miss
+            ));
+        }
+        std::fs::write(&path, text).map_err(|source| AppError::Io { path: path.into(), source })?;
+    }
+    outcome.zmp = (0..outcome.frames.len()).map(|k| ctrl.log.get(k).map(|l| l.zmp)).collect();
+    Ok((outcome, robot))
+}
