@@ -288,7 +288,7 @@ fn a_failing_mpc_stops_the_run_writes_the_summary_and_exits_1() {
     assert!(s["error"].as_str().is_some_and(|e| e.contains("not solved")), "{}", s["error"]);
     // it stopped during the disturbance (3.8 s to 3.94 s), well before the end
     let ticks = num(&s, "ticks");
-    assert!(ticks >= 380.0 && ticks < 2000.0, "ticks {ticks}");
+    assert!((380.0..2000.0).contains(&ticks), "ticks {ticks}");
     let (_, rows) = csv(&out.join("plan.csv"));
     assert_eq!(rows.len(), ticks as usize);
 }
