@@ -684,7 +684,7 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
     };
     let keys: Vec<String> =
         if axes.is_empty() { vec!["trial".to_string()] } else { axes.iter().map(|&k| label(k)).collect() };
-    let points = results
+    let points: Vec<quadgait_viz::SweepPoint> = results
         .iter()
         .filter(|r| r.fell.is_some())
         .filter_map(|r| {
@@ -701,7 +701,13 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
             })
         })
         .collect();
-    quadgait_viz::SweepPlot { title: format!("sweep {} ({})", sweep.name, sweep.base.display()), keys, points }
+    let base = sweep.base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let mut title = format!("sweep {} on {base}", sweep.name);
+    let missing = sweep.trials.len().saturating_sub(points.len());
+    if missing > 0 {
+        title.push_str(&format!(": {missing} of {} trials not drawn (no summary)", sweep.trials.len()));
+    }
+    quadgait_viz::SweepPlot { title, keys, points }
 }
 
 /// Write `dir/results.csv` and, when there is something to plot, `dir/results.png`.

@@ -249,6 +249,11 @@ fn plot_axes_are_the_varying_numeric_keys() {
     let p = sweep_plot(&s, &fake(&s));
     assert_eq!(p.keys, ["trial"]);
     assert_eq!(p.points.iter().map(|q| q.values[0]).collect::<Vec<_>>(), [0.0, 1.0]);
+    assert!(!p.title.contains("not drawn"), "{}", p.title);
+    // A trial without a result is left out and counted in the title.
+    let p = sweep_plot(&s, &fake(&s)[1..]);
+    assert_eq!(p.points.len(), 1);
+    assert!(p.title.contains("1 of 2 trials not drawn"), "{}", p.title);
 }
 
 #[test]
