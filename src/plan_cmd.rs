@@ -251,15 +251,17 @@ pub fn footsteps_csv(footholds: &[quadgait_planner::Foothold]) -> String {
 
 /// The plot data of a run.
 pub fn plan_plot(o: &PlanOutcome, title: &str) -> viz::PlanPlot {
+    let footholds: Vec<viz::Foothold> = o
+        .footholds
+        .iter()
+        .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None })
+        .collect();
     viz::PlanPlot {
         title: title.to_string(),
-        footholds: o
-            .footholds
-            .iter()
-            .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None })
-            .collect(),
+        footholds: footholds.clone(),
         zmp_squares: o.squares.iter().map(|&c| viz::ZmpBox { center: c, side: o.foot_size, theta: 0.0 }).collect(),
         samples: o.samples.clone(),
+        replaced: footholds.iter().zip(&o.footholds).filter(|(_, f)| f.replaced).map(|(v, _)| v.clone()).collect(),
     }
 }
 

@@ -170,5 +170,6 @@ pub fn plan(duration: f64, dt: f64) -> PlanPlot {
         footholds: footholds(duration),
         zmp_squares,
         samples,
+        replaced: vec![],
     }
 }

@@ -53,6 +53,9 @@ pub struct PlanPlot {
     pub zmp_squares: Vec<ZmpBox>,
     /// CoM/ZMP trajectory, increasing time.
     pub samples: Vec<PlanSample>,
+    /// Footholds moved by the foot replacement (also in `footholds`), outlined in black on the xy plot.
+    #[serde(default)]
+    pub replaced: Vec<Foothold>,
 }
 
 /// One trial of a parameter sweep.
@@ -116,7 +119,7 @@ fn range(vals: impl Iterator<Item = f64>, min_pad: f64) -> Option<(f64, f64)> {
 
 fn check_plan(plan: &PlanPlot) -> Result<(), VizError> {
     let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
-    for f in &plan.footholds {
+    for f in plan.footholds.iter().chain(&plan.replaced) {
         if !(fin(&f.xy) && crate::positive(f.side)) || f.leg > 3 {
             return Err(invalid("plan: bad foothold"));
         }
@@ -229,6 +232,16 @@ where
             }))?
             .label(crate::LEG_NAMES[leg])
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
+    }
+    if !plan.replaced.is_empty() {
+        // an outline twice the foothold's side, so it shows around the filled square
+        chart
+            .draw_series(plan.replaced.iter().map(|f| {
+                let h = f.side;
+                Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], BLACK.stroke_width(2))
+            }))?
+            .label("re-placed")
+            .legend(|(x, y)| Rectangle::new([(x - 1, y - 6), (x + 11, y + 6)], BLACK.stroke_width(2)));
     }
     if !plan.samples.is_empty() {
         let zmp = RGBColor(20, 20, 20);
@@ -442,6 +455,7 @@ mod tests {
                 .collect(),
             zmp_squares: vec![],
             samples: vec![],
+            replaced: vec![],
         };
         let mut buf = vec![0u8; 3 * 1000 * 800];
         let root = BitMapBackend::with_buffer(&mut buf, (1000, 800)).into_drawing_area();

@@ -47,6 +47,24 @@ fn plan_plots_are_written_and_not_blank() {
 }
 
 #[test]
+fn replaced_footholds_are_outlined_in_black() {
+    let dir = tmp_dir("replaced");
+    let plan = demo::plan(4.0, 0.01);
+    let mut marked = plan.clone();
+    marked.replaced = plan.footholds.iter().skip(6).take(2).cloned().collect();
+    assert_eq!(marked.replaced.len(), 2);
+    plot_plan_xy(dir.join("plain.png"), &plan).expect("plain");
+    plot_plan_xy(dir.join("marked.png"), &marked).expect("marked");
+    let (a, b) = (read_png(&dir.join("plain.png")), read_png(&dir.join("marked.png")));
+    check_plot(&b);
+    let black = |img: &Rgb| img.data.chunks(3).filter(|c| c == &[0, 0, 0]).count();
+    // two outlines and a legend entry add black pixels
+    assert!(black(&b) > black(&a) + 40, "black px: {} marked vs {} plain", black(&b), black(&a));
+    // the data area (below the 40 px title) changed
+    assert!(diff_rows(&a, &b, 40, 800) > 40);
+}
+
+#[test]
 fn sweep_plots_for_one_and_two_keys_are_written_and_not_blank() {
     let dir = tmp_dir("sweep");
     plot_sweep(dir.join("s1.png"), &sweep(1)).expect("1 key");
