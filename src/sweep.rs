@@ -511,9 +511,13 @@ fn outcome_text(r: &TrialResult) -> String {
     }
 }
 
+/// Least time between two rewrites of the partial results.csv during a run.
+pub const PARTIAL_WRITE_PERIOD: Duration = Duration::from_secs(1);
+
 /// Run every trial (at most `opts.jobs` at a time) with a progress bar on
-/// stderr (done/total, failures, ETA; one line per trial when stderr is not
-/// a terminal). Returns the finished trials by index.
+/// stderr (done/total, failures, ETA; one line per finished trial).
+/// `opts.out/results.csv` is rewritten with the rows so far after a finished
+/// trial (at most every [`PARTIAL_WRITE_PERIOD`]). Returns the finished trials by index.
 pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
     let total = sweep.trials.len();
     let jobs = opts.jobs.clamp(1, total.max(1));
@@ -549,6 +553,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
         }
         drop(tx);
         let mut failures = 0usize;
+        let mut last_write: Option<Instant> = None;
         for r in rx {
             failures += usize::from(r.failed());
             pb.set_message(failures.to_string());
@@ -566,6 +571,16 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
                 pb.println(line);
             }
             results.push(r);
+            // Keep results.csv current (at most once a second) so a sweep killed without Ctrl-C keeps its rows.
+            if last_write.is_none_or(|t: Instant| t.elapsed() >= PARTIAL_WRITE_PERIOD) {
+                let mut sorted = results.clone();
+                sorted.sort_by_key(|r| r.index);
+                let csv = opts.out.join("results.csv");
+                if let Err(e) = std::fs::write(&csv, results_csv(sweep, &sorted)) {
+                    pb.suspend(|| eprintln!("quadgait sweep: {}: {e}", csv.display()));
+                }
+                last_write = Some(Instant::now());
+            }
         }
     });
     // The per-trial lines stay; the summary line follows.

@@ -414,6 +414,14 @@ fn ctrl_c_keeps_finished_rows_and_kills_running_trials() {
         assert!(t0.elapsed() < Duration::from_secs(60), "trial 001 never started");
         std::thread::sleep(Duration::from_millis(20));
     }
+    // The first row is on disk while the sweep still runs.
+    let csv = out.join("results.csv");
+    while std::fs::read_to_string(&csv).map(|t| t.lines().count()).unwrap_or(0) < 2 {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no partial results.csv");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(child.try_wait().expect("try_wait").is_none(), "the sweep ended before Ctrl-C");
+    assert_eq!(read_csv(&out).1.len(), 1);
     std::thread::sleep(Duration::from_millis(300));
     let k = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
     assert!(k.success());
