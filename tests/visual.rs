@@ -109,6 +109,23 @@ fn standing_and_toppled_trials_write_a_replay_and_snapshots_that_show_it() {
     }
 }
 
+#[test]
+fn a_long_trial_replay_is_thinned_to_stay_under_5_mb() {
+    // 60 s at the 0.01 s tick is 6001 frames of 7 f32 per drawn link: ~3.7 MB of poses, ~4.9 MB in
+    // base64 before the CoM, the ZMP and the page itself
+    let dir = tmp("long");
+    let out = dir.0.join("long");
+    let o = trial(&out, &["--set", "trial.duration=60"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let whole = 6001 * drawn_links() * 28;
+    assert!(whole > quadgait::replay::MAX_POSE_BYTES, "the case does not exercise thinning ({whole} bytes)");
+    check_outputs(&out);
+    // the design bound: at most MAX_POSE_BYTES of poses, 4/3 of that in base64, plus < 0.5 MB of the rest
+    let size = std::fs::metadata(out.join("replay.html")).expect("replay").len() as f64;
+    let bound = quadgait::replay::MAX_POSE_BYTES as f64 * 4.0 / 3.0 + 0.5e6;
+    assert!(size < bound, "replay.html {size} bytes above the thinning bound {bound}");
+}
+
 fn chromium() -> Option<PathBuf> {
     if let Ok(p) = std::env::var("QUADGAIT_CHROMIUM") {
         return Some(PathBuf::from(p));
