@@ -273,6 +273,8 @@ pub struct TrialFoothold {
 pub struct TrialOutcome {
     pub summary: Summary,
     pub rows: Vec<Row>,
+    /// Body poses every MPC tick and at the end; after a fall they go on for [`FALL_SETTLE_S`] more
+    /// (the rows and the summary stop at the fall).
     pub frames: Vec<Frame>,
     /// Footholds (planned for a gait; the four stance feet for a stand).
     pub footholds: Vec<TrialFoothold>,
