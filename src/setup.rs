@@ -1,7 +1,7 @@
 //! From a scenario to the planner's settings: the one place where scenario keys meet
 //! `quadgait-planner` (shared by `quadgait plan` and the DART trials).
 
-use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, Tail, Timing};
+use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, Tail, Timing, WalkZmp};
 use quadgait_scenario::{GaitKind, Scenario};
 
 use crate::error::AppError;
@@ -53,6 +53,10 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             swing_time: s.gait.swing_time(),
         },
         swing_height: s.gait.swing_height,
+        walk_zmp: match s.gait.walk_zmp {
+            quadgait_scenario::WalkZmp::Triangle => WalkZmp::Triangle,
+            quadgait_scenario::WalkZmp::Seed => WalkZmp::Seed,
+        },
         mpc,
         duration: s.trial.duration,
         disturbance: (d.duration > 0.0 && d.accel != [0.0; 2]).then_some(Disturbance {

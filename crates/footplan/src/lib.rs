@@ -49,9 +49,12 @@ pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
 pub use plan::{Footplan, Step};
-pub use replace::{needs_replacement, replace_feet, SUPPORT_WEIGHT};
+pub use replace::{needs_replacement, replace_feet, replace_for_triangle, SUPPORT_WEIGHT};
 pub use swing::swing_point;
-pub use timeline::{fictitious_feet, FictitiousFoot, FootState, Phase, PhaseKind, Timeline, Timing, TIME_EPS};
+pub use timeline::{
+    fictitious_feet, fictitious_feet_with, pull_inside, walk_swing_point, FictitiousFoot, FootState, Phase, PhaseKind,
+    Replacement, Timeline, Timing, WalkZmp, TIME_EPS,
+};
 
 /// Planar point or vector, m.
 pub type V2 = nalgebra::Vector2<f64>;

@@ -89,6 +89,56 @@ pub fn replace_feet(
         GaitKind::Walk => (centroid(&base), Matrix2::identity() * 0.25),
     };
 
+    shift_moving_feet(feet_before, base, moving, kin, s0, m, target)
+}
+
+/// Re-places the one foot `moving` of a walk step so that the [`WalkZmp::Triangle`] point of the
+/// next step's swing ([`crate::walk_swing_point`]: the four feet after this step, the triangle
+/// without `next_moving`) comes to `target`. The QP is [`replace_feet`]'s with the four-feet
+/// centroid's sensitivity `M = I / 4` about the current point (exact while that point is the
+/// centroid itself, first order when it is pulled onto the inset triangle).
+///
+/// [`WalkZmp::Triangle`]: crate::WalkZmp::Triangle
+pub fn replace_for_triangle(
+    feet_before: &[Vector2<f64>; 4],
+    planned_after: &[Vector2<f64>; 4],
+    moving: &[Leg],
+    next_moving: &[Leg],
+    foot_size: f64,
+    kin: &KinematicBox,
+    target: Vector2<f64>,
+) -> Result<[Vector2<f64>; 4], FootplanError> {
+    kin.validate()?;
+    finite_point("target", &target)?;
+    for p in feet_before.iter().chain(planned_after.iter()) {
+        finite_point("feet", p)?;
+    }
+    check_moving(GaitKind::Walk, moving)?;
+    check_moving(GaitKind::Walk, next_moving)?;
+    if moving == next_moving {
+        return Err(FootplanError::InvalidMovingLegs {
+            kind: GaitKind::Walk,
+            legs: moving.to_vec(),
+            reason: "the foot that lands must stand in the next triangle",
+        });
+    }
+    let mut base = *feet_before;
+    base[moving[0].index()] = planned_after[moving[0].index()];
+    let s0 = crate::timeline::walk_swing_point(&base, next_moving, foot_size);
+    shift_moving_feet(feet_before, base, moving, kin, s0, Matrix2::identity() * 0.25, target)
+}
+
+/// The replacement QP: `min_u n |u|^2 + w |s0 + M u - target|^2` over one shift `u` of every moving
+/// foot of `base`, each kept in its kinematic box around its foothold in `feet_before`.
+fn shift_moving_feet(
+    feet_before: &[Vector2<f64>; 4],
+    base: [Vector2<f64>; 4],
+    moving: &[Leg],
+    kin: &KinematicBox,
+    s0: Vector2<f64>,
+    m: Matrix2<f64>,
+    target: Vector2<f64>,
+) -> Result<[Vector2<f64>; 4], FootplanError> {
     let n = moving.len() as f64;
     let w = SUPPORT_WEIGHT;
     let p = (Matrix2::identity() * n + m.transpose() * m * w) * 2.0;

@@ -66,7 +66,22 @@ pub struct FictitiousFoot {
     pub move_end: f64,
 }
 
-/// The fictitious ZMP feet of a plan.
+/// Where the walk keeps the ZMP square while one foot swings (three-feet support).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WalkZmp {
+    /// Seed section 5: held at the previous four-feet centroid. That point lies on the edge of the
+    /// three-feet triangle at the first lift-off and 6-12 mm outside it later
+    /// ([`crate::support_margin`]), so half the square is out of the support polygon.
+    #[default]
+    Seed,
+    /// At the seed's four-feet centroid pulled into the triangle of the three standing feet, by
+    /// the least distance that puts the whole square inside it ([`pull_inside`] with the square's
+    /// half-diagonal as margin); the square moves there during the quad support before the swing.
+    Triangle,
+}
+
+/// The fictitious ZMP feet of a plan (walk with the seed's rule, [`WalkZmp::Seed`]; see
+/// [`fictitious_feet_with`]).
 ///
 /// Index 0 is the initial stance (`move_start = move_end = 0`); index `j >= 1` is the stance after
 /// step `j - 1`. The box moves from foot `j - 1` to foot `j` during:
@@ -78,6 +93,22 @@ pub struct FictitiousFoot {
 ///
 /// `kind` must be the plan's gait (else [`FootplanError::KindMismatch`]).
 pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Result<Vec<FictitiousFoot>, FootplanError> {
+    fictitious_feet_with(plan, kind, timing, WalkZmp::Seed, 0.0)
+}
+
+/// [`fictitious_feet`] with a choice of the walk's three-feet rule. With [`WalkZmp::Triangle`] a
+/// walk has `steps + 2` feet: index 0 the initial four-feet centroid; index `k + 1` the point of
+/// [`WalkZmp::Triangle`] for step `k`'s swing (`foot_size` sets the margin), reached during the quad support before it
+/// (`[t_k - (step_time - swing_time), t_k]`, inside the initial stance for `k = 0`, which must be at
+/// least that long); the last the final four-feet centroid, reached in the quad support after the
+/// last swing. Trot ignores `walk`.
+pub fn fictitious_feet_with(
+    plan: &Footplan,
+    kind: GaitKind,
+    timing: &Timing,
+    walk: WalkZmp,
+    foot_size: f64,
+) -> Result<Vec<FictitiousFoot>, FootplanError> {
     if kind != plan.kind() {
         return Err(FootplanError::KindMismatch { plan: plan.kind(), requested: kind });
     }
@@ -96,6 +127,33 @@ pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Resu
         move_start: 0.0,
         move_end: 0.0,
     });
+    if kind == GaitKind::Walk && walk == WalkZmp::Triangle {
+        let quad = timing.step_time - timing.swing_time;
+        if !plan.steps().is_empty() && timing.initial_stance < quad {
+            return Err(FootplanError::InvalidParam {
+                name: "initial_stance",
+                value: timing.initial_stance,
+                reason: "the triangle walk needs an initial stance of at least step_time - swing_time",
+            });
+        }
+        for step in plan.steps() {
+            let t = timing.step_start(step.index);
+            out.push(FictitiousFoot {
+                center: walk_swing_point(&step.feet_before, &step.moving, foot_size),
+                move_start: t - quad,
+                move_end: t,
+            });
+        }
+        if let Some(last) = plan.steps().last() {
+            let t = timing.step_start(last.index);
+            out.push(FictitiousFoot {
+                center: support_point(kind, &last.feet_after).ok_or_else(degenerate)?,
+                move_start: t + timing.swing_time,
+                move_end: t + timing.step_time,
+            });
+        }
+        return Ok(out);
+    }
     for step in plan.steps() {
         let t = timing.step_start(step.index);
         let (move_start, move_end) = match kind {
@@ -109,6 +167,56 @@ pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Resu
         });
     }
     Ok(out)
+}
+
+/// A step index and the new `feet_after` of that step ([`Timeline::replacement_for`]).
+pub type Replacement = (usize, [Vector2<f64>; 4]);
+
+/// [`WalkZmp::Triangle`]'s ZMP point while the one leg `moving` swings from the stance `feet`: the
+/// four-feet centroid pulled into the standing triangle with a margin of the square's
+/// half-diagonal, `foot_size / sqrt(2)` (m).
+pub fn walk_swing_point(feet: &[Vector2<f64>; 4], moving: &[Leg], foot_size: f64) -> Vector2<f64> {
+    let tri: Vec<Vector2<f64>> = Leg::ALL.iter().filter(|l| !moving.contains(l)).map(|l| feet[l.index()]).collect();
+    let c = crate::centroid(feet);
+    match tri.as_slice() {
+        [a, b, d] => pull_inside(&[*a, *b, *d], c, foot_size / std::f64::consts::SQRT_2),
+        _ => c,
+    }
+}
+
+/// The point nearest to `p` whose distance to every edge of the triangle `tri` is at least `margin`
+/// (m): `p` itself when it is that deep inside; else its projection on the inset triangle, the
+/// homothety of `tri` about its incentre with ratio `(r - margin) / r` (r the inradius); the
+/// incentre when `margin >= r`.
+pub fn pull_inside(tri: &[Vector2<f64>; 3], p: Vector2<f64>, margin: f64) -> Vector2<f64> {
+    let [a, b, c] = *tri;
+    let (la, lb, lc) = ((b - c).norm(), (c - a).norm(), (a - b).norm());
+    let perimeter = la + lb + lc;
+    let area2 = crate::biped::cross(&(b - a), &(c - a)).abs();
+    if perimeter <= 0.0 || area2 <= 0.0 {
+        return p;
+    }
+    let incentre = (a * la + b * lb + c * lc) / perimeter;
+    let r = area2 / perimeter;
+    if margin >= r {
+        return incentre;
+    }
+    let k = (r - margin) / r;
+    let v = [a, b, c].map(|v| incentre + (v - incentre) * k);
+    let orient = crate::biped::cross(&(v[1] - v[0]), &(v[2] - v[0])).signum();
+    let inside = (0..3).all(|i| crate::biped::cross(&(v[(i + 1) % 3] - v[i]), &(p - v[i])) * orient >= 0.0);
+    if inside {
+        return p;
+    }
+    (0..3)
+        .map(|i| {
+            let (s, e) = (v[i], v[(i + 1) % 3]);
+            let d = e - s;
+            let u = ((p - s).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            s + d * u
+        })
+        .min_by(|x, y| (x - p).norm().total_cmp(&(y - p).norm()))
+        .unwrap_or(incentre)
 }
 
 /// Which part of the gait a time falls in.
@@ -162,14 +270,28 @@ pub struct FootState {
 pub struct Timeline {
     plan: Footplan,
     timing: Timing,
+    walk: WalkZmp,
+    foot_size: f64,
     feet: Vec<FictitiousFoot>,
 }
 
 impl Timeline {
     /// Validates `timing` and computes the fictitious feet ([`fictitious_feet`]).
     pub fn new(plan: Footplan, timing: Timing) -> Result<Timeline, FootplanError> {
-        let feet = fictitious_feet(&plan, plan.kind(), &timing)?;
-        Ok(Timeline { plan, timing, feet })
+        Self::with_walk_zmp(plan, timing, WalkZmp::Seed, 0.0)
+    }
+
+    /// As [`Timeline::new`] with the walk's three-feet rule and the ZMP square's side, m
+    /// ([`fictitious_feet_with`]).
+    pub fn with_walk_zmp(
+        plan: Footplan,
+        timing: Timing,
+        walk: WalkZmp,
+        foot_size: f64,
+    ) -> Result<Timeline, FootplanError> {
+        finite("foot_size", foot_size)?;
+        let feet = fictitious_feet_with(&plan, plan.kind(), &timing, walk, foot_size)?;
+        Ok(Timeline { plan, timing, walk, foot_size, feet })
     }
 
     /// [`Footplan::replace_landing`] on the timeline's plan, then recomputes the fictitious feet.
@@ -177,10 +299,49 @@ impl Timeline {
     pub fn replace_landing(&mut self, k: usize, feet_after: [Vector2<f64>; 4]) -> Result<(), FootplanError> {
         let mut plan = self.plan.clone();
         plan.replace_landing(k, feet_after)?;
-        let feet = fictitious_feet(&plan, plan.kind(), &self.timing)?;
+        let feet = fictitious_feet_with(&plan, plan.kind(), &self.timing, self.walk, self.foot_size)?;
         self.plan = plan;
         self.feet = feet;
         Ok(())
+    }
+
+    /// The step whose moving feet shape fictitious foot `j` and can still be re-placed at `t` (they
+    /// have not lifted off), with the new `feet_after` of that step that brings foot `j`'s centre
+    /// to `target` (as near as the kinematic boxes allow: [`crate::replace_feet`]). `None` when no
+    /// step can move foot `j` any more.
+    pub fn replacement_for(
+        &self,
+        j: usize,
+        t: f64,
+        kin: &crate::KinematicBox,
+        target: Vector2<f64>,
+    ) -> Result<Option<Replacement>, FootplanError> {
+        let kind = self.plan.kind();
+        let triangle = kind == GaitKind::Walk && self.walk == WalkZmp::Triangle;
+        // Trot and the seed's walk: foot j is the stance after step j - 1. Triangle walk: foot j
+        // is the triangle of step j - 1, whose newest foot is the one step j - 2 puts down.
+        let shaping = if triangle { j.checked_sub(2) } else { j.checked_sub(1) };
+        let Some(k) = shaping else { return Ok(None) };
+        let steps = self.plan.steps();
+        let Some(step) = steps.get(k) else { return Ok(None) };
+        if t >= self.timing.step_start(k) {
+            return Ok(None);
+        }
+        let after = if triangle {
+            let Some(next) = steps.get(k + 1) else { return Ok(None) };
+            crate::replace::replace_for_triangle(
+                &step.feet_before,
+                &step.feet_after,
+                &step.moving,
+                &next.moving,
+                self.foot_size,
+                kin,
+                target,
+            )?
+        } else {
+            crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
+        };
+        Ok(Some((k, after)))
     }
 
     /// The footplan.
@@ -193,7 +354,7 @@ impl Timeline {
         &self.timing
     }
 
-    /// Fictitious ZMP feet (`steps + 1` of them).
+    /// Fictitious ZMP feet (`steps + 1` of them; `steps + 2` for the triangle walk).
     pub fn fictitious_feet(&self) -> &[FictitiousFoot] {
         &self.feet
     }

@@ -232,3 +232,54 @@ fn walk_held_centroid_leaves_the_three_feet_triangle_by_the_closed_form() {
         }
     }
 }
+
+#[test]
+fn triangle_walk_keeps_the_whole_zmp_square_inside_the_three_standing_feet() {
+    use quadgait_footplan::WalkZmp;
+    for phi_deg in [0.0_f64, 45.0, 90.0, -135.0] {
+        let p = plan(GaitKind::Walk, 0.1, phi_deg.to_radians(), 12);
+        let seed = Timeline::new(p.clone(), WALK_T).expect("valid");
+        let tri = Timeline::with_walk_zmp(p, WALK_T, WalkZmp::Triangle, 0.02).expect("valid");
+        assert_eq!(tri.fictitious_feet().len(), seed.fictitious_feet().len() + 1);
+        let (mut worst_seed, mut worst_tri) = (f64::INFINITY, f64::INFINITY);
+        for i in 0..600 {
+            let t = i as f64 * 0.01;
+            let ph = tri.phase_at(t).expect("finite t");
+            if ph.kind != PhaseKind::Swing {
+                continue;
+            }
+            let st = tri.plan().stance(ph.completed).expect("in plan");
+            let m = |tl: &Timeline| support_margin(&st, &ph.airborne, tl.zmp_center_at(t).expect("finite")).expect("3");
+            worst_seed = worst_seed.min(m(&seed));
+            worst_tri = worst_tri.min(m(&tri));
+        }
+        // The seed's rule leaves the square centre on or outside the triangle; ours keeps the
+        // whole 2 cm square (half-diagonal 14.2 mm) inside it.
+        assert!(worst_seed <= 1e-12, "phi {phi_deg}: seed margin {worst_seed}");
+        assert!(worst_tri > 0.0141, "phi {phi_deg}: triangle margin {worst_tri}");
+    }
+}
+
+#[test]
+fn triangle_walk_replacement_moves_the_next_triangle_to_the_target() {
+    use quadgait_footplan::WalkZmp;
+    let kin = KinematicBox { forward: 0.3, backward: 0.3, inside: 0.3, outside: 0.3 };
+    let tri =
+        Timeline::with_walk_zmp(plan(GaitKind::Walk, 0.1, 0.0, 8), WALK_T, WalkZmp::Triangle, 0.02).expect("valid");
+    let j = 4; // the triangle of step 3, whose newest foot lands in step 2
+    let target = tri.fictitious_feet()[j].center + Vector2::new(0.004, -0.006);
+    let before_step_2 = WALK_T.step_start(2) - 0.01;
+    let (k, after) = tri.replacement_for(j, before_step_2, &kin, target).expect("qp").expect("step 2 can still move");
+    assert_eq!(k, 2);
+    let mut moved = tri.clone();
+    moved.replace_landing(k, after).expect("re-placed");
+    // The point sits on the inset edge between the two feet that stay: only its motion along that
+    // edge follows the landing foot, so the target is approached, not reached.
+    let before = (tri.fictitious_feet()[j].center - target).norm();
+    let after = (moved.fictitious_feet()[j].center - target).norm();
+    assert!(after < 0.7 * before, "{before} -> {after}");
+    // Once step 2's foot has lifted off it can no longer be moved.
+    assert!(tri.replacement_for(j, WALK_T.step_start(2), &kin, target).expect("ok").is_none());
+    // Foot 1 (the first triangle) has no step before it.
+    assert!(tri.replacement_for(1, 0.0, &kin, target).expect("ok").is_none());
+}

@@ -24,7 +24,7 @@ use nalgebra::Vector2;
 use quadgait_footplan as fp;
 use quadgait_ismpc as ismpc;
 
-pub use fp::{KinematicBox, Leg, Timing};
+pub use fp::{KinematicBox, Leg, Timing, WalkZmp};
 pub use ismpc::{MpcConfig, Tail};
 
 /// Everything that can go wrong while planning.
@@ -77,6 +77,8 @@ pub struct PlannerConfig {
     pub timing: Timing,
     /// Apex of the swing height profile, m.
     pub swing_height: f64,
+    /// Where a walk holds the ZMP while one foot swings.
+    pub walk_zmp: WalkZmp,
     /// IS-MPC settings; its `limits` are replaced by the ideal biped's ([`fp::biped_limits`]).
     pub mpc: MpcConfig,
     /// Time the plan must cover, s (the trial's duration; steps are added for the prediction horizon).
@@ -108,6 +110,7 @@ impl PlannerConfig {
             kin: KinematicBox { forward: 0.5, backward: 0.5, inside: 0.4, outside: 0.4 },
             timing: Timing { initial_stance: 0.5, step_time, swing_time },
             swing_height: 0.03,
+            walk_zmp: WalkZmp::Triangle,
             mpc: MpcConfig { com_height: 0.50, foot_size, ..mpc },
             duration: 20.0,
             disturbance: None,
@@ -182,7 +185,6 @@ struct FeetAt {
 /// The tick-by-tick planner.
 pub struct Planner {
     cfg: PlannerConfig,
-    kind: fp::GaitKind,
     /// Footplan and timing; foot replacements are written into it.
     timeline: fp::Timeline,
     fict: Vec<ismpc::FictitiousFoot>,
@@ -246,7 +248,7 @@ impl Planner {
             steps,
         };
         let plan = fp::Footplan::new(&params)?;
-        let timeline = fp::Timeline::new(plan, cfg.timing)?;
+        let timeline = fp::Timeline::with_walk_zmp(plan, cfg.timing, cfg.walk_zmp, cfg.mpc.foot_size)?;
         let fict = timeline
             .fictitious_feet()
             .iter()
@@ -266,7 +268,6 @@ impl Planner {
         let zmp = fict[0].center;
         Ok(Planner {
             cfg: PlannerConfig { mpc: mpc_cfg, ..cfg },
-            kind,
             timeline,
             fict,
             mpc,
@@ -409,25 +410,26 @@ impl Planner {
 
     /// The disturbance check and foot replacement of seed section 7; true when feet were re-placed.
     ///
-    /// The MPC's first decision footstep `f_j` (its step `j - 1` has not lifted off) is compared with
-    /// the support point `s_j` of the planned stance; when `|f_j - s_j| > replace_tolerance` the
-    /// moving feet of step `j - 1` are re-placed by the replacement QP so that the new stance's
-    /// support point is `f_j`, as near as the kinematic boxes (and in trot the standing diagonal)
-    /// allow. Later footholds of those legs keep their planned displacements, and the fictitious
+    /// The MPC's first decision footstep `f_j` is compared with the centre `s_j` the footplan gives
+    /// fictitious foot `j` (the support point of its stance); when `|f_j - s_j| > replace_tolerance`
+    /// the moving feet of the step that shapes foot `j` (two in trot, one in walk), if they have not
+    /// lifted off yet, are re-placed by the replacement QP so that `s_j` becomes `f_j`, as near as
+    /// the kinematic boxes (and in trot the standing diagonal) allow
+    /// ([`fp::Timeline::replacement_for`]). Later footholds of those legs keep their planned displacements, and the fictitious
     /// plan follows the new footholds. It reports `true` only when a foot really moved (> 1 mm).
     fn disturbance_check(&mut self, t: f64, footsteps: &[(usize, [f64; 2])]) -> Result<bool, PlannerError> {
         let Some(&(j, f)) = footsteps.first() else {
             return Ok(false);
         };
-        let k = j - 1;
         let target = Vector2::from(f);
         let planned = Vector2::from(self.fict[j].center);
-        if (target - planned).norm() <= self.cfg.replace_tolerance || t >= self.cfg.timing.step_start(k) {
+        if (target - planned).norm() <= self.cfg.replace_tolerance {
             return Ok(false);
         }
+        let Some((k, new_after)) = self.timeline.replacement_for(j, t, &self.cfg.kin, target)? else {
+            return Ok(false);
+        };
         let step = &self.timeline.plan().steps()[k];
-        let new_after =
-            fp::replace_feet(self.kind, &step.feet_before, &step.feet_after, &step.moving, &self.cfg.kin, target)?;
         let moved =
             step.moving.iter().map(|l| (new_after[l.index()] - step.feet_after[l.index()]).norm()).fold(0.0, f64::max);
         // Later steps keep their planned displacements; the fictitious plan follows from foot j on

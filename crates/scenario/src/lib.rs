@@ -117,6 +117,19 @@ pub struct Gait {
     pub swing_height: f64,
     /// Quad support before the first step, s.
     pub initial_stance: f64,
+    /// Where a walk holds the ZMP while one foot swings: `triangle` (the centroid of the three
+    /// standing feet) or `seed` (the previous four-feet centroid, seed section 5, which lies up to
+    /// 12 mm outside the three-feet triangle).
+    pub walk_zmp: WalkZmp,
+}
+
+/// Where a walk holds the ZMP during its three-feet phases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WalkZmp {
+    #[default]
+    Triangle,
+    Seed,
 }
 
 impl Default for Gait {
@@ -129,6 +142,7 @@ impl Default for Gait {
             swing_time: None,
             swing_height: 0.03,
             initial_stance: 0.5,
+            walk_zmp: WalkZmp::Triangle,
         }
     }
 }
