@@ -65,5 +65,6 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             accel: d.accel,
         }),
         replace_tolerance: s.robot.foot_size / 2.0,
+        max_failed_ticks: s.mpc.max_failed_ticks,
     })
 }

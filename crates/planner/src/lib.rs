@@ -87,6 +87,11 @@ pub struct PlannerConfig {
     /// Footstep deviation (m) of the MPC that raises `changed`. Default: half the foot square,
     /// i.e. the ZMP would leave the planned square.
     pub replace_tolerance: f64,
+    /// Consecutive ticks whose QP may fail (any clarabel status but solved) before the planner
+    /// gives up; during them the previous solution's ZMP velocities are applied, shifted by the
+    /// ticks elapsed, and every failure is reported ([`TickReport::qp_failure`]). 0: the first
+    /// failure is an error.
+    pub max_failed_ticks: usize,
 }
 
 impl PlannerConfig {
@@ -115,6 +120,7 @@ impl PlannerConfig {
             duration: 20.0,
             disturbance: None,
             replace_tolerance: foot_size / 2.0,
+            max_failed_ticks: 20,
         }
     }
 }
@@ -161,6 +167,16 @@ pub struct TickReport {
     pub iterations: u32,
     /// Distance of the ZMP outside its admissible square, m (0 inside).
     pub zmp_violation: f64,
+    /// The QP of this tick failed (the message); the previous solution was applied.
+    pub qp_failure: Option<String>,
+}
+
+/// The last solved QP, for ticks whose QP fails.
+#[derive(Debug, Clone)]
+struct LastSolution {
+    t: f64,
+    zmp_vel: [Vec<f64>; 2],
+    footsteps: Vec<(usize, [f64; 2])>,
 }
 
 /// One planned foothold.
@@ -199,6 +215,9 @@ pub struct Planner {
     /// (CoM, ZMP, t) at the start of the last tick, after feedback: what [`Planner::sample`] integrates from.
     segment: ([[f64; 2]; 2], [f64; 2], f64),
     changed_count: usize,
+    last: Option<LastSolution>,
+    failed_in_a_row: usize,
+    qp_failures: usize,
 }
 
 impl Planner {
@@ -278,6 +297,9 @@ impl Planner {
             zmp_vel: [0.0; 2],
             segment: ([[com0.x, 0.0], [com0.y, 0.0]], zmp, 0.0),
             changed_count: 0,
+            last: None,
+            failed_in_a_row: 0,
+            qp_failures: 0,
         })
     }
 
@@ -289,6 +311,11 @@ impl Planner {
     /// Time of the next tick, s.
     pub fn time(&self) -> f64 {
         self.tick as f64 * self.cfg.mpc.dt
+    }
+
+    /// Ticks whose QP failed so far.
+    pub fn qp_failures(&self) -> usize {
+        self.qp_failures
     }
 
     /// Ticks with a foot replacement so far.
@@ -339,13 +366,31 @@ impl Planner {
             self.com = [[m.pos[0], m.vel[0]], [m.pos[1], m.vel[1]]];
         }
         let input = ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
-        let sol = self.mpc.solve(&input)?;
-        let changed = self.disturbance_check(t, &sol.footsteps)?;
-        self.lock_footsteps(t, &sol.footsteps);
+        let (zmp_vel, footsteps, solve_us, iterations, qp_failure) = match self.mpc.solve(&input) {
+            Ok(sol) => {
+                self.failed_in_a_row = 0;
+                let v = [sol.zmp_vel[0][0], sol.zmp_vel[1][0]];
+                self.last = Some(LastSolution { t, zmp_vel: sol.zmp_vel, footsteps: sol.footsteps.clone() });
+                (v, sol.footsteps, sol.solve_time_us, sol.iterations, None)
+            }
+            Err(e @ ismpc::MpcError::Solver { .. }) => {
+                self.failed_in_a_row += 1;
+                self.qp_failures += 1;
+                let Some(last) = &self.last else { return Err(e.into()) };
+                let i = ((t - last.t) / self.cfg.mpc.dt).round() as usize;
+                if self.failed_in_a_row > self.cfg.max_failed_ticks || i >= last.zmp_vel[0].len() {
+                    return Err(e.into());
+                }
+                ([last.zmp_vel[0][i], last.zmp_vel[1][i]], last.footsteps.clone(), 0.0, 0, Some(e.to_string()))
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let changed = qp_failure.is_none() && self.disturbance_check(t, &footsteps)?;
+        self.lock_footsteps(t, &footsteps);
         if changed {
             self.changed_count += 1;
         }
-        self.zmp_vel = [sol.zmp_vel[0][0], sol.zmp_vel[1][0]];
+        self.zmp_vel = zmp_vel;
         self.segment = (self.com, self.zmp, t);
         let reference = self.sample(t)?;
         let zmp_violation = self.zmp_violation(t, self.zmp);
@@ -359,7 +404,7 @@ impl Planner {
             self.zmp[axis] += self.zmp_vel[axis] * dt;
         }
         self.tick += 1;
-        Ok(TickReport { reference, changed, solve_us: sol.solve_time_us, iterations: sol.iterations, zmp_violation })
+        Ok(TickReport { reference, changed, solve_us, iterations, zmp_violation, qp_failure })
     }
 
     /// References at `t` within the last tick's interval `[t_k, t_k + dt]` (exact LIP closed form with

@@ -113,3 +113,33 @@ fn sampling_between_ticks_meets_the_next_tick() {
     assert!((end_of_tick.zmp[0] - next.zmp[0]).abs() < 1e-12);
     assert!((p.time() - end_of_tick.t - dt).abs() < 1e-12);
 }
+
+fn shoved(max_failed_ticks: usize) -> (Planner, Result<quadgait_planner::TickReport, quadgait_planner::PlannerError>) {
+    let cfg = PlannerConfig { duration: 4.0, max_failed_ticks, ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
+    let mut p = Planner::new(cfg).unwrap();
+    for _ in 0..100 {
+        p.tick(None).unwrap();
+    }
+    // A CoM measured 0.3 m aside and running away: no ZMP in the squares can capture it.
+    let far = quadgait_planner::ComState { pos: [0.5, 0.3, 0.5], vel: [0.0, 1.0, 0.0] };
+    let r = p.tick(Some(&far));
+    (p, r)
+}
+
+#[test]
+fn an_infeasible_qp_is_reported_and_bridged_by_the_previous_solution() {
+    let (p, r) = shoved(20);
+    let r = r.expect("bridged by the previous solution");
+    let msg = r.qp_failure.expect("the failure is reported");
+    assert!(msg.contains("not solved") && msg.contains("t = 1 s"), "{msg}");
+    assert_eq!(p.qp_failures(), 1);
+    assert!(r.reference.com[1].is_finite());
+}
+
+#[test]
+fn an_infeasible_qp_is_an_error_when_no_failure_is_allowed() {
+    let (p, r) = shoved(0);
+    let e = r.err().expect("error").to_string();
+    assert!(e.contains("IS-MPC") && e.contains("clarabel status"), "{e}");
+    assert_eq!(p.qp_failures(), 1);
+}

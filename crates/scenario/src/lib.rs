@@ -207,6 +207,9 @@ pub struct Mpc {
     pub stability_constraint: bool,
     /// In a DART trial, feed the measured CoM back to the MPC every tick.
     pub feedback: bool,
+    /// Consecutive ticks whose QP may fail (the previous solution is applied meanwhile, and each
+    /// failure is counted) before the run stops; 0: the first failure stops it.
+    pub max_failed_ticks: usize,
 }
 
 impl Default for Mpc {
@@ -220,6 +223,7 @@ impl Default for Mpc {
             tail: Tail::Truncated,
             stability_constraint: true,
             feedback: true,
+            max_failed_ticks: 20,
         }
     }
 }
