@@ -139,7 +139,7 @@ fn an_infeasible_qp_is_reported_and_bridged_by_the_previous_solution() {
 #[test]
 fn an_infeasible_qp_is_an_error_when_no_failure_is_allowed() {
     let (p, r) = shoved(0);
-    let e = r.err().expect("error").to_string();
+    let e = r.expect_err("error").to_string();
     assert!(e.contains("IS-MPC") && e.contains("clarabel status"), "{e}");
     assert_eq!(p.qp_failures(), 1);
 }
