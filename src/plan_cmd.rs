@@ -108,13 +108,23 @@ fn gait_name(s: &Scenario) -> String {
 
 /// Run the planner of a loaded scenario for `trial.duration` (round(duration / mpc.timestep) ticks,
 /// open loop on its own LIP). Bad settings are [`AppError`]; a failing tick stops the run and is
-/// reported in the outcome's `summary.error` (`qp_failures` = 1 for an MPC failure).
+/// reported in the outcome's `summary.error` (`qp_failures` = 1 for an MPC failure; the scenario's
+/// `mpc.max_failed_ticks` is not used here).
 pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
-    let cfg = crate::setup::planner_config(s)?;
+    let mut cfg = crate::setup::planner_config(s)?;
+    // Open loop there is nothing to bridge towards: a failed QP means the plan itself is infeasible,
+    // so the first one stops the run (mpc.max_failed_ticks is for DART trials).
+    cfg.max_failed_ticks = 0;
     let dt = cfg.mpc.dt;
     let foot_size = cfg.mpc.foot_size;
     let half = foot_size / 2.0;
     let n_ticks = (s.trial.duration / dt).round() as usize;
+    if n_ticks == 0 {
+        return Err(AppError::Input {
+            key: format!("{}: trial.duration", s.source.display()),
+            reason: format!("{} s is shorter than one MPC tick (mpc.timestep = {dt} s)", s.trial.duration),
+        });
+    }
     let mut planner = Planner::new(cfg)
         .map_err(|e| AppError::Input { key: s.source.display().to_string(), reason: e.to_string() })?;
     let first = planner.sample(0.0).map_err(planner_input(s))?;
@@ -143,14 +153,16 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
             Ok(r) => r,
             Err(e) => {
                 if matches!(e, PlannerError::Mpc(_)) {
-                    qp_failures = 1;
+                    qp_failures = planner.qp_failures().max(1);
                 }
                 error = Some(format!("t = {:.3} s: {e}", planner.time()));
                 break;
             }
         };
         let t = rep.reference.t;
-        solve_us.push(rep.solve_us);
+        if rep.qp_failure.is_none() {
+            solve_us.push(rep.solve_us);
+        }
         max_iter = max_iter.max(rep.iterations);
         max_violation = max_violation.max(rep.zmp_violation);
         if rep.changed {
@@ -319,7 +331,7 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
         }
         Ok(sum) => {
             println!(
-                "{} ticks ({:.2} s): CoM moved {:.3} m along {:.1} deg; max ZMP violation {:.2e} m; {} replacement tick(s)",
+                "{} ticks ({:.2} s): CoM moved {:.3} m along {:.1} deg; max ZMP violation {:.1e} m; {} replacement tick(s)",
                 sum.ticks, sum.duration_s, sum.distance_m, sum.heading_deg, sum.max_zmp_violation_m, sum.changed_count
             );
             println!(

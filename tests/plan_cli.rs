@@ -306,6 +306,7 @@ fn bad_input_exits_2_with_one_line() {
         vec!["plan", "scenarios/trot_phi0.toml", "--set", "gait.no_such_key=1", "--out", &out],
         vec!["plan", "scenarios/trot_phi0.toml", "--set", "robot.length", "--out", &out],
         vec!["plan", "scenarios/trot_phi0.toml", "--set", "trial.duration=nan", "--out", &out],
+        vec!["plan", "scenarios/trot_phi0.toml", "--set", "trial.duration=0.001", "--out", &out],
         vec!["plan", "scenarios/trot_phi0.toml", "--bogus"],
         vec!["plan"],
         vec!["plan", "scenarios/trot_phi0.toml", "--set", "trial.duration=0.5", "--out", &under_file],
