@@ -7,7 +7,7 @@ use quadgait_viz as viz;
 
 use crate::error::AppError;
 use crate::robot::{Robot, ShapeKind};
-use crate::trial::TrialOutcome;
+use crate::trial::{Frame, TrialFoothold, TrialOutcome};
 
 /// Side of a drawn foothold square, m (the scenario's default `robot.foot_size`).
 pub const FOOTHOLD_SIDE: f64 = 0.02;
@@ -69,15 +69,37 @@ pub fn frame_stride(frames: usize, links: usize) -> usize {
 /// ReplayData of a trial: geometry from the URDF's collision shapes, poses per frame in link order,
 /// CoM and ZMP traces, footholds and the fall time.
 pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result<viz::ReplayData, AppError> {
-    let first = outcome.frames.first().ok_or_else(|| invalid("the trial logged no frame".into()))?;
+    let log = TrialLog {
+        frames: &outcome.frames,
+        zmp: &outcome.zmp,
+        footholds: &outcome.footholds,
+        fell_at: outcome.summary.fall_time_s,
+    };
+    replay_data_of(&log, robot, title)
+}
+
+/// The parts of a [`TrialOutcome`] a replay shows.
+#[derive(Debug, Clone, Copy)]
+pub struct TrialLog<'a> {
+    pub frames: &'a [Frame],
+    /// ZMP per frame (missing entries: unknown), m.
+    pub zmp: &'a [Option<[f64; 2]>],
+    pub footholds: &'a [TrialFoothold],
+    /// s.
+    pub fell_at: Option<f64>,
+}
+
+/// [`replay_data`] from the log's parts: poses are matched to the URDF's links by body name.
+pub fn replay_data_of(log: &TrialLog<'_>, robot: &Robot, title: &str) -> Result<viz::ReplayData, AppError> {
+    let first = log.frames.first().ok_or_else(|| invalid("the trial logged no frame".into()))?;
     let names: Vec<&str> = first.poses.iter().map(|(n, _)| n.as_str()).collect();
     let (geom, index) = geometry(robot, &names);
-    let n = outcome.frames.len();
+    let n = log.frames.len();
     let stride = frame_stride(n, geom.links.len());
     let picks: Vec<usize> = (0..n).step_by(stride).chain(((n - 1) % stride != 0).then_some(n - 1)).collect();
     let mut frames = Vec::with_capacity(picks.len());
     for &k in &picks {
-        let f = &outcome.frames[k];
+        let f = &log.frames[k];
         let mut poses = Vec::with_capacity(index.len());
         for (&i, link) in index.iter().zip(&geom.links) {
             let (name, m) = f.poses.get(i).ok_or_else(|| invalid(format!("frame {k}: no pose of {}", link.name)))?;
@@ -86,26 +108,19 @@ pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result
             }
             poses.push(pose_of(m).ok_or_else(|| invalid(format!("frame {k}: non-finite pose of {name}")))?);
         }
-        let zmp = outcome.zmp.get(k).copied().flatten();
+        let zmp = log.zmp.get(k).copied().flatten();
         frames.push(viz::Frame { t: f.time, poses, com: f.com, zmp });
     }
-    let dt = match outcome.frames.get(1) {
+    let dt = match log.frames.get(1) {
         Some(f1) if f1.time > first.time => (f1.time - first.time) * stride as f64,
         _ => 0.01,
     };
-    let footholds = outcome
+    let footholds = log
         .footholds
         .iter()
         .map(|f| viz::Foothold { leg: f.leg, xy: f.xy, side: FOOTHOLD_SIDE, t_touchdown: f.t_touchdown })
         .collect();
-    let data = viz::ReplayData {
-        title: title.to_string(),
-        dt,
-        robot: geom,
-        frames,
-        footholds,
-        fell_at: outcome.summary.fall_time_s,
-    };
+    let data = viz::ReplayData { title: title.to_string(), dt, robot: geom, frames, footholds, fell_at: log.fell_at };
     data.validate().map_err(|e| invalid(e.to_string()))?;
     Ok(data)
 }
@@ -147,6 +162,54 @@ mod tests {
         let mut bad = m;
         bad[5] = f64::NAN;
         assert!(pose_of(&bad).is_none());
+    }
+
+    fn translation(x: f64, y: f64, z: f64) -> [f64; 16] {
+        [1.0, 0.0, 0.0, x, 0.0, 1.0, 0.0, y, 0.0, 0.0, 1.0, z, 0.0, 0.0, 0.0, 1.0]
+    }
+
+    #[test]
+    fn poses_follow_the_urdf_link_order_whatever_the_body_order() {
+        let robot = Robot::load(&quadgait_scenario::default_urdf()).expect("URDF");
+        // bodies in reverse URDF order, link i at x = i (its URDF index), plus one body the URDF lacks
+        let mut bodies: Vec<(String, [f64; 16])> = robot
+            .links
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, l)| (l.link.clone(), translation(i as f64, 0.0, 0.5)))
+            .collect();
+        bodies.push(("not_in_urdf".into(), translation(-9.0, 0.0, 0.0)));
+        let frames: Vec<Frame> =
+            (0..3).map(|k| Frame { time: 0.01 * k as f64, com: [0.0, 0.0, 0.5], poses: bodies.clone() }).collect();
+        // ZMP known for the first frame only; the footholds of a stand
+        let feet: Vec<TrialFoothold> =
+            (0..4).map(|leg| TrialFoothold { leg, xy: [leg as f64, 0.0], t_touchdown: None }).collect();
+        let log = TrialLog { frames: &frames, zmp: &[Some([0.1, 0.2])], footholds: &feet, fell_at: Some(0.02) };
+        let d = replay_data_of(&log, &robot, "t").expect("replay data");
+        let drawn: Vec<&str> = robot.links.iter().filter(|l| !l.shapes.is_empty()).map(|l| l.link.as_str()).collect();
+        let names: Vec<&str> = d.robot.links.iter().map(|l| l.name.as_str()).collect();
+        assert_eq!(names, drawn, "URDF order, shape-less links left out");
+        for f in &d.frames {
+            for (p, l) in f.poses.iter().zip(&d.robot.links) {
+                let i = robot.links.iter().position(|r| r.link == l.name).expect("URDF link");
+                assert_eq!(p.position, [i as f32, 0.0, 0.5], "pose of {}", l.name);
+            }
+        }
+        assert_eq!(d.frames.iter().map(|f| f.zmp).collect::<Vec<_>>(), vec![Some([0.1, 0.2]), None, None]);
+        assert!((d.dt - 0.01).abs() < 1e-12);
+        assert_eq!(d.fell_at, Some(0.02));
+        assert_eq!(d.footholds.len(), 4);
+        assert_eq!(d.footholds[2].xy, [2.0, 0.0]);
+
+        // a non-finite pose is an error naming the body, not a panic or a NaN on the page
+        let mut bad = frames.clone();
+        bad[1].poses[0].1[3] = f64::NAN;
+        let log = TrialLog { frames: &bad, ..log };
+        let e = replay_data_of(&log, &robot, "t").expect_err("NaN pose");
+        assert!(e.to_string().contains(&bad[1].poses[0].0), "{e}");
+        let log = TrialLog { frames: &[], ..log };
+        assert!(replay_data_of(&log, &robot, "t").is_err());
     }
 
     #[test]
