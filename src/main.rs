@@ -60,6 +60,12 @@ enum Command {
         runs: usize,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Gait scenario timed after the detector table (default: scenarios/trot_phi0.toml).
+        #[arg(long)]
+        gait: Option<PathBuf>,
+        /// Skip the standing detector table (time the gait trial only).
+        #[arg(long)]
+        gait_only: bool,
     },
 }
 
@@ -90,13 +96,85 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
         s.realtime_factor,
         out.display()
     );
+    if let Some(g) = &s.gait {
+        let c = &g.criteria;
+        println!(
+            "verdict: {} (distance {:.3} m vs plan {:.3} m, error {:.1} % <= 20 %; heading {:.1} vs {:.1} deg, error {:.2} <= 5; \
+             slip {:.1} mm < 20; peak torque {:.1} < {:.0} N m; CoM tracking RMSE {:.1} mm; {} MPC ticks, solve median {:.0} us, \
+             {} foot replacements)",
+            if g.passed { "PASSED" } else { "FAILED" },
+            g.distance_m,
+            g.plan_distance_m,
+            c.distance_error.value * 100.0,
+            g.heading_deg,
+            g.plan_heading_deg,
+            c.heading_error_deg.value,
+            s.max_foot_slip_m * 1e3,
+            s.peak_joint_torque_nm,
+            c.peak_joint_torque_nm.limit,
+            g.com_tracking_rmse_m * 1e3,
+            g.mpc_ticks,
+            g.mpc_solve_us.median,
+            g.changed_count
+        );
+    }
     Ok(s.fell)
 }
 
-fn run_bench(scenario: Option<PathBuf>, runs: usize, set: &[String]) -> Result<(), AppError> {
+/// `quadgait bench`, gait part: median over `runs` trials of the wall time, the time inside
+/// DART's step, their ratio, the real-time factor and where the rest goes; a re-run must end
+/// on the same CoM bit for bit.
+fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> {
+    let sc = quadgait_scenario::Scenario::load(path, set)?;
+    println!("{}: {} s gait trial, {} run(s), medians", path.display(), sc.trial.duration, runs);
+    let (mut wall, mut phys, mut plan, mut ik, mut mpc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut ends: Vec<[f64; 3]> = Vec::new();
+    let mut fell = 0;
+    for _ in 0..runs {
+        let (o, _) = trial::run_loaded(&sc, None)?;
+        let s = o.summary;
+        wall.push(s.wall_s);
+        phys.push(s.physics_wall_s);
+        if let Some(g) = &s.gait {
+            plan.push(g.planner_wall_s);
+            ik.push(g.ik_wall_s);
+            mpc.push(g.mpc_solve_us.median);
+        }
+        ends.push(s.com_end);
+        fell += usize::from(s.fell);
+    }
+    let (w, p) = (trial::median(&wall), trial::median(&phys));
+    let (pl, k) = (trial::median(&plan), trial::median(&ik));
+    println!(
+        "wall {w:.3} s, physics (inside DART step) {p:.3} s, wall/physics {:.2}, real-time factor {:.2}",
+        if p > 0.0 { w / p } else { 0.0 },
+        if w > 0.0 { sc.trial.duration / w } else { 0.0 }
+    );
+    println!(
+        "outside DART's step: planner {pl:.3} s (MPC solve median {:.0} us/tick), IK {k:.3} s, rest (dynamics, state, torques, logging) {:.3} s; overhead {:.0} % of physics",
+        trial::median(&mpc),
+        (w - p - pl - k).max(0.0),
+        if p > 0.0 { 100.0 * (w - p) / p } else { 0.0 }
+    );
+    let same = ends.windows(2).all(|e| e[0].iter().zip(&e[1]).all(|(a, b)| a.to_bits() == b.to_bits()));
+    println!("fell {fell}/{runs}; re-runs bit-identical (final CoM): {}", if same { "yes" } else { "NO" });
+    Ok(())
+}
+
+fn run_bench(
+    scenario: Option<PathBuf>,
+    runs: usize,
+    set: &[String],
+    gait: Option<PathBuf>,
+    gait_only: bool,
+) -> Result<(), AppError> {
+    let runs = runs.max(1);
+    let gait = gait.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml"));
+    if gait_only {
+        return bench_gait(&gait, runs, set);
+    }
     let path = scenario.unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/stand.toml"));
     let sc = quadgait_scenario::Scenario::load(&path, set)?;
-    let runs = runs.max(1);
     println!("{}: {} s standing trial, {} run(s) per detector, medians", path.display(), sc.trial.duration, runs);
     println!("detector  us/step  realtime(wall)  realtime(physics)  fell");
     for c in [Collision::Ode, Collision::Bullet] {
@@ -118,7 +196,7 @@ fn run_bench(scenario: Option<PathBuf>, runs: usize, set: &[String]) -> Result<(
             trial::median(&rtp)
         );
     }
-    Ok(())
+    bench_gait(&gait, runs, set)
 }
 
 fn main() -> ExitCode {
@@ -140,7 +218,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Trial { scenario, set, out } => run_trial(&scenario, &set, out),
         Command::Plan { scenario, set, out } => return quadgait::plan_cmd::cli(&scenario, &set, out.as_deref()),
-        Command::Bench { scenario, runs, set } => run_bench(scenario, runs, &set).map(|()| false),
+        Command::Bench { scenario, runs, set, gait, gait_only } => {
+            run_bench(scenario, runs, &set, gait, gait_only).map(|()| false)
+        }
         Command::Sweep { sweep, jobs, out } => return quadgait::sweep::cli(&sweep, jobs, out.as_deref()),
     };
     match result {

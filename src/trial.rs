@@ -220,6 +220,8 @@ pub struct Summary {
     pub max_foot_slip_m: f64,
     /// Largest |τ| applied (after the clamp), N m.
     pub peak_joint_torque_nm: f64,
+    /// When the peak torque was applied, s.
+    pub peak_joint_torque_time_s: f64,
     /// Wall time of the whole loop, s.
     pub wall_s: f64,
     /// Wall time inside DART's World::step, s.
@@ -316,6 +318,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut max_tilt: f64 = 0.0;
     let mut max_slip: f64 = 0.0;
     let mut peak_tau: f64 = 0.0;
+    let mut peak_tau_time = st.time;
     let mut anchors: [Option<[f64; 2]>; 4] = [None; 4];
     let mut fall: Option<(f64, String)> = None;
     for k in 0..n_steps {
@@ -330,7 +333,11 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         let d = sim.dynamics()?;
         let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
         let applied = sim.set_joint_torques(&tau)?;
-        peak_tau = applied.iter().fold(peak_tau, |m, t| m.max(t.abs()));
+        let step_peak = applied.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        if step_peak > peak_tau {
+            peak_tau = step_peak;
+            peak_tau_time = st.time;
+        }
         sim.set_base_force(cfg.push.at(st.time))?;
         sim.step(1)?;
         st = sim.state()?;
@@ -368,6 +375,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         max_tilt_deg: max_tilt,
         max_foot_slip_m: max_slip,
         peak_joint_torque_nm: peak_tau,
+        peak_joint_torque_time_s: peak_tau_time,
         wall_s,
         physics_wall_s: sim.physics_wall_s() - phys0,
         realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },

@@ -9,8 +9,15 @@
 //! for the feet (a ground point lifted by r is the sphere centre). Velocities are the same in both.
 //!
 //! # One tick (every `mpc.timestep`)
-//! 1. planner tick with the measured CoM position and velocity (state feedback), or none (open
-//!    loop on the planner's own LIP);
+//! 1. planner tick from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
+//!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
+//!    5 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
+//!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). Measured (figures in the
+//!    report): full position + velocity feedback every tick makes the IS-MPC QP infeasible within
+//!    1.4 s of trotting (touchdown spikes of 0.1–0.2 m/s in the measured CoM velocity, ±2 cm roll
+//!    about the support diagonal during two-feet swings, against a ±1 cm ZMP square), as does any
+//!    velocity feedback gain tried (0.2, 0.3). Without feedback the planner runs open loop on its
+//!    LIP; an infeasible QP from the fed state falls back to the own state for that tick;
 //! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
 //!    flags) at their measured positions ([`StanceFeet::Measured`]) or their planned footholds;
 //!    swing feet on the planner's swing profile. The IK ([`ik::solve`]) runs a few Newton
@@ -63,6 +70,11 @@ pub struct WalkOptions {
     pub quad_gate: bool,
     /// s.
     pub settle_s: f64,
+    /// Position deadband d (m): the planner gets `c_own + α·sign(e)·max(|e| − d, 0)` per axis,
+    /// e = c_measured − c_own; errors within d are left to the whole-body tracking.
+    pub deadband_m: f64,
+    /// Start each swing at the measured foot and blend the offset out over the swing.
+    pub blend_liftoff: bool,
 }
 
 impl Default for WalkOptions {
@@ -76,6 +88,8 @@ impl Default for WalkOptions {
             feedback_gain_vel: 0.0,
             quad_gate: true,
             settle_s: 0.1,
+            blend_liftoff: false,
+            deadband_m: 0.005,
         }
     }
 }
@@ -97,6 +111,9 @@ pub struct TickLog {
     pub com_predicted: [f64; 3],
     /// Planner's ZMP at `t`, m (ground).
     pub zmp: [f64; 2],
+    /// Signed distance of the planner's ZMP to the planned support polygon (feet in contact), m:
+    /// positive inside; a two-feet support is a segment (margin = −distance to it).
+    pub zmp_margin: f64,
     /// MPC solve wall time, µs.
     pub solve_us: f64,
     pub changed: bool,
@@ -150,6 +167,9 @@ pub struct WalkController {
     pub feedback_ticks: usize,
     last_contact: [bool; 4],
     last_switch: f64,
+    prev_contact: [bool; 4],
+    /// Per leg: lift-off time (s) and offset measured − planned foot (m).
+    liftoff: [(f64, [f64; 3]); 4],
 }
 
 fn planner_err(e: quadgait_planner::PlannerError) -> AppError {
@@ -190,6 +210,8 @@ impl WalkController {
             feedback_ticks: 0,
             last_contact: [true; 4],
             last_switch: 0.0,
+            prev_contact: [true; 4],
+            liftoff: [(0.0, [0.0; 3]); 4],
         })
     }
 
@@ -218,8 +240,10 @@ impl Controller for WalkController {
         let (a, b) = if gate { (self.opts.feedback_gain, self.opts.feedback_gain_vel) } else { (0.0, 0.0) };
         self.feedback_ticks += usize::from(gate && self.opts.feedback);
         let mp = self.map.to_planner(st.com);
+        let d = self.opts.deadband_m;
+        let dead = |e: f64| e.signum() * (e.abs() - d).max(0.0);
         let measured = ComState {
-            pos: std::array::from_fn(|i| own.com[i] + a * (mp[i] - own.com[i])),
+            pos: std::array::from_fn(|i| own.com[i] + a * dead(mp[i] - own.com[i])),
             vel: std::array::from_fn(|i| own.com_vel[i] + b * (st.com_vel[i] - own.com_vel[i])),
         };
         let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
@@ -239,11 +263,30 @@ impl Controller for WalkController {
         let w1 = Instant::now();
         self.planner_wall_s += (w1 - w0).as_secs_f64();
 
+        // A swing starts where the foot really is: at lift-off the offset o = p_measured − p_planned
+        // is recorded and the swing target is p_planned(s) + (1 − s) o, s = swing fraction.
+        let swing_time = self.planner.config().timing.swing_time;
+        for leg in 0..4 {
+            if !r.contact[leg] && self.prev_contact[leg] {
+                let p = self.map.foot(r.feet[leg]);
+                self.liftoff[leg] = (st.time, std::array::from_fn(|k| st.feet[leg][k] - p[k]));
+            }
+        }
+        self.prev_contact = r.contact;
         let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
-            if r.contact[leg] && self.opts.stance_feet == StanceFeet::Measured {
-                st.feet[leg]
+            if r.contact[leg] {
+                // A planned stance foot not yet down (late touchdown) goes to its foothold: held
+                // at its measured position it would stay in the air.
+                if self.opts.stance_feet == StanceFeet::Measured && st.foot_contact[leg] {
+                    st.feet[leg]
+                } else {
+                    self.map.foot(r.feet[leg])
+                }
             } else {
-                self.map.foot(r.feet[leg])
+                let p = self.map.foot(r.feet[leg]);
+                let (t0, o) = self.liftoff[leg];
+                let w = if self.opts.blend_liftoff { (1.0 - (st.time - t0) / swing_time).clamp(0.0, 1.0) } else { 0.0 };
+                std::array::from_fn(|k| p[k] + w * o[k])
             }
         });
         let targets = IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0; 3]), feet };
@@ -284,7 +327,15 @@ impl Controller for WalkController {
         self.ik_wall_s += w1.elapsed().as_secs_f64();
         let z = self.map.point([r.zmp[0], r.zmp[1], 0.0]);
         let next = self.planner.sample(r.t + self.planner.config().mpc.dt).map_err(planner_err)?;
+        let feet2: [nalgebra::Vector2<f64>; 4] =
+            std::array::from_fn(|l| nalgebra::Vector2::new(r.feet[l][0], r.feet[l][1]));
+        let airborne: Vec<quadgait_planner::Leg> =
+            quadgait_planner::Leg::ALL.into_iter().filter(|l| !r.contact[l.index()]).collect();
+        let zmp_margin =
+            quadgait_footplan::support_margin(&feet2, &airborne, nalgebra::Vector2::new(r.zmp[0], r.zmp[1]))
+                .unwrap_or(f64::NAN);
         self.log.push(TickLog {
+            zmp_margin,
             com_predicted: self.map.point(next.com),
             t: st.time,
             com_measured: st.com,
@@ -386,6 +437,8 @@ pub struct GaitMetrics {
     pub mpc_first_fallback: Option<String>,
     /// Largest IK position miss after a tick's iterations, m.
     pub max_ik_miss_m: f64,
+    /// Smallest signed ZMP support margin over the ticks (see [`TickLog::zmp_margin`]), m.
+    pub min_zmp_support_margin_m: f64,
     /// Wall time in the planner ticks / in the IK, s.
     pub planner_wall_s: f64,
     pub ik_wall_s: f64,
@@ -469,6 +522,12 @@ pub fn gait_metrics(
         mpc_feedback_ticks: ctrl.feedback_ticks,
         mpc_first_fallback: ctrl.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
+        min_zmp_support_margin_m: ctrl
+            .log
+            .iter()
+            .map(|l| l.zmp_margin)
+            .filter(|m| m.is_finite())
+            .fold(f64::INFINITY, f64::min),
         planner_wall_s: ctrl.planner_wall_s,
         ik_wall_s: ctrl.ik_wall_s,
         reference_run_wall_s: 0.0,
@@ -495,6 +554,12 @@ impl WalkOptions {
         }
         if let Some(v) = env("QUADGAIT_SETTLE") {
             o.settle_s = v.max(0.0);
+        }
+        if let Some(v) = env("QUADGAIT_DEADBAND") {
+            o.deadband_m = v.max(0.0);
+        }
+        if std::env::var("QUADGAIT_BLEND").is_ok() {
+            o.blend_liftoff = true;
         }
         if std::env::var("QUADGAIT_NO_GATE").is_ok() {
             o.quad_gate = false;
@@ -583,10 +648,10 @@ pub fn run_gait(
         })
         .collect();
     if let Ok(path) = std::env::var("QUADGAIT_WALK_LOG") {
-        let mut text = String::from("t,cx,cy,cz,rx,ry,vx,vy,rvx,rvy,zx,zy,solve_us,changed,ik_miss\n");
+        let mut text = String::from("t,cx,cy,cz,rx,ry,vx,vy,rvx,rvy,zx,zy,solve_us,changed,ik_miss,zmp_margin\n");
         for l in &ctrl.log {
             text.push_str(&format!(
-                "{:.3},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.0},{},{:.2e}\n",
+                "{:.3},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{:.0},{},{:.2e},{:.5}\n",
                 l.t,
                 l.com_measured[0],
                 l.com_measured[1],
@@ -601,7 +666,8 @@ pub fn run_gait(
                 l.zmp[1],
                 l.solve_us,
                 u8::from(l.changed),
-                l.ik_miss
+                l.ik_miss,
+                l.zmp_margin
             ));
         }
         std::fs::write(&path, text).map_err(|source| AppError::Io { path: path.into(), source })?;
