@@ -1,0 +1,174 @@
+//! The gait trials as dynamic-realizability checks (issue 4): each runs the real `quadgait`
+//! binary as its own process (cargo's test threads run two at a time on this machine) and
+//! reads summary.json. The verdict is recomputed here from the raw figures (CoM start/end,
+//! slip, torque) and the plan's distance is checked against the footstep count by hand.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use quadgait::trial::Reference;
+use quadgait::walk::{displacement, heading_error_deg, solve_stats, Criterion, FrameMap};
+use serde_json::Value;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Run `quadgait trial` on a scenario with overrides; (exit code, summary.json).
+fn trial(name: &str, scenario: &str, sets: &[&str]) -> (i32, Value) {
+    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials").join(name);
+    let _ = std::fs::remove_dir_all(&out);
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
+    cmd.arg("trial").arg(root().join("scenarios").join(scenario)).arg("--out").arg(&out);
+    for s in sets {
+        cmd.arg("--set").arg(s);
+    }
+    let o = cmd.output().expect("run quadgait");
+    let code = o.status.code().unwrap_or(-1);
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
+        panic!("{name}: no summary.json ({e}); exit {code}; stderr: {}", String::from_utf8_lossy(&o.stderr))
+    });
+    (code, serde_json::from_str(&text).expect("summary.json is JSON"))
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("summary.json has no number `{key}`: {v}"))
+}
+
+/// Support-point travel of the plan by hand: `n` steps completed by `t_end`, each moving the
+/// support point by step_length / 2 (trot: two of four feet) or step_length / 4 (walk: one foot).
+fn hand_plan_distance(walk: bool, step_length: f64, duration: f64) -> f64 {
+    let (t0, step) = if walk { (0.5, 0.5) } else { (0.5, 0.8) };
+    let n = ((duration - t0) / step).floor();
+    n * step_length / if walk { 4.0 } else { 2.0 }
+}
+
+/// The criteria of point 4 from the raw figures; panics with all the figures on a failure.
+fn check_realizable(name: &str, code: i32, s: &Value, walk: bool, step_length: f64, heading_deg: f64) {
+    let xy = |key: &str, i: usize| s[key][i].as_f64().unwrap_or_else(|| panic!("{name}: no {key}[{i}]: {s}"));
+    let (dx, dy) = (xy("com_end", 0) - xy("com_start", 0), xy("com_end", 1) - xy("com_start", 1));
+    let dist = dx.hypot(dy);
+    let head = dy.atan2(dx).to_degrees();
+    let plan = f(s, "plan_distance_m");
+    let hand = hand_plan_distance(walk, step_length, 20.0);
+    let msg = format!("{name}: {s:#}");
+    assert_eq!(code, 0, "exit code: {msg}");
+    assert_eq!(s["fell"], Value::Bool(false), "{msg}");
+    assert!((f(s, "duration_s") - 20.0).abs() < 1e-6, "{msg}");
+    assert!((f(s, "distance_m") - dist).abs() < 1e-9, "distance_m is the CoM displacement: {msg}");
+    // The plan goes where its footsteps go (10 % of the hand count: the CoM lags the support).
+    assert!((plan / hand - 1.0).abs() < 0.10, "plan {plan} m vs {hand} m by hand: {msg}");
+    let dh = (f(s, "plan_heading_deg") - heading_deg + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(dh.abs() < 1.0, "plan heading: {msg}");
+    assert!((dist / plan - 1.0).abs() <= 0.20, "distance {dist} m vs plan {plan} m: {msg}");
+    let eh = (head - f(s, "plan_heading_deg") + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(eh.abs() <= 5.0, "heading {head} deg: {msg}");
+    assert!(f(s, "max_foot_slip_m") < 0.02, "slip: {msg}");
+    assert!(f(s, "peak_joint_torque_nm") < 80.0, "torque saturated: {msg}");
+    assert!(f(s, "com_tracking_rmse_m") < 0.05, "tracking: {msg}");
+    assert_eq!(s["passed"], Value::Bool(true), "verdict: {msg}");
+    assert!(f(s, "mpc_ticks") >= 2000.0, "{msg}");
+}
+
+#[test]
+fn trot_phi0_walks_20_s() {
+    let (c, s) = trial("trot_phi0", "trot_phi0.toml", &[]);
+    check_realizable("trot_phi0", c, &s, false, 0.15, 0.0);
+}
+
+#[test]
+fn trot_phi90_walks_20_s() {
+    let (c, s) = trial("trot_phi90", "trot_phi90.toml", &[]);
+    check_realizable("trot_phi90", c, &s, false, 0.15, 90.0);
+}
+
+#[test]
+fn trot_phi45_walks_20_s() {
+    let (c, s) = trial("trot_phi45", "trot_phi45.toml", &[]);
+    check_realizable("trot_phi45", c, &s, false, 0.10, 45.0);
+}
+
+#[test]
+fn walk_phi0_walks_20_s() {
+    let (c, s) = trial("walk_phi0", "walk_phi0.toml", &[]);
+    check_realizable("walk_phi0", c, &s, true, 0.10, 0.0);
+}
+
+#[test]
+fn walk_phi90_walks_20_s() {
+    let (c, s) = trial("walk_phi90", "walk_phi90.toml", &[]);
+    check_realizable("walk_phi90", c, &s, true, 0.10, 90.0);
+}
+
+#[test]
+fn walk_phi45_walks_20_s() {
+    let (c, s) = trial("walk_phi45", "walk_phi45.toml", &[]);
+    check_realizable("walk_phi45", c, &s, true, 0.10, 45.0);
+}
+
+#[test]
+fn hard_sideways_shove_while_trotting_topples_it() {
+    let (c, s) = trial(
+        "trot_shove",
+        "trot_phi0.toml",
+        &["push.start=5.0", "push.duration=0.25", "push.force=[0.0, 900.0, 0.0]", "trial.duration=8.0"],
+    );
+    assert_eq!(c, 1, "{s:#}");
+    assert_eq!(s["fell"], Value::Bool(true), "{s:#}");
+    let t = f(&s, "fall_time_s");
+    assert!(t > 5.0 && t < 8.0, "falls after the shove: {s:#}");
+    assert_eq!(s["passed"], Value::Bool(false), "{s:#}");
+    assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
+}
+
+// Pure pieces, against hand-worked values.
+
+#[test]
+fn reference_interpolates_joint_angles_linearly_between_ticks() {
+    let r = Reference { joint_q: [0.1; 12], joint_dq: std::array::from_fn(|i| i as f64), stance: [true; 4] };
+    let a = r.at(0.004);
+    for i in 0..12 {
+        assert!((a.joint_q[i] - (0.1 + 0.004 * i as f64)).abs() < 1e-15);
+        assert_eq!(a.joint_dq[i], i as f64);
+    }
+    assert_eq!(r.at(0.0), r);
+}
+
+#[test]
+fn frame_map_puts_the_planners_initial_com_over_the_origin_and_feet_at_sphere_centres() {
+    let m = FrameMap { x0: 0.44, foot_radius: 0.031 };
+    assert_eq!(m.point([0.44, 0.0, 0.5]), [0.0, 0.0, 0.5]);
+    assert_eq!(m.foot([0.88, -0.259, 0.0]), [0.44, -0.259, 0.031]);
+    let p = [0.3, 0.2, 0.5];
+    assert_eq!(m.point(m.to_planner(p)), p);
+}
+
+#[test]
+fn displacement_and_heading_error_by_hand() {
+    let (d, h) = displacement([1.0, 1.0, 0.5], [1.0 - 3.0, 1.0 - 4.0, 0.0]);
+    assert!((d - 5.0).abs() < 1e-12);
+    assert!((h - (-4f64).atan2(-3.0).to_degrees()).abs() < 1e-12);
+    // Wrapping: -179 vs 179 is 2 degrees apart, 90 vs -90 is 180.
+    assert!((heading_error_deg(-179.0, 179.0) - 2.0).abs() < 1e-12);
+    assert!((heading_error_deg(90.0, -90.0) - 180.0).abs() < 1e-12);
+    assert!((heading_error_deg(10.0, 365.0) - 5.0).abs() < 1e-12);
+}
+
+#[test]
+fn solve_stats_nearest_rank_p99_and_nan_ignored() {
+    let v: Vec<f64> = (1..=200).map(f64::from).chain([f64::NAN]).collect();
+    let s = solve_stats(&v);
+    assert_eq!(s.median, 100.5);
+    assert_eq!(s.p99, 198.0); // ceil(0.99 * 200) = 198th smallest
+    assert_eq!(s.max, 200.0);
+    let e = solve_stats(&[]);
+    assert_eq!((e.median, e.p99, e.max), (0.0, 0.0, 0.0));
+}
+
+#[test]
+fn criterion_nan_fails_and_saturation_at_the_limit_fails() {
+    assert!(!Criterion::at_most(f64::NAN, 1.0).ok);
+    assert!(Criterion::at_most(1.0, 1.0).ok);
+    assert!(!Criterion::below(80.0, 80.0).ok);
+    assert!(Criterion::below(79.9, 80.0).ok);
+}
