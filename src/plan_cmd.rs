@@ -13,6 +13,7 @@
 //! Exit codes of [`cli`]: 0 planned to the end, 1 the planner failed on the way (the summary is still
 //! written, with `error`), 2 bad input.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -330,11 +331,15 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
             ExitCode::from(2)
         }
         Ok(sum) => {
-            println!(
+            // writeln, not println: a closed stdout (`| head`) must not panic; the files are written already
+            let mut stdout = std::io::stdout().lock();
+            let _ = writeln!(
+                stdout,
                 "{} ticks ({:.2} s): CoM moved {:.3} m along {:.1} deg; max ZMP violation {:.1e} m; {} replacement tick(s)",
                 sum.ticks, sum.duration_s, sum.distance_m, sum.heading_deg, sum.max_zmp_violation_m, sum.changed_count
             );
-            println!(
+            let _ = writeln!(
+                stdout,
                 "MPC solve median {:.0} us, p99 {:.0} us, max {:.0} us; wall {:.2} s; outputs in {}",
                 sum.mpc_solve_us.median,
                 sum.mpc_solve_us.p99,

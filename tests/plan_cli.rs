@@ -321,3 +321,17 @@ fn bad_input_exits_2_with_one_line() {
     }
     assert!(!Path::new(&out).join("summary.json").exists(), "bad input wrote outputs");
 }
+
+#[test]
+fn println_panicked_when_stdout_was_closed_early() {
+    // `quadgait plan ... | head -0`: the reader is gone before the summary is printed
+    let dir = tmp("pipe");
+    let out = dir.0.join("out").display().to_string();
+    let mut child = spawn(&["plan", "scenarios/walk_phi0.toml", "--set", "trial.duration=1", "--out", &out]);
+    drop(child.stdout.take());
+    let o = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(Path::new(&out).join("summary.json").exists());
+}
