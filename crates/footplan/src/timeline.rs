@@ -219,6 +219,25 @@ pub fn pull_inside(tri: &[Vector2<f64>; 3], p: Vector2<f64>, margin: f64) -> Vec
         .unwrap_or(incentre)
 }
 
+/// Where a trot step can put its support point for a wanted `target`: the crossing always lies on
+/// the diagonal of the two feet that stand during the step, so the target is slid along the gait
+/// heading `phi` onto that line (seed section 7: the feet move "just along the gait direction", the
+/// component across the heading is met exactly). When the heading runs within ~11 deg of the
+/// diagonal, the target is projected orthogonally instead (no singular intersection).
+fn along_heading_onto_diagonal(step: &crate::Step, phi: f64, target: Vector2<f64>) -> Vector2<f64> {
+    let standing: Vec<Vector2<f64>> =
+        Leg::ALL.iter().filter(|l| !step.moving.contains(l)).map(|l| step.feet_before[l.index()]).collect();
+    let [p, q] = standing[..] else { return target };
+    let b = q - p;
+    let u = Vector2::new(phi.cos(), phi.sin());
+    let den = crate::biped::cross(&u, &b);
+    if b.norm() <= 0.0 || den.abs() < 0.2 * b.norm() {
+        return p + b * ((target - p).dot(&b) / b.norm_squared().max(f64::MIN_POSITIVE));
+    }
+    // target + lambda u on the line p + mu b: cross(u, b) lambda = cross(p - target, b).
+    target + u * (crate::biped::cross(&(p - target), &b) / den)
+}
+
 /// Which part of the gait a time falls in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PhaseKind {
@@ -338,6 +357,9 @@ impl Timeline {
                 kin,
                 target,
             )?
+        } else if kind == GaitKind::Trot {
+            let target = along_heading_onto_diagonal(step, self.plan.params().heading_rad, target);
+            crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
         } else {
             crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
         };
