@@ -54,6 +54,12 @@ impl Reference {
 pub trait Controller {
     /// References for the interval starting at `state.time`.
     fn tick(&mut self, state: &SimState) -> Result<Reference, AppError>;
+
+    /// Physics steps between reads of the dynamics terms (h, contact Jacobians) that the
+    /// feedforward uses; they are held in between. 1 = every step (the default).
+    fn dynamics_period(&self) -> u64 {
+        1
+    }
 }
 
 /// Issue 2's controller: hold the IK stance on all four feet.
@@ -321,6 +327,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut peak_tau_time = st.time;
     let mut anchors: [Option<[f64; 2]>; 4] = [None; 4];
     let mut fall: Option<(f64, String)> = None;
+    let dyn_every = controller.dynamics_period().max(1);
+    let mut d = sim.dynamics()?;
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
@@ -330,7 +338,9 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             rows.push(row(&st));
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
-        let d = sim.dynamics()?;
+        if k > 0 && k % dyn_every == 0 {
+            d = sim.dynamics()?;
+        }
         let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
         let applied = sim.set_joint_torques(&tau)?;
         let step_peak = applied.iter().fold(0.0f64, |m, t| m.max(t.abs()));

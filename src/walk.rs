@@ -73,6 +73,10 @@ pub struct WalkOptions {
     /// Position deadband d (m): the planner gets `c_own + α·sign(e)·max(|e| − d, 0)` per axis,
     /// e = c_measured − c_own; errors within d are left to the whole-body tracking.
     pub deadband_m: f64,
+    /// Physics steps between reads of DART's dynamics terms for the feedforward (held in
+    /// between). Profiled: the read computes the 18 × 18 mass matrix, which cost more
+    /// instructions than DART's step itself when read every step.
+    pub dynamics_period: u64,
     /// Start each swing at the measured foot and blend the offset out over the swing.
     pub blend_liftoff: bool,
 }
@@ -90,6 +94,7 @@ impl Default for WalkOptions {
             settle_s: 0.1,
             blend_liftoff: false,
             deadband_m: 0.005,
+            dynamics_period: 1,
         }
     }
 }
@@ -225,6 +230,10 @@ impl WalkController {
 }
 
 impl Controller for WalkController {
+    fn dynamics_period(&self) -> u64 {
+        self.opts.dynamics_period
+    }
+
     fn tick(&mut self, st: &SimState) -> Result<Reference, AppError> {
         let w0 = Instant::now();
         // The planner's own LIP state now (its last segment's end): the open-loop fallback.
@@ -554,6 +563,9 @@ impl WalkOptions {
         }
         if let Some(v) = env("QUADGAIT_SETTLE") {
             o.settle_s = v.max(0.0);
+        }
+        if let Some(v) = env("QUADGAIT_DYN_PERIOD") {
+            o.dynamics_period = (v as u64).max(1);
         }
         if let Some(v) = env("QUADGAIT_DEADBAND") {
             o.deadband_m = v.max(0.0);
