@@ -53,7 +53,7 @@ pub enum StanceFeet {
 /// Controller settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkOptions {
-    /// Give the planner the measured CoM (state feedback) every tick (`mpc.feedback`).
+    /// Give the planner the measured CoM (state feedback, gated: module docs) (`mpc.feedback`).
     pub feedback: bool,
     pub stance_feet: StanceFeet,
     /// Newton iterations of the IK per tick (warm start).
@@ -469,13 +469,17 @@ pub fn heading_error_deg(a: f64, b: f64) -> f64 {
     d.min(360.0 - d)
 }
 
-/// The planner run open loop (its own LIP) over the ticks of `log`: CoM references at each
-/// tick time, world frame (one MPC tick per entry).
+/// The planner run open loop (its own LIP) for `ticks` MPC ticks: the CoM reference at each
+/// tick time, world frame (one entry per tick). Stops early, with what it has, at the first
+/// planner failure (the trial's figures then compare over the shorter span).
 pub fn open_loop_com(cfg: &PlannerConfig, map: FrameMap, ticks: usize) -> Result<Vec<[f64; 3]>, AppError> {
     let mut p = Planner::new(cfg.clone()).map_err(planner_err)?;
     let mut out = Vec::with_capacity(ticks + 1);
     for _ in 0..ticks {
-        out.push(map.point(p.tick(None).map_err(planner_err)?.reference.com));
+        match p.tick(None) {
+            Ok(rep) => out.push(map.point(rep.reference.com)),
+            Err(_) => break,
+        }
     }
     Ok(out)
 }
@@ -639,8 +643,9 @@ pub fn run_gait(
     let plan_com = open_loop_com(&pcfg, map, ticks + 1)?;
     // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop
     // ends on a tick boundary when it runs to the end).
-    let end_tick = ((outcome.summary.duration_s / cfg.mpc_timestep).round() as usize).min(plan_com.len() - 1);
-    let plan_end = plan_com[end_tick];
+    let end_tick =
+        ((outcome.summary.duration_s / cfg.mpc_timestep).round() as usize).min(plan_com.len().saturating_sub(1));
+    let plan_end = plan_com.get(end_tick).copied().unwrap_or(outcome.summary.com_start);
     let effort = robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
     let mut m = gait_metrics(&outcome.summary, &ctrl, &plan_com, plan_end, effort, cfg.duration);
     m.reference_run_wall_s = w0.elapsed().as_secs_f64();
