@@ -70,6 +70,7 @@ fn check_realizable(name: &str, code: i32, s: &Value, walk: bool, step_length: f
     assert!(f(s, "mpc_ticks") >= 2000.0, "{msg}");
 }
 
+/// Also pins the slip bug: swing-foot scuffs counted as stance slip (55 mm reported, 4 mm real).
 #[test]
 fn trot_phi0_walks_20_s() {
     let (c, s) = trial("trot_phi0", "trot_phi0.toml", &[]);
@@ -82,6 +83,8 @@ fn trot_phi90_walks_20_s() {
     check_realizable("trot_phi90", c, &s, false, 0.15, 90.0);
 }
 
+/// Also pins the late-touchdown bug: a planned stance foot still in the air was held there
+/// (IK target = its measured position), and the knee saturated at 80 N m when it hit the ground.
 #[test]
 fn trot_phi45_walks_20_s() {
     let (c, s) = trial("trot_phi45", "trot_phi45.toml", &[]);
