@@ -1,5 +1,6 @@
 //! `quadgait` command line. Exit codes: 0 ran to the end without falling,
-//! 1 fell, 2 bad input or setup failure (one line on stderr).
+//! 1 fell (or the walking controller's planner failed mid-trial: summary.json `halted`),
+//! 2 bad input or setup failure (one line on stderr).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -80,6 +81,7 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
     let s = &outcome.summary;
     match (&s.fall_time_s, &s.fall_reason) {
         (Some(t), Some(why)) => println!("fell at {t:.3} s: {why}"),
+        _ if s.halted.is_some() => println!("stopped at {:.3} s: {}", s.duration_s, s.halted.as_deref().unwrap_or("")),
         _ => println!("stood {:.2} s without falling", s.duration_s),
     }
     println!(
@@ -118,7 +120,7 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
             g.changed_count
         );
     }
-    Ok(s.fell)
+    Ok(s.fell || s.halted.is_some())
 }
 
 /// `quadgait bench`, gait part: median over `runs` trials of the wall time, the time inside

@@ -60,6 +60,12 @@ pub trait Controller {
     fn dynamics_period(&self) -> u64 {
         1
     }
+
+    /// Why the controller cannot go on (e.g. its planner failed); the loop then stops at the
+    /// tick and reports it in [`Summary::halted`]. None by default.
+    fn halted(&self) -> Option<String> {
+        None
+    }
 }
 
 /// Issue 2's controller: hold the IK stance on all four feet.
@@ -236,6 +242,8 @@ pub struct Summary {
     pub realtime_factor: f64,
     pub physics_steps: u64,
     pub collision: String,
+    /// The controller stopped the trial early without a fall (e.g. "planner failed at 10.170 s: ...").
+    pub halted: Option<String>,
     /// Gait figures and verdict (walking controller only; flattened into summary.json).
     #[serde(flatten)]
     pub gait: Option<crate::walk::GaitMetrics>,
@@ -328,12 +336,17 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut anchors: [Option<[f64; 2]>; 4] = [None; 4];
     let mut fall: Option<(f64, String)> = None;
     let dyn_every = controller.dynamics_period().max(1);
+    let mut halted: Option<String> = None;
     let mut d = sim.dynamics()?;
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
                 reference = controller.tick(&st)?;
                 t_tick = st.time;
+            }
+            if let Some(why) = controller.halted() {
+                halted = Some(why);
+                break;
             }
             rows.push(row(&st));
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
@@ -391,6 +404,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),
+        halted,
         gait: None,
     };
     if summary.fell {

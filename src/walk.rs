@@ -173,6 +173,8 @@ pub struct WalkController {
     last_contact: [bool; 4],
     last_switch: f64,
     prev_contact: [bool; 4],
+    last_reference: Reference,
+    halted: Option<String>,
     /// Per leg: lift-off time (s) and offset measured − planned foot (m).
     liftoff: [(f64, [f64; 3]); 4],
 }
@@ -216,8 +218,17 @@ impl WalkController {
             last_contact: [true; 4],
             last_switch: 0.0,
             prev_contact: [true; 4],
+            last_reference: Reference { joint_q: start.joint_q, joint_dq: [0.0; 12], stance: [true; 4] },
+            halted: None,
             liftoff: [(0.0, [0.0; 3]); 4],
         })
+    }
+
+    /// The planner failed at `t`: remember why (the loop stops, [`Controller::halted`]) and hold
+    /// the last reference for the step the loop still takes.
+    fn halt(&mut self, t: f64, e: quadgait_planner::PlannerError) -> Reference {
+        self.halted = Some(format!("planner failed at {t:.3} s: {e}"));
+        self.last_reference
     }
 
     pub fn planner(&self) -> &Planner {
@@ -264,9 +275,12 @@ impl Controller for WalkController {
                 if self.first_fallback.is_none() {
                     self.first_fallback = Some(format!("t = {:.3} s: {e}", st.time));
                 }
-                self.planner.tick(Some(&ComState { pos: own.com, vel: own.com_vel })).map_err(planner_err)?
+                match self.planner.tick(Some(&ComState { pos: own.com, vel: own.com_vel })) {
+                    Ok(rep) => rep,
+                    Err(e) => return Ok(self.halt(st.time, e)),
+                }
             }
-            Err(e) => return Err(planner_err(e)),
+            Err(e) => return Ok(self.halt(st.time, e)),
         };
         let r = rep.reference;
         let w1 = Instant::now();
@@ -356,7 +370,12 @@ impl Controller for WalkController {
             changed: rep.changed,
             ik_miss: sol.position_miss,
         });
-        Ok(Reference { joint_q, joint_dq, stance: r.contact })
+        self.last_reference = Reference { joint_q, joint_dq, stance: r.contact };
+        Ok(self.last_reference)
+    }
+
+    fn halted(&self) -> Option<String> {
+        self.halted.clone()
     }
 }
 
@@ -402,7 +421,7 @@ impl Criterion {
 /// The dynamic-realizability criteria of a gait trial (issue 4 point 4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Criteria {
-    /// Seconds fallen short of the duration (0 = ran to the end), limit 0.
+    /// Seconds short of the duration after a fall or a planner failure (0 = ran to the end), limit 0.
     pub fell_s: Criterion,
     /// |distance / plan_distance − 1|, limit 0.20.
     pub distance_error: Criterion,
@@ -512,7 +531,10 @@ pub fn gait_metrics(
     }
     let solve: Vec<f64> = ctrl.log.iter().map(|l| l.solve_us).collect();
     let criteria = Criteria {
-        fell_s: Criterion::at_most(if summary.fell { (duration - summary.duration_s).max(1e-3) } else { 0.0 }, 0.0),
+        fell_s: Criterion::at_most(
+            if summary.fell || summary.halted.is_some() { (duration - summary.duration_s).max(1e-3) } else { 0.0 },
+            0.0,
+        ),
         distance_error: Criterion::at_most(
             if plan_distance_m > 1e-9 { (distance_m / plan_distance_m - 1.0).abs() } else { distance_m },
             0.20,

@@ -16,12 +16,20 @@ fn root() -> &'static Path {
 
 /// Run `quadgait trial` on a scenario with overrides; (exit code, summary.json).
 fn trial(name: &str, scenario: &str, sets: &[&str]) -> (i32, Value) {
+    trial_env(name, scenario, sets, &[])
+}
+
+/// [`trial`] with environment variables for the child (the controller's development knobs).
+fn trial_env(name: &str, scenario: &str, sets: &[&str], env: &[(&str, &str)]) -> (i32, Value) {
     let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials").join(name);
     let _ = std::fs::remove_dir_all(&out);
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
     cmd.arg("trial").arg(root().join("scenarios").join(scenario)).arg("--out").arg(&out);
     for s in sets {
         cmd.arg("--set").arg(s);
+    }
+    for (k, v) in env {
+        cmd.env(k, v);
     }
     let o = cmd.output().expect("run quadgait");
     let code = o.status.code().unwrap_or(-1);
@@ -120,6 +128,22 @@ fn hard_sideways_shove_while_trotting_topples_it() {
     assert_eq!(s["fell"], Value::Bool(true), "{s:#}");
     let t = f(&s, "fall_time_s");
     assert!(t > 5.0 && t < 8.0, "falls after the shove: {s:#}");
+    assert_eq!(s["passed"], Value::Bool(false), "{s:#}");
+    assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
+}
+
+/// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback, which
+/// makes the IS-MPC QP infeasible within seconds) ended the program with exit 2 and no summary,
+/// as if the input were bad; now the trial stops there, exit 1, with `halted` and a failed verdict.
+#[test]
+fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
+    let (c, s) =
+        trial_env("trot_full_feedback", "trot_phi0.toml", &["trial.duration=8.0"], &[("QUADGAIT_FB_VEL", "1")]);
+    assert_eq!(c, 1, "{s:#}");
+    assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
+    let why = s["halted"].as_str().unwrap_or_else(|| panic!("no halted: {s:#}"));
+    assert!(why.starts_with("planner failed at"), "{why}");
+    assert!(f(&s, "duration_s") < 8.0, "{s:#}");
     assert_eq!(s["passed"], Value::Bool(false), "{s:#}");
     assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
 }
