@@ -108,7 +108,11 @@ fn bad_input_exits_2_naming_file_and_key() {
         &["trial", st, "--set", "robot.com_height=0.56", "--set", "robot.length=0.93"],
         &["stand.toml", "IK misses the stance by", "mm", "robot.com_height 0.56"],
     );
-    expect_exit_2(&["trial", st, "--set", "gait.kind=trot"], &["stand.toml", "gait.kind"]);
+    expect_exit_2(
+        &["trial", st, "--set", "gait.kind=trot", "--set", "gait.swing_time=0.9"],
+        &["stand.toml", "gait.swing_time"],
+    );
+    expect_exit_2(&["trial", st, "--set", "trial.physics_timestep=0.003"], &["stand.toml", "trial.physics_timestep"]);
     let no_urdf = dir.join("nourdf.toml");
     std::fs::write(&no_urdf, "[robot]\nurdf = \"missing.urdf\"\n").expect("write");
     expect_exit_2(&["trial", no_urdf.to_str().expect("utf8")], &["missing.urdf"]);
