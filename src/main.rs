@@ -82,7 +82,7 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
     match (&s.fall_time_s, &s.fall_reason) {
         (Some(t), Some(why)) => println!("fell at {t:.3} s: {why}"),
         _ if s.halted.is_some() => println!("stopped at {:.3} s: {}", s.duration_s, s.halted.as_deref().unwrap_or("")),
-        _ => println!("stood {:.2} s without falling", s.duration_s),
+        _ => println!("ran {:.2} s without falling", s.duration_s),
     }
     println!(
         "min base height {:.3} m, max tilt {:.2} deg, max foot slip {:.1} mm, peak torque {:.1} N m",

@@ -135,7 +135,7 @@ pub fn write_visuals(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Resul
     let s = &outcome.summary;
     let verdict = match s.fall_time_s {
         Some(t) => format!("fell at {t:.2} s"),
-        None => format!("{:.1} s, stood", s.duration_s),
+        None => format!("{:.1} s, did not fall", s.duration_s),
     };
     let data = replay_data(outcome, robot, &format!("{name}: {verdict}"))?;
     let html = dir.join("replay.html");
