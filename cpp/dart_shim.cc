@@ -370,6 +370,36 @@ RawDynamics DartSim::read_dynamics() const {
   return d;
 }
 
+// Only what the per-step feedforward needs: h (Coriolis + gravity) and the
+// tracked points' linear Jacobians; no mass matrix, no CoM Jacobian.
+RawControl DartSim::read_control() const {
+  try {
+    const auto& skel = impl_->robot;
+    RawControl c;
+    const Eigen::VectorXd& h = skel->getCoriolisAndGravityForces();
+    c.coriolis_gravity.reserve(static_cast<std::size_t>(h.size()));
+    for (Eigen::Index i = 0; i < h.size(); ++i) c.coriolis_gravity.push_back(h[i]);
+    c.point_jacobians.reserve(impl_->points.size() * 3 *
+                              static_cast<std::size_t>(skel->getNumDofs()));
+    for (const auto& p : impl_->points) {
+      push_vec(c.point_jacobians, skel->getLinearJacobian(p.body, p.offset));
+    }
+    for (double v : c.coriolis_gravity) {
+      if (!std::isfinite(v)) throw std::runtime_error("read_control: non-finite h");
+    }
+    for (double v : c.point_jacobians) {
+      if (!std::isfinite(v)) throw std::runtime_error("read_control: non-finite Jacobian");
+    }
+    return c;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("read_control failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("read_control failed with an unknown exception");
+  }
+}
+
 rust::Vec<double> DartSim::body_transforms() const {
   rust::Vec<double> out;
   for (std::size_t i = 0; i < impl_->robot->getNumBodyNodes(); ++i) {

@@ -13,6 +13,7 @@ namespace quadgait {
 
 struct RawState;
 struct RawDynamics;
+struct RawControl;
 
 class DartSim {
  public:
@@ -37,6 +38,7 @@ class DartSim {
   void step(std::uint32_t n);
   RawState read_state() const;
   RawDynamics read_dynamics() const;
+  RawControl read_control() const;
   rust::Vec<double> body_transforms() const;
   double time() const;
   double timestep() const;

@@ -45,6 +45,12 @@ mod ffi {
         point_jacobians: Vec<f64>,
     }
 
+    /// The per-step feedforward's terms only, DART DOF order; Jacobians row-major.
+    struct RawControl {
+        coriolis_gravity: Vec<f64>,
+        point_jacobians: Vec<f64>,
+    }
+
     unsafe extern "C++" {
         include!("quadgait/cpp/dart_shim.h");
 
@@ -75,6 +81,7 @@ mod ffi {
         fn step(self: Pin<&mut DartSim>, n: u32) -> Result<()>;
         fn read_state(self: &DartSim) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
+        fn read_control(self: &DartSim) -> Result<RawControl>;
         fn body_transforms(self: &DartSim) -> Vec<f64>;
         fn time(self: &DartSim) -> f64;
         fn timestep(self: &DartSim) -> f64;
@@ -239,6 +246,43 @@ pub struct Dynamics {
     pub base_angular_jacobian: Jac,
     /// Linear Jacobians of the foot sphere centres, world frame, LEGS order.
     pub foot_jacobians: [Jac; 4],
+}
+
+/// What the per-step feedforward needs ([`Sim::control_terms`]): h and the foot Jacobians, the
+/// same values as the fields of the same name in [`Dynamics`] (quadgait's layout).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlTerms {
+    /// Coriolis + gravity h(q, v), N or N m per DOF: M v' + h = τ + Σ Jᵀ f.
+    pub coriolis_gravity: SVector<f64, NDOF>,
+    /// Linear Jacobians of the foot sphere centres, world frame, LEGS order: ṗ = J v.
+    pub foot_jacobians: [Jac; 4],
+}
+
+/// Read access to h and the foot Jacobians, for the feedforward: implemented by both
+/// [`Dynamics`] (full read) and [`ControlTerms`] (per-step read).
+pub trait FeedforwardTerms {
+    /// h(q, v) (see [`ControlTerms::coriolis_gravity`]).
+    fn coriolis_gravity(&self) -> &SVector<f64, NDOF>;
+    /// Foot linear Jacobians, world frame, LEGS order.
+    fn foot_jacobians(&self) -> &[Jac; 4];
+}
+
+impl FeedforwardTerms for Dynamics {
+    fn coriolis_gravity(&self) -> &SVector<f64, NDOF> {
+        &self.coriolis_gravity
+    }
+    fn foot_jacobians(&self) -> &[Jac; 4] {
+        &self.foot_jacobians
+    }
+}
+
+impl FeedforwardTerms for ControlTerms {
+    fn coriolis_gravity(&self) -> &SVector<f64, NDOF> {
+        &self.coriolis_gravity
+    }
+    fn foot_jacobians(&self) -> &[Jac; 4] {
+        &self.foot_jacobians
+    }
 }
 
 /// Pose of one body: name and its world transform, row-major 4 x 4.
@@ -426,6 +470,29 @@ impl Sim {
             coriolis_gravity: SVector::from_fn(|r, _| raw.coriolis_gravity.get(p[r]).copied().unwrap_or(f64::NAN)),
             com_jacobian: self.jac(&raw.com_jacobian, 0),
             base_angular_jacobian: self.jac(&raw.base_angular_jacobian, 0),
+            foot_jacobians: std::array::from_fn(|l| self.jac(&raw.point_jacobians, l)),
+        })
+    }
+
+    /// h and the four foot Jacobians only (one call into DART; no mass matrix, no CoM
+    /// Jacobian): the per-step read of the feedforward. Any DART failure or a non-finite or
+    /// short answer is an error.
+    pub fn control_terms(&self) -> Result<ControlTerms, AppError> {
+        let raw = self.inner.read_control().map_err(|e| AppError::dart("read_control", e))?;
+        if raw.coriolis_gravity.len() != NDOF || raw.point_jacobians.len() != 4 * 3 * NDOF {
+            return Err(AppError::Dart {
+                op: "read_control",
+                message: format!(
+                    "got {} h values and {} Jacobian entries, expected {NDOF} and {}",
+                    raw.coriolis_gravity.len(),
+                    raw.point_jacobians.len(),
+                    4 * 3 * NDOF
+                ),
+            });
+        }
+        let p = self.perm;
+        Ok(ControlTerms {
+            coriolis_gravity: SVector::from_fn(|r, _| raw.coriolis_gravity[p[r]]),
             foot_jacobians: std::array::from_fn(|l| self.jac(&raw.point_jacobians, l)),
         })
     }

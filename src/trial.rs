@@ -10,7 +10,9 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use crate::dart::{rpy_to_rotation, BaseState, BodyPose, Collision, Dynamics, RobotState, Sim, SimConfig, SimState};
+use crate::dart::{
+    rpy_to_rotation, BaseState, BodyPose, Collision, FeedforwardTerms, RobotState, Sim, SimConfig, SimState,
+};
 use crate::error::AppError;
 use crate::ik::{self, IkOptions, IkSolution, IkTargets};
 use crate::robot::{joint_names, Robot, LEGS};
@@ -102,12 +104,12 @@ pub struct Gains {
 /// `J_c,baseᵀ f = h_base`, solved for the least-norm contact forces
 /// `f = A⁺ h_base` (A = J_c,baseᵀ, 6 × 3k); then `τ_ff = h_joints − J_c,jointsᵀ f`.
 /// No stance foot: τ_ff = h_joints.
-pub fn balance_feedforward(d: &Dynamics, stance: &[bool; 4]) -> [f64; 12] {
-    let h = &d.coriolis_gravity;
+pub fn balance_feedforward<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [f64; 12] {
+    let h = d.coriolis_gravity();
     let mut tau: [f64; 12] = std::array::from_fn(|i| h[6 + i]);
     for (leg, f) in contact_forces(d, stance).iter().enumerate() {
         let f = nalgebra::Vector3::from(*f);
-        let jt_f = d.foot_jacobians[leg].transpose() * f; // 18
+        let jt_f = d.foot_jacobians()[leg].transpose() * f; // 18
         for (i, t) in tau.iter_mut().enumerate() {
             *t -= jt_f[6 + i];
         }
@@ -118,15 +120,16 @@ pub fn balance_feedforward(d: &Dynamics, stance: &[bool; 4]) -> [f64; 12] {
 /// Least-norm contact forces (N, world frame, [`LEGS`] order; zero for
 /// swing feet) solving the base rows `J_c,baseᵀ f = h_base`: `f = Aᵀ (A Aᵀ)⁻¹ h_base`
 /// with A = J_c,baseᵀ (a 1e-9 ridge keeps a lone foot's singular A Aᵀ solvable).
-pub fn contact_forces(d: &Dynamics, stance: &[bool; 4]) -> [[f64; 3]; 4] {
-    let h = &d.coriolis_gravity;
+pub fn contact_forces<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [[f64; 3]; 4] {
+    let h = d.coriolis_gravity();
+    let jac = d.foot_jacobians();
     let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
     let mut out = [[0.0; 3]; 4];
     if legs.is_empty() {
         return out;
     }
     let k = 3 * legs.len();
-    let a = DMatrix::from_fn(6, k, |r, c| d.foot_jacobians[legs[c / 3]][(c % 3, r)]);
+    let a = DMatrix::from_fn(6, k, |r, c| jac[legs[c / 3]][(c % 3, r)]);
     let hb = DVector::from_fn(6, |r, _| h[r]);
     let aat = &a * a.transpose() + DMatrix::identity(6, 6) * 1e-9;
     let Some(y) = aat.lu().solve(&hb) else {
@@ -141,7 +144,12 @@ pub fn contact_forces(d: &Dynamics, stance: &[bool; 4]) -> [[f64; 3]; 4] {
 
 /// Joint torques: `τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff` with τ_ff from
 /// [`balance_feedforward`], N m, before the effort clamp of [`Sim`].
-pub fn joint_torques(reference: &Reference, state: &SimState, d: &Dynamics, g: &Gains) -> [f64; 12] {
+pub fn joint_torques<D: FeedforwardTerms + ?Sized>(
+    reference: &Reference,
+    state: &SimState,
+    d: &D,
+    g: &Gains,
+) -> [f64; 12] {
     let ff = balance_feedforward(d, &reference.stance);
     let q = state.joint_q();
     let dq = state.joint_dq();
@@ -337,7 +345,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut fall: Option<(f64, String)> = None;
     let dyn_every = controller.dynamics_period().max(1);
     let mut halted: Option<String> = None;
-    let mut d = sim.dynamics()?;
+    // Per-step read of h and the foot Jacobians only (the feedforward uses nothing else).
+    let mut d = sim.control_terms()?;
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
@@ -352,7 +361,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
         if k > 0 && k % dyn_every == 0 {
-            d = sim.dynamics()?;
+            d = sim.control_terms()?;
         }
         let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
         let applied = sim.set_joint_torques(&tau)?;
@@ -430,7 +439,7 @@ fn settle_after_fall(
     let n = (FALL_SETTLE_S / sim.timestep()).round() as u64;
     for k in 1..=n {
         let st = sim.state()?;
-        let d = sim.dynamics()?;
+        let d = sim.control_terms()?;
         sim.set_joint_torques(&joint_torques(reference, &st, &d, gains))?;
         sim.step(1)?;
         if k % per_tick == 0 {
