@@ -9,7 +9,8 @@
 //! for the feet (a ground point lifted by r is the sphere centre). Velocities are the same in both.
 //!
 //! # One tick (every `mpc.timestep`)
-//! 1. planner tick from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
+//! 1. planner tick ([`PlanStage`], on its own thread one tick behind by default:
+//!    [`WalkOptions::pipeline`]) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
 //!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
 //!    5 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
 //!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). Measured (figures in the
@@ -28,6 +29,7 @@
 //!    `q*(t) = q* + q̇* (t − t_tick)` every physics step and adds PD and the stance-contact
 //!    feedforward with the planner's contact flags as the stance set.
 
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
 
 use nalgebra::{SMatrix, SVector};
@@ -79,6 +81,10 @@ pub struct WalkOptions {
     pub dynamics_period: u64,
     /// Start each swing at the measured foot and blend the offset out over the swing.
     pub blend_liftoff: bool,
+    /// Run the planner on its own thread as a one-tick pipeline ([`PlanStage`]): tick k's
+    /// reference comes from the measured state of tick k − 1. Default on: the six gait trials
+    /// pass with it (figures in the h8 report); `QUADGAIT_PIPELINE=0` turns it off.
+    pub pipeline: bool,
 }
 
 impl Default for WalkOptions {
@@ -95,6 +101,7 @@ impl Default for WalkOptions {
             blend_liftoff: false,
             deadband_m: 0.005,
             dynamics_period: 1,
+            pipeline: true,
         }
     }
 }
@@ -152,7 +159,7 @@ impl FrameMap {
 
 /// The planner + IK controller of a gait trial.
 pub struct WalkController {
-    planner: Planner,
+    planner: PlanSlot,
     opts: WalkOptions,
     map: FrameMap,
     ik_sim: Sim,
@@ -160,18 +167,16 @@ pub struct WalkController {
     limits: [(f64, f64); 12],
     /// One entry per tick.
     pub log: Vec<TickLog>,
-    /// Wall time in the planner ticks, s.
-    pub planner_wall_s: f64,
     /// Wall time in the IK and the rate solve, s.
     pub ik_wall_s: f64,
-    /// Ticks whose QP from the measured state was infeasible (planned from the own LIP state).
-    pub fallback_ticks: usize,
-    /// When and why the first fallback happened.
-    pub first_fallback: Option<String>,
-    /// Ticks that fed the measured state back.
-    pub feedback_ticks: usize,
-    last_contact: [bool; 4],
-    last_switch: f64,
+    /// Wall time the controller's thread spent on the planner: the ticks themselves without
+    /// the pipeline, waiting for the planner thread with it, s.
+    pub planner_wait_s: f64,
+    /// Wall time in the planner ticks (on whichever thread they ran), s; set by [`run_gait`].
+    pub planner_wall_s: f64,
+    /// The planner's counters after the last tick the controller used.
+    pub stats: PlanStats,
+    swing_time: f64,
     prev_contact: [bool; 4],
     last_reference: Reference,
     halted: Option<String>,
@@ -183,15 +188,192 @@ fn planner_err(e: quadgait_planner::PlannerError) -> AppError {
     AppError::Input { key: "planner".into(), reason: e.to_string() }
 }
 
+/// What the planner stage takes from one measured state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanInput {
+    /// s.
+    pub time: f64,
+    /// Measured CoM, m, world.
+    pub com: [f64; 3],
+    /// m/s, world.
+    pub com_vel: [f64; 3],
+    /// DART's foot contacts, LEGS order.
+    pub foot_contact: [bool; 4],
+}
+
+impl PlanInput {
+    pub fn of(st: &SimState) -> PlanInput {
+        PlanInput { time: st.time, com: st.com, com_vel: st.com_vel, foot_contact: st.foot_contact }
+    }
+}
+
+/// Counters of a [`PlanStage`] after a tick.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlanStats {
+    /// Ticks whose QP from the measured state was infeasible (planned from the own LIP state).
+    pub fallback_ticks: usize,
+    /// When and why the first fallback happened.
+    pub first_fallback: Option<String>,
+    /// Ticks that fed the measured state back.
+    pub feedback_ticks: usize,
+    /// Ticks where the planner re-placed feet ([`Planner::changed_count`]).
+    pub changed_count: usize,
+}
+
+/// What one planner tick gives the controller.
+#[derive(Debug, Clone)]
+pub struct PlanOutput {
+    /// The tick's report, or why the planner failed ("planner failed at t s: ...").
+    pub report: Result<quadgait_planner::TickReport, String>,
+    /// The stage's counters after this tick.
+    pub stats: PlanStats,
+    /// The planner's CoM at the next tick's time from this tick's segment (planner frame), m.
+    pub next_com: [f64; 3],
+}
+
+/// The pure-Rust half of the walking controller: the IS-MPC planner with the gated measured-CoM
+/// feedback (module docs, step 1). No DART inside, so it can run on its own thread.
+///
+/// # Which state a tick sees
+/// Without the pipeline tick k plans from the state measured at tick k:
+/// `c_fb(k) = c_own(k) + α·dz(c_meas(k) − c_own(k))`. With the pipeline ([`WalkOptions::pipeline`])
+/// tick k is computed during the physics steps between ticks k − 1 and k from the state measured
+/// at tick k − 1: its error against the planner's own state *at that tick* is carried onto the
+/// own state at tick k, `c_fb(k) = c_own(k) + α·dz(c_meas(k−1) − c_own(k−1))`, and the contact
+/// gate looks at tick k − 1 (a one-tick-old measurement, as on a robot whose planner finishes one
+/// period late). Tick 0 is planned from the state at t = 0 either way.
+pub struct PlanStage {
+    planner: Planner,
+    opts: WalkOptions,
+    map: FrameMap,
+    /// The planner's own state at the previous call (the pipeline's reference for the error).
+    own_prev: Option<quadgait_planner::Reference>,
+    last_contact: [bool; 4],
+    last_switch: f64,
+    /// Wall time in the planner ticks, s.
+    pub wall_s: f64,
+    /// Ticks whose QP from the measured state was infeasible (planned from the own LIP state).
+    pub fallback_ticks: usize,
+    /// When and why the first fallback happened.
+    pub first_fallback: Option<String>,
+    /// Ticks that fed the measured state back.
+    pub feedback_ticks: usize,
+}
+
+impl PlanStage {
+    pub fn new(planner: Planner, opts: WalkOptions, map: FrameMap) -> PlanStage {
+        PlanStage {
+            planner,
+            opts,
+            map,
+            own_prev: None,
+            last_contact: [true; 4],
+            last_switch: 0.0,
+            wall_s: 0.0,
+            fallback_ticks: 0,
+            first_fallback: None,
+            feedback_ticks: 0,
+        }
+    }
+
+    pub fn planner(&self) -> &Planner {
+        &self.planner
+    }
+
+    /// One planner tick from the measured state `m` (its time: see the type's docs). With
+    /// `lagged` the error is taken against the own state of the previous call.
+    pub fn step(&mut self, m: &PlanInput, lagged: bool) -> PlanOutput {
+        let w0 = Instant::now();
+        let out = self.step_inner(m, lagged);
+        self.wall_s += w0.elapsed().as_secs_f64();
+        out
+    }
+
+    fn stats(&self) -> PlanStats {
+        PlanStats {
+            fallback_ticks: self.fallback_ticks,
+            first_fallback: self.first_fallback.clone(),
+            feedback_ticks: self.feedback_ticks,
+            changed_count: self.planner.changed_count(),
+        }
+    }
+
+    fn step_inner(&mut self, m: &PlanInput, lagged: bool) -> PlanOutput {
+        let t = self.planner.time();
+        let fail = |stage: &Self, e: quadgait_planner::PlannerError| PlanOutput {
+            report: Err(format!("planner failed at {t:.3} s: {e}")),
+            stats: stage.stats(),
+            next_com: [f64::NAN; 3],
+        };
+        // The planner's own LIP state now (its last segment's end): the open-loop fallback.
+        let own = match self.planner.sample(t) {
+            Ok(o) => o,
+            Err(e) => return fail(self, e),
+        };
+        // The own state the measurement is compared with: at the measurement's tick.
+        let base = if lagged { self.own_prev.unwrap_or(own) } else { own };
+        self.own_prev = Some(own);
+        if base.contact != self.last_contact {
+            self.last_switch = m.time;
+            self.last_contact = base.contact;
+        }
+        let gate = !self.opts.quad_gate
+            || (base.contact == [true; 4]
+                && m.foot_contact == [true; 4]
+                && m.time - self.last_switch >= self.opts.settle_s - 1e-9);
+        let (a, b) = if gate { (self.opts.feedback_gain, self.opts.feedback_gain_vel) } else { (0.0, 0.0) };
+        self.feedback_ticks += usize::from(gate && self.opts.feedback);
+        let mp = self.map.to_planner(m.com);
+        let d = self.opts.deadband_m;
+        let dead = |e: f64| e.signum() * (e.abs() - d).max(0.0);
+        let measured = ComState {
+            pos: std::array::from_fn(|i| own.com[i] + a * dead(mp[i] - base.com[i])),
+            vel: std::array::from_fn(|i| own.com_vel[i] + b * (m.com_vel[i] - base.com_vel[i])),
+        };
+        let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
+            Ok(rep) => rep,
+            Err(quadgait_planner::PlannerError::Mpc(e)) if self.opts.feedback => {
+                // An infeasible QP from the measured state: this tick plans from the planner's own
+                // state instead (counted in `fallback_ticks`).
+                self.fallback_ticks += 1;
+                if self.first_fallback.is_none() {
+                    self.first_fallback = Some(format!("t = {t:.3} s: {e}"));
+                }
+                match self.planner.tick(Some(&ComState { pos: own.com, vel: own.com_vel })) {
+                    Ok(rep) => rep,
+                    Err(e) => return fail(self, e),
+                }
+            }
+            Err(e) => return fail(self, e),
+        };
+        match self.planner.sample(rep.reference.t + self.planner.config().mpc.dt) {
+            Ok(next) => PlanOutput { report: Ok(rep), stats: self.stats(), next_com: next.com },
+            Err(e) => fail(self, e),
+        }
+    }
+}
+
+/// Where the controller's planner runs.
+enum PlanSlot {
+    /// On the controller's thread, one tick from the current state.
+    Local(Box<PlanStage>),
+    /// On a planner thread ([`run_gait`]), one tick behind: the output of the state sent last
+    /// tick is waiting in `rx`; `first` holds tick 0's output (planned locally).
+    Remote { tx: Option<Sender<PlanInput>>, rx: Receiver<PlanOutput>, first: Option<Box<PlanOutput>> },
+    /// Moved out (after the trial).
+    Gone,
+}
+
 impl WalkController {
     /// A controller starting from the solved stance `start` (the robot is there at t = 0).
     /// `length` is the scenario's robot.length (planner frame offset, m).
-    pub fn new(
-        planner: Planner,
+    fn new(
+        planner: PlanSlot,
         robot: &Robot,
         sim_cfg: &SimConfig,
         start: RobotState,
         length: f64,
+        swing_time: f64,
         opts: WalkOptions,
     ) -> Result<WalkController, AppError> {
         if opts.ik_iterations == 0 {
@@ -210,13 +392,11 @@ impl WalkController {
             last: start,
             limits,
             log: Vec::new(),
-            planner_wall_s: 0.0,
             ik_wall_s: 0.0,
-            fallback_ticks: 0,
-            first_fallback: None,
-            feedback_ticks: 0,
-            last_contact: [true; 4],
-            last_switch: 0.0,
+            planner_wait_s: 0.0,
+            planner_wall_s: 0.0,
+            stats: PlanStats::default(),
+            swing_time,
             prev_contact: [true; 4],
             last_reference: Reference { joint_q: start.joint_q, joint_dq: [0.0; 12], stance: [true; 4] },
             halted: None,
@@ -226,17 +406,60 @@ impl WalkController {
 
     /// The planner failed at `t`: remember why (the loop stops, [`Controller::halted`]) and hold
     /// the last reference for the step the loop still takes.
-    fn halt(&mut self, t: f64, e: quadgait_planner::PlannerError) -> Reference {
-        self.halted = Some(format!("planner failed at {t:.3} s: {e}"));
+    fn halt(&mut self, why: String) -> Reference {
+        self.halted = Some(why);
         self.last_reference
     }
 
-    pub fn planner(&self) -> &Planner {
-        &self.planner
+    /// The planner output for the tick at state `st`: computed now (local) or the one the
+    /// planner thread computed from the previous tick's state, after handing it `st`.
+    fn plan(&mut self, st: &SimState) -> Result<PlanOutput, AppError> {
+        let w0 = Instant::now();
+        let out = match &mut self.planner {
+            PlanSlot::Local(stage) => stage.step(&PlanInput::of(st), false),
+            PlanSlot::Remote { tx, rx, first } => {
+                let out = match first.take() {
+                    Some(o) => *o,
+                    None => rx.recv().map_err(|_| AppError::Input {
+                        key: "planner".into(),
+                        reason: "the planner thread stopped".into(),
+                    })?,
+                };
+                // Hand over this tick's state for the next tick (a closed channel only means
+                // the planner thread has stopped; the next recv reports it).
+                if let Some(tx) = tx {
+                    let _ = tx.send(PlanInput::of(st));
+                }
+                out
+            }
+            PlanSlot::Gone => {
+                return Err(AppError::Input { key: "planner".into(), reason: "planner already taken".into() })
+            }
+        };
+        self.planner_wait_s += w0.elapsed().as_secs_f64();
+        Ok(out)
     }
 
     pub fn frame_map(&self) -> FrameMap {
         self.map
+    }
+
+    /// Stop handing states to the planner thread (it then ends).
+    fn close(&mut self) {
+        if let PlanSlot::Remote { tx, .. } = &mut self.planner {
+            *tx = None;
+        }
+    }
+
+    /// The local planner stage, moved out (None with the pipeline).
+    fn take_stage(&mut self) -> Option<PlanStage> {
+        match std::mem::replace(&mut self.planner, PlanSlot::Gone) {
+            PlanSlot::Local(stage) => Some(*stage),
+            other => {
+                self.planner = other;
+                None
+            }
+        }
     }
 }
 
@@ -246,49 +469,18 @@ impl Controller for WalkController {
     }
 
     fn tick(&mut self, st: &SimState) -> Result<Reference, AppError> {
-        let w0 = Instant::now();
-        // The planner's own LIP state now (its last segment's end): the open-loop fallback.
-        let own = self.planner.sample(self.planner.time()).map_err(planner_err)?;
-        if own.contact != self.last_contact {
-            self.last_switch = st.time;
-            self.last_contact = own.contact;
-        }
-        let gate = !self.opts.quad_gate
-            || (own.contact == [true; 4]
-                && st.foot_contact == [true; 4]
-                && st.time - self.last_switch >= self.opts.settle_s - 1e-9);
-        let (a, b) = if gate { (self.opts.feedback_gain, self.opts.feedback_gain_vel) } else { (0.0, 0.0) };
-        self.feedback_ticks += usize::from(gate && self.opts.feedback);
-        let mp = self.map.to_planner(st.com);
-        let d = self.opts.deadband_m;
-        let dead = |e: f64| e.signum() * (e.abs() - d).max(0.0);
-        let measured = ComState {
-            pos: std::array::from_fn(|i| own.com[i] + a * dead(mp[i] - own.com[i])),
-            vel: std::array::from_fn(|i| own.com_vel[i] + b * (st.com_vel[i] - own.com_vel[i])),
-        };
-        let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
+        let out = self.plan(st)?;
+        self.stats = out.stats.clone();
+        let rep = match out.report {
             Ok(rep) => rep,
-            Err(quadgait_planner::PlannerError::Mpc(e)) if self.opts.feedback => {
-                // An infeasible QP from the measured state: this tick plans from the planner's own
-                // state instead (counted in `fallback_ticks`).
-                self.fallback_ticks += 1;
-                if self.first_fallback.is_none() {
-                    self.first_fallback = Some(format!("t = {:.3} s: {e}", st.time));
-                }
-                match self.planner.tick(Some(&ComState { pos: own.com, vel: own.com_vel })) {
-                    Ok(rep) => rep,
-                    Err(e) => return Ok(self.halt(st.time, e)),
-                }
-            }
-            Err(e) => return Ok(self.halt(st.time, e)),
+            Err(why) => return Ok(self.halt(why)),
         };
         let r = rep.reference;
         let w1 = Instant::now();
-        self.planner_wall_s += (w1 - w0).as_secs_f64();
 
         // A swing starts where the foot really is: at lift-off the offset o = p_measured − p_planned
         // is recorded and the swing target is p_planned(s) + (1 − s) o, s = swing fraction.
-        let swing_time = self.planner.config().timing.swing_time;
+        let swing_time = self.swing_time;
         for leg in 0..4 {
             if !r.contact[leg] && self.prev_contact[leg] {
                 let p = self.map.foot(r.feet[leg]);
@@ -349,7 +541,6 @@ impl Controller for WalkController {
         self.last = RobotState { joint_q, ..sol.state };
         self.ik_wall_s += w1.elapsed().as_secs_f64();
         let z = self.map.point([r.zmp[0], r.zmp[1], 0.0]);
-        let next = self.planner.sample(r.t + self.planner.config().mpc.dt).map_err(planner_err)?;
         let feet2: [nalgebra::Vector2<f64>; 4] =
             std::array::from_fn(|l| nalgebra::Vector2::new(r.feet[l][0], r.feet[l][1]));
         let airborne: Vec<quadgait_planner::Leg> =
@@ -359,7 +550,7 @@ impl Controller for WalkController {
                 .unwrap_or(f64::NAN);
         self.log.push(TickLog {
             zmp_margin,
-            com_predicted: self.map.point(next.com),
+            com_predicted: self.map.point(out.next_com),
             t: st.time,
             com_measured: st.com,
             com_ref: self.map.point(r.com),
@@ -470,6 +661,11 @@ pub struct GaitMetrics {
     /// Wall time in the planner ticks / in the IK, s.
     pub planner_wall_s: f64,
     pub ik_wall_s: f64,
+    /// Wall time the loop's thread spent on the planner, s: = planner_wall_s without the
+    /// pipeline; with it the waits for the planner thread.
+    pub planner_wait_s: f64,
+    /// The planner ran on its own thread one tick behind ([`WalkOptions::pipeline`]).
+    pub planner_pipeline: bool,
     /// Wall time of the open-loop reference run (after the trial, not in `wall_s`), s.
     pub reference_run_wall_s: f64,
     pub passed: bool,
@@ -552,10 +748,10 @@ pub fn gait_metrics(
         com_tick_error_rmse_m: rms(tick_sum, tick_n),
         mpc_ticks: ctrl.log.len(),
         mpc_solve_us: solve_stats(&solve),
-        changed_count: ctrl.planner.changed_count(),
-        mpc_fallback_ticks: ctrl.fallback_ticks,
-        mpc_feedback_ticks: ctrl.feedback_ticks,
-        mpc_first_fallback: ctrl.first_fallback.clone(),
+        changed_count: ctrl.stats.changed_count,
+        mpc_fallback_ticks: ctrl.stats.fallback_ticks,
+        mpc_feedback_ticks: ctrl.stats.feedback_ticks,
+        mpc_first_fallback: ctrl.stats.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
         min_zmp_support_margin_m: ctrl
             .log
@@ -564,6 +760,8 @@ pub fn gait_metrics(
             .filter(|m| m.is_finite())
             .fold(f64::INFINITY, f64::min),
         planner_wall_s: ctrl.planner_wall_s,
+        planner_wait_s: ctrl.planner_wait_s,
+        planner_pipeline: matches!(ctrl.planner, PlanSlot::Remote { .. }),
         ik_wall_s: ctrl.ik_wall_s,
         reference_run_wall_s: 0.0,
         passed: criteria.all_ok(),
@@ -602,6 +800,9 @@ impl WalkOptions {
         if std::env::var("QUADGAIT_NO_GATE").is_ok() {
             o.quad_gate = false;
         }
+        if let Ok(v) = std::env::var("QUADGAIT_PIPELINE") {
+            o.pipeline = v != "0";
+        }
         if std::env::var("QUADGAIT_STANCE_PLANNED").is_ok() {
             o.stance_feet = StanceFeet::Planned;
         }
@@ -634,6 +835,53 @@ pub fn disturbance_push(
     })
 }
 
+/// The trial loop with the planner on a second thread ([`PlanStage`] docs: tick k plans from the
+/// state of tick k − 1; tick 0 is planned here from the initial state). Deterministic: the
+/// controller always waits for tick k's output before it hands over the state of tick k, so the
+/// planner sees the same inputs in the same order on every run. The planner thread computes one
+/// tick more than the trial uses; the reported counters are those of the last tick used.
+#[allow(clippy::too_many_arguments)]
+fn run_pipelined(
+    sim: &mut Sim,
+    mut stage: PlanStage,
+    robot: &Robot,
+    cfg: &TrialConfig,
+    start: RobotState,
+    length: f64,
+    swing_time: f64,
+    opts: &WalkOptions,
+) -> Result<(TrialOutcome, WalkController, PlanStage), AppError> {
+    let st0 = sim.state()?;
+    let w0 = Instant::now();
+    let first = stage.step(&PlanInput::of(&st0), false);
+    let first_wait = w0.elapsed().as_secs_f64();
+    let (tx_in, rx_in) = std::sync::mpsc::channel::<PlanInput>();
+    let (tx_out, rx_out) = std::sync::mpsc::channel::<PlanOutput>();
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(move || {
+            while let Ok(m) = rx_in.recv() {
+                if tx_out.send(stage.step(&m, true)).is_err() {
+                    break;
+                }
+            }
+            stage
+        });
+        let slot = PlanSlot::Remote { tx: Some(tx_in), rx: rx_out, first: Some(Box::new(first)) };
+        // On an error the controller (and with it the sender) is dropped: the worker then ends.
+        let run = WalkController::new(slot, robot, &cfg.sim, start, length, swing_time, *opts).and_then(|mut ctrl| {
+            ctrl.planner_wait_s = first_wait;
+            let outcome = trial::run(sim, &mut ctrl, cfg);
+            ctrl.close();
+            outcome.map(|o| (o, ctrl))
+        });
+        let stage = worker
+            .join()
+            .map_err(|_| AppError::Input { key: "planner".into(), reason: "the planner thread panicked".into() });
+        let (outcome, ctrl) = run?;
+        Ok((outcome, ctrl, stage?))
+    })
+}
+
 /// A gait trial of a loaded scenario with the walking controller: stance IK, planner, the loop,
 /// then the open-loop reference run for the plan figures, the footholds and the per-frame ZMP.
 pub fn run_gait(
@@ -657,9 +905,21 @@ pub fn run_gait(
     let mut pcfg = crate::setup::planner_config(scenario)?;
     pcfg.disturbance = None;
     let planner = Planner::new(pcfg.clone()).map_err(planner_err)?;
-    let mut ctrl = WalkController::new(planner, &robot, &cfg.sim, stance.state, r.length, *opts)?;
-    let mut outcome = trial::run(&mut sim, &mut ctrl, &cfg)?;
-    let map = ctrl.frame_map();
+    let map = FrameMap { x0: r.length / 2.0, foot_radius: robot.foot_radius };
+    let swing_time = pcfg.timing.swing_time;
+    let stage = PlanStage::new(planner, *opts, map);
+    let (mut outcome, mut ctrl, stage) = if opts.pipeline {
+        run_pipelined(&mut sim, stage, &robot, &cfg, stance.state, r.length, swing_time, opts)?
+    } else {
+        let slot = PlanSlot::Local(Box::new(stage));
+        let mut ctrl = WalkController::new(slot, &robot, &cfg.sim, stance.state, r.length, swing_time, *opts)?;
+        let outcome = trial::run(&mut sim, &mut ctrl, &cfg)?;
+        let stage = ctrl
+            .take_stage()
+            .ok_or_else(|| AppError::Input { key: "planner".into(), reason: "the planner stage is gone".into() })?;
+        (outcome, ctrl, stage)
+    };
+    ctrl.planner_wall_s = stage.wall_s;
     let w0 = Instant::now();
     let ticks = ctrl.log.len();
     let plan_com = open_loop_com(&pcfg, map, ticks + 1)?;
@@ -672,8 +932,8 @@ pub fn run_gait(
     let mut m = gait_metrics(&outcome.summary, &ctrl, &plan_com, plan_end, effort, cfg.duration);
     m.reference_run_wall_s = w0.elapsed().as_secs_f64();
     outcome.summary.gait = Some(m);
-    let timing = ctrl.planner().config().timing;
-    outcome.footholds = ctrl
+    let timing = stage.planner().config().timing;
+    outcome.footholds = stage
         .planner()
         .footholds(outcome.summary.duration_s)
         .iter()

@@ -308,3 +308,104 @@ fn parallel_worlds_do_not_trip_odes_aabb_assertion() {
         assert!(z.is_finite() && z > 0.0);
     }
 }
+
+/// The per-step read (`control_terms`: h and the foot Jacobians, no mass matrix) must give the
+/// very values of the full `dynamics()` read, at a rotated, moving state (h then has Coriolis
+/// terms), and its Jacobians must map v onto the measured foot velocities (ṗ = J v).
+#[test]
+fn control_terms_equal_the_full_dynamics_read() {
+    let mut s = sim(&SimConfig::default());
+    let mut st = standing_state(0.55);
+    st.base.rotation = rpy_to_rotation([0.08, -0.12, 0.4]);
+    st.base.lin_vel = [0.2, -0.1, 0.05];
+    st.base.ang_vel = [0.3, -0.2, 0.1];
+    st.joint_dq = std::array::from_fn(|i| 0.2 * (i as f64) - 1.1);
+    s.set_state(&st).expect("set");
+    let full = s.dynamics().expect("dyn");
+    let c = s.control_terms().expect("control");
+    assert_eq!(c.coriolis_gravity, full.coriolis_gravity);
+    for leg in 0..4 {
+        assert_eq!(c.foot_jacobians[leg], full.foot_jacobians[leg], "leg {leg}");
+    }
+    // Not a trivial h: moving, so it is not the gravity of the resting robot.
+    let mut still = st;
+    still.joint_dq = [0.0; 12];
+    still.base.lin_vel = [0.0; 3];
+    still.base.ang_vel = [0.0; 3];
+    s.set_state(&still).expect("set rest");
+    let rest = s.control_terms().expect("control rest");
+    assert!((rest.coriolis_gravity - c.coriolis_gravity).norm() > 1e-3);
+    // ṗ_foot = J v against DART's own point velocities.
+    s.set_state(&st).expect("set again");
+    let now = s.state().expect("state");
+    let c = s.control_terms().expect("control again");
+    let v = nalgebra::SVector::<f64, NDOF>::from_column_slice(&now.v);
+    for leg in 0..4 {
+        let jv = c.foot_jacobians[leg] * v;
+        assert!((jv - Vector3::from(now.feet_vel[leg])).norm() < 1e-9, "leg {leg}: {jv}");
+    }
+}
+
+/// The feedforward gives the same torques from the per-step read as from the full read.
+#[test]
+fn balance_feedforward_is_the_same_from_control_terms() {
+    let mut s = sim(&SimConfig::default());
+    s.set_state(&standing_state(0.4792)).expect("set");
+    let full = s.dynamics().expect("dyn");
+    let c = s.control_terms().expect("control");
+    for stance in [[true; 4], [true, false, false, true], [false; 4]] {
+        let a = quadgait::trial::balance_feedforward(&full, &stance);
+        let b = quadgait::trial::balance_feedforward(&c, &stance);
+        assert_eq!(a, b, "{stance:?}");
+    }
+}
+
+/// Summary of a 1.5 s trot with a shove (wall-clock figures removed) and its expected tick count.
+fn short_trot(pipeline: bool) -> (serde_json::Value, u64) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
+    // A 100 N sideways shove early on makes the gated CoM feedback act within 1.5 s (without it
+    // the first 3 s of trotting stay inside the 5 mm deadband and both schemes plan alike).
+    let sets: Vec<String> =
+        ["trial.duration=1.5", "push.start=0.2", "push.duration=0.2", "push.force=[0.0, 100.0, 0.0]"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    let sc = quadgait_scenario::Scenario::load(&path, &sets).expect("scenario");
+    let cfg = quadgait::trial::config_of(&sc);
+    let ticks = (cfg.duration / cfg.mpc_timestep).round() as u64;
+    let opts = quadgait::walk::WalkOptions { pipeline, ..quadgait::walk::WalkOptions::of_scenario(&sc) };
+    let (o, _) = quadgait::walk::run_gait(&sc, cfg, &opts).expect("trial");
+    let mut v = serde_json::to_value(&o.summary).expect("json");
+    // Wall-clock figures are the only ones allowed to differ between runs.
+    let obj = v.as_object_mut().expect("object");
+    for k in [
+        "wall_s",
+        "physics_wall_s",
+        "realtime_factor",
+        "planner_wall_s",
+        "planner_wait_s",
+        "ik_wall_s",
+        "reference_run_wall_s",
+        "mpc_solve_us",
+    ] {
+        assert!(obj.remove(k).is_some(), "summary has no {k}");
+    }
+    (v, ticks)
+}
+
+/// The planner thread (one-tick pipeline) must not make a trial depend on thread timing:
+/// two runs of the same scenario give the same summary figures, bit for bit (JSON prints f64
+/// round-trip exact), and the pipeline's figures differ from the same-tick planner's (it is
+/// really the lagged scheme that ran).
+#[test]
+fn planner_pipeline_reruns_are_bit_identical() {
+    let (a, ticks) = short_trot(true);
+    let (b, _) = short_trot(true);
+    assert_eq!(a, b);
+    assert_eq!(a["planner_pipeline"], serde_json::Value::Bool(true));
+    assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
+    assert_eq!(a["fell"], serde_json::Value::Bool(false));
+    let (local, _) = short_trot(false);
+    assert_eq!(local["planner_pipeline"], serde_json::Value::Bool(false));
+    assert_ne!(a["com_end"], local["com_end"]);
+}
