@@ -130,10 +130,13 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
     let sc = quadgait_scenario::Scenario::load(path, set)?;
     println!("{}: {} s gait trial, {} run(s), medians", path.display(), sc.trial.duration, runs);
     let (mut wall, mut phys, mut plan, mut ik, mut mpc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut whole, mut wait, mut refw) = (Vec::new(), Vec::new(), Vec::new());
     let mut ends: Vec<[f64; 3]> = Vec::new();
     let mut fell = 0;
     for _ in 0..runs {
+        let t0 = std::time::Instant::now();
         let (o, _) = trial::run_loaded(&sc, None)?;
+        whole.push(t0.elapsed().as_secs_f64());
         let s = o.summary;
         wall.push(s.wall_s);
         phys.push(s.physics_wall_s);
@@ -141,6 +144,8 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
             plan.push(g.planner_wall_s);
             ik.push(g.ik_wall_s);
             mpc.push(g.mpc_solve_us.median);
+            wait.push(g.planner_wait_s);
+            refw.push(g.reference_run_wall_s);
         }
         ends.push(s.com_end);
         fell += usize::from(s.fell);
@@ -152,11 +157,17 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
         if p > 0.0 { w / p } else { 0.0 },
         if w > 0.0 { sc.trial.duration / w } else { 0.0 }
     );
+    let wt = trial::median(&wait);
     println!(
-        "outside DART's step: planner {pl:.3} s (MPC solve median {:.0} us/tick), IK {k:.3} s, rest (dynamics, state, torques, logging) {:.3} s; overhead {:.0} % of physics",
+        "outside DART's step: planner {pl:.3} s (MPC solve median {:.0} us/tick; the loop's thread spent {wt:.3} s on it), IK {k:.3} s, rest (dynamics, state, torques, logging) {:.3} s; overhead {:.0} % of physics",
         trial::median(&mpc),
-        (w - p - pl - k).max(0.0),
+        (w - p - wt - k).max(0.0),
         if p > 0.0 { 100.0 * (w - p) / p } else { 0.0 }
+    );
+    println!(
+        "whole trial (setup, loop, open-loop reference run {:.3} s, figures) {:.3} s",
+        trial::median(&refw),
+        trial::median(&whole)
     );
     let same = ends.windows(2).all(|e| e[0].iter().zip(&e[1]).all(|(a, b)| a.to_bits() == b.to_bits()));
     println!("fell {fell}/{runs}; re-runs bit-identical (final CoM): {}", if same { "yes" } else { "NO" });

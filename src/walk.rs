@@ -85,6 +85,11 @@ pub struct WalkOptions {
     /// reference comes from the measured state of tick k − 1. Default on: the six gait trials
     /// pass with it (figures in the h8 report); `QUADGAIT_PIPELINE=0` turns it off.
     pub pipeline: bool,
+    /// Run the open-loop reference planner (plan figures) on its own thread during the trial
+    /// instead of after it; same function, same inputs, same figures. Default off: on the 2-core
+    /// machine, with the planner thread busy too, it slowed the loop (`wall_s` 9.2 → 13.1 s) for no
+    /// gain in the whole run (13.3 → 13.2 s); `QUADGAIT_REF_THREAD=1` turns it on.
+    pub reference_thread: bool,
 }
 
 impl Default for WalkOptions {
@@ -102,6 +107,7 @@ impl Default for WalkOptions {
             deadband_m: 0.005,
             dynamics_period: 1,
             pipeline: true,
+            reference_thread: false,
         }
     }
 }
@@ -666,7 +672,8 @@ pub struct GaitMetrics {
     pub planner_wait_s: f64,
     /// The planner ran on its own thread one tick behind ([`WalkOptions::pipeline`]).
     pub planner_pipeline: bool,
-    /// Wall time of the open-loop reference run (after the trial, not in `wall_s`), s.
+    /// Wall time of the open-loop reference run, s: after the trial by default, on its own
+    /// thread during it with [`WalkOptions::reference_thread`]; not in `wall_s` either way.
     pub reference_run_wall_s: f64,
     pub passed: bool,
     pub criteria: Criteria,
@@ -803,6 +810,9 @@ impl WalkOptions {
         if let Ok(v) = std::env::var("QUADGAIT_PIPELINE") {
             o.pipeline = v != "0";
         }
+        if let Ok(v) = std::env::var("QUADGAIT_REF_THREAD") {
+            o.reference_thread = v != "0";
+        }
         if std::env::var("QUADGAIT_STANCE_PLANNED").is_ok() {
             o.stance_feet = StanceFeet::Planned;
         }
@@ -882,6 +892,31 @@ fn run_pipelined(
     })
 }
 
+/// The trial loop with the planner local or pipelined ([`WalkOptions::pipeline`]); returns the
+/// planner stage back with the outcome.
+#[allow(clippy::too_many_arguments)]
+fn run_loop(
+    sim: &mut Sim,
+    stage: PlanStage,
+    robot: &Robot,
+    cfg: &TrialConfig,
+    start: RobotState,
+    length: f64,
+    swing_time: f64,
+    opts: &WalkOptions,
+) -> Result<(TrialOutcome, WalkController, PlanStage), AppError> {
+    if opts.pipeline {
+        return run_pipelined(sim, stage, robot, cfg, start, length, swing_time, opts);
+    }
+    let slot = PlanSlot::Local(Box::new(stage));
+    let mut ctrl = WalkController::new(slot, robot, &cfg.sim, start, length, swing_time, *opts)?;
+    let outcome = trial::run(sim, &mut ctrl, cfg)?;
+    let stage = ctrl
+        .take_stage()
+        .ok_or_else(|| AppError::Input { key: "planner".into(), reason: "the planner stage is gone".into() })?;
+    Ok((outcome, ctrl, stage))
+}
+
 /// A gait trial of a loaded scenario with the walking controller: stance IK, planner, the loop,
 /// then the open-loop reference run for the plan figures, the footholds and the per-frame ZMP.
 pub fn run_gait(
@@ -908,21 +943,32 @@ pub fn run_gait(
     let map = FrameMap { x0: r.length / 2.0, foot_radius: robot.foot_radius };
     let swing_time = pcfg.timing.swing_time;
     let stage = PlanStage::new(planner, *opts, map);
-    let (mut outcome, mut ctrl, stage) = if opts.pipeline {
-        run_pipelined(&mut sim, stage, &robot, &cfg, stance.state, r.length, swing_time, opts)?
-    } else {
-        let slot = PlanSlot::Local(Box::new(stage));
-        let mut ctrl = WalkController::new(slot, &robot, &cfg.sim, stance.state, r.length, swing_time, *opts)?;
-        let outcome = trial::run(&mut sim, &mut ctrl, &cfg)?;
-        let stage = ctrl
-            .take_stage()
-            .ok_or_else(|| AppError::Input { key: "planner".into(), reason: "the planner stage is gone".into() })?;
-        (outcome, ctrl, stage)
-    };
+    // The open-loop reference run needs only the plan and the tick count; a trial never runs
+    // more than ⌈duration / mpc.timestep⌉ ticks, and the run is a sequence of ticks, so its first
+    // ticks + 1 entries are those of a run of ticks + 1 (the same figures either way).
+    let max_ticks = (cfg.duration / cfg.mpc_timestep).ceil().max(0.0) as usize;
+    let (loop_result, reference) = std::thread::scope(|scope| {
+        let reference = opts.reference_thread.then(|| {
+            scope.spawn(|| {
+                let w0 = Instant::now();
+                (open_loop_com(&pcfg, map, max_ticks + 1), w0.elapsed().as_secs_f64())
+            })
+        });
+        let run = run_loop(&mut sim, stage, &robot, &cfg, stance.state, r.length, swing_time, opts);
+        (run, reference.map(|h| h.join()))
+    });
+    let (mut outcome, mut ctrl, stage) = loop_result?;
     ctrl.planner_wall_s = stage.wall_s;
     let w0 = Instant::now();
     let ticks = ctrl.log.len();
-    let plan_com = open_loop_com(&pcfg, map, ticks + 1)?;
+    let (mut plan_com, ref_wall) = match reference {
+        Some(Ok((com, wall))) => (com?, wall),
+        Some(Err(_)) => {
+            return Err(AppError::Input { key: "planner".into(), reason: "the reference thread panicked".into() })
+        }
+        None => (open_loop_com(&pcfg, map, ticks + 1)?, 0.0),
+    };
+    plan_com.truncate(ticks + 1);
     // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop
     // ends on a tick boundary when it runs to the end).
     let end_tick =
@@ -930,7 +976,7 @@ pub fn run_gait(
     let plan_end = plan_com.get(end_tick).copied().unwrap_or(outcome.summary.com_start);
     let effort = robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
     let mut m = gait_metrics(&outcome.summary, &ctrl, &plan_com, plan_end, effort, cfg.duration);
-    m.reference_run_wall_s = w0.elapsed().as_secs_f64();
+    m.reference_run_wall_s = if opts.reference_thread { ref_wall } else { w0.elapsed().as_secs_f64() };
     outcome.summary.gait = Some(m);
     let timing = stage.planner().config().timing;
     outcome.footholds = stage
