@@ -33,7 +33,8 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         stability_constraint: s.mpc.stability_constraint,
         ..base
     };
-    mpc.validate().map_err(|e| AppError::Input { key: format!("{}: mpc", s.source.display()), reason: e.to_string() })?;
+    mpc.validate()
+        .map_err(|e| AppError::Input { key: format!("{}: mpc", s.source.display()), reason: e.to_string() })?;
     let d = &s.disturbance;
     Ok(PlannerConfig {
         gait,

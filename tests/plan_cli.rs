@@ -24,20 +24,11 @@ const SCENARIOS: [&str; 8] = [
 ];
 const COLUMNS: usize = 28;
 
-/// A fresh folder, removed when the test passes, kept when it fails.
-struct Tmp(PathBuf);
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
+mod common;
+use common::Tmp;
+
 fn tmp(name: &str) -> Tmp {
-    let d = std::env::temp_dir().join(format!("quadgait-plan-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    Tmp(d)
+    common::tmp("plan", name)
 }
 
 fn spawn(args: &[&str]) -> Child {

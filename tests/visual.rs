@@ -13,19 +13,11 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 const MAX_REPLAY_BYTES: u64 = 5_000_000;
 const SHOVE: [&str; 6] = ["--set", "push.start=2", "--set", "push.duration=0.25", "--set", "push.force=[0,900,0]"];
 
-struct Tmp(PathBuf);
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
+mod common;
+use common::Tmp;
+
 fn tmp(name: &str) -> Tmp {
-    let d = std::env::temp_dir().join(format!("quadgait-visual-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    Tmp(d)
+    common::tmp("visual", name)
 }
 
 fn trial(out: &Path, extra: &[&str]) -> Output {

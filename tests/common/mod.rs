@@ -1,0 +1,22 @@
+//! Helpers shared by the root package's integration tests.
+
+use std::path::PathBuf;
+
+/// A fresh folder under the system's temp dir, removed when the test passes, kept when it fails.
+pub struct Tmp(pub PathBuf);
+
+impl Drop for Tmp {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// `quadgait-<suite>-<pid>-<name>`, created empty.
+pub fn tmp(suite: &str, name: &str) -> Tmp {
+    let d = std::env::temp_dir().join(format!("quadgait-{suite}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    Tmp(d)
+}
