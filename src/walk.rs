@@ -9,10 +9,10 @@
 //! for the feet (a ground point lifted by r is the sphere centre). Velocities are the same in both.
 //!
 //! # One tick (every `mpc.timestep`)
-//! 1. planner tick ([`PlanStage`], on its own thread one tick behind by default:
+//! 1. planner tick ([`PlanStage`]; optionally on its own thread one tick behind:
 //!    [`WalkOptions::pipeline`]) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
 //!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
-//!    5 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
+//!    2 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
 //!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). Measured (figures in the
 //!    report): full position + velocity feedback every tick makes the IS-MPC QP infeasible within
 //!    1.4 s of trotting (touchdown spikes of 0.1–0.2 m/s in the measured CoM velocity, ±2 cm roll
@@ -73,7 +73,9 @@ pub struct WalkOptions {
     /// s.
     pub settle_s: f64,
     /// Position deadband d (m): the planner gets `c_own + α·sign(e)·max(|e| − d, 0)` per axis,
-    /// e = c_measured − c_own; errors within d are left to the whole-body tracking.
+    /// e = c_measured − c_own; errors within d are left to the whole-body tracking. Default 2 mm:
+    /// with 5 mm the trot at 0.10 m steps tipped about its support diagonals at 30, 60, 135 and
+    /// −135 deg (slip and 80 N m), the whole-body tracking does not remove a CoM error there.
     pub deadband_m: f64,
     /// Physics steps between reads of DART's dynamics terms for the feedforward (held in
     /// between). Profiled: the read computes the 18 × 18 mass matrix, which cost more
@@ -82,8 +84,10 @@ pub struct WalkOptions {
     /// Start each swing at the measured foot and blend the offset out over the swing.
     pub blend_liftoff: bool,
     /// Run the planner on its own thread as a one-tick pipeline ([`PlanStage`]): tick k's
-    /// reference comes from the measured state of tick k − 1. Default on: the six gait trials
-    /// pass with it (figures in the h8 report); `QUADGAIT_PIPELINE=0` turns it off.
+    /// reference comes from the measured state of tick k − 1. Default off (`QUADGAIT_PIPELINE=1`
+    /// turns it on): with the 2 mm deadband the one-tick latency made trot_phi90 fall (9.4 s) and
+    /// trot_phi45 and the trot at -135 deg meet an infeasible QP, while the same-tick planner
+    /// passes them all; on this 2-core machine it also gave no speed (20 s trot 9.15 s vs 8.91 s).
     pub pipeline: bool,
     /// Run the open-loop reference planner (plan figures) on its own thread during the trial
     /// instead of after it; same function, same inputs, same figures. Default off: on the 2-core
@@ -104,9 +108,9 @@ impl Default for WalkOptions {
             quad_gate: true,
             settle_s: 0.1,
             blend_liftoff: false,
-            deadband_m: 0.005,
+            deadband_m: 0.002,
             dynamics_period: 1,
-            pipeline: true,
+            pipeline: false,
             reference_thread: false,
         }
     }

@@ -99,6 +99,25 @@ fn trot_phi45_walks_20_s() {
     check_realizable("trot_phi45", c, &s, false, 0.10, 45.0);
 }
 
+/// Regression: with a 5 mm CoM feedback deadband the trot tipped about its support diagonals at
+/// 30 deg with 0.10 m steps (107 mm slip, LF knee at 80 N m at 18.2 s).
+#[test]
+fn trot_phi30_does_not_tip_about_its_support_diagonals() {
+    let (c, s) = trial("trot_phi30", "trot_phi0.toml", &["gait.heading_deg=30.0", "gait.step_length=0.10"]);
+    check_realizable("trot_phi30", c, &s, false, 0.10, 30.0);
+}
+
+/// The other headings the 5 mm deadband failed at (60 deg: slip and 80 N m; -135 deg: fell at 16.2 s).
+#[test]
+fn trot_at_60_and_minus_135_deg_walks_20_s() {
+    for h in [60.0, -135.0] {
+        let name = format!("trot_h{h}");
+        let set = format!("gait.heading_deg={h}");
+        let (c, s) = trial(&name, "trot_phi0.toml", &[set.as_str(), "gait.step_length=0.10"]);
+        check_realizable(&name, c, &s, false, 0.10, h);
+    }
+}
+
 #[test]
 fn walk_phi0_walks_20_s() {
     let (c, s) = trial("walk_phi0", "walk_phi0.toml", &[]);
