@@ -98,34 +98,16 @@ pub const NDOF: usize = 18;
 /// Name of the body the base force acts on (it carries the base's mass).
 pub const BASE_MASS_BODY: &str = "base_inertia";
 
-/// Collision detector used by DART's constraint solver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Collision {
-    #[default]
-    Ode,
-    Bullet,
-    Fcl,
-    Dart,
-}
+/// Collision detector used by DART's constraint solver: the scenario's own enum (`trial.collision`).
+pub use quadgait_scenario::Collision;
 
-impl Collision {
-    fn code(self) -> u8 {
-        match self {
-            Collision::Ode => 0,
-            Collision::Bullet => 1,
-            Collision::Fcl => 2,
-            Collision::Dart => 3,
-        }
-    }
-
-    /// Lower-case name ("ode", "bullet", "fcl", "dart").
-    pub fn name(self) -> &'static str {
-        match self {
-            Collision::Ode => "ode",
-            Collision::Bullet => "bullet",
-            Collision::Fcl => "fcl",
-            Collision::Dart => "dart",
-        }
+/// The shim's code of a detector (cpp/dart_shim.cc's switch).
+fn collision_code(c: Collision) -> u8 {
+    match c {
+        Collision::Ode => 0,
+        Collision::Bullet => 1,
+        Collision::Fcl => 2,
+        Collision::Dart => 3,
     }
 }
 
@@ -330,7 +312,7 @@ impl Sim {
         }
         let base_uri = format!("file://{}", robot.path.parent().map(|p| p.display().to_string()).unwrap_or_default());
         let mut inner =
-            ffi::new_dart_sim(&robot.urdf_text, &base_uri, cfg.timestep, cfg.collision.code(), cfg.friction)
+            ffi::new_dart_sim(&robot.urdf_text, &base_uri, cfg.timestep, collision_code(cfg.collision), cfg.friction)
                 .map_err(|e| AppError::dart("load", e))?;
         let dofs = inner.dof_names();
         if dofs.len() != NDOF {

@@ -516,25 +516,12 @@ pub fn solve_stance(
     Ok(sol)
 }
 
-fn collision_of(c: quadgait_scenario::Collision) -> Collision {
-    match c {
-        quadgait_scenario::Collision::Ode => Collision::Ode,
-        quadgait_scenario::Collision::Bullet => Collision::Bullet,
-        quadgait_scenario::Collision::Fcl => Collision::Fcl,
-        quadgait_scenario::Collision::Dart => Collision::Dart,
-    }
-}
-
 /// The loop settings of a scenario.
 pub fn config_of(s: &quadgait_scenario::Scenario) -> TrialConfig {
     TrialConfig {
         duration: s.trial.duration,
         mpc_timestep: s.mpc.timestep,
-        sim: SimConfig {
-            timestep: s.trial.physics_timestep,
-            collision: collision_of(s.trial.collision),
-            friction: s.trial.friction,
-        },
+        sim: SimConfig { timestep: s.trial.physics_timestep, collision: s.trial.collision, friction: s.trial.friction },
         gains: Gains { kp: s.control.kp, kd: s.control.kd },
         push: PushSpec { start: s.push.start, duration: s.push.duration, force: s.push.force },
         fall: FallLimits { min_base_height: s.fall.min_base_height, max_tilt_deg: s.fall.max_tilt_deg },

@@ -53,6 +53,18 @@ pub enum Collision {
     Dart,
 }
 
+impl Collision {
+    /// Lower-case name, as written in a scenario ("ode", "bullet", "fcl", "dart").
+    pub fn name(self) -> &'static str {
+        match self {
+            Collision::Ode => "ode",
+            Collision::Bullet => "bullet",
+            Collision::Fcl => "fcl",
+            Collision::Dart => "dart",
+        }
+    }
+}
+
 /// How the stability constraint treats the ZMP beyond the prediction horizon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
