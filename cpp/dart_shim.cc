@@ -3,11 +3,11 @@
 // URDF text. Everything fallible throws std::runtime_error with a message.
 #include "quadgait/cpp/dart_shim.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <exception>
 #include <mutex>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -39,6 +39,12 @@ using dart::dynamics::SkeletonPtr;
 
 constexpr double kGroundSize = 200.0;  // m, edge of the ground box
 constexpr double kGroundThickness = 1.0;  // m
+// Fixed sizes of the per-step reads (RawState, RawControl, RawKinematics):
+// 18 DOFs (free base + 12 joints), 4 tracked points (the feet), contact
+// bodies as bits of a 64-bit mask.
+constexpr std::size_t kDofs = 18;
+constexpr std::size_t kPoints = 4;
+constexpr std::size_t kMaxBodies = 64;
 
 struct TrackedPoint {
   BodyNode* body;
@@ -68,6 +74,28 @@ void push_vec(rust::Vec<double>& out, const Eigen::MatrixXd& m) {
   // row-major
   for (Eigen::Index r = 0; r < m.rows(); ++r)
     for (Eigen::Index c = 0; c < m.cols(); ++c) out.push_back(m(r, c));
+}
+
+// Copy a vector into a fixed array, no allocation.
+template <std::size_t N>
+void copy_into(std::array<double, N>& out, std::size_t at, const Eigen::VectorXd& v) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) out[at + static_cast<std::size_t>(i)] = v[i];
+}
+
+// Copy a matrix row-major into a fixed array from index `at` with `stride`
+// entries per row (the rows' length in the array).
+template <std::size_t N, typename M>
+void copy_rows(std::array<double, N>& out, std::size_t at, std::size_t stride, const M& m) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      out[at + static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(c)] = m(r, c);
+}
+
+template <std::size_t N>
+void require_finite(const std::array<double, N>& a, const char* what) {
+  for (double v : a) {
+    if (!std::isfinite(v)) throw std::runtime_error(std::string(what) + ": non-finite value");
+  }
 }
 
 void set_friction(const SkeletonPtr& skel, double mu) {
@@ -109,6 +137,17 @@ struct DartSim::Impl {
     return b;
   }
 
+  // The fixed-size reads need 18 DOFs and the 4 foot points.
+  void require_sizes(const char* what) const {
+    if (robot->getNumDofs() != kDofs || points.size() != kPoints) {
+      throw std::runtime_error(std::string(what) + ": needs " + std::to_string(kDofs) +
+                               " DOFs and " + std::to_string(kPoints) +
+                               " tracked points, the robot has " +
+                               std::to_string(robot->getNumDofs()) + " and " +
+                               std::to_string(points.size()));
+    }
+  }
+
   dart::dynamics::FreeJoint* free_joint() const {
     auto* fj = dynamic_cast<dart::dynamics::FreeJoint*>(
         robot->getRootBodyNode()->getParentJoint());
@@ -137,6 +176,10 @@ DartSim::DartSim(rust::Str urdf_xml, rust::Str base_uri, double timestep,
   }
   if (robot->getNumBodyNodes() == 0 || robot->getNumDofs() < 6) {
     throw std::runtime_error("URDF has no floating base");
+  }
+  if (robot->getNumBodyNodes() > kMaxBodies) {
+    throw std::runtime_error("robot has " + std::to_string(robot->getNumBodyNodes()) +
+                             " bodies; the contact mask holds " + std::to_string(kMaxBodies));
   }
   auto* fj = dynamic_cast<dart::dynamics::FreeJoint*>(
       robot->getRootBodyNode()->getParentJoint());
@@ -266,7 +309,9 @@ void DartSim::integrate_positions(rust::Slice<const double> dq) {
 
 void DartSim::set_joint_forces(rust::Slice<const double> tau) {
   require_len(tau, impl_->robot->getNumDofs(), "set_joint_forces");
-  impl_->joint_forces = to_eigen(tau);
+  for (std::size_t i = 0; i < tau.size(); ++i) {
+    impl_->joint_forces[static_cast<Eigen::Index>(i)] = tau[i];
+  }
 }
 
 void DartSim::set_ext_force(rust::Str body, rust::Slice<const double> force) {
@@ -316,44 +361,53 @@ void DartSim::step(std::uint32_t n) {
   }
 }
 
+// One snapshot into fixed arrays: no heap allocation per physics step.
 RawState DartSim::read_state() const {
-  const auto& skel = impl_->robot;
-  RawState s;
-  s.time = impl_->world->getTime();
-  Eigen::VectorXd q = skel->getPositions();
-  for (Eigen::Index i = 0; i < q.size(); ++i) s.q.push_back(q[i]);
-  Eigen::VectorXd dq = skel->getVelocities();
-  for (Eigen::Index i = 0; i < dq.size(); ++i) s.dq.push_back(dq[i]);
-  BodyNode* root = skel->getRootBodyNode();
-  push_vec(s.base_tf, root->getWorldTransform().matrix());
-  push_vec(s.base_lin_vel, root->getLinearVelocity());
-  push_vec(s.base_ang_vel, root->getAngularVelocity());
-  push_vec(s.com, skel->getCOM());
-  push_vec(s.com_vel, skel->getCOMLinearVelocity());
-  for (const auto& p : impl_->points) {
-    push_vec(s.points_pos, p.body->getWorldTransform() * p.offset);
-    push_vec(s.points_vel, p.body->getLinearVelocity(p.offset));
+  try {
+    impl_->require_sizes("read_state");
+    const auto& skel = impl_->robot;
+    RawState s{};
+    s.time = impl_->world->getTime();
+    copy_into(s.q, 0, skel->getPositions());
+    copy_into(s.dq, 0, skel->getVelocities());
+    BodyNode* root = skel->getRootBodyNode();
+    copy_rows(s.base_tf, 0, 4, root->getWorldTransform().matrix());
+    copy_rows(s.base_lin_vel, 0, 1, root->getLinearVelocity());
+    copy_rows(s.base_ang_vel, 0, 1, root->getAngularVelocity());
+    copy_rows(s.com, 0, 1, skel->getCOM());
+    copy_rows(s.com_vel, 0, 1, skel->getCOMLinearVelocity());
+    for (std::size_t k = 0; k < kPoints; ++k) {
+      const auto& p = impl_->points[k];
+      copy_rows(s.points_pos, 3 * k, 1, p.body->getWorldTransform() * p.offset);
+      copy_rows(s.points_vel, 3 * k, 1, p.body->getLinearVelocity(p.offset));
+    }
+    s.contact_bodies = 0;
+    const auto& result = impl_->world->getLastCollisionResult();
+    for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
+      const auto& c = result.getContact(i);
+      const auto* f1 = c.collisionObject1 ? c.collisionObject1->getShapeFrame() : nullptr;
+      const auto* f2 = c.collisionObject2 ? c.collisionObject2->getShapeFrame() : nullptr;
+      if (f1 == nullptr || f2 == nullptr) continue;
+      const auto* s1 = f1->asShapeNode();
+      const auto* s2 = f2->asShapeNode();
+      if (s1 == nullptr || s2 == nullptr) continue;
+      const BodyNode* b1 = s1->getBodyNodePtr();
+      const BodyNode* b2 = s2->getBodyNodePtr();
+      if (b1 == nullptr || b2 == nullptr) continue;
+      bool g1 = b1->getSkeleton() == impl_->ground;
+      bool g2 = b2->getSkeleton() == impl_->ground;
+      // getIndexInSkeleton() < kMaxBodies: the constructor refuses bigger robots.
+      if (g1 && b2->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b2->getIndexInSkeleton();
+      if (g2 && b1->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b1->getIndexInSkeleton();
+    }
+    return s;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("read_state failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("read_state failed with an unknown exception");
   }
-  std::set<std::string> touching;
-  const auto& result = impl_->world->getLastCollisionResult();
-  for (std::size_t i = 0; i < result.getNumContacts(); ++i) {
-    const auto& c = result.getContact(i);
-    const auto* f1 = c.collisionObject1 ? c.collisionObject1->getShapeFrame() : nullptr;
-    const auto* f2 = c.collisionObject2 ? c.collisionObject2->getShapeFrame() : nullptr;
-    if (f1 == nullptr || f2 == nullptr) continue;
-    const auto* s1 = f1->asShapeNode();
-    const auto* s2 = f2->asShapeNode();
-    if (s1 == nullptr || s2 == nullptr) continue;
-    const BodyNode* b1 = s1->getBodyNodePtr();
-    const BodyNode* b2 = s2->getBodyNodePtr();
-    if (b1 == nullptr || b2 == nullptr) continue;
-    bool g1 = b1->getSkeleton() == impl_->ground;
-    bool g2 = b2->getSkeleton() == impl_->ground;
-    if (g1 && b2->getSkeleton() == skel) touching.insert(b2->getName());
-    if (g2 && b1->getSkeleton() == skel) touching.insert(b1->getName());
-  }
-  for (const auto& name : touching) s.ground_contacts.push_back(rust::String(name));
-  return s;
 }
 
 RawDynamics DartSim::read_dynamics() const {
@@ -374,22 +428,16 @@ RawDynamics DartSim::read_dynamics() const {
 // tracked points' linear Jacobians; no mass matrix, no CoM Jacobian.
 RawControl DartSim::read_control() const {
   try {
+    impl_->require_sizes("read_control");
     const auto& skel = impl_->robot;
-    RawControl c;
-    const Eigen::VectorXd& h = skel->getCoriolisAndGravityForces();
-    c.coriolis_gravity.reserve(static_cast<std::size_t>(h.size()));
-    for (Eigen::Index i = 0; i < h.size(); ++i) c.coriolis_gravity.push_back(h[i]);
-    c.point_jacobians.reserve(impl_->points.size() * 3 *
-                              static_cast<std::size_t>(skel->getNumDofs()));
-    for (const auto& p : impl_->points) {
-      push_vec(c.point_jacobians, skel->getLinearJacobian(p.body, p.offset));
+    RawControl c{};
+    copy_into(c.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
+    for (std::size_t k = 0; k < kPoints; ++k) {
+      const auto& p = impl_->points[k];
+      copy_rows(c.point_jacobians, 3 * kDofs * k, kDofs, skel->getLinearJacobian(p.body, p.offset));
     }
-    for (double v : c.coriolis_gravity) {
-      if (!std::isfinite(v)) throw std::runtime_error("read_control: non-finite h");
-    }
-    for (double v : c.point_jacobians) {
-      if (!std::isfinite(v)) throw std::runtime_error("read_control: non-finite Jacobian");
-    }
+    require_finite(c.coriolis_gravity, "read_control h");
+    require_finite(c.point_jacobians, "read_control Jacobian");
     return c;
   } catch (const std::runtime_error&) {
     throw;
@@ -397,6 +445,39 @@ RawControl DartSim::read_control() const {
     throw std::runtime_error(std::string("read_control failed: ") + e.what());
   } catch (...) {
     throw std::runtime_error("read_control failed with an unknown exception");
+  }
+}
+
+// What the IK needs, kinematics only (no mass matrix, no Coriolis + gravity):
+// positions, base transform, CoM, foot points, and the 18 x 18 task Jacobian
+// (rows: CoM linear 3, base angular 3, points' linear 4 x 3; DART columns).
+RawKinematics DartSim::read_kinematics() const {
+  try {
+    impl_->require_sizes("read_kinematics");
+    const auto& skel = impl_->robot;
+    RawKinematics k{};
+    copy_into(k.q, 0, skel->getPositions());
+    copy_rows(k.base_tf, 0, 4, skel->getRootBodyNode()->getWorldTransform().matrix());
+    copy_rows(k.com, 0, 1, skel->getCOM());
+    copy_rows(k.task_jacobian, 0, kDofs, skel->getCOMLinearJacobian());
+    copy_rows(k.task_jacobian, 3 * kDofs, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
+    for (std::size_t i = 0; i < kPoints; ++i) {
+      const auto& p = impl_->points[i];
+      copy_rows(k.points_pos, 3 * i, 1, p.body->getWorldTransform() * p.offset);
+      copy_rows(k.task_jacobian, (6 + 3 * i) * kDofs, kDofs, skel->getLinearJacobian(p.body, p.offset));
+    }
+    require_finite(k.q, "read_kinematics q");
+    require_finite(k.base_tf, "read_kinematics base transform");
+    require_finite(k.com, "read_kinematics CoM");
+    require_finite(k.points_pos, "read_kinematics points");
+    require_finite(k.task_jacobian, "read_kinematics Jacobian");
+    return k;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("read_kinematics failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("read_kinematics failed with an unknown exception");
   }
 }
 

@@ -14,6 +14,7 @@ namespace quadgait {
 struct RawState;
 struct RawDynamics;
 struct RawControl;
+struct RawKinematics;
 
 class DartSim {
  public:
@@ -39,6 +40,7 @@ class DartSim {
   RawState read_state() const;
   RawDynamics read_dynamics() const;
   RawControl read_control() const;
+  RawKinematics read_kinematics() const;
   rust::Vec<double> body_transforms() const;
   double time() const;
   double timestep() const;

@@ -21,19 +21,21 @@ use crate::robot::{foot_link, joint_names, Robot};
 
 #[cxx::bridge(namespace = "quadgait")]
 mod ffi {
-    /// Snapshot of the robot, DART DOF order; matrices row-major.
+    /// Snapshot of the robot, DART DOF order; matrices row-major. Fixed arrays: the per-step
+    /// read allocates nothing (18 DOFs, 4 tracked points; the shim throws otherwise).
     struct RawState {
         time: f64,
-        q: Vec<f64>,
-        dq: Vec<f64>,
-        base_tf: Vec<f64>,
-        base_lin_vel: Vec<f64>,
-        base_ang_vel: Vec<f64>,
-        com: Vec<f64>,
-        com_vel: Vec<f64>,
-        points_pos: Vec<f64>,
-        points_vel: Vec<f64>,
-        ground_contacts: Vec<String>,
+        q: [f64; 18],
+        dq: [f64; 18],
+        base_tf: [f64; 16],
+        base_lin_vel: [f64; 3],
+        base_ang_vel: [f64; 3],
+        com: [f64; 3],
+        com_vel: [f64; 3],
+        points_pos: [f64; 12],
+        points_vel: [f64; 12],
+        /// Bit b set: robot body b (DART body index) touched the ground in the last step.
+        contact_bodies: u64,
     }
 
     /// Dynamics terms, DART DOF order; matrices row-major.
@@ -45,10 +47,20 @@ mod ffi {
         point_jacobians: Vec<f64>,
     }
 
-    /// The per-step feedforward's terms only, DART DOF order; Jacobians row-major.
+    /// The per-step feedforward's terms only, DART DOF order; Jacobians row-major (4 x 3 x 18).
     struct RawControl {
-        coriolis_gravity: Vec<f64>,
-        point_jacobians: Vec<f64>,
+        coriolis_gravity: [f64; 18],
+        point_jacobians: [f64; 216],
+    }
+
+    /// The IK's terms only (no dynamics), DART DOF order; matrices row-major. `task_jacobian`
+    /// rows: CoM linear (3), base angular (3), tracked points' linear (4 x 3); 18 columns.
+    struct RawKinematics {
+        q: [f64; 18],
+        base_tf: [f64; 16],
+        com: [f64; 3],
+        points_pos: [f64; 12],
+        task_jacobian: [f64; 324],
     }
 
     unsafe extern "C++" {
@@ -82,6 +94,7 @@ mod ffi {
         fn read_state(self: &DartSim) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
+        fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
         fn body_transforms(self: &DartSim) -> Vec<f64>;
         fn time(self: &DartSim) -> f64;
         fn timestep(self: &DartSim) -> f64;
@@ -267,6 +280,36 @@ impl FeedforwardTerms for ControlTerms {
     }
 }
 
+/// 18 x 18 task Jacobian of the IK, world frame, quadgait's velocity columns: rows 0-2 the CoM
+/// linear Jacobian (ċ = J v), rows 3-5 the base angular Jacobian (ω = J v), rows 6 + 3 i .. 8 + 3 i
+/// foot i's linear Jacobian (ṗ_i = J v), [`crate::robot::LEGS`] order.
+pub type TaskJacobian = SMatrix<f64, NDOF, NDOF>;
+
+/// Kinematics at the current configuration ([`Sim::kinematics`]): what the IK needs, no dynamics.
+/// The same values as the fields of the same meaning in [`SimState`] and [`Dynamics`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kinematics {
+    /// Generalized positions, quadgait's layout (module doc).
+    pub q: [f64; NDOF],
+    /// Base origin, m, world.
+    pub base_position: [f64; 3],
+    /// Base rotation (base to world), row-major.
+    pub base_rotation: [[f64; 3]; 3],
+    /// Whole-body centre of mass, m, world.
+    pub com: [f64; 3],
+    /// Foot sphere centres, m, world, [`crate::robot::LEGS`] order.
+    pub feet: [[f64; 3]; 4],
+    /// `[J_com; J_ω; J_LF; J_LH; J_RF; J_RH]` (see [`TaskJacobian`]).
+    pub task_jacobian: TaskJacobian,
+}
+
+impl Kinematics {
+    /// Joint angles, rad, quadgait order.
+    pub fn joint_q(&self) -> [f64; 12] {
+        std::array::from_fn(|i| self.q[6 + i])
+    }
+}
+
 /// Pose of one body: name and its world transform, row-major 4 x 4.
 pub type BodyPose = (String, [f64; 16]);
 
@@ -278,6 +321,8 @@ pub struct Sim {
     robot: Robot,
     effort: [f64; 12],
     body_names: Vec<String>,
+    /// DART body index of each foot link, LEGS order (its bit in the shim's contact mask).
+    foot_body: [usize; 4],
 }
 
 fn check_finite(key: &str, v: &[f64]) -> Result<(), AppError> {
@@ -339,7 +384,15 @@ impl Sim {
         }
         let effort = robot.effort_limits();
         let body_names = inner.body_names();
-        Ok(Sim { inner, perm, robot, effort, body_names })
+        let mut foot_body = [0usize; 4];
+        for (leg, b) in foot_body.iter_mut().enumerate() {
+            let name = foot_link(leg);
+            *b = body_names.iter().position(|n| *n == name).ok_or_else(|| AppError::Urdf {
+                path: robot.path.clone(),
+                reason: format!("DART has no body named {name}"),
+            })?;
+        }
+        Ok(Sim { inner, perm, robot, effort, body_names, foot_body })
     }
 
     /// The robot model the world was built from.
@@ -402,37 +455,72 @@ impl Sim {
         self.inner.pin_mut().integrate_positions(&d).map_err(|e| AppError::dart("integrate_positions", e))
     }
 
-    /// Read the snapshot of the robot (one call into DART).
+    /// Read the snapshot of the robot (one call into DART, no heap allocation unless a
+    /// non-foot body touches the ground).
     pub fn state(&self) -> Result<SimState, AppError> {
         let raw = self.inner.read_state().map_err(|e| AppError::dart("read_state", e))?;
-        let get = |v: &Vec<f64>, i: usize| v.get(i).copied().unwrap_or(f64::NAN);
-        let v3 = |v: &Vec<f64>, o: usize| [get(v, o), get(v, o + 1), get(v, o + 2)];
         let tf = &raw.base_tf;
         let base = BaseState {
-            position: [get(tf, 3), get(tf, 7), get(tf, 11)],
-            rotation: std::array::from_fn(|i| std::array::from_fn(|j| get(tf, 4 * i + j))),
-            lin_vel: v3(&raw.base_lin_vel, 0),
-            ang_vel: v3(&raw.base_ang_vel, 0),
+            position: [tf[3], tf[7], tf[11]],
+            rotation: std::array::from_fn(|i| std::array::from_fn(|j| tf[4 * i + j])),
+            lin_vel: raw.base_lin_vel,
+            ang_vel: raw.base_ang_vel,
         };
-        let mut foot_contact = [false; 4];
+        let touches = |b: usize| b < 64 && (raw.contact_bodies >> b) & 1 == 1;
+        let foot_contact: [bool; 4] = std::array::from_fn(|l| touches(self.foot_body[l]));
+        let foot_mask = self.foot_body.iter().fold(0u64, |m, &b| if b < 64 { m | (1u64 << b) } else { m });
         let mut other_contacts = Vec::new();
-        for name in &raw.ground_contacts {
-            match (0..4).find(|&l| *name == foot_link(l)) {
-                Some(l) => foot_contact[l] = true,
-                None => other_contacts.push(name.clone()),
+        if raw.contact_bodies & !foot_mask != 0 {
+            for (b, name) in self.body_names.iter().enumerate() {
+                if touches(b) && !self.foot_body.contains(&b) {
+                    other_contacts.push(name.clone());
+                }
             }
+            // By name, as before the mask (the fall message lists them in this order).
+            other_contacts.sort();
         }
+        let v3 = |v: &[f64], o: usize| [v[o], v[o + 1], v[o + 2]];
         Ok(SimState {
             time: raw.time,
             base,
             q: self.dart_to_ours(&raw.q),
             v: self.dart_to_ours(&raw.dq),
-            com: v3(&raw.com, 0),
-            com_vel: v3(&raw.com_vel, 0),
+            com: raw.com,
+            com_vel: raw.com_vel,
             feet: std::array::from_fn(|l| v3(&raw.points_pos, 3 * l)),
             feet_vel: std::array::from_fn(|l| v3(&raw.points_vel, 3 * l)),
             foot_contact,
             other_contacts,
+        })
+    }
+
+    /// What the IK needs at the current configuration, kinematics only (one call into DART; no
+    /// mass matrix, no Coriolis + gravity): q, base pose, CoM, feet and the task Jacobian
+    /// `[J_com; J_ω; J_feet]` (18 x 18, see [`TaskJacobian`]). Any DART failure or a non-finite
+    /// answer is an error.
+    pub fn kinematics(&self) -> Result<Kinematics, AppError> {
+        let raw = self.inner.read_kinematics().map_err(|e| AppError::dart("read_kinematics", e))?;
+        let finite = raw.q.iter().all(|x| x.is_finite())
+            && raw.base_tf.iter().all(|x| x.is_finite())
+            && raw.com.iter().all(|x| x.is_finite())
+            && raw.points_pos.iter().all(|x| x.is_finite())
+            && raw.task_jacobian.iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(AppError::Dart { op: "read_kinematics", message: "non-finite value".into() });
+        }
+        let tf = &raw.base_tf;
+        let p = self.perm;
+        let n = NDOF;
+        let jr = &raw.task_jacobian;
+        Ok(Kinematics {
+            q: self.dart_to_ours(&raw.q),
+            base_position: [tf[3], tf[7], tf[11]],
+            base_rotation: std::array::from_fn(|i| std::array::from_fn(|j| tf[4 * i + j])),
+            com: raw.com,
+            feet: std::array::from_fn(|l| {
+                [raw.points_pos[3 * l], raw.points_pos[3 * l + 1], raw.points_pos[3 * l + 2]]
+            }),
+            task_jacobian: TaskJacobian::from_fn(|r, c| jr[r * n + p[c]]),
         })
     }
 
@@ -461,16 +549,9 @@ impl Sim {
     /// short answer is an error.
     pub fn control_terms(&self) -> Result<ControlTerms, AppError> {
         let raw = self.inner.read_control().map_err(|e| AppError::dart("read_control", e))?;
-        if raw.coriolis_gravity.len() != NDOF || raw.point_jacobians.len() != 4 * 3 * NDOF {
-            return Err(AppError::Dart {
-                op: "read_control",
-                message: format!(
-                    "got {} h values and {} Jacobian entries, expected {NDOF} and {}",
-                    raw.coriolis_gravity.len(),
-                    raw.point_jacobians.len(),
-                    4 * 3 * NDOF
-                ),
-            });
+        // Sizes are fixed by the bridge; finiteness is checked by the shim, and here again.
+        if !(raw.coriolis_gravity.iter().all(|x| x.is_finite()) && raw.point_jacobians.iter().all(|x| x.is_finite())) {
+            return Err(AppError::Dart { op: "read_control", message: "non-finite value".into() });
         }
         let p = self.perm;
         Ok(ControlTerms {

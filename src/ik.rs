@@ -5,11 +5,12 @@
 //! four foot sphere centres (12). One iteration:
 //! `e = [c* − c; log(R* Rᵀ); p*_i − p_i]`, `J = [J_com; J_ω; J_feet]`,
 //! `Δv = Jᵀ (J Jᵀ + λ I)⁻¹ e` with λ = [`IkOptions::damping`] (m², rad²),
-//! then `q ← q ⊕ Δv` with DART's free-joint integrator.
+//! then `q ← q ⊕ Δv` with DART's free-joint integrator. Each iteration makes
+//! one kinematics read ([`Sim::kinematics`]: no mass matrix, no Coriolis terms).
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector};
 
-use crate::dart::{v3, BaseState, RobotState, Sim, NDOF};
+use crate::dart::{v3, BaseState, RobotState, Sim, TaskJacobian, NDOF};
 use crate::error::AppError;
 use crate::robot::LEGS;
 
@@ -57,6 +58,9 @@ pub struct IkSolution {
     pub worst_task: String,
     pub iterations: usize,
     pub converged: bool,
+    /// Task Jacobian `J = [J_com; J_ω; J_feet]` at `state` (18 x 18, world frame, quadgait's
+    /// velocity columns; see [`TaskJacobian`]): task velocities `ẋ = J v`.
+    pub task_jacobian: TaskJacobian,
 }
 
 fn rotation(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
@@ -84,40 +88,44 @@ pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOpt
     let r_target = rotation(&targets.base_rotation);
     let mut iterations = 0;
     loop {
-        let st = sim.state()?;
+        let k = sim.kinematics()?;
         let mut e = SVector::<f64, NDOF>::zeros();
-        let ec = v3(targets.com) - v3(st.com);
+        let ec = v3(targets.com) - v3(k.com);
         e.fixed_rows_mut::<3>(0).copy_from(&ec);
-        let r_err = Rotation3::from_matrix_unchecked(r_target * rotation(&st.base.rotation).transpose());
+        let r_err = Rotation3::from_matrix_unchecked(r_target * rotation(&k.base_rotation).transpose());
         let eo = r_err.scaled_axis();
         e.fixed_rows_mut::<3>(3).copy_from(&eo);
-        let mut worst = (ec.norm(), "com".to_string());
-        for (leg, name) in LEGS.iter().enumerate() {
-            let ef = v3(targets.feet[leg]) - v3(st.feet[leg]);
+        // (miss, None = CoM or Some(leg)): the name is only built for the answer.
+        let mut worst: (f64, Option<usize>) = (ec.norm(), None);
+        for leg in 0..LEGS.len() {
+            let ef = v3(targets.feet[leg]) - v3(k.feet[leg]);
             e.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&ef);
             if ef.norm() > worst.0 {
-                worst = (ef.norm(), format!("{name}_FOOT"));
+                worst = (ef.norm(), Some(leg));
             }
         }
         let converged = worst.0 < opt.tolerance && eo.norm() < opt.tolerance;
         if converged || iterations >= opt.max_iterations || !e.iter().all(|x| x.is_finite()) {
-            let base = BaseState { lin_vel: [0.0; 3], ang_vel: [0.0; 3], ..st.base };
+            let base = BaseState {
+                position: k.base_position,
+                rotation: k.base_rotation,
+                lin_vel: [0.0; 3],
+                ang_vel: [0.0; 3],
+            };
             return Ok(IkSolution {
-                state: RobotState { base, joint_q: st.joint_q(), joint_dq: [0.0; 12] },
+                state: RobotState { base, joint_q: k.joint_q(), joint_dq: [0.0; 12] },
                 position_miss: worst.0,
                 orientation_miss: eo.norm(),
-                worst_task: worst.1,
+                worst_task: match worst.1 {
+                    Some(leg) => format!("{}_FOOT", LEGS[leg]),
+                    None => "com".to_string(),
+                },
                 iterations,
                 converged,
+                task_jacobian: k.task_jacobian,
             });
         }
-        let d = sim.dynamics()?;
-        let mut j = SMatrix::<f64, NDOF, NDOF>::zeros();
-        j.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
-        j.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
-        for leg in 0..4 {
-            j.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
-        }
+        let j = &k.task_jacobian;
         let a = j * j.transpose() + SMatrix::<f64, NDOF, NDOF>::identity() * opt.damping;
         let Some(y) = a.lu().solve(&e) else {
             return Err(AppError::Input {

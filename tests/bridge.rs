@@ -409,3 +409,114 @@ fn planner_pipeline_reruns_are_bit_identical() {
     assert_eq!(local["planner_pipeline"], serde_json::Value::Bool(false));
     assert_ne!(a["com_end"], local["com_end"]);
 }
+
+/// A reproducible "random" configuration: a 64-bit LCG (Knuth's MMIX constants) mapped to
+/// [-1, 1), for the base rotation, position, twist and the 12 joints.
+fn random_state(seed: u64) -> RobotState {
+    let mut x = seed;
+    let mut next = move || {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let rpy = [0.3 * next(), 0.3 * next(), 3.0 * next()];
+    let position = [next(), next(), 0.6 + 0.1 * next()];
+    let lin_vel = [next(), next(), next()];
+    let ang_vel = [next(), next(), next()];
+    let joint_q: [f64; 12] = std::array::from_fn(|i| STAND[i] + 0.4 * next());
+    let joint_dq: [f64; 12] = std::array::from_fn(|_| 2.0 * next());
+    RobotState { base: BaseState { position, rotation: rpy_to_rotation(rpy), lin_vel, ang_vel }, joint_q, joint_dq }
+}
+
+/// The IK's one kinematics read (`kinematics`: no mass matrix, no h) must give the very values
+/// of `state()` and `dynamics()` at a random rotated, moving configuration, and its task
+/// Jacobian must map v onto the task velocities DART reports (ċ, ω, ṗ_feet).
+#[test]
+fn kinematics_equal_the_state_and_dynamics_reads() {
+    let mut s = sim(&SimConfig::default());
+    for seed in [1u64, 7, 2026] {
+        let rs = random_state(seed);
+        s.set_state(&rs).expect("set");
+        let st = s.state().expect("state");
+        let d = s.dynamics().expect("dynamics");
+        let k = s.kinematics().expect("kinematics");
+        assert_eq!(k.q, st.q, "seed {seed}");
+        assert_eq!(k.joint_q(), st.joint_q());
+        assert_eq!(k.base_position, st.base.position);
+        assert_eq!(k.base_rotation, st.base.rotation);
+        assert_eq!(k.com, st.com);
+        assert_eq!(k.feet, st.feet);
+        let j = &k.task_jacobian;
+        assert_eq!(j.fixed_rows::<3>(0).into_owned(), d.com_jacobian, "seed {seed}");
+        assert_eq!(j.fixed_rows::<3>(3).into_owned(), d.base_angular_jacobian, "seed {seed}");
+        for leg in 0..4 {
+            assert_eq!(j.fixed_rows::<3>(6 + 3 * leg).into_owned(), d.foot_jacobians[leg], "seed {seed} leg {leg}");
+        }
+        // ẋ = J v against DART's own velocities (independent of the Jacobian code).
+        let v = nalgebra::SVector::<f64, NDOF>::from_column_slice(&st.v);
+        let xd = j * v;
+        let mut want = nalgebra::SVector::<f64, NDOF>::zeros();
+        for i in 0..3 {
+            want[i] = st.com_vel[i];
+            want[3 + i] = st.base.ang_vel[i];
+            for leg in 0..4 {
+                want[6 + 3 * leg + i] = st.feet_vel[leg][i];
+            }
+        }
+        assert!((xd - want).amax() < 1e-9, "seed {seed}: {}", (xd - want).amax());
+        // The pose really is the random one, not a default.
+        assert!((Vector3::from(k.base_position) - Vector3::from(rs.base.position)).norm() < 1e-12);
+    }
+}
+
+/// The contact read (a bit mask of DART body indices since the per-step read allocates nothing)
+/// must name the right feet: a standing robot pressed 2 mm into the ground touches with all four,
+/// one with LF's knee bent up touches with the other three, one 5 cm up with none.
+#[test]
+fn contact_mask_names_the_touching_feet() {
+    let mut s = sim(&SimConfig::default());
+    // Feet at z = r - 2 mm (the sphere centre sits one radius above its lowest point).
+    let stand = {
+        s.set_state(&standing_state(0.4792)).expect("set");
+        let st = s.state().expect("state");
+        let low = st.feet.iter().map(|f| f[2]).fold(f64::INFINITY, f64::min);
+        standing_state(0.4792 - (low - s.robot().foot_radius) - 0.002)
+    };
+    let touching = |s: &mut Sim, rs: &RobotState| {
+        s.set_state(rs).expect("set");
+        s.step(1).expect("step");
+        let st = s.state().expect("state");
+        (st.foot_contact, st.other_contacts)
+    };
+    assert_eq!(touching(&mut s, &stand), ([true; 4], vec![]));
+    let mut lifted = stand;
+    lifted.joint_q[1] += 0.5; // LF hip flexion: the foot swings up and back off the ground
+    lifted.joint_q[2] -= 0.8;
+    assert_eq!(touching(&mut s, &lifted), ([false, true, true, true], vec![]));
+    let mut high = stand;
+    high.base.position[2] += 0.05;
+    assert_eq!(touching(&mut s, &high), ([false; 4], vec![]));
+}
+
+/// Regression (contact mask): the non-foot bodies on the ground come once each and sorted by
+/// name, as the shim's former std::set of names gave them (the fall message lists them).
+#[test]
+fn other_contacts_stay_unique_and_sorted_by_name() {
+    let mut s = sim(&SimConfig::default());
+    // Base 10 cm above the ground, legs straight down through it: shanks, thighs and the base's
+    // boxes touch.
+    let mut rs = standing_state(0.10);
+    rs.joint_q = [0.0; 12];
+    s.set_state(&rs).expect("set");
+    s.step(1).expect("step");
+    let st = s.state().expect("state");
+    let names = &st.other_contacts;
+    assert!(names.len() >= 2, "{names:?}");
+    let mut sorted = names.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(&sorted, names);
+    let bodies: Vec<String> = s.body_poses().into_iter().map(|(n, _)| n).collect();
+    for n in names {
+        assert!(bodies.contains(n) && !n.ends_with("_FOOT"), "{n}");
+    }
+}

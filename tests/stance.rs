@@ -209,3 +209,53 @@ fn friction_coefficient_reaches_the_contacts() {
     assert_eq!(hold.rows.len(), 51);
     assert_eq!(hold.frames.len(), 51);
 }
+
+/// The IK hands back the task Jacobian at the configuration it returns (so the walking loop
+/// need not read the dynamics again): equal, entry for entry, to `dynamics()` read on the Sim the
+/// IK leaves at its solution, equal to 1e-12 to a read at `sol.state` in another Sim (the base
+/// pose goes through a rotation matrix there), and it maps a joint rate onto the foot velocity
+/// DART reports.
+#[test]
+fn ik_solution_carries_the_task_jacobian_at_its_state() {
+    let mut s = sim();
+    let mut t = stance_targets(s.robot(), 0.47, 0.88, 0.259);
+    t.base_rotation = quadgait::dart::rpy_to_rotation([0.0, 0.04, -0.2]);
+    t.feet[0][2] += 0.05; // LF in the air
+    let start = RobotState {
+        base: BaseState { position: [0.0, 0.0, 0.5], ..BaseState::default() },
+        joint_q: STANDING_POSE,
+        joint_dq: [0.0; 12],
+    };
+    let sol = ik::solve(&mut s, &start, &t, &IkOptions::default()).expect("ik");
+    assert!(sol.converged && sol.iterations > 0, "{sol:?}");
+    let j = &sol.task_jacobian;
+    let here = s.dynamics().expect("dynamics at the solution");
+    let mut other = sim();
+    other.set_state(&sol.state).expect("set");
+    let there = other.dynamics().expect("dynamics");
+    for (d, exact) in [(&here, true), (&there, false)] {
+        let mut want = nalgebra::SMatrix::<f64, 18, 18>::zeros();
+        want.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
+        want.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
+        for leg in 0..4 {
+            want.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
+        }
+        if exact {
+            assert_eq!(*j, want);
+        } else {
+            assert!((j - want).amax() < 1e-12, "{}", (j - want).amax());
+        }
+    }
+    // LF's knee at 1 rad/s: the LF rows give DART's foot velocity, the other feet stay still.
+    let mut moving = sol.state;
+    moving.joint_dq[2] = 1.0;
+    other.set_state(&moving).expect("set moving");
+    let st = other.state().expect("state");
+    let v = nalgebra::SVector::<f64, 18>::from_column_slice(&st.v);
+    let xd = j * v;
+    for leg in 0..4 {
+        let got = Vector3::new(xd[6 + 3 * leg], xd[7 + 3 * leg], xd[8 + 3 * leg]);
+        assert!((got - Vector3::from(st.feet_vel[leg])).norm() < 1e-9, "leg {leg}: {got}");
+    }
+    assert!(Vector3::from(st.feet_vel[0]).norm() > 0.1);
+}
