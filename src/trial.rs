@@ -347,6 +347,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut halted: Option<String> = None;
     // Per-step read of h and the foot Jacobians only (the feedforward uses nothing else).
     let mut d = sim.control_terms()?;
+    // The push held by the Sim: set only when it changes (a body lookup by name in the shim).
+    let mut push_now: Option<[f64; 3]> = None;
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
@@ -370,7 +372,11 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             peak_tau = step_peak;
             peak_tau_time = st.time;
         }
-        sim.set_base_force(cfg.push.at(st.time))?;
+        let push = cfg.push.at(st.time);
+        if push_now != Some(push) {
+            sim.set_base_force(push)?;
+            push_now = Some(push);
+        }
         sim.step(1)?;
         st = sim.state()?;
         min_z = min_z.min(st.base.position[2]);
