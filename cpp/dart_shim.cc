@@ -345,8 +345,12 @@ void DartSim::step(std::uint32_t n) {
           std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0)
               .count());
       impl_->steps += 1;
-      if (!impl_->robot->getPositions().allFinite() ||
-          !impl_->robot->getVelocities().allFinite()) {
+      bool finite = true;  // per DOF: no VectorXd copies each step
+      for (std::size_t i = 0; i < impl_->robot->getNumDofs(); ++i) {
+        finite = finite && std::isfinite(impl_->robot->getPosition(i)) &&
+                 std::isfinite(impl_->robot->getVelocity(i));
+      }
+      if (!finite) {
         throw std::runtime_error("DART state became non-finite at t = " +
                                  std::to_string(impl_->world->getTime()) +
                                  " s");
@@ -478,6 +482,21 @@ RawKinematics DartSim::read_kinematics() const {
     throw std::runtime_error(std::string("read_kinematics failed: ") + e.what());
   } catch (...) {
     throw std::runtime_error("read_kinematics failed with an unknown exception");
+  }
+}
+
+RawPositions DartSim::read_positions() const {
+  try {
+    impl_->require_sizes("read_positions");
+    RawPositions p{};
+    copy_into(p.q, 0, impl_->robot->getPositions());
+    return p;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("read_positions failed: ") + e.what());
+  } catch (...) {
+    throw std::runtime_error("read_positions failed with an unknown exception");
   }
 }
 

@@ -15,6 +15,7 @@ struct RawState;
 struct RawDynamics;
 struct RawControl;
 struct RawKinematics;
+struct RawPositions;
 
 class DartSim {
  public:
@@ -41,6 +42,7 @@ class DartSim {
   RawDynamics read_dynamics() const;
   RawControl read_control() const;
   RawKinematics read_kinematics() const;
+  RawPositions read_positions() const;
   rust::Vec<double> body_transforms() const;
   double time() const;
   double timestep() const;

@@ -63,6 +63,11 @@ mod ffi {
         task_jacobian: [f64; 324],
     }
 
+    /// Generalized positions only, DART DOF order.
+    struct RawPositions {
+        q: [f64; 18],
+    }
+
     unsafe extern "C++" {
         include!("quadgait/cpp/dart_shim.h");
 
@@ -95,6 +100,7 @@ mod ffi {
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
         fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
+        fn read_positions(self: &DartSim) -> Result<RawPositions>;
         fn body_transforms(self: &DartSim) -> Vec<f64>;
         fn time(self: &DartSim) -> f64;
         fn timestep(self: &DartSim) -> f64;
@@ -426,7 +432,8 @@ impl Sim {
     pub fn set_state(&mut self, state: &RobotState) -> Result<(), AppError> {
         check_finite("joint_q", &state.joint_q)?;
         check_finite("joint_dq", &state.joint_dq)?;
-        let mut q = self.dart_to_ours(&self.inner.read_state().map_err(|e| AppError::dart("read_state", e))?.q);
+        // Only the base's q is kept here (set_base then sets it): a positions read, not a state read.
+        let mut q = self.dart_to_ours(&self.inner.read_positions().map_err(|e| AppError::dart("read_positions", e))?.q);
         let mut v = [0.0; NDOF];
         q[6..].copy_from_slice(&state.joint_q);
         v[6..].copy_from_slice(&state.joint_dq);
