@@ -1,7 +1,7 @@
 //! From a scenario to the planner's settings: the one place where scenario keys meet
 //! `quadgait-planner` (shared by `quadgait plan` and the DART trials).
 
-use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, Tail, Timing, WalkZmp};
+use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, QpLayout, Tail, Timing, WalkZmp};
 use quadgait_scenario::{GaitKind, Scenario};
 
 use crate::error::AppError;
@@ -31,6 +31,8 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             quadgait_scenario::Tail::Periodic => Tail::Periodic,
         },
         stability_constraint: s.mpc.stability_constraint,
+        project_dcm: s.mpc.project_dcm.then_some(s.mpc.dcm_margin),
+        layout: if s.mpc.parallel_axes { QpLayout::PerAxisParallel } else { QpLayout::PerAxis },
         ..base
     };
     mpc.validate()

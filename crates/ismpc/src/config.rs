@@ -106,6 +106,12 @@ pub struct MpcConfig {
     pub layout: QpLayout,
     /// clarabel tuning.
     pub solver: SolverOptions,
+    /// `Some(margin)` (m): a CoM state whose DCM `x_u = x + xd / eta` lies outside the interval
+    /// for which the QP is feasible ([`crate::Mpc::feasible_dcm`]) has its velocity changed so
+    /// that `x_u` is the nearest point of that interval shrunk by `margin` on each side (its
+    /// midpoint when narrower than `2 margin`); `None`: the state is used as given (an
+    /// uncapturable state is a `PrimalInfeasible` error).
+    pub project_dcm: Option<f64>,
 }
 
 impl MpcConfig {
@@ -125,6 +131,7 @@ impl MpcConfig {
             stability_constraint: true,
             layout: QpLayout::PerAxis,
             solver: SolverOptions::default(),
+            project_dcm: None,
         }
     }
 
@@ -174,6 +181,11 @@ impl MpcConfig {
         if self.footsteps == 0 || self.footsteps > 64 {
             return bad("footsteps", format!("must be in 1..=64, got {}", self.footsteps));
         }
+        if let Some(m) = self.project_dcm {
+            if !(m.is_finite() && m >= 0.0) {
+                return bad("project_dcm", format!("margin must be finite and >= 0 m, got {m}"));
+            }
+        }
         if self.solver.max_iter == 0 {
             return bad("solver.max_iter", "must be >= 1".to_string());
         }
@@ -205,6 +217,8 @@ mod tests {
             ("control_horizon", MpcConfig { control_horizon: 0, ..MpcConfig::trot() }),
             ("prediction_horizon", MpcConfig { prediction_horizon: 100, ..MpcConfig::trot() }),
             ("footsteps", MpcConfig { footsteps: 0, ..MpcConfig::trot() }),
+            ("project_dcm", MpcConfig { project_dcm: Some(-0.001), ..MpcConfig::trot() }),
+            ("project_dcm", MpcConfig { project_dcm: Some(f64::NAN), ..MpcConfig::trot() }),
             (
                 "limits.lateral",
                 MpcConfig { limits: BipedLimits { lateral: 0.0, ..BipedLimits::default() }, ..MpcConfig::trot() },

@@ -79,6 +79,10 @@ pub struct MpcSolution {
     pub solve_time_us: f64,
     /// Worst clarabel status of the tick: `Solved` or `AlmostSolved`.
     pub status: SolverStatus,
+    /// Change of the DCM `x_u` made by [`MpcConfig::project_dcm`] per axis, m (0 when the
+    /// given state was inside the feasible interval or projection is off). The QP was solved
+    /// for the CoM velocity `xd + eta · dcm_shift`; the caller's LIP should carry on from it.
+    pub dcm_shift: [f64; 2],
 }
 
 /// Per-tick data shared by the QP blocks.
@@ -96,6 +100,10 @@ struct Tick {
     wd: Vec<Vec<f64>>,
     /// Right-hand side of the stability row per axis (constants moved over), m.
     stab_rhs: [f64; 2],
+    /// `d stab_rhs / d x_u = s · eta dt / (1 - λ)` (> 0).
+    stab_gain: f64,
+    /// DCM of the input per axis, m.
+    xu: [f64; 2],
     /// Kinematic bounds `[lo - Δf̂, hi - Δf̂]` per axis and decision foot, m.
     kin: [Vec<[f64; 2]>; 2],
     /// Current ZMP per axis, m.
@@ -364,6 +372,7 @@ impl Mpc {
             Tail::Periodic => 1.0 - lam.powi(p as i32),
         };
         let kfac = self.eta * dt / (1.0 - lam);
+        tk.stab_gain = s * kfac;
         let lim = cfg.limits;
         let bounds = [[-lim.backward, lim.forward], [-0.5 * lim.lateral, 0.5 * lim.lateral]];
         for (a, bounds_a) in bounds.iter().enumerate() {
@@ -379,12 +388,72 @@ impl Mpc {
                 li *= lam;
             }
             tk.stab_rhs[a] = s * kfac * (xu + d - z0) - const1 - const2;
+            tk.xu[a] = xu;
             tk.kin[a].clear();
             for &j in &tk.dec {
                 let step = plan[j].center[a] - plan[j - 1].center[a];
                 tk.kin[a].push([bounds_a[0] - step, bounds_a[1] - step]);
             }
         }
+    }
+
+    /// The DCM interval `[lo, hi]` per axis (m) for which the tick's QP is feasible, all else
+    /// of `input` as given (`lo > hi`: no DCM is, the kinematic bounds are empty). With
+    /// [`MpcConfig::stability_constraint`] off every DCM is: `[-inf, inf]`.
+    ///
+    /// The feasible set is a product: `|u_i| <= foot_size/2` and the chain
+    /// `e_k = sum_{l<=k} d_l`, `d_l in [lo_l, hi_l]` (kinematic rows). Over it the stability row
+    /// `sum g_i u_i + sum h_k e_k = sum g_i u_i + sum_l H_l d_l` (`H_l = sum_{k>=l} h_k`, `g_i > 0`)
+    /// spans `[-G/2 foot_size + sum_l min(H_l lo_l, H_l hi_l), G/2 foot_size + sum_l max(..)]`,
+    /// `G = sum g_i`; the row's right-hand side is affine in `x_u` with slope
+    /// `s · eta dt / (1 - λ) > 0`, which maps that span to the DCM interval.
+    pub fn feasible_dcm(&mut self, input: &MpcInput<'_>) -> Result<[[f64; 2]; 2], MpcError> {
+        Self::check_input(input)?;
+        self.prepare(input);
+        Ok([self.dcm_interval(0), self.dcm_interval(1)])
+    }
+
+    /// [`Mpc::feasible_dcm`] of axis `a` from the prepared tick.
+    fn dcm_interval(&self, a: usize) -> [f64; 2] {
+        if !self.cfg.stability_constraint {
+            return [f64::NEG_INFINITY, f64::INFINITY];
+        }
+        let tk = &self.tick;
+        let zmp = 0.5 * self.cfg.foot_size * self.g.iter().sum::<f64>();
+        let (mut lo, mut hi) = (-zmp, zmp);
+        let mut tail_h = 0.0;
+        for l in (0..tk.dec.len()).rev() {
+            tail_h += tk.h[l];
+            let [dlo, dhi] = tk.kin[a][l];
+            if dlo > dhi {
+                return [f64::INFINITY, f64::NEG_INFINITY];
+            }
+            lo += (tail_h * dlo).min(tail_h * dhi);
+            hi += (tail_h * dlo).max(tail_h * dhi);
+        }
+        let k = tk.stab_gain;
+        [tk.xu[a] + (lo - tk.stab_rhs[a]) / k, tk.xu[a] + (hi - tk.stab_rhs[a]) / k]
+    }
+
+    /// [`MpcConfig::project_dcm`]: moves the prepared stability rows' DCM into the shrunk
+    /// feasible interval; returns the shift per axis, m.
+    fn project(&mut self, margin: f64) -> [f64; 2] {
+        let mut shift = [0.0; 2];
+        for (a, sh) in shift.iter_mut().enumerate() {
+            let [lo, hi] = self.dcm_interval(a);
+            if lo > hi || !lo.is_finite() || !hi.is_finite() {
+                continue;
+            }
+            let (lo_m, hi_m) = (lo + margin, hi - margin);
+            let xu = self.tick.xu[a];
+            let target = if lo_m > hi_m { 0.5 * (lo + hi) } else { xu.clamp(lo_m, hi_m) };
+            if target != xu {
+                *sh = target - xu;
+                self.tick.stab_rhs[a] += self.tick.stab_gain * *sh;
+                self.tick.xu[a] = target;
+            }
+        }
+        shift
     }
 
     /// One MPC tick: assembles the QP for `input` and solves it.
@@ -395,11 +464,16 @@ impl Mpc {
     /// `zmp_vel[a][0]` over `[t, t + dt]`; [`crate::integrate`] gives the matching LIP motion.
     ///
     /// Errors: invalid input or plan, or any clarabel status other than `Solved`/`AlmostSolved`
-    /// (`MpcError::Solver`, e.g. `PrimalInfeasible` for a CoM state the constraints cannot capture).
+    /// (`MpcError::Solver`, e.g. `PrimalInfeasible` for a CoM state the constraints cannot capture;
+    /// with [`MpcConfig::project_dcm`] such a state is first moved into [`Mpc::feasible_dcm`]).
     pub fn solve(&mut self, input: &MpcInput<'_>) -> Result<MpcSolution, MpcError> {
         let start = Instant::now();
         Self::check_input(input)?;
         self.prepare(input);
+        let dcm_shift = match self.cfg.project_dcm {
+            Some(margin) if self.cfg.stability_constraint => self.project(margin),
+            _ => [0.0; 2],
+        };
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let nax = self.n_axis();
         let mut x_all: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
@@ -474,6 +548,7 @@ impl Mpc {
             iterations,
             solve_time_us: start.elapsed().as_secs_f64() * 1e6,
             status: worst,
+            dcm_shift,
         })
     }
 

@@ -306,3 +306,66 @@ fn regression_linear_cost_scaled_like_hessian_keeps_zmp_still_when_unconstrained
         assert!(s.zmp_pred[a].iter().all(|z| (z - z0).abs() < 1e-5));
     }
 }
+
+/// A CoM at `x = (0, 0)` whose DCM is `xu` per axis.
+fn com_with_dcm(eta: f64, xu: [f64; 2]) -> [[f64; 2]; 2] {
+    [[0.0, eta * xu[0]], [0.0, eta * xu[1]]]
+}
+
+#[test]
+fn feasible_dcm_interval_is_where_clarabel_finds_the_qp_feasible() {
+    let plan = straight_plan(60, 0.075, 0.8);
+    let mut mpc = Mpc::new(MpcConfig::trot()).unwrap();
+    let eta = mpc.eta();
+    // t = 0.1: quad support, decision feet ahead; t = 0.5: a foot moving (its square sliding).
+    for t in [0.1, 0.5] {
+        let probe =
+            MpcInput { t, com: com_with_dcm(eta, [0.0; 2]), zmp: [0.01, 0.0], plan: &plan, extra_accel: [0.0; 2] };
+        let iv = mpc.feasible_dcm(&probe).unwrap();
+        for a in 0..2 {
+            let [lo, hi] = iv[a];
+            let width = hi - lo;
+            assert!(width > 0.019 && width < 1.0, "t {t} axis {a}: interval {lo}..{hi}");
+            for (xu, feasible) in [
+                (lo + 0.1 * width, true),
+                (hi - 0.1 * width, true),
+                (lo - 0.05 * width, false),
+                (hi + 0.05 * width, false),
+            ] {
+                let mut d = [0.5 * (iv[0][0] + iv[0][1]), 0.5 * (iv[1][0] + iv[1][1])];
+                d[a] = xu;
+                let res = mpc.solve(&MpcInput { com: com_with_dcm(eta, d), ..probe });
+                assert_eq!(res.is_ok(), feasible, "t {t} axis {a} xu {xu} in {lo}..{hi}: {res:?}");
+                if !feasible {
+                    assert!(matches!(res, Err(MpcError::Solver { .. })), "{res:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn dcm_projection_solves_an_uncapturable_state_at_the_interval_edge() {
+    let plan = straight_plan(60, 0.075, 0.8);
+    let margin = 0.002;
+    let cfg = MpcConfig { project_dcm: Some(margin), ..MpcConfig::trot() };
+    let mut mpc = Mpc::new(cfg).unwrap();
+    let eta = mpc.eta();
+    let t = 0.1;
+    let probe = MpcInput { t, com: com_with_dcm(eta, [0.0; 2]), zmp: [0.01, 0.0], plan: &plan, extra_accel: [0.0; 2] };
+    let iv = mpc.feasible_dcm(&probe).unwrap();
+    // 5 cm beyond the front edge in x, 5 cm beyond the right edge in y.
+    let xu = [iv[0][1] + 0.05, iv[1][0] - 0.05];
+    let sol = mpc.solve(&MpcInput { com: com_with_dcm(eta, xu), ..probe }).unwrap();
+    assert!((sol.dcm_shift[0] - (iv[0][1] - margin - xu[0])).abs() < 1e-12, "{:?}", sol.dcm_shift);
+    assert!((sol.dcm_shift[1] - (iv[1][0] + margin - xu[1])).abs() < 1e-12, "{:?}", sol.dcm_shift);
+    let mut planned = plan.clone();
+    for &(j, f) in &sol.footsteps {
+        planned[j].center = f;
+    }
+    assert!(square_violation(&planned, t, cfg.dt, &sol.zmp_pred, 0.5 * cfg.foot_size) < 1e-6);
+    // A state inside the interval is left alone.
+    let inside = [0.5 * (iv[0][0] + iv[0][1]), 0.5 * (iv[1][0] + iv[1][1])];
+    let sol = mpc.solve(&MpcInput { com: com_with_dcm(eta, inside), ..probe }).unwrap();
+    assert_eq!(sol.dcm_shift, [0.0; 2]);
+}

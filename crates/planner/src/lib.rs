@@ -25,7 +25,7 @@ use quadgait_footplan as fp;
 use quadgait_ismpc as ismpc;
 
 pub use fp::{KinematicBox, Leg, Timing, WalkZmp};
-pub use ismpc::{MpcConfig, Tail};
+pub use ismpc::{MpcConfig, QpLayout, Tail};
 
 /// Everything that can go wrong while planning.
 #[derive(Debug, thiserror::Error)]
@@ -169,6 +169,9 @@ pub struct TickReport {
     pub zmp_violation: f64,
     /// The QP of this tick failed (the message); the previous solution was applied.
     pub qp_failure: Option<String>,
+    /// DCM change made by the MPC's projection (`mpc.project_dcm`) per axis, m: the tick planned
+    /// (and the planner's LIP carries on) from the CoM velocity `v + eta · dcm_shift`.
+    pub dcm_shift: [f64; 2],
 }
 
 /// The last solved QP, for ticks whose QP fails.
@@ -308,6 +311,11 @@ impl Planner {
         &self.cfg
     }
 
+    /// LIP natural frequency `eta = sqrt(g / h_c)`, 1/s.
+    pub fn eta(&self) -> f64 {
+        self.eta
+    }
+
     /// Time of the next tick, s.
     pub fn time(&self) -> f64 {
         self.tick as f64 * self.cfg.mpc.dt
@@ -366,9 +374,14 @@ impl Planner {
             self.com = [[m.pos[0], m.vel[0]], [m.pos[1], m.vel[1]]];
         }
         let input = ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
+        let mut dcm_shift = [0.0; 2];
         let (zmp_vel, footsteps, solve_us, iterations, qp_failure) = match self.mpc.solve(&input) {
             Ok(sol) => {
                 self.failed_in_a_row = 0;
+                dcm_shift = sol.dcm_shift;
+                for (axis, s) in sol.dcm_shift.iter().enumerate() {
+                    self.com[axis][1] += self.eta * s;
+                }
                 let v = [sol.zmp_vel[0][0], sol.zmp_vel[1][0]];
                 self.last = Some(LastSolution { t, zmp_vel: sol.zmp_vel, footsteps: sol.footsteps.clone() });
                 (v, sol.footsteps, sol.solve_time_us, sol.iterations, None)
@@ -404,7 +417,7 @@ impl Planner {
             self.zmp[axis] += self.zmp_vel[axis] * dt;
         }
         self.tick += 1;
-        Ok(TickReport { reference, changed, solve_us, iterations, zmp_violation, qp_failure })
+        Ok(TickReport { reference, changed, solve_us, iterations, zmp_violation, qp_failure, dcm_shift })
     }
 
     /// References at `t` within the last tick's interval `[t_k, t_k + dt]` (exact LIP closed form with

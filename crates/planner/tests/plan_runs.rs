@@ -143,3 +143,36 @@ fn an_infeasible_qp_is_an_error_when_no_failure_is_allowed() {
     assert!(e.contains("IS-MPC") && e.contains("clarabel status"), "{e}");
     assert_eq!(p.qp_failures(), 1);
 }
+
+#[test]
+fn dcm_projection_plans_from_the_nearest_capturable_state_and_carries_on_from_it() {
+    let run = |project: Option<f64>| {
+        let mut cfg =
+            PlannerConfig { duration: 4.0, max_failed_ticks: 0, ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
+        cfg.mpc.project_dcm = project;
+        let mut p = Planner::new(cfg).unwrap();
+        for _ in 0..100 {
+            p.tick(None).unwrap();
+        }
+        // 0.3 m aside and running away at 3 m/s: DCM y = 0.3 + 3 / eta ≈ 0.98 m.
+        let far = quadgait_planner::ComState { pos: [0.5, 0.3, 0.5], vel: [0.0, 3.0, 0.0] };
+        let r = p.tick(Some(&far));
+        (p, r)
+    };
+    assert!(run(None).1.is_err(), "the plain QP cannot capture that state");
+    let (mut p, r) = run(Some(0.005));
+    let r = r.expect("projected, so solvable");
+    assert!(r.qp_failure.is_none());
+    assert_eq!(r.dcm_shift[0], 0.0, "x was capturable");
+    assert!(r.dcm_shift[1] < -0.1, "{:?}", r.dcm_shift);
+    let eta = p.eta();
+    // The tick planned from the measured position and the moved velocity.
+    assert!((r.reference.com[1] - 0.3).abs() < 1e-12);
+    assert!((r.reference.com_vel[1] - (3.0 + eta * r.dcm_shift[1])).abs() < 1e-9);
+    // The next ticks, open loop, stay feasible: at most moved back out of the margin band.
+    for _ in 0..50 {
+        let r = p.tick(None).unwrap();
+        assert!(r.qp_failure.is_none());
+        assert!(r.dcm_shift[1].abs() < 0.005 && r.zmp_violation < 1e-6, "{:?} {}", r.dcm_shift, r.zmp_violation);
+    }
+}

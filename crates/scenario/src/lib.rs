@@ -219,6 +219,15 @@ pub struct Mpc {
     pub stability_constraint: bool,
     /// In a DART trial, feed the measured CoM back to the MPC every tick.
     pub feedback: bool,
+    /// Move a CoM state the QP cannot capture (its DCM outside the feasible interval) to the
+    /// interval, shrunk by `mpc.dcm_margin`, by changing its velocity (IS-MPC's feasibility
+    /// region); off: such a state makes the QP infeasible.
+    pub project_dcm: bool,
+    /// m: margin of `mpc.project_dcm` inside each end of the feasible DCM interval.
+    pub dcm_margin: f64,
+    /// Solve the x and y QPs of a tick at the same time on two threads (same figures as one
+    /// after the other).
+    pub parallel_axes: bool,
     /// Consecutive ticks whose QP may fail (the previous solution is applied meanwhile, and each
     /// failure is counted) before the run stops; 0: the first failure stops it.
     pub max_failed_ticks: usize,
@@ -235,6 +244,9 @@ impl Default for Mpc {
             tail: Tail::Truncated,
             stability_constraint: true,
             feedback: true,
+            project_dcm: true,
+            dcm_margin: 0.005,
+            parallel_axes: true,
             max_failed_ticks: 20,
         }
     }
@@ -441,7 +453,8 @@ impl Scenario {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
         }
-        let non_negative: [(&str, f64); 11] = [
+        let non_negative: [(&str, f64); 12] = [
+            ("mpc.dcm_margin", self.mpc.dcm_margin),
             ("gait.step_length", self.gait.step_length),
             ("gait.swing_height", self.gait.swing_height),
             ("gait.initial_stance", self.gait.initial_stance),

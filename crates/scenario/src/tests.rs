@@ -82,6 +82,7 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[trial]\nduration = nan", "trial.duration"),
         ("[push]\nforce = [0.0, inf, 0.0]", "push.force"),
         ("[robot]\nfoot_size = 1.0", "robot.foot_size"),
+        ("[mpc]\ndcm_margin = -0.001", "mpc.dcm_margin"),
     ] {
         let e = parse(text, &[]).unwrap_err();
         assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
