@@ -13,12 +13,16 @@
 //!    [`WalkOptions::pipeline`]) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
 //!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
 //!    2 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
-//!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). Measured (figures in the
-//!    report): full position + velocity feedback every tick makes the IS-MPC QP infeasible within
-//!    1.4 s of trotting (touchdown spikes of 0.1–0.2 m/s in the measured CoM velocity, ±2 cm roll
-//!    about the support diagonal during two-feet swings, against a ±1 cm ZMP square), as does any
-//!    velocity feedback gain tried (0.2, 0.3). Without feedback the planner runs open loop on its
-//!    LIP; an infeasible QP from the fed state falls back to the own state for that tick;
+//!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). A fed state the QP
+//!    cannot capture is moved into the QP's feasible DCM interval (`mpc.project_dcm`, velocity
+//!    only). Measured (figures in the report): full position + velocity feedback every tick makes
+//!    the trots fall within 3.3-5.7 s and the walks' QPs fail (clarabel: insufficient progress)
+//!    within 3.5-4.1 s (touchdown spikes of 0.1–0.2 m/s in the measured CoM velocity,
+//!    ±2 cm roll about the support diagonal during two-feet swings, against a ±1 cm ZMP square;
+//!    without the projection the QP turned infeasible within 1.4 s), and so does the velocity
+//!    error beyond a 0.05 m/s deadband in quad support (3 of the 9 regression trials fail). Without
+//!    feedback the planner runs open loop on its LIP; a QP that still fails from the fed state
+//!    falls back to the own state for that tick;
 //! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
 //!    flags) at their measured positions ([`StanceFeet::Measured`]) or their planned footholds;
 //!    swing feet on the planner's swing profile. The IK ([`ik::solve`]) runs a few Newton
@@ -67,6 +71,9 @@ pub struct WalkOptions {
     /// LIP state at the tick. 1 = plain state feedback.
     pub feedback_gain: f64,
     pub feedback_gain_vel: f64,
+    /// Velocity fed back: the mean over the last tick `(c_k − c_{k−1}) / (t_k − t_{k−1})`
+    /// (true) or DART's instantaneous CoM velocity (false).
+    pub velocity_tick_mean: bool,
     /// Feed the measured state back only when the plan and DART both have the four feet down
     /// and the last contact change is `settle_s` old (else the tick plans from its own state).
     pub quad_gate: bool,
@@ -77,6 +84,15 @@ pub struct WalkOptions {
     /// with 5 mm the trot at 0.10 m steps tipped about its support diagonals at 30, 60, 135 and
     /// −135 deg (slip and 80 N m), the whole-body tracking does not remove a CoM error there.
     pub deadband_m: f64,
+    /// Velocity deadband (m/s), as [`WalkOptions::deadband_m`] for the velocity error.
+    pub deadband_vel: f64,
+    /// With the pipeline: the CoM reference of tick k starts from tick k's measurement,
+    /// `c_own(k) + α·dz(c_meas(k) − c_own(k))` (the reference a same-tick planner would start
+    /// from), while the QP's ZMP and footsteps come from the state of tick k − 1.
+    pub late_feedback: bool,
+    /// With the pipeline: carry the position error one tick on with the measured velocity
+    /// error, `e(k) = e(k−1) + δ (v_meas − v_own)(k−1)`, before the deadband (else held).
+    pub lag_predict: bool,
     /// Physics steps between reads of DART's dynamics terms for the feedforward (held in
     /// between). Profiled: the read computes the 18 × 18 mass matrix, which cost more
     /// instructions than DART's step itself when read every step.
@@ -105,10 +121,14 @@ impl Default for WalkOptions {
             ik_damping: 1e-4,
             feedback_gain: 1.0,
             feedback_gain_vel: 0.0,
+            velocity_tick_mean: true,
             quad_gate: true,
             settle_s: 0.1,
             blend_liftoff: false,
             deadband_m: 0.002,
+            deadband_vel: 0.0,
+            lag_predict: false,
+            late_feedback: true,
             dynamics_period: 1,
             pipeline: false,
             reference_thread: false,
@@ -192,6 +212,8 @@ pub struct WalkController {
     halted: Option<String>,
     /// Per leg: lift-off time (s) and offset measured − planned foot (m).
     liftoff: [(f64, [f64; 3]); 4],
+    /// The contact gate of [`WalkOptions::late_feedback`].
+    late_gate: Gate,
 }
 
 fn planner_err(e: quadgait_planner::PlannerError) -> AppError {
@@ -228,6 +250,10 @@ pub struct PlanStats {
     pub feedback_ticks: usize,
     /// Ticks where the planner re-placed feet ([`Planner::changed_count`]).
     pub changed_count: usize,
+    /// Ticks whose fed state the MPC moved into its feasible DCM interval (`mpc.project_dcm`).
+    pub dcm_projected_ticks: usize,
+    /// Largest such DCM move, m.
+    pub max_dcm_shift_m: f64,
 }
 
 /// What one planner tick gives the controller.
@@ -239,6 +265,40 @@ pub struct PlanOutput {
     pub stats: PlanStats,
     /// The planner's CoM at the next tick's time from this tick's segment (planner frame), m.
     pub next_com: [f64; 3],
+    /// The planner's own state at this tick's time before the feedback (planner frame).
+    pub own: Option<quadgait_planner::Reference>,
+}
+
+/// The contact gate of the feedback (module docs): open when the plan and DART both have the
+/// four feet down and the plan's last contact change is `settle_s` old (always open without
+/// [`WalkOptions::quad_gate`]).
+#[derive(Debug, Clone, Copy)]
+struct Gate {
+    last_contact: [bool; 4],
+    last_switch: f64,
+}
+
+impl Gate {
+    fn new() -> Gate {
+        Gate { last_contact: [true; 4], last_switch: 0.0 }
+    }
+
+    /// Updates with the plan's contacts at the measurement `m`; whether the gate is open.
+    fn update(&mut self, plan_contact: [bool; 4], m: &PlanInput, opts: &WalkOptions) -> bool {
+        if plan_contact != self.last_contact {
+            self.last_switch = m.time;
+            self.last_contact = plan_contact;
+        }
+        !opts.quad_gate
+            || (plan_contact == [true; 4]
+                && m.foot_contact == [true; 4]
+                && m.time - self.last_switch >= opts.settle_s - 1e-9)
+    }
+}
+
+/// `sign(e) · max(|e| − d, 0)`.
+fn deadband(e: f64, d: f64) -> f64 {
+    e.signum() * (e.abs() - d).max(0.0)
 }
 
 /// The pure-Rust half of the walking controller: the IS-MPC planner with the gated measured-CoM
@@ -258,8 +318,9 @@ pub struct PlanStage {
     map: FrameMap,
     /// The planner's own state at the previous call (the pipeline's reference for the error).
     own_prev: Option<quadgait_planner::Reference>,
-    last_contact: [bool; 4],
-    last_switch: f64,
+    gate: Gate,
+    /// The previous measurement's time and CoM (world), for the tick-mean velocity.
+    prev_meas: Option<(f64, [f64; 3])>,
     /// Wall time in the planner ticks, s.
     pub wall_s: f64,
     /// Ticks whose QP from the measured state was infeasible (planned from the own LIP state).
@@ -268,6 +329,10 @@ pub struct PlanStage {
     pub first_fallback: Option<String>,
     /// Ticks that fed the measured state back.
     pub feedback_ticks: usize,
+    /// [`PlanStats::dcm_projected_ticks`].
+    pub dcm_projected_ticks: usize,
+    /// [`PlanStats::max_dcm_shift_m`], m.
+    pub max_dcm_shift_m: f64,
 }
 
 impl PlanStage {
@@ -277,12 +342,14 @@ impl PlanStage {
             opts,
             map,
             own_prev: None,
-            last_contact: [true; 4],
-            last_switch: 0.0,
+            gate: Gate::new(),
+            prev_meas: None,
             wall_s: 0.0,
             fallback_ticks: 0,
             first_fallback: None,
             feedback_ticks: 0,
+            dcm_projected_ticks: 0,
+            max_dcm_shift_m: 0.0,
         }
     }
 
@@ -305,6 +372,8 @@ impl PlanStage {
             first_fallback: self.first_fallback.clone(),
             feedback_ticks: self.feedback_ticks,
             changed_count: self.planner.changed_count(),
+            dcm_projected_ticks: self.dcm_projected_ticks,
+            max_dcm_shift_m: self.max_dcm_shift_m,
         }
     }
 
@@ -314,6 +383,7 @@ impl PlanStage {
             report: Err(format!("planner failed at {t:.3} s: {e}")),
             stats: stage.stats(),
             next_com: [f64::NAN; 3],
+            own: None,
         };
         // The planner's own LIP state now (its last segment's end): the open-loop fallback.
         let own = match self.planner.sample(t) {
@@ -323,22 +393,39 @@ impl PlanStage {
         // The own state the measurement is compared with: at the measurement's tick.
         let base = if lagged { self.own_prev.unwrap_or(own) } else { own };
         self.own_prev = Some(own);
-        if base.contact != self.last_contact {
-            self.last_switch = m.time;
-            self.last_contact = base.contact;
-        }
-        let gate = !self.opts.quad_gate
-            || (base.contact == [true; 4]
-                && m.foot_contact == [true; 4]
-                && m.time - self.last_switch >= self.opts.settle_s - 1e-9);
+        let gate = self.gate.update(base.contact, m, &self.opts);
         let (a, b) = if gate { (self.opts.feedback_gain, self.opts.feedback_gain_vel) } else { (0.0, 0.0) };
         self.feedback_ticks += usize::from(gate && self.opts.feedback);
         let mp = self.map.to_planner(m.com);
-        let d = self.opts.deadband_m;
-        let dead = |e: f64| e.signum() * (e.abs() - d).max(0.0);
+        let vel = match self.prev_meas {
+            Some((t0, c0)) if self.opts.velocity_tick_mean && m.time > t0 => {
+                std::array::from_fn(|i| (m.com[i] - c0[i]) / (m.time - t0))
+            }
+            _ => m.com_vel,
+        };
+        self.prev_meas = Some((m.time, m.com));
+        let (d, dv) = (self.opts.deadband_m, self.opts.deadband_vel);
+        let dead = |e: f64| deadband(e, d);
+        let dead_v = |e: f64| deadband(e, dv);
+        // Error of the measurement against the own state at its time; with the pipeline and
+        // velocity feedback it is carried one tick on by the LIP's free motion
+        // (e' = cosh(ηδ) e + sinh(ηδ)/η ė, ė' = η sinh(ηδ) e + cosh(ηδ) ė), else held.
+        let h = if lagged && self.opts.lag_predict { self.planner.config().mpc.dt } else { 0.0 };
+        let mut err: [[f64; 2]; 3] = std::array::from_fn(|i| {
+            let ev = vel[i] - base.com_vel[i];
+            [a * dead(mp[i] - base.com[i] + h * ev), b * dead_v(ev)]
+        });
+        if lagged && b > 0.0 {
+            let eta = self.planner.eta();
+            let x = eta * self.planner.config().mpc.dt;
+            let (ch, sh) = (x.cosh(), x.sinh());
+            for e in &mut err {
+                *e = [ch * e[0] + sh / eta * e[1], eta * sh * e[0] + ch * e[1]];
+            }
+        }
         let measured = ComState {
-            pos: std::array::from_fn(|i| own.com[i] + a * dead(mp[i] - base.com[i])),
-            vel: std::array::from_fn(|i| own.com_vel[i] + b * (m.com_vel[i] - base.com_vel[i])),
+            pos: std::array::from_fn(|i| own.com[i] + err[i][0]),
+            vel: std::array::from_fn(|i| own.com_vel[i] + err[i][1]),
         };
         let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
             Ok(rep) => rep,
@@ -356,8 +443,13 @@ impl PlanStage {
             }
             Err(e) => return fail(self, e),
         };
+        let shift = rep.dcm_shift[0].hypot(rep.dcm_shift[1]);
+        if shift > 0.0 {
+            self.dcm_projected_ticks += 1;
+            self.max_dcm_shift_m = self.max_dcm_shift_m.max(shift);
+        }
         match self.planner.sample(rep.reference.t + self.planner.config().mpc.dt) {
-            Ok(next) => PlanOutput { report: Ok(rep), stats: self.stats(), next_com: next.com },
+            Ok(next) => PlanOutput { report: Ok(rep), stats: self.stats(), next_com: next.com, own: Some(own) },
             Err(e) => fail(self, e),
         }
     }
@@ -411,6 +503,7 @@ impl WalkController {
             last_reference: Reference { joint_q: start.joint_q, joint_dq: [0.0; 12], stance: [true; 4] },
             halted: None,
             liftoff: [(0.0, [0.0; 3]); 4],
+            late_gate: Gate::new(),
         })
     }
 
@@ -454,6 +547,11 @@ impl WalkController {
         self.map
     }
 
+    /// [`WalkOptions::late_feedback`] applies: feedback on, the planner one tick behind.
+    fn late_feedback(&self) -> bool {
+        self.opts.feedback && self.opts.late_feedback && matches!(self.planner, PlanSlot::Remote { .. })
+    }
+
     /// Stop handing states to the planner thread (it then ends).
     fn close(&mut self) {
         if let PlanSlot::Remote { tx, .. } = &mut self.planner {
@@ -485,7 +583,17 @@ impl Controller for WalkController {
             Ok(rep) => rep,
             Err(why) => return Ok(self.halt(why)),
         };
-        let r = rep.reference;
+        let mut r = rep.reference;
+        // Pipeline: the QP saw the state of the previous tick; the CoM reference starts from
+        // this tick's measurement instead (same gate and deadband, velocity kept).
+        if let (true, Some(own)) = (self.late_feedback(), out.own) {
+            let m = PlanInput::of(st);
+            let a = if self.late_gate.update(own.contact, &m, &self.opts) { self.opts.feedback_gain } else { 0.0 };
+            let mp = self.map.to_planner(st.com);
+            for ((c, o), p) in r.com.iter_mut().zip(own.com).zip(mp).take(2) {
+                *c = o + a * deadband(p - o, self.opts.deadband_m);
+            }
+        }
         let w1 = Instant::now();
 
         // A swing starts where the foot really is: at lift-off the offset o = p_measured − p_planned
@@ -523,15 +631,11 @@ impl Controller for WalkController {
         };
         let sol = ik::solve(&mut self.ik_sim, &self.last, &targets, &opt)?;
         // Rates from the task velocities at the solution (ik::solve leaves the Sim there).
-        let d = self.ik_sim.dynamics()?;
-        let mut j = SMatrix::<f64, NDOF, NDOF>::zeros();
-        j.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
-        j.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
+        let j = sol.task_jacobian;
         let mut xd = SVector::<f64, NDOF>::zeros();
         xd[0] = r.com_vel[0];
         xd[1] = r.com_vel[1];
         for leg in 0..4 {
-            j.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
             if !r.contact[leg] {
                 for k in 0..3 {
                     xd[6 + 3 * leg + k] = r.feet_vel[leg][k];
@@ -663,6 +767,10 @@ pub struct GaitMetrics {
     pub mpc_fallback_ticks: usize,
     /// Ticks that fed the measured CoM state to the planner.
     pub mpc_feedback_ticks: usize,
+    /// Ticks whose fed CoM state was moved into the QP's feasible DCM interval (`mpc.project_dcm`).
+    pub mpc_dcm_projected_ticks: usize,
+    /// Largest of those DCM moves, m.
+    pub mpc_max_dcm_shift_m: f64,
     pub mpc_first_fallback: Option<String>,
     /// Largest IK position miss after a tick's iterations, m.
     pub max_ik_miss_m: f64,
@@ -762,6 +870,8 @@ pub fn gait_metrics(
         changed_count: ctrl.stats.changed_count,
         mpc_fallback_ticks: ctrl.stats.fallback_ticks,
         mpc_feedback_ticks: ctrl.stats.feedback_ticks,
+        mpc_dcm_projected_ticks: ctrl.stats.dcm_projected_ticks,
+        mpc_max_dcm_shift_m: ctrl.stats.max_dcm_shift_m,
         mpc_first_fallback: ctrl.stats.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
         min_zmp_support_margin_m: ctrl
@@ -793,6 +903,9 @@ impl WalkOptions {
         if let Some(v) = env("QUADGAIT_FB_VEL") {
             o.feedback_gain_vel = v.clamp(0.0, 1.0);
         }
+        if std::env::var("QUADGAIT_VEL_INSTANT").is_ok() {
+            o.velocity_tick_mean = false;
+        }
         if let Some(v) = env("QUADGAIT_IK_ITERS") {
             o.ik_iterations = (v as usize).max(1);
         }
@@ -801,6 +914,15 @@ impl WalkOptions {
         }
         if let Some(v) = env("QUADGAIT_DYN_PERIOD") {
             o.dynamics_period = (v as u64).max(1);
+        }
+        if let Ok(v) = std::env::var("QUADGAIT_LATE_FEEDBACK") {
+            o.late_feedback = v != "0";
+        }
+        if let Ok(v) = std::env::var("QUADGAIT_LAG_PREDICT") {
+            o.lag_predict = v != "0";
+        }
+        if let Some(v) = env("QUADGAIT_VEL_DEADBAND") {
+            o.deadband_vel = v.max(0.0);
         }
         if let Some(v) = env("QUADGAIT_DEADBAND") {
             o.deadband_m = v.max(0.0);
@@ -921,6 +1043,22 @@ fn run_loop(
     Ok((outcome, ctrl, stage))
 }
 
+/// Moves the calling thread to Linux's `SCHED_IDLE` policy: it then runs only when a core has
+/// nothing else to run, so it takes no time from the trial loop's threads. Returns whether the
+/// policy was set (always false off Linux); a failure only leaves the thread at normal priority.
+fn idle_priority() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: plain syscall on the calling thread (pid 0) with a valid parameter struct.
+        unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) == 0 }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
+}
+
 /// A gait trial of a loaded scenario with the walking controller: stance IK, planner, the loop,
 /// then the open-loop reference run for the plan figures, the footholds and the per-frame ZMP.
 pub fn run_gait(
@@ -943,6 +1081,11 @@ pub fn run_gait(
     cfg.push = disturbance_push(scenario, robot.total_mass, cfg.push)?;
     let mut pcfg = crate::setup::planner_config(scenario)?;
     pcfg.disturbance = None;
+    if opts.pipeline {
+        // The planner thread is the second core's work already: its two QPs run one after the
+        // other (the same figures either way).
+        pcfg.mpc.layout = quadgait_planner::QpLayout::PerAxis;
+    }
     let planner = Planner::new(pcfg.clone()).map_err(planner_err)?;
     let map = FrameMap { x0: r.length / 2.0, foot_radius: robot.foot_radius };
     let swing_time = pcfg.timing.swing_time;
@@ -954,8 +1097,12 @@ pub fn run_gait(
     let (loop_result, reference) = std::thread::scope(|scope| {
         let reference = opts.reference_thread.then(|| {
             scope.spawn(|| {
+                // On the core the loop leaves idle: SCHED_IDLE, and both axes on this thread.
+                idle_priority();
+                let mut serial = pcfg.clone();
+                serial.mpc.layout = quadgait_planner::QpLayout::PerAxis;
                 let w0 = Instant::now();
-                (open_loop_com(&pcfg, map, max_ticks + 1), w0.elapsed().as_secs_f64())
+                (open_loop_com(&serial, map, max_ticks + 1), w0.elapsed().as_secs_f64())
             })
         });
         let run = run_loop(&mut sim, stage, &robot, &cfg, stance.state, r.length, swing_time, opts);

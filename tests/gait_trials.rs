@@ -151,13 +151,18 @@ fn hard_sideways_shove_while_trotting_topples_it() {
     assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
 }
 
-/// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback, which
-/// makes the IS-MPC QP infeasible within seconds) ended the program with exit 2 and no summary,
-/// as if the input were bad; now the trial stops there, exit 1, with `halted` and a failed verdict.
+/// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback without
+/// the DCM projection, which makes the IS-MPC QP infeasible within seconds) ended the program
+/// with exit 2 and no summary, as if the input were bad; now the trial stops there, exit 1,
+/// with `halted` and a failed verdict.
 #[test]
 fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
-    let (c, s) =
-        trial_env("trot_full_feedback", "trot_phi0.toml", &["trial.duration=8.0"], &[("QUADGAIT_FB_VEL", "1")]);
+    let (c, s) = trial_env(
+        "trot_full_feedback",
+        "trot_phi0.toml",
+        &["trial.duration=8.0", "mpc.project_dcm=false"],
+        &[("QUADGAIT_FB_VEL", "1")],
+    );
     assert_eq!(c, 1, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
     let why = s["halted"].as_str().unwrap_or_else(|| panic!("no halted: {s:#}"));

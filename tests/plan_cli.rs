@@ -266,7 +266,8 @@ fn a_failing_mpc_stops_the_run_writes_the_summary_and_exits_1() {
     let o = spawn(&plan_args(
         "scenarios/trot_phi0_disturb_05.toml",
         &out.display().to_string(),
-        &["--set", "disturbance.accel=[0,20]"],
+        // without the DCM projection this push leaves the CoM uncapturable: the QP is infeasible
+        &["--set", "disturbance.accel=[0,20]", "--set", "mpc.project_dcm=false"],
     ))
     .wait_with_output()
     .expect("wait");

@@ -42,7 +42,7 @@ pub enum MpcError {
     /// clarabel ended with a status other than `Solved`/`AlmostSolved`
     /// (e.g. `PrimalInfeasible` when the CoM state cannot be captured with the ZMP in its squares).
     #[error(
-        "IS-MPC QP at t = {t} s not solved: clarabel status {status:?}{}",
+        "QP at t = {t} s not solved: clarabel status {status:?}{}",
         if status_is_infeasible(*status) {
             " (no ZMP trajectory inside the squares satisfies the stability and kinematic constraints: \
              the CoM state is out of reach of the plan)"
