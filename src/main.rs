@@ -131,6 +131,7 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
     println!("{}: {} s gait trial, {} run(s), medians", path.display(), sc.trial.duration, runs);
     let (mut wall, mut phys, mut plan, mut ik, mut mpc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut whole, mut wait, mut refw) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ahead, mut spec) = (Vec::new(), Vec::new());
     let mut ends: Vec<[f64; 3]> = Vec::new();
     let mut fell = 0;
     for _ in 0..runs {
@@ -146,6 +147,8 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
             mpc.push(g.mpc_solve_us.median);
             wait.push(g.planner_wait_s);
             refw.push(g.reference_run_wall_s);
+            ahead.push(g.planner_ahead_wall_s);
+            spec.push(g.mpc_speculative_ticks as f64 / g.mpc_ticks.max(1) as f64);
         }
         ends.push(s.com_end);
         fell += usize::from(s.fell);
@@ -163,6 +166,11 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
         trial::median(&mpc),
         (w - p - wt - k).max(0.0),
         if p > 0.0 { 100.0 * (w - p) / p } else { 0.0 }
+    );
+    println!(
+        "second thread: QPs solved ahead {:.3} s, {:.0} % of the ticks used them",
+        trial::median(&ahead),
+        100.0 * trial::median(&spec)
     );
     println!(
         "whole trial (setup, loop, open-loop reference run {:.3} s, figures) {:.3} s",

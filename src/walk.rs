@@ -110,6 +110,13 @@ pub struct WalkOptions {
     /// machine, with the planner thread busy too, it slowed the loop (`wall_s` 9.2 → 13.1 s) for no
     /// gain in the whole run (13.3 → 13.2 s); `QUADGAIT_REF_THREAD=1` turns it on.
     pub reference_thread: bool,
+    /// Run the planner on a second thread, same tick: the controller hands it the state and
+    /// waits for this tick's output; while the controller runs the IK and the physics steps the
+    /// thread solves the next tick's QP ahead for the planner's own predicted state
+    /// ([`Planner::speculate`]), and the next tick moves that solution to the measured state
+    /// along its exact sensitivity when the active set holds, else solves afresh. No latency:
+    /// only where and when the QP is solved changes. `QUADGAIT_SOLVE_AHEAD=0` turns it off.
+    pub solve_ahead: bool,
 }
 
 impl Default for WalkOptions {
@@ -132,6 +139,7 @@ impl Default for WalkOptions {
             dynamics_period: 1,
             pipeline: false,
             reference_thread: false,
+            solve_ahead: true,
         }
     }
 }
@@ -204,6 +212,8 @@ pub struct WalkController {
     pub planner_wait_s: f64,
     /// Wall time in the planner ticks (on whichever thread they ran), s; set by [`run_gait`].
     pub planner_wall_s: f64,
+    /// Wall time solving ahead on the second thread ([`WalkOptions::solve_ahead`]), s; set by [`run_gait`].
+    pub planner_ahead_wall_s: f64,
     /// The planner's counters after the last tick the controller used.
     pub stats: PlanStats,
     swing_time: f64,
@@ -254,6 +264,8 @@ pub struct PlanStats {
     pub dcm_projected_ticks: usize,
     /// Largest such DCM move, m.
     pub max_dcm_shift_m: f64,
+    /// Ticks whose QP was solved ahead and moved to the measured state ([`WalkOptions::solve_ahead`]).
+    pub speculative_ticks: usize,
 }
 
 /// What one planner tick gives the controller.
@@ -333,6 +345,10 @@ pub struct PlanStage {
     pub dcm_projected_ticks: usize,
     /// [`PlanStats::max_dcm_shift_m`], m.
     pub max_dcm_shift_m: f64,
+    /// [`PlanStats::speculative_ticks`].
+    pub speculative_ticks: usize,
+    /// Wall time solving ahead ([`WalkOptions::solve_ahead`], on the second thread), s.
+    pub ahead_wall_s: f64,
 }
 
 impl PlanStage {
@@ -350,6 +366,8 @@ impl PlanStage {
             feedback_ticks: 0,
             dcm_projected_ticks: 0,
             max_dcm_shift_m: 0.0,
+            speculative_ticks: 0,
+            ahead_wall_s: 0.0,
         }
     }
 
@@ -374,6 +392,7 @@ impl PlanStage {
             changed_count: self.planner.changed_count(),
             dcm_projected_ticks: self.dcm_projected_ticks,
             max_dcm_shift_m: self.max_dcm_shift_m,
+            speculative_ticks: self.speculative_ticks,
         }
     }
 
@@ -443,6 +462,7 @@ impl PlanStage {
             }
             Err(e) => return fail(self, e),
         };
+        self.speculative_ticks += usize::from(rep.speculative);
         let shift = rep.dcm_shift[0].hypot(rep.dcm_shift[1]);
         if shift > 0.0 {
             self.dcm_projected_ticks += 1;
@@ -462,6 +482,9 @@ enum PlanSlot {
     /// On a planner thread ([`run_gait`]), one tick behind: the output of the state sent last
     /// tick is waiting in `rx`; `first` holds tick 0's output (planned locally).
     Remote { tx: Option<Sender<PlanInput>>, rx: Receiver<PlanOutput>, first: Option<Box<PlanOutput>> },
+    /// On a planner thread ([`WalkOptions::solve_ahead`]), same tick: the state goes out and
+    /// this tick's output comes back; between ticks the thread solves the next QP ahead.
+    Ahead { tx: Option<Sender<PlanInput>>, rx: Receiver<PlanOutput> },
     /// Moved out (after the trial).
     Gone,
 }
@@ -497,6 +520,7 @@ impl WalkController {
             ik_wall_s: 0.0,
             planner_wait_s: 0.0,
             planner_wall_s: 0.0,
+            planner_ahead_wall_s: 0.0,
             stats: PlanStats::default(),
             swing_time,
             prev_contact: [true; 4],
@@ -535,6 +559,11 @@ impl WalkController {
                 }
                 out
             }
+            PlanSlot::Ahead { tx, rx } => {
+                let stopped = || AppError::Input { key: "planner".into(), reason: "the planner thread stopped".into() };
+                tx.as_ref().ok_or_else(stopped)?.send(PlanInput::of(st)).map_err(|_| stopped())?;
+                rx.recv().map_err(|_| stopped())?
+            }
             PlanSlot::Gone => {
                 return Err(AppError::Input { key: "planner".into(), reason: "planner already taken".into() })
             }
@@ -554,7 +583,7 @@ impl WalkController {
 
     /// Stop handing states to the planner thread (it then ends).
     fn close(&mut self) {
-        if let PlanSlot::Remote { tx, .. } = &mut self.planner {
+        if let PlanSlot::Remote { tx, .. } | PlanSlot::Ahead { tx, .. } = &mut self.planner {
             *tx = None;
         }
     }
@@ -771,6 +800,8 @@ pub struct GaitMetrics {
     pub mpc_dcm_projected_ticks: usize,
     /// Largest of those DCM moves, m.
     pub mpc_max_dcm_shift_m: f64,
+    /// Ticks whose QP was solved ahead and moved to the measured state ([`WalkOptions::solve_ahead`]).
+    pub mpc_speculative_ticks: usize,
     pub mpc_first_fallback: Option<String>,
     /// Largest IK position miss after a tick's iterations, m.
     pub max_ik_miss_m: f64,
@@ -784,6 +815,8 @@ pub struct GaitMetrics {
     pub planner_wait_s: f64,
     /// The planner ran on its own thread one tick behind ([`WalkOptions::pipeline`]).
     pub planner_pipeline: bool,
+    /// Wall time solving QPs ahead on the second thread, s (not in `planner_wall_s`).
+    pub planner_ahead_wall_s: f64,
     /// Wall time of the open-loop reference run, s: after the trial by default, on its own
     /// thread during it with [`WalkOptions::reference_thread`]; not in `wall_s` either way.
     pub reference_run_wall_s: f64,
@@ -872,6 +905,7 @@ pub fn gait_metrics(
         mpc_feedback_ticks: ctrl.stats.feedback_ticks,
         mpc_dcm_projected_ticks: ctrl.stats.dcm_projected_ticks,
         mpc_max_dcm_shift_m: ctrl.stats.max_dcm_shift_m,
+        mpc_speculative_ticks: ctrl.stats.speculative_ticks,
         mpc_first_fallback: ctrl.stats.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
         min_zmp_support_margin_m: ctrl
@@ -883,6 +917,7 @@ pub fn gait_metrics(
         planner_wall_s: ctrl.planner_wall_s,
         planner_wait_s: ctrl.planner_wait_s,
         planner_pipeline: matches!(ctrl.planner, PlanSlot::Remote { .. }),
+        planner_ahead_wall_s: ctrl.planner_ahead_wall_s,
         ik_wall_s: ctrl.ik_wall_s,
         reference_run_wall_s: 0.0,
         passed: criteria.all_ok(),
@@ -936,6 +971,9 @@ impl WalkOptions {
         if let Ok(v) = std::env::var("QUADGAIT_PIPELINE") {
             o.pipeline = v != "0";
         }
+        if let Ok(v) = std::env::var("QUADGAIT_SOLVE_AHEAD") {
+            o.solve_ahead = v != "0";
+        }
         if let Ok(v) = std::env::var("QUADGAIT_REF_THREAD") {
             o.reference_thread = v != "0";
         }
@@ -971,13 +1009,15 @@ pub fn disturbance_push(
     })
 }
 
-/// The trial loop with the planner on a second thread ([`PlanStage`] docs: tick k plans from the
-/// state of tick k − 1; tick 0 is planned here from the initial state). Deterministic: the
-/// controller always waits for tick k's output before it hands over the state of tick k, so the
-/// planner sees the same inputs in the same order on every run. The planner thread computes one
-/// tick more than the trial uses; the reported counters are those of the last tick used.
+/// The trial loop with the planner on a second thread: one tick behind with
+/// [`WalkOptions::pipeline`] ([`PlanStage`] docs: tick k plans from the state of tick k − 1; tick
+/// 0 is planned here from the initial state), else same tick with [`WalkOptions::solve_ahead`].
+/// Deterministic: the controller always waits for tick k's output before it hands over the
+/// state of tick k (lagged) or k + 1 (same tick), so the planner sees the same inputs in the
+/// same order on every run. The lagged thread computes one tick more than the trial uses; the
+/// reported counters are those of the last tick used.
 #[allow(clippy::too_many_arguments)]
-fn run_pipelined(
+fn run_threaded(
     sim: &mut Sim,
     mut stage: PlanStage,
     robot: &Robot,
@@ -987,22 +1027,37 @@ fn run_pipelined(
     swing_time: f64,
     opts: &WalkOptions,
 ) -> Result<(TrialOutcome, WalkController, PlanStage), AppError> {
-    let st0 = sim.state()?;
-    let w0 = Instant::now();
-    let first = stage.step(&PlanInput::of(&st0), false);
-    let first_wait = w0.elapsed().as_secs_f64();
+    let lagged = opts.pipeline;
+    let (first, first_wait) = if lagged {
+        let st0 = sim.state()?;
+        let w0 = Instant::now();
+        let first = stage.step(&PlanInput::of(&st0), false);
+        (Some(Box::new(first)), w0.elapsed().as_secs_f64())
+    } else {
+        (None, 0.0)
+    };
     let (tx_in, rx_in) = std::sync::mpsc::channel::<PlanInput>();
     let (tx_out, rx_out) = std::sync::mpsc::channel::<PlanOutput>();
     std::thread::scope(|scope| {
         let worker = scope.spawn(move || {
             while let Ok(m) = rx_in.recv() {
-                if tx_out.send(stage.step(&m, true)).is_err() {
+                if tx_out.send(stage.step(&m, lagged)).is_err() {
                     break;
+                }
+                if !lagged {
+                    // The next QP, while the controller runs the IK and the physics steps.
+                    let w0 = Instant::now();
+                    stage.planner.speculate();
+                    stage.ahead_wall_s += w0.elapsed().as_secs_f64();
                 }
             }
             stage
         });
-        let slot = PlanSlot::Remote { tx: Some(tx_in), rx: rx_out, first: Some(Box::new(first)) };
+        let slot = if lagged {
+            PlanSlot::Remote { tx: Some(tx_in), rx: rx_out, first }
+        } else {
+            PlanSlot::Ahead { tx: Some(tx_in), rx: rx_out }
+        };
         // On an error the controller (and with it the sender) is dropped: the worker then ends.
         let run = WalkController::new(slot, robot, &cfg.sim, start, length, swing_time, *opts).and_then(|mut ctrl| {
             ctrl.planner_wait_s = first_wait;
@@ -1018,8 +1073,8 @@ fn run_pipelined(
     })
 }
 
-/// The trial loop with the planner local or pipelined ([`WalkOptions::pipeline`]); returns the
-/// planner stage back with the outcome.
+/// The trial loop with the planner local or on a second thread ([`WalkOptions::pipeline`],
+/// [`WalkOptions::solve_ahead`]); returns the planner stage back with the outcome.
 #[allow(clippy::too_many_arguments)]
 fn run_loop(
     sim: &mut Sim,
@@ -1031,8 +1086,8 @@ fn run_loop(
     swing_time: f64,
     opts: &WalkOptions,
 ) -> Result<(TrialOutcome, WalkController, PlanStage), AppError> {
-    if opts.pipeline {
-        return run_pipelined(sim, stage, robot, cfg, start, length, swing_time, opts);
+    if opts.pipeline || opts.solve_ahead {
+        return run_threaded(sim, stage, robot, cfg, start, length, swing_time, opts);
     }
     let slot = PlanSlot::Local(Box::new(stage));
     let mut ctrl = WalkController::new(slot, robot, &cfg.sim, start, length, swing_time, *opts)?;
@@ -1081,9 +1136,11 @@ pub fn run_gait(
     cfg.push = disturbance_push(scenario, robot.total_mass, cfg.push)?;
     let mut pcfg = crate::setup::planner_config(scenario)?;
     pcfg.disturbance = None;
-    if opts.pipeline {
-        // The planner thread is the second core's work already: its two QPs run one after the
-        // other (the same figures either way).
+    // The open-loop reference run after the trial solves with the scenario's layout.
+    let ref_cfg = pcfg.clone();
+    if opts.pipeline || opts.solve_ahead {
+        // The planner's second thread is the second core's work already: its two QPs run one
+        // after the other (the same figures either way).
         pcfg.mpc.layout = quadgait_planner::QpLayout::PerAxis;
     }
     let planner = Planner::new(pcfg.clone()).map_err(planner_err)?;
@@ -1110,6 +1167,7 @@ pub fn run_gait(
     });
     let (mut outcome, mut ctrl, stage) = loop_result?;
     ctrl.planner_wall_s = stage.wall_s;
+    ctrl.planner_ahead_wall_s = stage.ahead_wall_s;
     let w0 = Instant::now();
     let ticks = ctrl.log.len();
     let (mut plan_com, ref_wall) = match reference {
@@ -1117,7 +1175,7 @@ pub fn run_gait(
         Some(Err(_)) => {
             return Err(AppError::Input { key: "planner".into(), reason: "the reference thread panicked".into() })
         }
-        None => (open_loop_com(&pcfg, map, ticks + 1)?, 0.0),
+        None => (open_loop_com(&ref_cfg, map, ticks + 1)?, 0.0),
     };
     plan_com.truncate(ticks + 1);
     // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop

@@ -361,7 +361,8 @@ fn balance_feedforward_is_the_same_from_control_terms() {
 }
 
 /// Summary of a 1.5 s trot with a shove (wall-clock figures removed) and its expected tick count.
-fn short_trot(pipeline: bool) -> (serde_json::Value, u64) {
+/// `pipeline`, `solve_ahead`: [`quadgait::walk::WalkOptions`].
+fn short_trot(pipeline: bool, solve_ahead: bool) -> (serde_json::Value, u64) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
     // A 100 N sideways shove early on makes the gated CoM feedback act within 1.5 s (without it
     // the first 3 s of trotting stay inside the 5 mm deadband and both schemes plan alike).
@@ -373,7 +374,7 @@ fn short_trot(pipeline: bool) -> (serde_json::Value, u64) {
     let sc = quadgait_scenario::Scenario::load(&path, &sets).expect("scenario");
     let cfg = quadgait::trial::config_of(&sc);
     let ticks = (cfg.duration / cfg.mpc_timestep).round() as u64;
-    let opts = quadgait::walk::WalkOptions { pipeline, ..quadgait::walk::WalkOptions::of_scenario(&sc) };
+    let opts = quadgait::walk::WalkOptions { pipeline, solve_ahead, ..quadgait::walk::WalkOptions::of_scenario(&sc) };
     let (o, _) = quadgait::walk::run_gait(&sc, cfg, &opts).expect("trial");
     let mut v = serde_json::to_value(&o.summary).expect("json");
     // Wall-clock figures are the only ones allowed to differ between runs.
@@ -384,6 +385,7 @@ fn short_trot(pipeline: bool) -> (serde_json::Value, u64) {
         "realtime_factor",
         "planner_wall_s",
         "planner_wait_s",
+        "planner_ahead_wall_s",
         "ik_wall_s",
         "reference_run_wall_s",
         "mpc_solve_us",
@@ -399,15 +401,35 @@ fn short_trot(pipeline: bool) -> (serde_json::Value, u64) {
 /// really the lagged scheme that ran).
 #[test]
 fn planner_pipeline_reruns_are_bit_identical() {
-    let (a, ticks) = short_trot(true);
-    let (b, _) = short_trot(true);
+    let (a, ticks) = short_trot(true, false);
+    let (b, _) = short_trot(true, false);
     assert_eq!(a, b);
     assert_eq!(a["planner_pipeline"], serde_json::Value::Bool(true));
     assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
     assert_eq!(a["fell"], serde_json::Value::Bool(false));
-    let (local, _) = short_trot(false);
+    let (local, _) = short_trot(false, false);
     assert_eq!(local["planner_pipeline"], serde_json::Value::Bool(false));
     assert_ne!(a["com_end"], local["com_end"]);
+}
+
+/// Solving ahead on the planner thread: re-runs are bit-identical, most ticks use the QP solved
+/// ahead, and the trial is the same-tick planner's to the QP solver's accuracy (no latency).
+#[test]
+fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
+    let (a, ticks) = short_trot(false, true);
+    let (b, _) = short_trot(false, true);
+    assert_eq!(a, b);
+    assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
+    let spec = a["mpc_speculative_ticks"].as_u64().expect("mpc_speculative_ticks");
+    assert!(spec * 10 >= ticks * 7, "{spec} of {ticks} ticks used the QP solved ahead");
+    let (local, _) = short_trot(false, false);
+    assert_eq!(local["mpc_speculative_ticks"].as_u64(), Some(0));
+    let end = |v: &serde_json::Value| -> Vec<f64> {
+        v["com_end"].as_array().expect("com_end").iter().map(|x| x.as_f64().expect("number")).collect()
+    };
+    let d = end(&a).iter().zip(end(&local)).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    eprintln!("solve ahead vs local: {spec}/{ticks} speculative ticks, CoM end differs by {d:.2e} m");
+    assert!(d < 1e-6, "CoM end differs by {d} m");
 }
 
 /// A reproducible "random" configuration: a 64-bit LCG (Knuth's MMIX constants) mapped to

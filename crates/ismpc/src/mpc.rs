@@ -48,6 +48,8 @@ use crate::config::{MpcConfig, QpLayout, Tail};
 use crate::plan::{square_center, validate_plan, weight, FictitiousFoot};
 use crate::{Lip, MpcError};
 
+mod speculate;
+
 /// State and plan handed to one MPC tick.
 #[derive(Debug, Clone, Copy)]
 pub struct MpcInput<'a> {
@@ -83,10 +85,16 @@ pub struct MpcSolution {
     /// given state was inside the feasible interval or projection is off). The QP was solved
     /// for the CoM velocity `xd + eta · dcm_shift`; the caller's LIP should carry on from it.
     pub dcm_shift: [f64; 2],
+    /// The QPs were solved ahead by [`Mpc::speculate`] for a predicted CoM state and the
+    /// solution moved to this input's state along its exact sensitivity (same active set);
+    /// `solve_time_us` is then the time of this call only and `ahead_us` that of the solve ahead.
+    pub speculative: bool,
+    /// Wall time of [`Mpc::speculate`] for this solution, µs (0 when not speculative).
+    pub ahead_us: f64,
 }
 
 /// Per-tick data shared by the QP blocks.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 struct Tick {
     /// Planned square centre per axis at samples `0..=P`, m.
     pc: [Vec<f64>; 2],
@@ -136,6 +144,8 @@ pub struct Mpc {
     g: Vec<f64>,
     tick: Tick,
     blocks: Vec<Block>,
+    /// The QP solved ahead by [`Mpc::speculate`], used by the next [`Mpc::solve`] if it applies.
+    spec: Option<speculate::Spec>,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -156,7 +166,7 @@ impl Mpc {
             let li1 = lambda.powi(i as i32 - 1);
             g.push(if i < c { li1 - li1 * lambda } else { li1 });
         }
-        let mut mpc = Self { cfg: config, eta, lambda, g, tick: Tick::default(), blocks: Vec::new() };
+        let mut mpc = Self { cfg: config, eta, lambda, g, tick: Tick::default(), blocks: Vec::new(), spec: None };
         let groups: Vec<Vec<usize>> = match config.layout {
             QpLayout::Block => vec![vec![0, 1]],
             QpLayout::PerAxis | QpLayout::PerAxisParallel => vec![vec![0], vec![1]],
@@ -474,14 +484,25 @@ impl Mpc {
             Some(margin) if self.cfg.stability_constraint => self.project(margin),
             _ => [0.0; 2],
         };
-        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        if let Some(spec) = self.spec.take() {
+            if let Some(x_all) = self.apply_spec(&spec, dcm_shift) {
+                let mut sol = self.finish(input, x_all, spec.iterations, spec.status, dcm_shift, start, true);
+                sol.ahead_us = spec.solve_us;
+                return Ok(sol);
+            }
+        }
+        let (iterations, worst, x_all) = self.solve_blocks(input.t)?;
+        Ok(self.finish(input, x_all, iterations, worst, dcm_shift, start, false))
+    }
+
+    /// Solves the prepared tick's blocks: `(iterations, worst status, x per axis)`.
+    fn solve_blocks(&mut self, t: f64) -> Result<(u32, SolverStatus, [Vec<f64>; 2]), MpcError> {
         let nax = self.n_axis();
         let mut x_all: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         let mut iterations = 0;
         let mut worst = SolverStatus::Solved;
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
-        let t = input.t;
         let results: Vec<BlockResult> = if this.cfg.layout == QpLayout::PerAxisParallel && blocks.len() == 2 {
             let (first, rest) = blocks.split_at_mut(1);
             std::thread::scope(|scope| {
@@ -515,6 +536,22 @@ impl Mpc {
         if let Some(e) = failure {
             return Err(e);
         }
+        Ok((iterations, worst, x_all))
+    }
+
+    /// The solution of the prepared tick from the variables `x_all` (per axis `u_1..u_C`, `e`).
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        input: &MpcInput<'_>,
+        x_all: [Vec<f64>; 2],
+        iterations: u32,
+        status: SolverStatus,
+        dcm_shift: [f64; 2],
+        start: Instant,
+        speculative: bool,
+    ) -> MpcSolution {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let tk = &self.tick;
         let dt = self.cfg.dt;
         let mut zmp_vel = [Vec::with_capacity(c), Vec::with_capacity(c)];
@@ -541,15 +578,17 @@ impl Mpc {
             })
             .collect();
         debug_assert!(tk.dec.len() <= nf);
-        Ok(MpcSolution {
+        MpcSolution {
             zmp_vel,
             zmp_pred,
             footsteps,
             iterations,
             solve_time_us: start.elapsed().as_secs_f64() * 1e6,
-            status: worst,
+            status,
             dcm_shift,
-        })
+            speculative,
+            ahead_us: 0.0,
+        }
     }
 
     /// Fills, solves and reads back one block: `(status, iterations, x)`.

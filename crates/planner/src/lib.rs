@@ -162,8 +162,10 @@ pub struct TickReport {
     pub reference: Reference,
     /// The disturbance check re-placed feet at this tick.
     pub changed: bool,
-    /// Wall time of the MPC solve, µs.
+    /// Wall time of the MPC solve, µs (a speculative tick: the solve ahead plus this tick's move).
     pub solve_us: f64,
+    /// The QP was solved ahead by [`Planner::speculate`] and moved to this tick's state.
+    pub speculative: bool,
     pub iterations: u32,
     /// Distance of the ZMP outside its admissible square, m (0 inside).
     pub zmp_violation: f64,
@@ -375,16 +377,18 @@ impl Planner {
         }
         let input = ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
         let mut dcm_shift = [0.0; 2];
+        let mut speculative = false;
         let (zmp_vel, footsteps, solve_us, iterations, qp_failure) = match self.mpc.solve(&input) {
             Ok(sol) => {
                 self.failed_in_a_row = 0;
                 dcm_shift = sol.dcm_shift;
+                speculative = sol.speculative;
                 for (axis, s) in sol.dcm_shift.iter().enumerate() {
                     self.com[axis][1] += self.eta * s;
                 }
                 let v = [sol.zmp_vel[0][0], sol.zmp_vel[1][0]];
                 self.last = Some(LastSolution { t, zmp_vel: sol.zmp_vel, footsteps: sol.footsteps.clone() });
-                (v, sol.footsteps, sol.solve_time_us, sol.iterations, None)
+                (v, sol.footsteps, sol.solve_time_us + sol.ahead_us, sol.iterations, None)
             }
             Err(e @ ismpc::MpcError::Solver { .. }) => {
                 self.failed_in_a_row += 1;
@@ -417,7 +421,17 @@ impl Planner {
             self.zmp[axis] += self.zmp_vel[axis] * dt;
         }
         self.tick += 1;
-        Ok(TickReport { reference, changed, solve_us, iterations, zmp_violation, qp_failure, dcm_shift })
+        Ok(TickReport { reference, changed, solve_us, speculative, iterations, zmp_violation, qp_failure, dcm_shift })
+    }
+
+    /// Solves the next tick's QP ahead ([`ismpc::Mpc::speculate`]) for the planner's own state
+    /// at [`Planner::time`]; the next [`Planner::tick`] moves that solution to the measured
+    /// state when the active set allows (else it solves afresh). Call it between two ticks,
+    /// e.g. on another thread while the robot moves. Returns whether a solution was kept.
+    pub fn speculate(&mut self) -> bool {
+        let input =
+            ismpc::MpcInput { t: self.time(), com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
+        self.mpc.speculate(&input)
     }
 
     /// References at `t` within the last tick's interval `[t_k, t_k + dt]` (exact LIP closed form with
