@@ -9,8 +9,10 @@
 //! for the feet (a ground point lifted by r is the sphere centre). Velocities are the same in both.
 //!
 //! # One tick (every `mpc.timestep`)
-//! 1. planner tick ([`PlanStage`]; optionally on its own thread one tick behind:
-//!    [`WalkOptions::pipeline`]) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
+//! 1. planner tick ([`PlanStage`], on a planner thread: the loop hands it this tick's state and
+//!    waits for this tick's output; while the IK and the physics run the thread solves the next
+//!    QP ahead, [`WalkOptions::solve_ahead`]; [`WalkOptions::pipeline`] instead runs it one tick
+//!    behind) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
 //!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
 //!    2 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
 //!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). A fed state the QP
