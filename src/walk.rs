@@ -96,8 +96,9 @@ pub struct WalkOptions {
     /// error, `e(k) = e(k−1) + δ (v_meas − v_own)(k−1)`, before the deadband (else held).
     pub lag_predict: bool,
     /// Physics steps between reads of DART's dynamics terms for the feedforward (held in
-    /// between). Profiled: the read computes the 18 × 18 mass matrix, which cost more
-    /// instructions than DART's step itself when read every step.
+    /// between). Default 1: the read (h and the foot Jacobians) costs about 10 % of DART's
+    /// step (callgrind), and holding it over 5 steps (`QUADGAIT_DYN_PERIOD=5`) made the headings
+    /// sweep pass 31 of 36 (2 fell, 0.15 m steps at 120 and 300 deg; 80 N m peaks) against 36.
     pub dynamics_period: u64,
     /// Start each swing at the measured foot and blend the offset out over the swing.
     pub blend_liftoff: bool,
