@@ -3,6 +3,9 @@
 //! P = 200, 0.5 s steps). The states come from a closed loop recorded beforehand; the bench
 //! cycles through them so every sample is a realistic, different tick.
 //!
+//! It also prints, from one pass, the solve ahead ([`Mpc::speculate`]) and the move of that
+//! solution to a state 1 mm off (the part left on a trial loop's critical path).
+//!
 //! `cargo bench -p quadgait-ismpc --bench mpc_tick`
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -70,6 +73,32 @@ fn bench_one(c: &mut Criterion, name: &str, cfg: MpcConfig, t_step: f64) {
         iters as f64 / ticks.len() as f64,
         times[times.len() / 2]
     );
+    // Solved ahead (`Mpc::speculate`) for the recorded state, then moved to that state and to
+    // one 1 mm off in x: a tick's critical path is the move when the active set holds.
+    for off_m in [0.0, 1e-3] {
+        let mut ahead = Vec::with_capacity(ticks.len());
+        let mut moved = Vec::with_capacity(ticks.len());
+        for &(t, com, zmp) in &ticks {
+            let t0 = std::time::Instant::now();
+            mpc.speculate(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] });
+            ahead.push(t0.elapsed().as_secs_f64() * 1e6);
+            let off = [[com[0][0] + off_m, com[0][1]], com[1]];
+            let s = mpc.solve(&MpcInput { t, com: off, zmp, plan: &plan, extra_accel: [0.0; 2] }).expect("tick solves");
+            if s.speculative {
+                moved.push(s.solve_time_us);
+            }
+        }
+        ahead.sort_by(f64::total_cmp);
+        moved.sort_by(f64::total_cmp);
+        eprintln!(
+            "{name}: solved ahead median {:.0} us; moved {:.0} mm: {}/{} ticks, median {:.1} us",
+            ahead[ahead.len() / 2],
+            off_m * 1e3,
+            moved.len(),
+            ticks.len(),
+            moved.get(moved.len() / 2).copied().unwrap_or(f64::NAN)
+        );
+    }
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
