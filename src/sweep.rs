@@ -442,6 +442,10 @@ fn run_child(sweep: &Sweep, t: &TrialSpec, opts: &RunOptions) -> Option<TrialRes
         cmd.arg("--set").arg(s);
     }
     cmd.arg("--out").arg(&dir).stdin(Stdio::null()).stdout(stdout).stderr(stderr);
+    if opts.jobs > 1 {
+        // Several trials share the cores: their planner threads block instead of polling.
+        cmd.env("QUADGAIT_SPIN", "0");
+    }
     // Own process group: a terminal's Ctrl-C reaches only the sweep, which decides what the children do.
     cmd.process_group(0);
     let t0 = Instant::now();

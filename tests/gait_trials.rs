@@ -28,6 +28,8 @@ fn trial_env(name: &str, scenario: &str, sets: &[&str], env: &[(&str, &str)]) ->
     for s in sets {
         cmd.arg("--set").arg(s);
     }
+    // The tests run trials side by side: planner threads block instead of polling.
+    cmd.env("QUADGAIT_SPIN", "0");
     for (k, v) in env {
         cmd.env(k, v);
     }
