@@ -98,6 +98,20 @@ void require_finite(const std::array<double, N>& a, const char* what) {
   }
 }
 
+// Called in a catch block: rethrows the exception in flight as a std::runtime_error naming the
+// call (`what` failed: reason); a std::runtime_error already names it and passes unchanged.
+[[noreturn]] void rethrow_named(const char* what) {
+  try {
+    throw;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string(what) + " failed: " + e.what());
+  } catch (...) {
+    throw std::runtime_error(std::string(what) + " failed with an unknown exception");
+  }
+}
+
 void set_friction(const SkeletonPtr& skel, double mu) {
   for (std::size_t i = 0; i < skel->getNumBodyNodes(); ++i) {
     BodyNode* b = skel->getBodyNode(i);
@@ -356,12 +370,8 @@ void DartSim::step(std::uint32_t n) {
                                  " s");
       }
     }
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("DART step failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("DART step failed with an unknown exception");
+    rethrow_named("DART step");
   }
 }
 
@@ -405,12 +415,8 @@ RawState DartSim::read_state() const {
       if (g2 && b1->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b1->getIndexInSkeleton();
     }
     return s;
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("read_state failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("read_state failed with an unknown exception");
+    rethrow_named("read_state");
   }
 }
 
@@ -443,12 +449,8 @@ RawControl DartSim::read_control() const {
     require_finite(c.coriolis_gravity, "read_control h");
     require_finite(c.point_jacobians, "read_control Jacobian");
     return c;
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("read_control failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("read_control failed with an unknown exception");
+    rethrow_named("read_control");
   }
 }
 
@@ -476,12 +478,8 @@ RawKinematics DartSim::read_kinematics() const {
     require_finite(k.points_pos, "read_kinematics points");
     require_finite(k.task_jacobian, "read_kinematics Jacobian");
     return k;
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("read_kinematics failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("read_kinematics failed with an unknown exception");
+    rethrow_named("read_kinematics");
   }
 }
 
@@ -491,12 +489,8 @@ RawPositions DartSim::read_positions() const {
     RawPositions p{};
     copy_into(p.q, 0, impl_->robot->getPositions());
     return p;
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("read_positions failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("read_positions failed with an unknown exception");
+    rethrow_named("read_positions");
   }
 }
 
@@ -519,12 +513,8 @@ std::unique_ptr<DartSim> new_dart_sim(rust::Str urdf_xml, rust::Str base_uri,
   try {
     return std::make_unique<DartSim>(urdf_xml, base_uri, timestep, collision,
                                      friction);
-  } catch (const std::runtime_error&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("DART setup failed: ") + e.what());
   } catch (...) {
-    throw std::runtime_error("DART setup failed with an unknown exception");
+    rethrow_named("DART setup");
   }
 }
 

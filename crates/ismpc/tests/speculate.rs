@@ -3,15 +3,8 @@
 
 use quadgait_ismpc::{integrate, FictitiousFoot, Mpc, MpcConfig, MpcInput, QpLayout};
 
-fn straight_plan(n: usize, step: f64, t_step: f64) -> Vec<FictitiousFoot> {
-    (0..n)
-        .map(|j| FictitiousFoot {
-            center: [j as f64 * step, 0.0],
-            move_start: if j == 0 { 0.0 } else { (j as f64 - 0.5) * t_step },
-            move_end: if j == 0 { 0.0 } else { j as f64 * t_step },
-        })
-        .collect()
-}
+mod common;
+use common::straight_plan;
 
 struct Outcome {
     ticks: usize,
