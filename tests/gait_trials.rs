@@ -153,6 +153,19 @@ fn hard_sideways_shove_while_trotting_topples_it() {
     assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
 }
 
+/// A sideways push (m · 2 m/s² for 0.14 s at 3.8 s) that the planner sees through the measured CoM
+/// raises `changed`: the feet are re-placed on the real robot and the trot carries on and passes
+/// (half that push raised nothing).
+#[test]
+fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
+    let (c, s) =
+        trial("trot_replace", "trot_phi0_disturb_05.toml", &["disturbance.accel=[0.0, 2.0]", "trial.duration=8.0"]);
+    assert_eq!(c, 0, "{s:#}");
+    assert!(f(&s, "changed_count") >= 1.0, "no foot replacement: {s:#}");
+    assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
+    assert_eq!(s["passed"], Value::Bool(true), "{s:#}");
+}
+
 /// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback without
 /// the DCM projection, which makes the IS-MPC QP infeasible within seconds) ended the program
 /// with exit 2 and no summary, as if the input were bad; now the trial stops there, exit 1,
