@@ -267,7 +267,28 @@ pub struct Row {
     pub com: [f64; 3],
     pub feet: [[f64; 3]; 4],
     pub contact: [bool; 4],
+    /// What a gait controller asked at this tick (None for a stand or after the last tick).
+    pub reference: Option<RowReference>,
 }
+
+/// A gait tick's planner side, world frame: trial.csv's last columns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RowReference {
+    /// Measured CoM velocity (x, y), m/s.
+    pub com_vel: [f64; 2],
+    /// The planner's CoM reference, m.
+    pub com_ref: [f64; 3],
+    /// Its velocity (x, y), m/s.
+    pub com_vel_ref: [f64; 2],
+    /// The planner's ZMP, m.
+    pub zmp: [f64; 2],
+    /// The planner re-placed feet at this tick.
+    pub changed: bool,
+}
+
+/// trial.csv's columns after the contacts when a gait controller ran.
+const REFERENCE_COLUMNS: &str =
+    ",com_vx,com_vy,com_ref_x,com_ref_y,com_ref_z,com_vel_ref_x,com_vel_ref_y,zmp_x,zmp_y,changed";
 
 /// Body poses at one instant (for a 3D replay).
 #[derive(Debug, Clone, PartialEq)]
@@ -314,6 +335,7 @@ fn row(st: &SimState) -> Row {
         com: st.com,
         feet: st.feet,
         contact: st.foot_contact,
+        reference: None,
     }
 }
 
@@ -598,6 +620,10 @@ pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError>
     for leg in LEGS {
         text.push_str(&format!(",{leg}_contact"));
     }
+    let with_ref = outcome.rows.iter().any(|r| r.reference.is_some());
+    if with_ref {
+        text.push_str(REFERENCE_COLUMNS);
+    }
     text.push('\n');
     for r in &outcome.rows {
         let mut line = format!("{:.3}", r.time);
@@ -606,6 +632,17 @@ pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError>
         }
         for c in r.contact {
             line.push_str(if c { ",1" } else { ",0" });
+        }
+        match (with_ref, r.reference) {
+            (true, Some(g)) => {
+                for v in g.com_vel.iter().chain(&g.com_ref).chain(&g.com_vel_ref).chain(&g.zmp) {
+                    line.push_str(&format!(",{v:.6}"));
+                }
+                line.push_str(if g.changed { ",1" } else { ",0" });
+            }
+            // the final state has no tick: empty cells
+            (true, None) => line.push_str(&",".repeat(REFERENCE_COLUMNS.matches(',').count())),
+            (false, _) => {}
         }
         line.push('\n');
         text.push_str(&line);

@@ -1197,6 +1197,18 @@ pub fn run_gait(
         (run, reference.map(|h| h.join()))
     });
     let (mut outcome, mut ctrl, stage) = loop_result?;
+    // Each tick's row was logged at the state the controller ticked on (same time).
+    for (row, l) in outcome.rows.iter_mut().zip(&ctrl.log) {
+        if row.time == l.t {
+            row.reference = Some(trial::RowReference {
+                com_vel: [l.com_vel_measured[0], l.com_vel_measured[1]],
+                com_ref: l.com_ref,
+                com_vel_ref: [l.com_vel_ref[0], l.com_vel_ref[1]],
+                zmp: l.zmp,
+                changed: l.changed,
+            });
+        }
+    }
     ctrl.planner_wall_s = stage.wall_s;
     ctrl.planner_ahead_wall_s = stage.ahead_wall_s;
     let w0 = Instant::now();

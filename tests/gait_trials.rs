@@ -164,6 +164,16 @@ fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     assert!(f(&s, "changed_count") >= 1.0, "no foot replacement: {s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
     assert_eq!(s["passed"], Value::Bool(true), "{s:#}");
+    // trial.csv carries the planner's side per tick: its `changed` column counts the same ticks
+    let csv =
+        std::fs::read_to_string(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials/trot_replace/trial.csv"))
+            .expect("trial.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = header.iter().position(|h| *h == "changed").expect("changed column");
+    assert!(header.contains(&"com_ref_x") && header.contains(&"zmp_y"), "{header:?}");
+    let changed = lines.filter(|l| l.split(',').nth(col) == Some("1")).count();
+    assert_eq!(changed as f64, f(&s, "changed_count"));
 }
 
 /// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback without
