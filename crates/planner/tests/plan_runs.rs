@@ -176,3 +176,33 @@ fn dcm_projection_plans_from_the_nearest_capturable_state_and_carries_on_from_it
         assert!(r.dcm_shift[1].abs() < 0.005 && r.zmp_violation < 1e-6, "{:?} {}", r.dcm_shift, r.zmp_violation);
     }
 }
+
+/// Solving every tick's QP ahead for the planner's own state changes nothing when the tick then
+/// plans from that state (the open-loop run): the moved solution is clarabel's solution of the
+/// same QP, so the runs agree bit for bit, with and without a disturbance that re-places feet.
+#[test]
+fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
+    for accel_y in [0.0, 0.5] {
+        let mut cfg = PlannerConfig::seed(Gait::Trot, 0.0, 0.15);
+        cfg.duration = 6.0;
+        if accel_y > 0.0 {
+            cfg.disturbance = Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
+        }
+        cfg.mpc.layout = quadgait_planner::QpLayout::PerAxis;
+        let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
+        let (mut plain, mut ahead) = (Planner::new(cfg.clone()).unwrap(), Planner::new(cfg).unwrap());
+        let mut used = 0;
+        for k in 0..ticks {
+            let a = plain.tick(None).unwrap();
+            let b = ahead.tick(None).unwrap();
+            assert!(!a.speculative);
+            used += usize::from(b.speculative);
+            assert_eq!(a.reference, b.reference, "tick {k}, disturbance {accel_y}");
+            assert_eq!(a.changed, b.changed, "tick {k}");
+            ahead.speculate();
+        }
+        assert!(used + 1 >= ticks, "{used} of {ticks} ticks used the QP solved ahead");
+        assert_eq!(plain.changed_count(), ahead.changed_count());
+        assert!(accel_y == 0.0 || ahead.changed_count() > 0, "the disturbance re-placed no feet");
+    }
+}
