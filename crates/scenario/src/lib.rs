@@ -123,7 +123,9 @@ pub struct Gait {
     pub step_length: f64,
     /// Duration of one step, s. Default: trot 0.8, walk 0.5.
     pub step_time: Option<f64>,
-    /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk 0.3.
+    /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk 0.35
+    /// (walk headings sweep: 0.30 s passed 32 of 36 with 80 N m peaks, 0.35 s 35 of 36 with at most
+    /// 74 N m, 0.40 s 35 of 36 but the four-feet phase too short for the CoM feedback's gate).
     pub swing_time: Option<f64>,
     /// Apex height of the quadratic swing profile, m.
     pub swing_height: f64,
@@ -170,7 +172,7 @@ impl Gait {
     /// Moving-phase duration, s, with the gait's default when unset.
     pub fn swing_time(&self) -> f64 {
         self.swing_time.unwrap_or(match self.kind {
-            GaitKind::Walk => 0.3,
+            GaitKind::Walk => 0.35,
             _ => 0.5,
         })
     }

@@ -20,7 +20,8 @@ fn gait_dependent_defaults_follow_the_seed() {
     assert_eq!((trot.gait.step_time(), trot.gait.swing_time()), (0.8, 0.5));
     assert_eq!((trot.control_horizon(), trot.prediction_horizon(), trot.beta()), (160, 320, 1e7));
     let walk = parse("[gait]\nkind = \"walk\"", &[]).unwrap();
-    assert_eq!((walk.gait.step_time(), walk.gait.swing_time()), (0.5, 0.3));
+    // step 0.5 s is the seed's; the 0.35 s swing is quadgait's (chosen on the walk headings sweep)
+    assert_eq!((walk.gait.step_time(), walk.gait.swing_time()), (0.5, 0.35));
     assert_eq!((walk.control_horizon(), walk.prediction_horizon(), walk.beta()), (100, 200, 1e9));
     let set = parse("[gait]\nkind = \"walk\"\nstep_time = 0.6\n[mpc]\ncontrol_horizon = 50", &[]).unwrap();
     assert_eq!((set.gait.step_time(), set.control_horizon()), (0.6, 50));
