@@ -228,7 +228,8 @@ pub struct Mpc {
     /// m: margin of `mpc.project_dcm` inside each end of the feasible DCM interval.
     pub dcm_margin: f64,
     /// Solve the x and y QPs of a tick at the same time on two threads (same figures as one
-    /// after the other).
+    /// after the other). Used by `quadgait plan` and a trial's open-loop reference run; a trial's
+    /// own planner already runs on a second thread and solves the two one after the other.
     pub parallel_axes: bool,
     /// Consecutive ticks whose QP may fail (the previous solution is applied meanwhile, and each
     /// failure is counted) before the run stops; 0: the first failure stops it.
