@@ -235,6 +235,11 @@ pub struct WalkController {
     late_gate: Gate,
 }
 
+/// The planner thread has ended (its channel closed).
+fn planner_stopped() -> AppError {
+    AppError::Input { key: "planner".into(), reason: "the planner thread stopped".into() }
+}
+
 fn planner_err(e: quadgait_planner::PlannerError) -> AppError {
     AppError::Input { key: "planner".into(), reason: e.to_string() }
 }
@@ -391,6 +396,13 @@ impl PlanStage {
         let out = self.step_inner(m, lagged);
         self.wall_s += w0.elapsed().as_secs_f64();
         out
+    }
+
+    /// Solves the next tick's QP ahead ([`Planner::speculate`]), timed in `ahead_wall_s`.
+    pub fn solve_ahead(&mut self) {
+        let w0 = Instant::now();
+        self.planner.speculate();
+        self.ahead_wall_s += w0.elapsed().as_secs_f64();
     }
 
     fn stats(&self) -> PlanStats {
@@ -556,10 +568,7 @@ impl WalkController {
             PlanSlot::Remote { tx, rx, first } => {
                 let out = match first.take() {
                     Some(o) => *o,
-                    None => rx.recv().map_err(|_| AppError::Input {
-                        key: "planner".into(),
-                        reason: "the planner thread stopped".into(),
-                    })?,
+                    None => rx.recv().map_err(|_| planner_stopped())?,
                 };
                 // Hand over this tick's state for the next tick (a closed channel only means
                 // the planner thread has stopped; the next recv reports it).
@@ -569,9 +578,8 @@ impl WalkController {
                 out
             }
             PlanSlot::Ahead { tx, rx, spin } => {
-                let stopped = || AppError::Input { key: "planner".into(), reason: "the planner thread stopped".into() };
-                tx.as_ref().ok_or_else(stopped)?.send(PlanInput::of(st)).map_err(|_| stopped())?;
-                if *spin { recv_spinning(rx) } else { rx.recv() }.map_err(|_| stopped())?
+                tx.as_ref().ok_or_else(planner_stopped)?.send(PlanInput::of(st)).map_err(|_| planner_stopped())?;
+                if *spin { recv_spinning(rx) } else { rx.recv() }.map_err(|_| planner_stopped())?
             }
             PlanSlot::Gone => {
                 return Err(AppError::Input { key: "planner".into(), reason: "planner already taken".into() })
@@ -1059,9 +1067,7 @@ fn run_threaded(
                 }
                 if !lagged {
                     // The next QP, while the controller runs the IK and the physics steps.
-                    let w0 = Instant::now();
-                    stage.planner.speculate();
-                    stage.ahead_wall_s += w0.elapsed().as_secs_f64();
+                    stage.solve_ahead();
                 }
             }
             stage

@@ -282,30 +282,52 @@ impl Mpc {
     /// every `u_j` and `2 W'W / dt^2 + 2 beta I` among the `e` (`W[i][k] = wd[k][i]`).
     fn p_entries(&self, axes: &[usize], mut emit: impl FnMut(usize, usize, f64)) {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
-        let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
-        let wd = &self.tick.wd;
+        let wz = self.wz();
         for l in 0..axes.len() {
             let co = l * self.n_axis();
             for j in 0..c {
                 if j > 0 {
                     emit(co + j - 1, co + j, -wz);
                 }
-                emit(co + j, co + j, if j + 1 < c { 2.0 * wz } else { wz });
+                emit(co + j, co + j, self.p_uu(j));
             }
             for k in 0..nf {
-                let wk = &wd[k];
                 for j in 0..c {
-                    // (D'W)[j][k] = W[j][k] - W[j+1][k], last row W[C-1][k].
-                    let v = if j + 1 < c { wk[j] - wk[j + 1] } else { wk[j] };
-                    emit(co + j, co + c + k, wz * v);
+                    emit(co + j, co + c + k, self.p_ue(j, k));
                 }
-                for (k2, wk2) in wd.iter().enumerate().take(k + 1) {
-                    let dot: f64 = wk2.iter().zip(wk).map(|(a, b)| a * b).sum();
-                    let diag = if k2 == k { 2.0 * self.cfg.beta } else { 0.0 };
-                    emit(co + c + k2, co + c + k, wz * dot + diag);
+                for k2 in 0..=k {
+                    emit(co + c + k2, co + c + k, self.p_ee(k2, k));
                 }
             }
         }
+    }
+
+    /// `2 / dt^2`: the weight of `(z_{i+1} - z_i)^2` in the cost's Hessian (`P_uu`'s off-diagonal is `-wz`).
+    fn wz(&self) -> f64 {
+        2.0 / (self.cfg.dt * self.cfg.dt)
+    }
+
+    /// `P[j][j]` of the ZMP offsets: `2 wz`, the last `wz`.
+    fn p_uu(&self, j: usize) -> f64 {
+        if j + 1 < self.cfg.control_horizon {
+            2.0 * self.wz()
+        } else {
+            self.wz()
+        }
+    }
+
+    /// `P[j][C + k]` = `wz (D'W)[j][k]`, `(D'W)[j][k] = W[j][k] - W[j+1][k]` (last row `W[C-1][k]`).
+    fn p_ue(&self, j: usize, k: usize) -> f64 {
+        let wk = &self.tick.wd[k];
+        let v = if j + 1 < self.cfg.control_horizon { wk[j] - wk[j + 1] } else { wk[j] };
+        self.wz() * v
+    }
+
+    /// `P[C + k2][C + k]` = `wz (W'W)[k2][k] + 2 beta [k2 = k]`.
+    fn p_ee(&self, k2: usize, k: usize) -> f64 {
+        let dot: f64 = self.tick.wd[k2].iter().zip(&self.tick.wd[k]).map(|(a, b)| a * b).sum();
+        let diag = if k2 == k { 2.0 * self.cfg.beta } else { 0.0 };
+        self.wz() * dot + diag
     }
 
     fn check_input(input: &MpcInput<'_>) -> Result<(), MpcError> {
@@ -635,7 +657,7 @@ impl Mpc {
                     pc[i + 1] - pc[i]
                 }
             };
-            let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
+            let wz = self.wz();
             for j in 0..c {
                 blk.q[co + j] = if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) };
             }

@@ -148,20 +148,6 @@ impl Mpc {
         Some(out)
     }
 
-    /// `P[j][c + k]` (ZMP offset `j`, decision foot `k`) and `P[c + k2][c + k]` of the prepared tick.
-    fn p_ue(&self, j: usize, k: usize) -> f64 {
-        let c = self.cfg.control_horizon;
-        let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
-        let wk = &self.tick.wd[k];
-        wz * if j + 1 < c { wk[j] - wk[j + 1] } else { wk[j] }
-    }
-
-    fn p_ee(&self, k2: usize, k: usize) -> f64 {
-        let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
-        let dot: f64 = self.tick.wd[k2].iter().zip(&self.tick.wd[k]).map(|(a, b)| a * b).sum();
-        wz * dot + if k2 == k { 2.0 * self.cfg.beta } else { 0.0 }
-    }
-
     /// The sensitivity of axis `a`'s solution `x` (clarabel slacks `s`, multipliers `z`; row 0
     /// the stability row, then the `2C` ZMP rows and `2F'` kinematic rows).
     fn sensitivity(&self, a: usize, x: Vec<f64>, s: &[f64], z: &[f64]) -> Option<AxisSpec> {
@@ -197,10 +183,10 @@ impl Mpc {
                 }
             }
         }
-        // T = P_FF: P_uu is tridiagonal (diagonal 2 wz, last wz; off-diagonal -wz).
-        let wz = 2.0 / (self.cfg.dt * self.cfg.dt);
+        // T = P_FF: P_uu is tridiagonal (diagonal `p_uu`, off-diagonal -wz).
+        let wz = self.wz();
         let nfr = free.len();
-        let diag: Vec<f64> = free.iter().map(|&j| if j + 1 < c { 2.0 * wz } else { wz }).collect();
+        let diag: Vec<f64> = free.iter().map(|&j| self.p_uu(j)).collect();
         let off: Vec<f64> = (1..nfr).map(|l| if free[l] == free[l - 1] + 1 { -wz } else { 0.0 }).collect();
         // Right-hand sides: columns B_k = P_Fe_k and g_F.
         let mut cols: Vec<Vec<f64>> = (0..m).map(|k| free.iter().map(|&j| self.p_ue(j, k)).collect()).collect();
@@ -253,7 +239,7 @@ impl Mpc {
         // Multiplier rates: ZMP rows from stationarity of their (fixed) variable,
         // (P dx)_i + g_i dλ ± dz_i = 0; kinematic rows are the system's dμ.
         let pdx = |i: usize| {
-            let mut v = (if i + 1 < c { 2.0 * wz } else { wz }) * dx[i];
+            let mut v = self.p_uu(i) * dx[i];
             if i > 0 {
                 v -= wz * dx[i - 1];
             }
