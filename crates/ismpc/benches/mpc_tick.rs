@@ -4,7 +4,7 @@
 //! cycles through them so every sample is a realistic, different tick.
 //!
 //! It also prints, from one pass, the solve ahead ([`Mpc::speculate`]) and the move of that
-//! solution to a state 1 mm off (the part left on a trial loop's critical path).
+//! solution to the same state and to one 1 mm off (the part left on a trial loop's critical path).
 //!
 //! `cargo bench -p quadgait-ismpc --bench mpc_tick`
 
