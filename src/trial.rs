@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use crate::dart::{
     rpy_to_rotation, BaseState, BodyPose, Collision, FeedforwardTerms, RobotState, Sim, SimConfig, SimState,
+    TaskJacobian,
 };
 use crate::error::AppError;
 use crate::ik::{self, IkOptions, IkSolution, IkTargets};
@@ -39,6 +40,10 @@ pub struct Reference {
     pub joint_dq: [f64; 12],
     /// Feet meant to be on the ground (carry the body), [`LEGS`] order.
     pub stance: [bool; 4],
+    /// Generalized force the stance contacts add on the base DOFs beyond `h_base`, N m and N
+    /// (free-joint order [rot(3), pos(3)]): `J_com,baseᵀ m c̈*` for a CoM meant to accelerate at
+    /// c̈* (zero: static balance).
+    pub base_force: [f64; 6],
 }
 
 impl Reference {
@@ -78,7 +83,9 @@ pub struct StandController {
 
 impl StandController {
     pub fn new(joint_q: [f64; 12]) -> Self {
-        StandController { reference: Reference { joint_q, joint_dq: [0.0; 12], stance: [true; 4] } }
+        StandController {
+            reference: Reference { joint_q, joint_dq: [0.0; 12], stance: [true; 4], base_force: [0.0; 6] },
+        }
     }
 }
 
@@ -105,9 +112,19 @@ pub struct Gains {
 /// `f = A⁺ h_base` (A = J_c,baseᵀ, 6 × 3k); then `τ_ff = h_joints − J_c,jointsᵀ f`.
 /// No stance foot: τ_ff = h_joints.
 pub fn balance_feedforward<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [f64; 12] {
+    accelerating_feedforward(d, stance, &[0.0; 6])
+}
+
+/// [`balance_feedforward`] for a base that must also receive `base_force` (N m, N; see
+/// [`Reference::base_force`]): `J_c,baseᵀ f = h_base + base_force`.
+pub fn accelerating_feedforward<D: FeedforwardTerms + ?Sized>(
+    d: &D,
+    stance: &[bool; 4],
+    base_force: &[f64; 6],
+) -> [f64; 12] {
     let h = d.coriolis_gravity();
     let mut tau: [f64; 12] = std::array::from_fn(|i| h[6 + i]);
-    for (leg, f) in contact_forces(d, stance).iter().enumerate() {
+    for (leg, f) in accelerating_contact_forces(d, stance, base_force).iter().enumerate() {
         let f = nalgebra::Vector3::from(*f);
         let jt_f = d.foot_jacobians()[leg].transpose() * f; // 18
         for (i, t) in tau.iter_mut().enumerate() {
@@ -121,6 +138,15 @@ pub fn balance_feedforward<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 
 /// swing feet) solving the base rows `J_c,baseᵀ f = h_base`: `f = Aᵀ (A Aᵀ)⁻¹ h_base`
 /// with A = J_c,baseᵀ (a 1e-9 ridge keeps a lone foot's singular A Aᵀ solvable).
 pub fn contact_forces<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [[f64; 3]; 4] {
+    accelerating_contact_forces(d, stance, &[0.0; 6])
+}
+
+/// [`contact_forces`] solving `J_c,baseᵀ f = h_base + base_force`.
+pub fn accelerating_contact_forces<D: FeedforwardTerms + ?Sized>(
+    d: &D,
+    stance: &[bool; 4],
+    base_force: &[f64; 6],
+) -> [[f64; 3]; 4] {
     let h = d.coriolis_gravity();
     let jac = d.foot_jacobians();
     let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
@@ -130,7 +156,7 @@ pub fn contact_forces<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -
     }
     let k = 3 * legs.len();
     let a = DMatrix::from_fn(6, k, |r, c| jac[legs[c / 3]][(c % 3, r)]);
-    let hb = DVector::from_fn(6, |r, _| h[r]);
+    let hb = DVector::from_fn(6, |r, _| h[r] + base_force[r]);
     let aat = &a * a.transpose() + DMatrix::identity(6, 6) * 1e-9;
     let Some(y) = aat.lu().solve(&hb) else {
         return out;
@@ -142,6 +168,13 @@ pub fn contact_forces<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -
     out
 }
 
+/// `J_com,baseᵀ m a`, N m and N: the generalized force on the base DOFs that accelerates a
+/// robot of `mass` kg at `accel` (m/s², world) through its CoM ([`Reference::base_force`]);
+/// rows 0..3 of `task_jacobian` are J_com.
+pub fn accel_base_force(task_jacobian: &TaskJacobian, mass: f64, accel: [f64; 3]) -> [f64; 6] {
+    std::array::from_fn(|c| (0..3).map(|k| task_jacobian[(k, c)] * mass * accel[k]).sum())
+}
+
 /// Joint torques: `τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff` with τ_ff from
 /// [`balance_feedforward`], N m, before the effort clamp of [`Sim`].
 pub fn joint_torques<D: FeedforwardTerms + ?Sized>(
@@ -150,7 +183,7 @@ pub fn joint_torques<D: FeedforwardTerms + ?Sized>(
     d: &D,
     g: &Gains,
 ) -> [f64; 12] {
-    let ff = balance_feedforward(d, &reference.stance);
+    let ff = accelerating_feedforward(d, &reference.stance, &reference.base_force);
     let q = state.joint_q();
     let dq = state.joint_dq();
     std::array::from_fn(|i| g.kp * (reference.joint_q[i] - q[i]) + g.kd * (reference.joint_dq[i] - dq[i]) + ff[i])

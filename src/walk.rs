@@ -33,7 +33,9 @@
 //!    (stance feet 0) and J the IK's 18 × 18 task Jacobian at the solution;
 //! 4. joint angles clamped to the URDF limits. The loop ([`crate::trial::run`]) interpolates
 //!    `q*(t) = q* + q̇* (t − t_tick)` every physics step and adds PD and the stance-contact
-//!    feedforward with the planner's contact flags as the stance set.
+//!    feedforward with the planner's contact flags as the stance set; with
+//!    [`WalkOptions::accel_feedforward`] the contacts also carry `J_com,baseᵀ m c̈*`
+//!    ([`trial::accel_base_force`], c̈* the planner's LIP acceleration at the tick, held over it).
 
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
@@ -125,6 +127,10 @@ pub struct WalkOptions {
     /// sweep` sets for its trials when it runs several at once) when more threads than cores
     /// run: the headings sweep with 2 jobs took 3 min 58 s polling against 2 min 25 s blocking.
     pub spin_wait: bool,
+    /// The stance contacts also push the base for the planner's CoM acceleration c̈* = η²(c* − z*):
+    /// [`Reference::base_force`] = `J_com,baseᵀ m c̈*` (J_com at the tick's IK solution, m the
+    /// robot's mass) (`control.accel_feedforward`).
+    pub accel_feedforward: bool,
 }
 
 impl Default for WalkOptions {
@@ -149,6 +155,7 @@ impl Default for WalkOptions {
             reference_thread: false,
             solve_ahead: true,
             spin_wait: true,
+            accel_feedforward: false,
         }
     }
 }
@@ -233,6 +240,8 @@ pub struct WalkController {
     liftoff: [(f64, [f64; 3]); 4],
     /// The contact gate of [`WalkOptions::late_feedback`].
     late_gate: Gate,
+    /// kg.
+    total_mass: f64,
 }
 
 /// The planner thread has ended (its channel closed).
@@ -545,10 +554,16 @@ impl WalkController {
             stats: PlanStats::default(),
             swing_time,
             prev_contact: [true; 4],
-            last_reference: Reference { joint_q: start.joint_q, joint_dq: [0.0; 12], stance: [true; 4] },
+            last_reference: Reference {
+                joint_q: start.joint_q,
+                joint_dq: [0.0; 12],
+                stance: [true; 4],
+                base_force: [0.0; 6],
+            },
             halted: None,
             liftoff: [(0.0, [0.0; 3]); 4],
             late_gate: Gate::new(),
+            total_mass: robot.total_mass,
         })
     }
 
@@ -721,7 +736,12 @@ impl Controller for WalkController {
             changed: rep.changed,
             ik_miss: sol.position_miss,
         });
-        self.last_reference = Reference { joint_q, joint_dq, stance: r.contact };
+        let base_force = if self.opts.accel_feedforward {
+            trial::accel_base_force(&j, self.total_mass, r.com_acc)
+        } else {
+            [0.0; 6]
+        };
+        self.last_reference = Reference { joint_q, joint_dq, stance: r.contact, base_force };
         Ok(self.last_reference)
     }
 
@@ -945,8 +965,12 @@ pub fn gait_metrics(
 impl WalkOptions {
     /// `mpc.feedback` and `control.ik_damping` of a scenario, other settings default.
     pub fn of_scenario(s: &quadgait_scenario::Scenario) -> WalkOptions {
-        let mut o =
-            WalkOptions { feedback: s.mpc.feedback, ik_damping: s.control.ik_damping, ..WalkOptions::default() };
+        let mut o = WalkOptions {
+            feedback: s.mpc.feedback,
+            ik_damping: s.control.ik_damping,
+            accel_feedforward: s.control.accel_feedforward(s.gait.kind),
+            ..WalkOptions::default()
+        };
         // Development knobs (measured in the report), not scenario keys.
         let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
         if let Some(v) = env("QUADGAIT_FB_POS") {

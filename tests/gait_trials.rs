@@ -201,7 +201,12 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
 
 #[test]
 fn reference_interpolates_joint_angles_linearly_between_ticks() {
-    let r = Reference { joint_q: [0.1; 12], joint_dq: std::array::from_fn(|i| i as f64), stance: [true; 4] };
+    let r = Reference {
+        joint_q: [0.1; 12],
+        joint_dq: std::array::from_fn(|i| i as f64),
+        stance: [true; 4],
+        base_force: [0.0; 6],
+    };
     let a = r.at(0.004);
     for i in 0..12 {
         assert!((a.joint_q[i] - (0.1 + 0.004 * i as f64)).abs() < 1e-15);

@@ -6,8 +6,8 @@ use nalgebra::{Rotation3, Vector3};
 use quadgait::dart::BaseState;
 use quadgait::ik::{self, IkOptions};
 use quadgait::trial::{
-    balance_feedforward, contact_forces, fall_reason, flipped_knees, median, solve_stance, stance_targets, FallLimits,
-    PushSpec, STANDING_POSE,
+    accel_base_force, accelerating_contact_forces, accelerating_feedforward, balance_feedforward, contact_forces,
+    fall_reason, flipped_knees, median, solve_stance, stance_targets, FallLimits, PushSpec, STANDING_POSE,
 };
 use quadgait::{AppError, RobotState, Sim, SimConfig, SimState};
 
@@ -116,6 +116,42 @@ fn contact_forces_carry_the_weight_and_cancel_sideways() {
     for i in 0..6 {
         assert!(resid[i].abs() < 1e-6, "base row {i}: {}", resid[i]);
     }
+}
+
+#[test]
+fn accelerating_contact_forces_push_the_com_at_the_asked_acceleration() {
+    let mut s = sim();
+    solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
+    // Tilt and turn the base a little so a frame mix-up (world vs base axes) would show.
+    let st = s.state().expect("state");
+    let base = BaseState {
+        position: st.base.position,
+        rotation: quadgait::dart::rpy_to_rotation([0.05, -0.04, 0.3]),
+        ..BaseState::default()
+    };
+    s.set_state(&RobotState { base, joint_q: st.joint_q(), joint_dq: [0.0; 12] }).expect("set");
+    let d = s.dynamics().expect("dyn");
+    let k = s.kinematics().expect("kin");
+    let m = s.robot().total_mass;
+    let a = [0.6, -0.4, 0.2];
+    let bf = accel_base_force(&k.task_jacobian, m, a);
+    let f = accelerating_contact_forces(&d, &[true; 4], &bf);
+    let c = Vector3::from(k.com);
+    let sum: Vector3<f64> = f.iter().map(|x| Vector3::from(*x)).sum();
+    // Newton: the feet carry m g and push the CoM at a.
+    let want = m * Vector3::new(a[0], a[1], a[2] + 9.81);
+    assert!((sum - want).norm() < 1e-6 * want.norm(), "{sum} vs {want}");
+    // Euler about the CoM (robot at rest, no angular momentum asked): the forces' moment is zero.
+    let moment: Vector3<f64> =
+        f.iter().zip(k.feet).map(|(fl, p)| (Vector3::from(p) - c).cross(&Vector3::from(*fl))).sum();
+    assert!(moment.norm() < 1e-6 * m * 9.81, "moment about the CoM {moment}");
+    // No acceleration asked: the static balance, bit for bit.
+    assert_eq!(accelerating_contact_forces(&d, &[true; 4], &[0.0; 6]), contact_forces(&d, &[true; 4]));
+    assert_eq!(accelerating_feedforward(&d, &[true; 4], &[0.0; 6]), balance_feedforward(&d, &[true; 4]));
+    // Pushing forward changes the joints' feedforward (the stance legs do the work).
+    let tau = accelerating_feedforward(&d, &[true; 4], &bf);
+    let tau0 = balance_feedforward(&d, &[true; 4]);
+    assert!(tau.iter().zip(tau0).any(|(x, y)| (x - y).abs() > 0.5), "{tau:?} vs {tau0:?}");
 }
 
 fn state_at(z: f64, rpy: [f64; 3], others: Vec<String>) -> SimState {

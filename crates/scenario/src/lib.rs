@@ -324,11 +324,23 @@ pub struct Control {
     pub kd: f64,
     /// Damping lambda of the damped least-squares IK.
     pub ik_damping: f64,
+    /// The stance feet also push the base for the planner's CoM acceleration eta^2 (c - z)
+    /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off
+    /// (headings sweeps, 36 trials each: walk 36 pass with it, 35 without; trot 35 with it, 36
+    /// without; walk CoM tracking RMSE 0.6-1.0 mm with it, 1.0-1.3 mm without).
+    pub accel_feedforward: Option<bool>,
 }
 
 impl Default for Control {
     fn default() -> Self {
-        Control { kp: 300.0, kd: 10.0, ik_damping: 1e-4 }
+        Control { kp: 300.0, kd: 10.0, ik_damping: 1e-4, accel_feedforward: None }
+    }
+}
+
+impl Control {
+    /// [`Control::accel_feedforward`] with the gait's default when unset.
+    pub fn accel_feedforward(&self, kind: GaitKind) -> bool {
+        self.accel_feedforward.unwrap_or(kind == GaitKind::Walk)
     }
 }
 

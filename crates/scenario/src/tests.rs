@@ -25,6 +25,10 @@ fn gait_dependent_defaults_follow_the_seed() {
     assert_eq!((walk.control_horizon(), walk.prediction_horizon(), walk.beta()), (100, 200, 1e9));
     let set = parse("[gait]\nkind = \"walk\"\nstep_time = 0.6\n[mpc]\ncontrol_horizon = 50", &[]).unwrap();
     assert_eq!((set.gait.step_time(), set.control_horizon()), (0.6, 50));
+    // The CoM-acceleration feedforward: walk on, trot off (headings sweeps), either way on request.
+    assert!(walk.control.accel_feedforward(walk.gait.kind) && !trot.control.accel_feedforward(trot.gait.kind));
+    let on = parse("[gait]\nkind = \"trot\"", &["control.accel_feedforward=true"]).unwrap();
+    assert!(on.control.accel_feedforward(on.gait.kind));
 }
 
 #[test]
