@@ -60,6 +60,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             quadgait_scenario::WalkZmp::Triangle => WalkZmp::Triangle,
             quadgait_scenario::WalkZmp::Seed => WalkZmp::Seed,
         },
+        walk_zmp_clearance: s.gait.walk_zmp_clearance,
         mpc,
         duration: s.trial.duration,
         disturbance: (d.duration > 0.0 && d.accel != [0.0; 2]).then_some(Disturbance {

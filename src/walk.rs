@@ -185,6 +185,15 @@ pub struct TickLog {
     pub changed: bool,
     /// Largest IK position miss after the tick's iterations, m.
     pub ik_miss: f64,
+    /// The plan had three or four feet in stance and DART measured at most two on the ground.
+    pub support_lost: bool,
+}
+
+/// A walk's (or a trot's four-feet phase's) support lost: the plan has at least three feet in
+/// stance, DART measures at most two on the ground (the robot stands on a diagonal or less).
+pub fn support_lost(plan_contact: &[bool; 4], measured: &[bool; 4]) -> bool {
+    let count = |c: &[bool; 4]| c.iter().filter(|&&x| x).count();
+    count(plan_contact) >= 3 && count(measured) <= 2
 }
 
 /// Map from the planner's frame to the world (module docs).
@@ -289,6 +298,8 @@ pub struct PlanStats {
     pub max_dcm_shift_m: f64,
     /// Ticks whose QP was solved ahead and moved to the measured state ([`WalkOptions::solve_ahead`]).
     pub speculative_ticks: usize,
+    /// QPs solved again with clarabel's robust settings ([`Planner::robust_solves`]).
+    pub robust_solves: usize,
 }
 
 /// What one planner tick gives the controller.
@@ -423,6 +434,7 @@ impl PlanStage {
             dcm_projected_ticks: self.dcm_projected_ticks,
             max_dcm_shift_m: self.max_dcm_shift_m,
             speculative_ticks: self.speculative_ticks,
+            robust_solves: self.planner.robust_solves(),
         }
     }
 
@@ -735,6 +747,7 @@ impl Controller for WalkController {
             solve_us: rep.solve_us,
             changed: rep.changed,
             ik_miss: sol.position_miss,
+            support_lost: support_lost(&r.contact, &st.foot_contact),
         });
         let base_force = if self.opts.accel_feedforward {
             trial::accel_base_force(&j, self.total_mass, r.com_acc)
@@ -839,11 +852,16 @@ pub struct GaitMetrics {
     pub mpc_max_dcm_shift_m: f64,
     /// Ticks whose QP was solved ahead and moved to the measured state ([`WalkOptions::solve_ahead`]).
     pub mpc_speculative_ticks: usize,
+    /// QPs that clarabel's tuned settings failed numerically, solved again with equilibration
+    /// and iterative refinement.
+    pub mpc_robust_solves: usize,
     pub mpc_first_fallback: Option<String>,
     /// Largest IK position miss after a tick's iterations, m.
     pub max_ik_miss_m: f64,
     /// Smallest signed ZMP support margin over the ticks (see [`TickLog::zmp_margin`]), m.
     pub min_zmp_support_margin_m: f64,
+    /// Ticks with the support lost ([`support_lost`]).
+    pub support_lost_ticks: usize,
     /// Wall time in the planner ticks / in the IK, s.
     pub planner_wall_s: f64,
     pub ik_wall_s: f64,
@@ -943,6 +961,7 @@ pub fn gait_metrics(
         mpc_dcm_projected_ticks: ctrl.stats.dcm_projected_ticks,
         mpc_max_dcm_shift_m: ctrl.stats.max_dcm_shift_m,
         mpc_speculative_ticks: ctrl.stats.speculative_ticks,
+        mpc_robust_solves: ctrl.stats.robust_solves,
         mpc_first_fallback: ctrl.stats.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
         min_zmp_support_margin_m: ctrl
@@ -951,6 +970,7 @@ pub fn gait_metrics(
             .map(|l| l.zmp_margin)
             .filter(|m| m.is_finite())
             .fold(f64::INFINITY, f64::min),
+        support_lost_ticks: ctrl.log.iter().filter(|l| l.support_lost).count(),
         planner_wall_s: ctrl.planner_wall_s,
         planner_wait_s: ctrl.planner_wait_s,
         planner_pipeline: matches!(ctrl.planner, PlanSlot::Remote { .. }),

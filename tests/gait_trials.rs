@@ -138,6 +138,20 @@ fn walk_phi45_walks_20_s() {
     check_realizable("walk_phi45", c, &s, true, 0.10, 45.0);
 }
 
+/// Regression: with the walk's ZMP square touching the three-feet triangle's edge the foot opposite
+/// the swinging one carried almost nothing and left the ground (about 100 of 600 ticks in 6 s,
+/// the robot standing on a diagonal); the default clearance keeps three feet down.
+#[test]
+fn walk_keeps_three_feet_down_with_its_zmp_square_clear_of_the_triangle_edges() {
+    let (code, s) = trial("walk45_support", "walk_phi45.toml", &["trial.duration=6"]);
+    let (code0, s0) =
+        trial("walk45_support_edge", "walk_phi45.toml", &["trial.duration=6", "gait.walk_zmp_clearance=0"]);
+    assert_eq!((code, code0), (0, 0), "both walk 6 s: {s} {s0}");
+    let (lost, lost0) = (f(&s, "support_lost_ticks"), f(&s0, "support_lost_ticks"));
+    assert!(lost <= 30.0, "default clearance: support lost on {lost} ticks");
+    assert!(lost0 >= 60.0, "square on the edge: support lost on only {lost0} ticks (the check would not see the bug)");
+}
+
 #[test]
 fn hard_sideways_shove_while_trotting_topples_it() {
     let (c, s) = trial(

@@ -104,7 +104,7 @@ pub fn replace_for_triangle(
     planned_after: &[Vector2<f64>; 4],
     moving: &[Leg],
     next_moving: &[Leg],
-    foot_size: f64,
+    margin: f64,
     kin: &KinematicBox,
     target: Vector2<f64>,
 ) -> Result<[Vector2<f64>; 4], FootplanError> {
@@ -124,7 +124,7 @@ pub fn replace_for_triangle(
     }
     let mut base = *feet_before;
     base[moving[0].index()] = planned_after[moving[0].index()];
-    let s0 = crate::timeline::walk_swing_point(&base, next_moving, foot_size);
+    let s0 = crate::timeline::walk_swing_point(&base, next_moving, margin);
     shift_moving_feet(feet_before, base, moving, kin, s0, Matrix2::identity() * 0.25, target)
 }
 

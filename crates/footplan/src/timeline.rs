@@ -98,7 +98,7 @@ pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Resu
 
 /// [`fictitious_feet`] with a choice of the walk's three-feet rule. With [`WalkZmp::Triangle`] a
 /// walk has `steps + 2` feet: index 0 the initial four-feet centroid; index `k + 1` the point of
-/// [`WalkZmp::Triangle`] for step `k`'s swing (`foot_size` sets the margin), reached during the quad support before it
+/// [`WalkZmp::Triangle`] for step `k`'s swing (`margin`, m: [`walk_swing_point`]), reached during the quad support before it
 /// (`[t_k - (step_time - swing_time), t_k]`, inside the initial stance for `k = 0`, which must be at
 /// least that long); the last the final four-feet centroid, reached in the quad support after the
 /// last swing. Trot ignores `walk`.
@@ -107,7 +107,7 @@ pub fn fictitious_feet_with(
     kind: GaitKind,
     timing: &Timing,
     walk: WalkZmp,
-    foot_size: f64,
+    margin: f64,
 ) -> Result<Vec<FictitiousFoot>, FootplanError> {
     if kind != plan.kind() {
         return Err(FootplanError::KindMismatch { plan: plan.kind(), requested: kind });
@@ -139,7 +139,7 @@ pub fn fictitious_feet_with(
         for step in plan.steps() {
             let t = timing.step_start(step.index);
             out.push(FictitiousFoot {
-                center: walk_swing_point(&step.feet_before, &step.moving, foot_size),
+                center: walk_swing_point(&step.feet_before, &step.moving, margin),
                 move_start: t - quad,
                 move_end: t,
             });
@@ -173,13 +173,15 @@ pub fn fictitious_feet_with(
 pub type Replacement = (usize, [Vector2<f64>; 4]);
 
 /// [`WalkZmp::Triangle`]'s ZMP point while the one leg `moving` swings from the stance `feet`: the
-/// four-feet centroid pulled into the standing triangle with a margin of the square's
-/// half-diagonal, `foot_size / sqrt(2)` (m).
-pub fn walk_swing_point(feet: &[Vector2<f64>; 4], moving: &[Leg], foot_size: f64) -> Vector2<f64> {
+/// four-feet centroid pulled into the standing triangle until it is `margin` (m) from every edge
+/// ([`pull_inside`]). A margin of the ZMP square's half-diagonal, `foot_size / sqrt(2)`, just keeps
+/// the square inside; the planner adds a clearance to it (the foot opposite the swinging one
+/// carries a share of the weight growing with the point's distance from the diagonal).
+pub fn walk_swing_point(feet: &[Vector2<f64>; 4], moving: &[Leg], margin: f64) -> Vector2<f64> {
     let tri: Vec<Vector2<f64>> = Leg::ALL.iter().filter(|l| !moving.contains(l)).map(|l| feet[l.index()]).collect();
     let c = crate::centroid(feet);
     match tri.as_slice() {
-        [a, b, d] => pull_inside(&[*a, *b, *d], c, foot_size / std::f64::consts::SQRT_2),
+        [a, b, d] => pull_inside(&[*a, *b, *d], c, margin),
         _ => c,
     }
 }
@@ -290,7 +292,8 @@ pub struct Timeline {
     plan: Footplan,
     timing: Timing,
     walk: WalkZmp,
-    foot_size: f64,
+    /// Distance of the triangle walk's point from the triangle's edges, m ([`walk_swing_point`]).
+    margin: f64,
     feet: Vec<FictitiousFoot>,
 }
 
@@ -300,17 +303,17 @@ impl Timeline {
         Self::with_walk_zmp(plan, timing, WalkZmp::Seed, 0.0)
     }
 
-    /// As [`Timeline::new`] with the walk's three-feet rule and the ZMP square's side, m
-    /// ([`fictitious_feet_with`]).
+    /// As [`Timeline::new`] with the walk's three-feet rule and, for [`WalkZmp::Triangle`], the
+    /// point's distance from the triangle's edges, m ([`fictitious_feet_with`]).
     pub fn with_walk_zmp(
         plan: Footplan,
         timing: Timing,
         walk: WalkZmp,
-        foot_size: f64,
+        margin: f64,
     ) -> Result<Timeline, FootplanError> {
-        finite("foot_size", foot_size)?;
-        let feet = fictitious_feet_with(&plan, plan.kind(), &timing, walk, foot_size)?;
-        Ok(Timeline { plan, timing, walk, foot_size, feet })
+        finite("margin", margin)?;
+        let feet = fictitious_feet_with(&plan, plan.kind(), &timing, walk, margin)?;
+        Ok(Timeline { plan, timing, walk, margin, feet })
     }
 
     /// [`Footplan::replace_landing`] on the timeline's plan, then recomputes the fictitious feet.
@@ -318,7 +321,7 @@ impl Timeline {
     pub fn replace_landing(&mut self, k: usize, feet_after: [Vector2<f64>; 4]) -> Result<(), FootplanError> {
         let mut plan = self.plan.clone();
         plan.replace_landing(k, feet_after)?;
-        let feet = fictitious_feet_with(&plan, plan.kind(), &self.timing, self.walk, self.foot_size)?;
+        let feet = fictitious_feet_with(&plan, plan.kind(), &self.timing, self.walk, self.margin)?;
         self.plan = plan;
         self.feet = feet;
         Ok(())
@@ -353,7 +356,7 @@ impl Timeline {
                 &step.feet_after,
                 &step.moving,
                 &next.moving,
-                self.foot_size,
+                self.margin,
                 kin,
                 target,
             )?

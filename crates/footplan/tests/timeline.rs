@@ -239,7 +239,9 @@ fn triangle_walk_keeps_the_whole_zmp_square_inside_the_three_standing_feet() {
     for phi_deg in [0.0_f64, 45.0, 90.0, -135.0] {
         let p = plan(GaitKind::Walk, 0.1, phi_deg.to_radians(), 12);
         let seed = Timeline::new(p.clone(), WALK_T).expect("valid");
-        let tri = Timeline::with_walk_zmp(p, WALK_T, WalkZmp::Triangle, 0.02).expect("valid");
+        // The 2 cm square's half-diagonal (14.1 mm) plus a 2 cm clearance.
+        let margin = 0.02 / std::f64::consts::SQRT_2 + 0.02;
+        let tri = Timeline::with_walk_zmp(p, WALK_T, WalkZmp::Triangle, margin).expect("valid");
         assert_eq!(tri.fictitious_feet().len(), seed.fictitious_feet().len() + 1);
         let (mut worst_seed, mut worst_tri) = (f64::INFINITY, f64::INFINITY);
         for i in 0..600 {
@@ -254,9 +256,9 @@ fn triangle_walk_keeps_the_whole_zmp_square_inside_the_three_standing_feet() {
             worst_tri = worst_tri.min(m(&tri));
         }
         // The seed's rule leaves the square centre on or outside the triangle; ours keeps the
-        // whole 2 cm square (half-diagonal 14.2 mm) inside it.
+        // centre `margin` inside it, so the whole 2 cm square 2 cm clear of the edges.
         assert!(worst_seed <= 1e-12, "phi {phi_deg}: seed margin {worst_seed}");
-        assert!(worst_tri > 0.0141, "phi {phi_deg}: triangle margin {worst_tri}");
+        assert!(worst_tri > margin - 1e-9, "phi {phi_deg}: triangle margin {worst_tri} < {margin}");
     }
 }
 
@@ -265,7 +267,7 @@ fn triangle_walk_replacement_moves_the_next_triangle_to_the_target() {
     use quadgait_footplan::WalkZmp;
     let kin = KinematicBox { forward: 0.3, backward: 0.3, inside: 0.3, outside: 0.3 };
     let tri =
-        Timeline::with_walk_zmp(plan(GaitKind::Walk, 0.1, 0.0, 8), WALK_T, WalkZmp::Triangle, 0.02).expect("valid");
+        Timeline::with_walk_zmp(plan(GaitKind::Walk, 0.1, 0.0, 8), WALK_T, WalkZmp::Triangle, 0.0141).expect("valid");
     let j = 4; // the triangle of step 3, whose newest foot lands in step 2
     let target = tri.fictitious_feet()[j].center + Vector2::new(0.004, -0.006);
     let before_step_2 = WALK_T.step_start(2) - 0.01;

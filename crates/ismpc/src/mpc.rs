@@ -146,6 +146,8 @@ pub struct Mpc {
     blocks: Vec<Block>,
     /// The QP solved ahead by [`Mpc::speculate`], used by the next [`Mpc::solve`] if it applies.
     spec: Option<speculate::Spec>,
+    /// QPs solved by [`Mpc::solve_robust`] after the tuned settings failed.
+    robust_solves: std::sync::atomic::AtomicUsize,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -166,7 +168,16 @@ impl Mpc {
             let li1 = lambda.powi(i as i32 - 1);
             g.push(if i < c { li1 - li1 * lambda } else { li1 });
         }
-        let mut mpc = Self { cfg: config, eta, lambda, g, tick: Tick::default(), blocks: Vec::new(), spec: None };
+        let mut mpc = Self {
+            cfg: config,
+            eta,
+            lambda,
+            g,
+            tick: Tick::default(),
+            blocks: Vec::new(),
+            spec: None,
+            robust_solves: std::sync::atomic::AtomicUsize::new(0),
+        };
         let groups: Vec<Vec<usize>> = match config.layout {
             QpLayout::Block => vec![vec![0, 1]],
             QpLayout::PerAxis | QpLayout::PerAxisParallel => vec![vec![0], vec![1]],
@@ -179,6 +190,12 @@ impl Mpc {
             mpc.blocks.push(block);
         }
         Ok(mpc)
+    }
+
+    /// QPs (one per axis block) that clarabel's tuned settings failed numerically and a second
+    /// solve with equilibration and iterative refinement solved, since [`Mpc::new`].
+    pub fn robust_solves(&self) -> usize {
+        self.robust_solves.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The configuration.
@@ -616,8 +633,14 @@ impl Mpc {
     /// Fills, solves and reads back one block: `(status, iterations, x)`.
     fn process_block(&self, blk: &mut Block, t: f64) -> BlockResult {
         self.fill_block(blk);
-        let (status, iters) = self.run_block(blk, t)?;
-        let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
+        let (status, iters, x) = match self.run_block(blk, t) {
+            Ok((status, iters)) => {
+                let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
+                (status, iters, x)
+            }
+            Err(MpcError::Solver { status, .. }) if !is_infeasible(status) => self.solve_robust(blk, t)?,
+            Err(e) => return Err(e),
+        };
         if !self.cfg.solver.reuse_solver {
             blk.solver = None;
         }
@@ -700,6 +723,29 @@ impl Mpc {
         }
     }
 
+    /// A numerical failure of the tuned settings (no equilibration, no refinement; e.g.
+    /// `InsufficientProgress` on the walk's beta = 1e9 cost) solved again by a fresh clarabel
+    /// solver with its default equilibration and iterative refinement; the block's reused solver
+    /// is rebuilt on the next tick.
+    fn solve_robust(&self, blk: &Block, t: f64) -> Result<(SolverStatus, u32, Vec<f64>), MpcError> {
+        let settings = DefaultSettings {
+            equilibrate_enable: true,
+            iterative_refinement_enable: true,
+            iterative_refinement_max_iter: 10,
+            ..self.settings()
+        };
+        let mut s = DefaultSolver::new(&blk.p, &blk.q, &blk.a, &blk.b, &blk.cones, settings)
+            .map_err(|e| MpcError::Setup { reason: e.to_string(), t })?;
+        s.solve();
+        match s.solution.status {
+            st @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => {
+                self.robust_solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                Ok((st, s.solution.iterations, s.solution.x))
+            }
+            status => Err(MpcError::Solver { status, t }),
+        }
+    }
+
     /// Solves the block (creating the clarabel solver on first use or when not reused).
     fn run_block(&self, blk: &mut Block, t: f64) -> Result<(SolverStatus, u32), MpcError> {
         let setup = |e: String| MpcError::Setup { reason: e, t };
@@ -731,6 +777,17 @@ impl Mpc {
             }
         }
     }
+}
+
+/// A status that proves the QP infeasible (no retry can help).
+fn is_infeasible(status: SolverStatus) -> bool {
+    matches!(
+        status,
+        SolverStatus::PrimalInfeasible
+            | SolverStatus::DualInfeasible
+            | SolverStatus::AlmostPrimalInfeasible
+            | SolverStatus::AlmostDualInfeasible
+    )
 }
 
 /// CSC pattern of the triplets `(rows[k], cols[k])` (no duplicates) and the CSC position of

@@ -360,3 +360,38 @@ fn dcm_projection_solves_an_uncapturable_state_at_the_interval_edge() {
     let sol = mpc.solve(&MpcInput { com: com_with_dcm(eta, inside), ..probe }).unwrap();
     assert_eq!(sol.dcm_shift, [0.0; 2]);
 }
+
+/// Regression: the walk's QP (beta = 1e9) after sideways velocity kicks made clarabel's tuned
+/// settings (no equilibration, no refinement) stop with `InsufficientProgress` (a trial's planner
+/// then halted); those QPs are solved again with equilibration and refinement, and every tick
+/// keeps its ZMP in the square.
+#[test]
+fn qps_the_tuned_settings_fail_numerically_are_solved_again() {
+    let cfg = MpcConfig::walk();
+    let mut plan = straight_plan(80, 0.075, 0.5);
+    let mut mpc = Mpc::new(cfg).expect("valid config");
+    let eta = mpc.eta();
+    let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+    let mut worst = f64::NEG_INFINITY;
+    for k in 0..800 {
+        let t = k as f64 * cfg.dt;
+        if k % 100 == 50 {
+            com[1][1] += 0.05; // a 0.05 m/s sideways kick every second
+        }
+        let sol = mpc
+            .solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] })
+            .unwrap_or_else(|e| panic!("tick {k}: {e}"));
+        for &(j, f) in &sol.footsteps {
+            plan[j].center = f;
+        }
+        worst = worst.max(square_violation(&plan, t, cfg.dt, &sol.zmp_pred, 0.5 * cfg.foot_size));
+        for a in 0..2 {
+            let zd = sol.zmp_vel[a][0];
+            let (x, xd) = integrate(eta, com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
+            com[a] = [x, xd];
+            zmp[a] += zd * cfg.dt;
+        }
+    }
+    assert!(mpc.robust_solves() > 0, "no QP needed the robust re-solve: the check would not see the bug");
+    assert!(worst < 1e-4, "ZMP out of its square by {worst} m");
+}

@@ -40,6 +40,13 @@ pub enum PlannerError {
     NonFiniteMeasurement { t: f64 },
 }
 
+/// Default [`PlannerConfig::walk_zmp_clearance`], m. Measured on the walk headings sweep in DART
+/// (36 trials of 20 s; median count of the 2000 ticks with a foot besides the swinging one off the
+/// ground, the robot then standing on a diagonal): 0 m: 430, 36 passed; 0.005 m: 196, 36 passed;
+/// 0.01 m: 24, 35 passed; 0.02 m: 3, 33 passed (the larger sway brings oblique 0.15 m steps to the
+/// legs' reach: 80 N m touchdowns).
+pub const WALK_ZMP_CLEARANCE: f64 = 0.01;
+
 /// Which gait to plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Gait {
@@ -79,6 +86,9 @@ pub struct PlannerConfig {
     pub swing_height: f64,
     /// Where a walk holds the ZMP while one foot swings.
     pub walk_zmp: WalkZmp,
+    /// [`WalkZmp::Triangle`]: the ZMP square's clearance from the edges of the three standing
+    /// feet's triangle, m (its centre is `foot_size / sqrt(2) + clearance` from every edge).
+    pub walk_zmp_clearance: f64,
     /// IS-MPC settings; its `limits` are replaced by the ideal biped's ([`fp::biped_limits`]).
     pub mpc: MpcConfig,
     /// Time the plan must cover, s (the trial's duration; steps are added for the prediction horizon).
@@ -116,6 +126,7 @@ impl PlannerConfig {
             timing: Timing { initial_stance: 0.5, step_time, swing_time },
             swing_height: 0.03,
             walk_zmp: WalkZmp::Triangle,
+            walk_zmp_clearance: WALK_ZMP_CLEARANCE,
             mpc: MpcConfig { com_height: 0.50, foot_size, ..mpc },
             duration: 20.0,
             disturbance: None,
@@ -244,6 +255,13 @@ impl Planner {
                 reason: "must be finite and > 0",
             });
         }
+        if !(cfg.walk_zmp_clearance.is_finite() && cfg.walk_zmp_clearance >= 0.0) {
+            return Err(PlannerError::InvalidConfig {
+                name: "walk_zmp_clearance",
+                value: cfg.walk_zmp_clearance,
+                reason: "must be finite and >= 0",
+            });
+        }
         if !(cfg.swing_height.is_finite() && cfg.swing_height >= 0.0) {
             return Err(PlannerError::InvalidConfig {
                 name: "swing_height",
@@ -272,7 +290,8 @@ impl Planner {
             steps,
         };
         let plan = fp::Footplan::new(&params)?;
-        let timeline = fp::Timeline::with_walk_zmp(plan, cfg.timing, cfg.walk_zmp, cfg.mpc.foot_size)?;
+        let margin = cfg.mpc.foot_size / std::f64::consts::SQRT_2 + cfg.walk_zmp_clearance;
+        let timeline = fp::Timeline::with_walk_zmp(plan, cfg.timing, cfg.walk_zmp, margin)?;
         let fict = timeline
             .fictitious_feet()
             .iter()
@@ -331,6 +350,12 @@ impl Planner {
     /// Ticks with a foot replacement so far.
     pub fn changed_count(&self) -> usize {
         self.changed_count
+    }
+
+    /// QPs clarabel's tuned settings failed numerically and a robust re-solve solved
+    /// ([`ismpc::Mpc::robust_solves`]).
+    pub fn robust_solves(&self) -> usize {
+        self.mpc.robust_solves()
     }
 
     /// The current fictitious plan (index 0: the initial support).

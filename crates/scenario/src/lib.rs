@@ -135,6 +135,11 @@ pub struct Gait {
     /// standing feet) or `seed` (the previous four-feet centroid, seed section 5, which lies up to
     /// 12 mm outside the three-feet triangle).
     pub walk_zmp: WalkZmp,
+    /// `triangle`: clearance of the ZMP square from the edges of the three standing feet's
+    /// triangle, m. Default 0.01 (0 puts the square's corner on an edge: the foot opposite the
+    /// swinging one then carries almost nothing and leaves the ground; figures at
+    /// `quadgait_planner::WALK_ZMP_CLEARANCE`).
+    pub walk_zmp_clearance: f64,
 }
 
 /// Where a walk holds the ZMP during its three-feet phases.
@@ -157,6 +162,7 @@ impl Default for Gait {
             swing_height: 0.03,
             initial_stance: 0.5,
             walk_zmp: WalkZmp::Triangle,
+            walk_zmp_clearance: 0.01,
         }
     }
 }
@@ -468,8 +474,9 @@ impl Scenario {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
         }
-        let non_negative: [(&str, f64); 12] = [
+        let non_negative: [(&str, f64); 13] = [
             ("mpc.dcm_margin", self.mpc.dcm_margin),
+            ("gait.walk_zmp_clearance", self.gait.walk_zmp_clearance),
             ("gait.step_length", self.gait.step_length),
             ("gait.swing_height", self.gait.swing_height),
             ("gait.initial_stance", self.gait.initial_stance),
