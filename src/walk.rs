@@ -129,7 +129,7 @@ pub struct WalkOptions {
     /// only where and when the QP is solved changes. `QUADGAIT_SOLVE_AHEAD=0` turns it off.
     pub solve_ahead: bool,
     /// With [`WalkOptions::solve_ahead`]: both threads poll for their hand-over for up to
-    /// 2 ms before they block ([`recv_spinning`]). Off (`QUADGAIT_SPIN=0`, what `quadgait
+    /// 2 ms before they block (`recv_spinning`). Off (`QUADGAIT_SPIN=0`, what `quadgait
     /// sweep` sets for its trials when it runs several at once) when more threads than cores
     /// run: the headings sweep with 2 jobs took 3 min 58 s polling against 2 min 25 s blocking.
     pub spin_wait: bool,
