@@ -103,7 +103,7 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
         println!(
             "verdict: {} (distance {:.3} m vs plan {:.3} m, error {:.1} % <= 20 %; heading {:.1} vs {:.1} deg, error {:.2} <= 5; \
              slip {:.1} mm < 20; peak torque {:.1} < {:.0} N m; CoM tracking RMSE {:.1} mm; {} MPC ticks, solve median {:.0} us, \
-             {} foot replacements)",
+             {} foot replacements; support lost on {} ticks)",
             if g.passed { "PASSED" } else { "FAILED" },
             g.distance_m,
             g.plan_distance_m,
@@ -117,7 +117,8 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
             g.com_tracking_rmse_m * 1e3,
             g.mpc_ticks,
             g.mpc_solve_us.median,
-            g.changed_count
+            g.changed_count,
+            g.support_lost_ticks
         );
     }
     Ok(s.fell || s.halted.is_some())
