@@ -103,7 +103,7 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
         println!(
             "verdict: {} (distance {:.3} m vs plan {:.3} m, error {:.1} % <= 20 %; heading {:.1} vs {:.1} deg, error {:.2} <= 5; \
              slip {:.1} mm < 20; peak torque {:.1} < {:.0} N m; CoM tracking RMSE {:.1} mm; {} MPC ticks, solve median {:.0} us, \
-             {} foot replacements; support lost on {} ticks)",
+             {} foot replacements; support lost on {} of the ticks)",
             if g.passed { "PASSED" } else { "FAILED" },
             g.distance_m,
             g.plan_distance_m,
