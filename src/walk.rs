@@ -26,9 +26,10 @@
 //!    of 0.3 on the walk headings sweep passed 27 of 36 (5 fell). The planner alone shows why the
 //!    trot cannot take it: 0.01 m/s sideways kicks every 0.5 s, fed as measured velocity, drift a
 //!    phi = 0 trot 1.0 m sideways in 20 s through 22 foot replacements (0.10 m with the
-//!    replacement off): the re-placed pair moves the crossing along the standing diagonal, so a
-//!    sideways correction is also a 1.7x longer fore-aft one, and later steps keep their
-//!    displacements. Without
+//!    replacement off; 0.02 m/s kicks halt its QP; `cargo run --release -p quadgait-planner
+//!    --example kick_response`): the re-placed pair moves the crossing along the standing
+//!    diagonal, so a sideways correction is also a 1.7x longer fore-aft one, and later steps keep
+//!    their displacements. Without
 //!    feedback the planner runs open loop on its LIP; a QP that still fails from the fed state
 //!    falls back to the own state for that tick;
 //! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
