@@ -72,3 +72,18 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         max_failed_ticks: s.mpc.max_failed_ticks,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    /// The scenario crate cannot see the planner's constant; its default must be the same figure.
+    #[test]
+    fn scenario_default_walk_clearance_is_the_planners() {
+        let s = quadgait_scenario::Scenario::from_str_with("[gait]\nkind = \"walk\"", Path::new("w.toml"), &[])
+            .expect("walk scenario");
+        assert_eq!(s.gait.walk_zmp_clearance, quadgait_planner::WALK_ZMP_CLEARANCE);
+        let cfg = super::planner_config(&s).expect("planner config");
+        assert_eq!(cfg.walk_zmp_clearance, quadgait_planner::WALK_ZMP_CLEARANCE);
+    }
+}

@@ -176,7 +176,8 @@ pub fn accel_base_force(task_jacobian: &TaskJacobian, mass: f64, accel: [f64; 3]
 }
 
 /// Joint torques: `τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff` with τ_ff from
-/// [`balance_feedforward`], N m, before the effort clamp of [`Sim`].
+/// [`accelerating_feedforward`] (the reference's stance and base force), N m, before the effort
+/// clamp of [`Sim`].
 pub fn joint_torques<D: FeedforwardTerms + ?Sized>(
     reference: &Reference,
     state: &SimState,
