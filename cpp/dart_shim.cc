@@ -51,6 +51,35 @@ struct TrackedPoint {
   Eigen::Vector3d offset;  // m, in the body frame
 };
 
+// Linear Jacobian (world frame, 3 x kDofs, row-major from `at` in `out`) of a
+// tracked point, by walking its body's chain to the root: a joint with
+// relative Jacobian S (6 x n, child body coordinates [angular; linear]) moves
+// the point at p by R_c (S_v + S_w x r) per DOF, r = R_c^T (p - p_c) and
+// (R_c, p_c) the child body's world transform. Columns of DOFs off the chain
+// are zero. This is Skeleton::getLinearJacobian's result at about a fifth of
+// its cost (it builds the body's full 6 x n spatial Jacobian first); a test
+// compares the two.
+template <std::size_t N>
+void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size_t at) {
+  for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;
+  const Eigen::Vector3d pw = p.body->getWorldTransform() * p.offset;
+  for (const BodyNode* b = p.body; b != nullptr; b = b->getParentBodyNode()) {
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n == 0) continue;
+    const Eigen::Isometry3d& tc = b->getWorldTransform();
+    const Eigen::Vector3d r = tc.linear().transpose() * (pw - tc.translation());
+    const dart::math::Jacobian s = joint->getRelativeJacobian();
+    for (std::size_t d = 0; d < n; ++d) {
+      const std::size_t col = joint->getIndexInSkeleton(d);
+      if (col >= kDofs) throw std::runtime_error("point Jacobian: DOF index out of range");
+      const auto sc = s.col(static_cast<Eigen::Index>(d));
+      const Eigen::Vector3d v = tc.linear() * (sc.tail<3>() + sc.head<3>().cross(r));
+      for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
+    }
+  }
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -376,7 +405,7 @@ void DartSim::step(std::uint32_t n) {
 }
 
 // One snapshot into fixed arrays: no heap allocation per physics step.
-RawState DartSim::read_state() const {
+RawState DartSim::read_state(bool with_com) const {
   try {
     impl_->require_sizes("read_state");
     const auto& skel = impl_->robot;
@@ -388,8 +417,13 @@ RawState DartSim::read_state() const {
     copy_rows(s.base_tf, 0, 4, root->getWorldTransform().matrix());
     copy_rows(s.base_lin_vel, 0, 1, root->getLinearVelocity());
     copy_rows(s.base_ang_vel, 0, 1, root->getAngularVelocity());
-    copy_rows(s.com, 0, 1, skel->getCOM());
-    copy_rows(s.com_vel, 0, 1, skel->getCOMLinearVelocity());
+    if (with_com) {
+      copy_rows(s.com, 0, 1, skel->getCOM());
+      copy_rows(s.com_vel, 0, 1, skel->getCOMLinearVelocity());
+    } else {
+      s.com.fill(std::nan(""));
+      s.com_vel.fill(std::nan(""));
+    }
     for (std::size_t k = 0; k < kPoints; ++k) {
       const auto& p = impl_->points[k];
       copy_rows(s.points_pos, 3 * k, 1, p.body->getWorldTransform() * p.offset);
@@ -443,8 +477,7 @@ RawControl DartSim::read_control() const {
     RawControl c{};
     copy_into(c.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
     for (std::size_t k = 0; k < kPoints; ++k) {
-      const auto& p = impl_->points[k];
-      copy_rows(c.point_jacobians, 3 * kDofs * k, kDofs, skel->getLinearJacobian(p.body, p.offset));
+      point_jacobian(impl_->points[k], c.point_jacobians, 3 * kDofs * k);
     }
     require_finite(c.coriolis_gravity, "read_control h");
     require_finite(c.point_jacobians, "read_control Jacobian");

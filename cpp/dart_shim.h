@@ -38,7 +38,7 @@ class DartSim {
   void set_joint_forces(rust::Slice<const double> tau);
   void set_ext_force(rust::Str body, rust::Slice<const double> force);
   void step(std::uint32_t n);
-  RawState read_state() const;
+  RawState read_state(bool with_com) const;
   RawDynamics read_dynamics() const;
   RawControl read_control() const;
   RawKinematics read_kinematics() const;

@@ -96,7 +96,7 @@ mod ffi {
         fn set_joint_forces(self: Pin<&mut DartSim>, tau: &[f64]) -> Result<()>;
         fn set_ext_force(self: Pin<&mut DartSim>, body: &str, force: &[f64]) -> Result<()>;
         fn step(self: Pin<&mut DartSim>, n: u32) -> Result<()>;
-        fn read_state(self: &DartSim) -> Result<RawState>;
+        fn read_state(self: &DartSim, with_com: bool) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
         fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
@@ -465,7 +465,18 @@ impl Sim {
     /// Read the snapshot of the robot (one call into DART, no heap allocation unless a
     /// non-foot body touches the ground).
     pub fn state(&self) -> Result<SimState, AppError> {
-        let raw = self.inner.read_state().map_err(|e| AppError::dart("read_state", e))?;
+        self.read_state(true)
+    }
+
+    /// [`Sim::state`] without the whole-body CoM and its velocity (`com` and `com_vel` are NaN):
+    /// for the physics steps between controller ticks, where only the base, joints, feet and
+    /// contacts are read (DART's CoM and CoM velocity cost about 4 % of a step, callgrind).
+    pub fn state_without_com(&self) -> Result<SimState, AppError> {
+        self.read_state(false)
+    }
+
+    fn read_state(&self, with_com: bool) -> Result<SimState, AppError> {
+        let raw = self.inner.read_state(with_com).map_err(|e| AppError::dart("read_state", e))?;
         let tf = &raw.base_tf;
         let base = BaseState {
             position: [tf[3], tf[7], tf[11]],

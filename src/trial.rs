@@ -434,7 +434,9 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             push_now = Some(push);
         }
         sim.step(1)?;
-        st = sim.state()?;
+        // The CoM is read where a tick (or the trial's end) uses it; the steps in between need
+        // only the base, joints, feet and contacts.
+        st = if (k + 1) % per_tick == 0 { sim.state()? } else { sim.state_without_com()? };
         min_z = min_z.min(st.base.position[2]);
         let [roll, pitch, _] = st.base.rpy();
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
@@ -453,6 +455,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             break;
         }
     }
+    // After a fall or a halt the last read may lack the CoM: read the full state once more.
+    let st = sim.state()?;
     rows.push(row(&st));
     frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
     sim.set_base_force([0.0; 3])?;

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Vector3};
-use quadgait::dart::{rpy_to_rotation, BaseState, NDOF};
+use quadgait::dart::{rpy_to_rotation, BaseState, SimState, NDOF};
 use quadgait::robot::{joint_names, Robot};
 use quadgait::{AppError, Collision, RobotState, Sim, SimConfig};
 
@@ -310,8 +310,9 @@ fn parallel_worlds_do_not_trip_odes_aabb_assertion() {
 }
 
 /// The per-step read (`control_terms`: h and the foot Jacobians, no mass matrix) must give the
-/// very values of the full `dynamics()` read, at a rotated, moving state (h then has Coriolis
-/// terms), and its Jacobians must map v onto the measured foot velocities (ṗ = J v).
+/// values of the full `dynamics()` read (DART's `getLinearJacobian`; the shim walks each foot's
+/// chain itself, so to rounding), at a rotated, moving state (h then has Coriolis terms), and
+/// its Jacobians must map v onto the measured foot velocities (ṗ = J v).
 #[test]
 fn control_terms_equal_the_full_dynamics_read() {
     let mut s = sim(&SimConfig::default());
@@ -325,7 +326,10 @@ fn control_terms_equal_the_full_dynamics_read() {
     let c = s.control_terms().expect("control");
     assert_eq!(c.coriolis_gravity, full.coriolis_gravity);
     for leg in 0..4 {
-        assert_eq!(c.foot_jacobians[leg], full.foot_jacobians[leg], "leg {leg}");
+        let diff = (c.foot_jacobians[leg] - full.foot_jacobians[leg]).abs().max();
+        assert!(diff < 1e-12, "leg {leg}: {diff:e}");
+        // Not all zero: the base and the leg's own three joints move the foot.
+        assert!(c.foot_jacobians[leg].abs().max() > 0.1, "leg {leg}");
     }
     // Not a trivial h: moving, so it is not the gravity of the resting robot.
     let mut still = st;
@@ -356,7 +360,9 @@ fn balance_feedforward_is_the_same_from_control_terms() {
     for stance in [[true; 4], [true, false, false, true], [false; 4]] {
         let a = quadgait::trial::balance_feedforward(&full, &stance);
         let b = quadgait::trial::balance_feedforward(&c, &stance);
-        assert_eq!(a, b, "{stance:?}");
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-9, "{stance:?}: {a:?} vs {b:?}");
+        }
     }
 }
 
@@ -487,6 +493,30 @@ fn kinematics_equal_the_state_and_dynamics_reads() {
         assert!((xd - want).amax() < 1e-9, "seed {seed}: {}", (xd - want).amax());
         // The pose really is the random one, not a default.
         assert!((Vector3::from(k.base_position) - Vector3::from(rs.base.position)).norm() < 1e-12);
+    }
+}
+
+/// The per-step reads at random rotated, moving configurations: the shim's own foot Jacobians
+/// (chain walk) against DART's `getLinearJacobian` (the IK's kinematics read), and the state
+/// read without the CoM against the full one (the same but for the CoM, which it leaves NaN).
+#[test]
+fn per_step_reads_match_dart_at_random_states() {
+    let mut s = sim(&SimConfig::default());
+    for seed in [3u64, 11, 99] {
+        s.set_state(&random_state(seed)).expect("set");
+        let k = s.kinematics().expect("kinematics");
+        let c = s.control_terms().expect("control");
+        for leg in 0..4 {
+            let dart = k.task_jacobian.fixed_rows::<3>(6 + 3 * leg).into_owned();
+            let diff = (c.foot_jacobians[leg] - dart).amax();
+            assert!(diff < 1e-12, "seed {seed} leg {leg}: {diff:e}");
+        }
+        let full = s.state().expect("state");
+        let lite = s.state_without_com().expect("state without CoM");
+        assert!(lite.com.iter().chain(&lite.com_vel).all(|v| v.is_nan()));
+        assert!(full.com.iter().chain(&full.com_vel).all(|v| v.is_finite()));
+        let same = SimState { com: full.com, com_vel: full.com_vel, ..lite.clone() };
+        assert_eq!(same, full, "seed {seed}");
     }
 }
 
