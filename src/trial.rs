@@ -234,6 +234,38 @@ pub struct TrialConfig {
     pub fall: FallLimits,
 }
 
+/// Stance-foot slip ([`Summary::max_foot_slip_m`]): per foot the point where it first touched
+/// the ground in its current planned stance.
+#[derive(Debug, Clone, Default)]
+pub struct SlipMeter {
+    anchors: [Option<[f64; 2]>; 4],
+}
+
+impl SlipMeter {
+    /// One physics step: feet positions (m, world), DART's contacts and the reference's stance
+    /// set; returns the largest horizontal distance of a stance foot from its anchor now, m. A
+    /// planned stance (a swing foot's scuff is not slip) is measured from its first touchdown
+    /// on, and the anchor is kept while the foot chatters on and off the ground, so a slide in
+    /// small hops counts in full.
+    pub fn update(&mut self, feet: &[[f64; 3]; 4], contact: &[bool; 4], stance: &[bool; 4]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (leg, anchor) in self.anchors.iter_mut().enumerate() {
+            let xy = [feet[leg][0], feet[leg][1]];
+            if stance[leg] {
+                if anchor.is_none() && contact[leg] {
+                    *anchor = Some(xy);
+                }
+                if let Some(a) = *anchor {
+                    worst = worst.max((xy[0] - a[0]).hypot(xy[1] - a[1]));
+                }
+            } else {
+                *anchor = None;
+            }
+        }
+        worst
+    }
+}
+
 /// Why a trial stopped early.
 pub fn fall_reason(state: &SimState, limits: &FallLimits) -> Option<String> {
     let z = state.base.position[2];
@@ -269,8 +301,9 @@ pub struct Summary {
     pub min_base_height_m: f64,
     /// Largest |roll| or |pitch|, degrees.
     pub max_tilt_deg: f64,
-    /// Largest horizontal slide of a stance foot (in contact and in the reference's stance set)
-    /// since its touchdown, m.
+    /// Largest horizontal slide of a stance foot, m: over each stance the reference plans for a
+    /// foot, its distance from where it first touched the ground in that stance, at every step
+    /// (a foot that chatters on and off the ground while it slides is still measured).
     pub max_foot_slip_m: f64,
     /// Largest |τ| applied (after the clamp), N m.
     pub peak_joint_torque_nm: f64,
@@ -397,7 +430,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut max_slip: f64 = 0.0;
     let mut peak_tau: f64 = 0.0;
     let mut peak_tau_time = st.time;
-    let mut anchors: [Option<[f64; 2]>; 4] = [None; 4];
+    let mut slip = SlipMeter::default();
     let mut fall: Option<(f64, String)> = None;
     let dyn_every = controller.dynamics_period().max(1);
     let mut halted: Option<String> = None;
@@ -440,16 +473,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         min_z = min_z.min(st.base.position[2]);
         let [roll, pitch, _] = st.base.rpy();
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
-        for (leg, anchor) in anchors.iter_mut().enumerate() {
-            let xy = [st.feet[leg][0], st.feet[leg][1]];
-            // A stance foot: in contact and meant to carry the body (a swing foot's scuff is not slip).
-            if st.foot_contact[leg] && reference.stance[leg] {
-                let a = *anchor.get_or_insert(xy);
-                max_slip = max_slip.max((xy[0] - a[0]).hypot(xy[1] - a[1]));
-            } else {
-                *anchor = None;
-            }
-        }
+        max_slip = max_slip.max(slip.update(&st.feet, &st.foot_contact, &reference.stance));
         if let Some(reason) = fall_reason(&st, &cfg.fall) {
             fall = Some((st.time, reason));
             break;
@@ -702,5 +726,44 @@ pub fn median(v: &[f64]) -> f64 {
         s[n / 2]
     } else {
         0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SlipMeter;
+
+    /// The slip bug: a stance foot that lost contact every other step while it slid kept being
+    /// re-anchored, so a 5 cm slide in 1 mm hops read as 1 mm (seen: a trot's stance foot sliding
+    /// 5.5 cm over 0.3 s, chattering, under a 12.8 mm reported slip).
+    #[test]
+    fn chattering_stance_foot_slides_in_full() {
+        let mut m = SlipMeter::default();
+        let stance = [true; 4];
+        let mut worst: f64 = 0.0;
+        for k in 0..=50 {
+            let mut feet = [[0.0, 0.0, 0.03]; 4];
+            feet[3][1] = -0.001 * k as f64;
+            let contact = [true, true, true, k % 2 == 0];
+            worst = worst.max(m.update(&feet, &contact, &stance));
+        }
+        assert!((worst - 0.05).abs() < 1e-12, "{worst}");
+    }
+
+    /// A swing (the reference lifts the foot) ends the stance: the next touchdown is a new anchor,
+    /// and a foot planned in stance but not yet down (late touchdown) is not measured in the air.
+    #[test]
+    fn a_new_stance_starts_at_its_touchdown() {
+        let mut m = SlipMeter::default();
+        let feet = |x: f64| [[0.0, 0.0, 0.03], [x, 0.0, 0.03], [0.0, 0.0, 0.03], [0.0, 0.0, 0.03]];
+        assert_eq!(m.update(&feet(0.0), &[true; 4], &[true; 4]), 0.0);
+        // Swing 0.15 m forward: not slip.
+        assert_eq!(m.update(&feet(0.15), &[true, false, true, true], &[true, false, true, true]), 0.0);
+        // Planned down, still in the air and moving: not measured yet.
+        assert_eq!(m.update(&feet(0.16), &[true, false, true, true], &[true; 4]), 0.0);
+        // Touchdown at 0.16, then a 3 mm slide.
+        assert_eq!(m.update(&feet(0.16), &[true; 4], &[true; 4]), 0.0);
+        let s = m.update(&feet(0.163), &[true; 4], &[true; 4]);
+        assert!((s - 0.003).abs() < 1e-12, "{s}");
     }
 }
