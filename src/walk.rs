@@ -33,9 +33,12 @@
 //!    feedback the planner runs open loop on its LIP; a QP that still fails from the fed state
 //!    falls back to the own state for that tick;
 //! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
-//!    flags) at their measured positions ([`StanceFeet::Measured`]) or their planned footholds;
-//!    swing feet on the planner's swing profile. The IK ([`ik::solve`]) runs a few Newton
-//!    iterations on a kinematic [`Sim`], warm-started from the previous tick's solution;
+//!    flags) where they last stood on the ground in this stance ([`StanceFeet::Measured`]; a
+//!    planned stance foot not yet down goes to its foothold) or at their planned footholds;
+//!    swing feet on the planner's swing profile, except that one DART finds on the ground in the
+//!    second half of its swing stays where it landed ([`WalkOptions::early_touchdown`]). The IK
+//!    ([`ik::solve`]) runs a few Newton iterations on a kinematic [`Sim`], warm-started from the
+//!    previous tick's solution;
 //! 3. joint rates: `v* = Jᵀ (J Jᵀ + λ I)⁻¹ ẋ*` (damped J⁺ ẋ*) with `ẋ* = [ċ*, ω* = 0, ṗ*_feet]`
 //!    (stance feet 0) and J the IK's 18 × 18 task Jacobian at the solution;
 //! 4. joint angles clamped to the URDF limits. The loop ([`crate::trial::run`]) interpolates
@@ -138,6 +141,12 @@ pub struct WalkOptions {
     /// [`Reference::base_force`] = `J_com,baseᵀ m c̈*` (J_com at the tick's IK solution, m the
     /// robot's mass) (`control.accel_feedforward`).
     pub accel_feedforward: bool,
+    /// A swing foot DART finds on the ground in the second half of its swing (the body rolled
+    /// toward it about the support diagonal) stops where it landed instead of being dragged
+    /// along the rest of its swing path, and stands there when its stance begins
+    /// (`QUADGAIT_EARLY=0` turns it off). Measured (headings sweep, 36 trots): off, 9 feet slid
+    /// 2.1-2.7 cm after such scuffs (27 of 36 passed); on, the largest slide is 7.5 mm (36 of 36).
+    pub early_touchdown: bool,
 }
 
 impl Default for WalkOptions {
@@ -163,6 +172,7 @@ impl Default for WalkOptions {
             solve_ahead: true,
             spin_wait: true,
             accel_feedforward: false,
+            early_touchdown: true,
         }
     }
 }
@@ -254,6 +264,11 @@ pub struct WalkController {
     halted: Option<String>,
     /// Per leg: lift-off time (s) and offset measured − planned foot (m).
     liftoff: [(f64, [f64; 3]); 4],
+    /// Per leg: where the foot last stood in its current planned stance (world, m); None before
+    /// its touchdown.
+    stood: [Option<[f64; 3]>; 4],
+    /// Per leg: where a swing foot touched the ground early (second half of its swing), m.
+    early: [Option<[f64; 3]>; 4],
     /// The contact gate of [`WalkOptions::late_feedback`].
     late_gate: Gate,
     /// kg.
@@ -581,6 +596,8 @@ impl WalkController {
             },
             halted: None,
             liftoff: [(0.0, [0.0; 3]); 4],
+            stood: [None; 4],
+            early: [None; 4],
             late_gate: Gate::new(),
             total_mass: robot.total_mass,
         })
@@ -686,20 +703,44 @@ impl Controller for WalkController {
             }
         }
         self.prev_contact = r.contact;
+        // Where each foot stands, or landed early in its swing (module docs, step 2).
+        for leg in 0..4 {
+            if r.contact[leg] {
+                if st.foot_contact[leg] {
+                    self.stood[leg] = Some(st.feet[leg]);
+                } else if self.stood[leg].is_none() {
+                    // Landed early in its swing: it stands there (not at its foothold) from the start.
+                    self.stood[leg] = self.early[leg];
+                }
+                self.early[leg] = None;
+            } else {
+                self.stood[leg] = None;
+                let s = (st.time - self.liftoff[leg].0) / swing_time;
+                if self.opts.early_touchdown && self.early[leg].is_none() && st.foot_contact[leg] && s >= 0.5 {
+                    self.early[leg] = Some(st.feet[leg]);
+                }
+            }
+        }
+        let early = self.early;
+        let stood = self.stood;
         let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
             if r.contact[leg] {
                 // A planned stance foot not yet down (late touchdown) goes to its foothold: held
-                // at its measured position it would stay in the air.
-                if self.opts.stance_feet == StanceFeet::Measured && st.foot_contact[leg] {
-                    st.feet[leg]
-                } else {
-                    self.map.foot(r.feet[leg])
+                // at its measured position it would stay in the air. Once down, a foot that
+                // bounces off the ground is held where it last stood: sent to its foothold it
+                // was pulled toward it at every bounce and slid the landing error (2-3 cm).
+                match (self.opts.stance_feet, stood[leg]) {
+                    (StanceFeet::Measured, Some(p)) => p,
+                    _ => self.map.foot(r.feet[leg]),
                 }
             } else {
                 let p = self.map.foot(r.feet[leg]);
                 let (t0, o) = self.liftoff[leg];
                 let w = if self.opts.blend_liftoff { (1.0 - (st.time - t0) / swing_time).clamp(0.0, 1.0) } else { 0.0 };
-                std::array::from_fn(|k| p[k] + w * o[k])
+                match early[leg] {
+                    Some(e) => [e[0], e[1], p[2]],
+                    None => std::array::from_fn(|k| p[k] + w * o[k]),
+                }
             }
         });
         let targets = IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0; 3]), feet };
@@ -718,7 +759,7 @@ impl Controller for WalkController {
         for leg in 0..4 {
             if !r.contact[leg] {
                 for k in 0..3 {
-                    xd[6 + 3 * leg + k] = r.feet_vel[leg][k];
+                    xd[6 + 3 * leg + k] = if early[leg].is_some() && k < 2 { 0.0 } else { r.feet_vel[leg][k] };
                 }
             }
         }
@@ -1047,6 +1088,9 @@ impl WalkOptions {
         }
         if let Ok(v) = std::env::var("QUADGAIT_REF_THREAD") {
             o.reference_thread = v != "0";
+        }
+        if let Ok(v) = std::env::var("QUADGAIT_EARLY") {
+            o.early_touchdown = v != "0";
         }
         if std::env::var("QUADGAIT_STANCE_PLANNED").is_ok() {
             o.stance_feet = StanceFeet::Planned;

@@ -120,6 +120,21 @@ fn trot_at_60_and_minus_135_deg_walks_20_s() {
     }
 }
 
+/// The early-touchdown bug: with the body rolled about its support diagonal a swing foot hit the
+/// ground 0.15 s early and was dragged 2.7 cm along the rest of its swing, then skidded back 2 cm
+/// when its stance began (21.8 mm stance slip at 120 deg, 0.15 m steps; 9 of the 36 headings-sweep
+/// trots slid 2.1-2.7 cm). The foot now stops where it lands.
+#[test]
+fn trot_at_120_deg_lands_early_without_sliding() {
+    let (c, s) = trial("trot_h120", "trot_phi0.toml", &["gait.heading_deg=120.0"]);
+    check_realizable("trot_h120", c, &s, false, 0.15, 120.0);
+    assert!(f(&s, "max_foot_slip_m") < 0.012, "slip {}", f(&s, "max_foot_slip_m"));
+    // The same trial dragging the early foot on (the old behaviour) slides past the 2 cm limit.
+    let (_, off) =
+        trial_env("trot_h120_dragged", "trot_phi0.toml", &["gait.heading_deg=120.0"], &[("QUADGAIT_EARLY", "0")]);
+    assert!(f(&off, "max_foot_slip_m") > 0.015, "slip without the stop {}", f(&off, "max_foot_slip_m"));
+}
+
 #[test]
 fn walk_phi0_walks_20_s() {
     let (c, s) = trial("walk_phi0", "walk_phi0.toml", &[]);
@@ -167,13 +182,14 @@ fn hard_sideways_shove_while_trotting_topples_it() {
     assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
 }
 
-/// A sideways push (m · 2 m/s² for 0.14 s at 3.8 s) that the planner sees through the measured CoM
-/// raises `changed`: the feet are re-placed on the real robot and the trot carries on and passes
-/// (half that push raised nothing).
+/// A sideways push (m · 2.75 m/s² for 0.14 s at 3.8 s) that the planner sees through the measured
+/// CoM raises `changed`: the feet are re-placed on the real robot and the trot carries on and
+/// passes (2 m/s² raises nothing since early-landing feet stop where they land; 3 m/s² re-places
+/// twice and saturates a knee).
 #[test]
 fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     let (c, s) =
-        trial("trot_replace", "trot_phi0_disturb_05.toml", &["disturbance.accel=[0.0, 2.0]", "trial.duration=8.0"]);
+        trial("trot_replace", "trot_phi0_disturb_05.toml", &["disturbance.accel=[0.0, 2.75]", "trial.duration=8.0"]);
     assert_eq!(c, 0, "{s:#}");
     assert!(f(&s, "changed_count") >= 1.0, "no foot replacement: {s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
