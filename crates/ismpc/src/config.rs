@@ -48,9 +48,11 @@ pub enum QpLayout {
 /// clarabel settings exposed for tuning (the rest are clarabel's defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
-    /// Absolute and relative duality-gap tolerance.
+    /// Absolute and relative duality-gap tolerance. Default 1e-5: 16.3 clarabel iterations per
+    /// trot tick (both axes) against 18.0 at 1e-6, ZMP velocities within 1.3e-5 m/s of those;
+    /// headings sweeps (36 trials each): trot 36 passed at both, walk 35 (34 at 1e-6).
     pub tol_gap: f64,
-    /// Primal/dual feasibility tolerance.
+    /// Primal/dual feasibility tolerance (default 1e-5).
     pub tol_feas: f64,
     /// Iteration limit.
     pub max_iter: u32,
@@ -68,8 +70,8 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
-            tol_gap: 1e-6,
-            tol_feas: 1e-6,
+            tol_gap: 1e-5,
+            tol_feas: 1e-5,
             max_iter: 100,
             equilibrate: false,
             refine_max_iter: 0,
