@@ -122,17 +122,34 @@ struct Tick {
 type BlockResult = Result<(SolverStatus, u32, Vec<f64>), MpcError>;
 
 /// One clarabel problem holding one or two axes.
+///
+/// Its columns and rows are the logical variables and constraints (`u_1..u_C`, `e_0..`;
+/// stability, ZMP and kinematic rows) in a *ring* order. Per axis: a ring of `C` columns holds
+/// `u_i`, `i < C`, in column `(n + i - 1) mod C` (`n` the tick's absolute sample index
+/// `round(t / dt)`) and a padding variable (cost `wz d^2`, bounds `|d| <= foot_size / 2`, so
+/// `d = 0`) in the one left; `u_C` keeps column `C`, since the horizon's end crosses the
+/// centre's ramps and its coupling with `e` would otherwise walk through every column; the slot
+/// of decision foot `j` is `e`-column `j mod F'`. Rows follow their variable. A kink of the moving square's centre (a ramp's start or end, fixed in time)
+/// then keeps its column while it crosses the horizon, so the cost's `u`-`e` coupling, nonzero only at kinks, has a sparsity
+/// that changes only when a kink enters the horizon at a column it never used. Such an entry
+/// widens the pattern (union of all seen) and rebuilds the solver; a periodic gait stops adding
+/// entries after a few steps if its step period divides `C dt` (the seed's `C` is two steps; see
+/// [`Mpc::pattern_rebuilds`]).
 struct Block {
     axes: Vec<usize>,
-    /// Position in `a.nzval` / `p.nzval` of every triplet, in assembly order.
-    slot: Vec<usize>,
-    pslot: Vec<usize>,
     p: CscMatrix<f64>,
     a: CscMatrix<f64>,
     q: Vec<f64>,
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
+    /// Physical column of each logical variable, and row of each logical constraint, this tick.
+    colmap: Vec<usize>,
+    rowmap: Vec<usize>,
+    /// Ring column of each axis's padding variable this tick.
+    pad: Vec<usize>,
+    /// Times the sparsity pattern was widened (solver rebuilt).
+    rebuilds: usize,
 }
 
 /// The IS-MPC: holds the QP structure of one configuration; call [`Mpc::solve`] every `dt`.
@@ -231,31 +248,106 @@ impl Mpc {
     }
 
     fn new_block(&self, axes: Vec<usize>) -> Block {
-        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
-        let n = axes.len() * self.n_axis();
-        let n_eq = self.n_eq(axes.len());
-        let n_ineq = axes.len() * (2 * c + 2 * nf);
-        let m = n_eq + n_ineq;
-        let mut rows = Vec::new();
-        let mut cols = Vec::new();
-        self.a_entries(&axes, |r, col, _| {
-            rows.push(r);
-            cols.push(col);
-        });
-        let (a, slot) = csc_pattern(m, n, &rows, &cols);
-        rows.clear();
-        cols.clear();
-        self.p_entries(&axes, |r, col, _| {
-            rows.push(r);
-            cols.push(col);
-        });
-        let (p, pslot) = csc_pattern(n, n, &rows, &cols);
+        let n = axes.len() * self.n_phys_axis();
+        let m = self.n_eq(axes.len()) + axes.len() * self.n_ineq_phys_axis();
         let mut cones = Vec::new();
-        if n_eq > 0 {
-            cones.push(SupportedConeT::ZeroConeT(n_eq));
+        if self.n_eq(axes.len()) > 0 {
+            cones.push(SupportedConeT::ZeroConeT(self.n_eq(axes.len())));
         }
-        cones.push(SupportedConeT::NonnegativeConeT(n_ineq));
-        Block { axes, slot, pslot, p, a, q: vec![0.0; n], b: vec![0.0; m], cones, solver: None }
+        cones.push(SupportedConeT::NonnegativeConeT(m - self.n_eq(axes.len())));
+        let mut blk = Block {
+            axes,
+            p: CscMatrix::new(n, n, vec![0; n + 1], Vec::new(), Vec::new()),
+            a: CscMatrix::new(m, n, vec![0; n + 1], Vec::new(), Vec::new()),
+            q: vec![0.0; n],
+            b: vec![0.0; m],
+            cones,
+            solver: None,
+            colmap: Vec::new(),
+            rowmap: Vec::new(),
+            pad: Vec::new(),
+            rebuilds: 0,
+        };
+        // Every entry of the logical pattern except the data-dependent `u`-`e` coupling, at every
+        // ring offset (the `u` and `e` rings are independent: offsets (n0, 0) and (0, j0) cover all).
+        let (mut pe, mut ae) = (Vec::new(), Vec::new());
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let offsets = (0..c).map(|n0| (n0, 0)).chain((1..nf).map(|j0| (0, j0)));
+        for (n0, j0) in offsets {
+            self.set_maps(&mut blk, n0, j0);
+            let (cm, rm) = (&blk.colmap, &blk.rowmap);
+            self.p_entries(&blk.axes, |r, c, _| {
+                if self.is_u(r) == self.is_u(c) {
+                    pe.push(triu(cm[r], cm[c]));
+                }
+            });
+            self.a_entries(&blk.axes, |r, c, _| ae.push((rm[r], cm[c])));
+            self.pad_entries(&blk.pad, |r, c, _| pe.push((r, c)), |r, c, _| ae.push((r, c)));
+        }
+        blk.p = csc_pattern(n, n, pe);
+        blk.a = csc_pattern(m, n, ae);
+        blk
+    }
+
+    /// Whether logical column `col` of a block is a ZMP offset `u` (else a footstep `e`).
+    fn is_u(&self, col: usize) -> bool {
+        col % self.n_axis() < self.cfg.control_horizon
+    }
+
+    /// Logical inequality rows per axis: `2C` ZMP rows, `2F'` kinematic rows.
+    fn n_ineq_axis(&self) -> usize {
+        2 * self.cfg.control_horizon + 2 * self.cfg.footsteps
+    }
+
+    /// Columns per axis of a block: ring of `C`, `u_C`, `F'` slots.
+    fn n_phys_axis(&self) -> usize {
+        self.n_axis() + 1
+    }
+
+    /// Inequality rows per axis of a block (the padding variable's two included).
+    fn n_ineq_phys_axis(&self) -> usize {
+        self.n_ineq_axis() + 2
+    }
+
+    /// Emits the padding variables' entries: `(d, d) = wz` of `P` to `ep`, their bound rows
+    /// `±d` of `A` to `ea` (physical indices).
+    fn pad_entries(&self, pad: &[usize], mut ep: impl FnMut(usize, usize, f64), mut ea: impl FnMut(usize, usize, f64)) {
+        let n_eq = self.n_eq(pad.len());
+        for (l, &d) in pad.iter().enumerate() {
+            let base = n_eq + l * self.n_ineq_phys_axis();
+            let col = l * self.n_phys_axis() + d;
+            ep(col, col, self.wz());
+            ea(base + 2 * d, col, 1.0);
+            ea(base + 2 * d + 1, col, -1.0);
+        }
+    }
+
+    /// The ring order of the block (see [`Block`]) for absolute sample index `n0` and first
+    /// decision foot `j0`.
+    fn set_maps(&self, blk: &mut Block, n0: usize, j0: usize) {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let (nax, nin) = (self.n_phys_axis(), self.n_ineq_phys_axis());
+        let n_eq = self.n_eq(blk.axes.len());
+        let uc = |i: usize| if i + 1 == c { c } else { (n0 + i) % c };
+        let ec = |k: usize| c + 1 + (j0 + k) % nf;
+        blk.colmap.clear();
+        blk.rowmap.clear();
+        blk.pad.clear();
+        blk.rowmap.extend(0..n_eq);
+        for l in 0..blk.axes.len() {
+            blk.colmap.extend((0..c).map(|i| l * nax + uc(i)));
+            blk.colmap.extend((0..nf).map(|k| l * nax + ec(k)));
+            blk.pad.push((n0 + c - 1) % c);
+            let base = n_eq + l * nin;
+            blk.rowmap.extend((0..2 * c).map(|r| base + 2 * uc(r / 2) + r % 2));
+            blk.rowmap.extend((0..2 * nf).map(|r| base + 2 * ec(r / 2) + r % 2));
+        }
+    }
+
+    /// Diagnostics: times a QP's sparsity pattern was widened and its solver rebuilt (a kink
+    /// of the square's centre at a ring column not used before), since [`Mpc::new`].
+    pub fn pattern_rebuilds(&self) -> usize {
+        self.blocks.iter().map(|b| b.rebuilds).sum()
     }
 
     /// Emits `(row, col, value)` of the constraint matrix in a fixed order (same pattern every
@@ -334,9 +426,20 @@ impl Mpc {
     }
 
     /// `P[j][C + k]` = `wz (D'W)[j][k]`, `(D'W)[j][k] = W[j][k] - W[j+1][k]` (last row `W[C-1][k]`).
+    /// Zero (exactly) where the square's centre moves at a constant rate over samples `j..j+2`:
+    /// along a linear ramp the difference is rounding, `|v| <= 1e-9 (|W[j]| + |W[j+1]|)`.
     fn p_ue(&self, j: usize, k: usize) -> f64 {
         let wk = &self.tick.wd[k];
-        let v = if j + 1 < self.cfg.control_horizon { wk[j] - wk[j + 1] } else { wk[j] };
+        let v = if j + 1 < self.cfg.control_horizon {
+            let v = wk[j] - wk[j + 1];
+            if v.abs() <= 1e-9 * (wk[j].abs() + wk[j + 1].abs()) {
+                0.0
+            } else {
+                v
+            }
+        } else {
+            wk[j]
+        };
         self.wz() * v
     }
 
@@ -399,7 +502,16 @@ impl Mpc {
         for (k, &j) in tk.dec.iter().enumerate() {
             let wk = &mut tk.w[k];
             for (i, w) in wk.iter_mut().enumerate() {
-                *w = weight(plan, j, input.t + i as f64 * dt);
+                // Snapped to 0 and 1 within 1e-12: a ramp's end on a sample is then a kink of
+                // the centre there, not rounding noise spread over neighbouring samples.
+                let v = weight(plan, j, input.t + i as f64 * dt);
+                *w = if v.abs() < 1e-12 {
+                    0.0
+                } else if (1.0 - v).abs() < 1e-12 {
+                    1.0
+                } else {
+                    v
+                };
             }
             let mut h = 0.0;
             let mut li = lam.powi(c as i32);
@@ -632,7 +744,7 @@ impl Mpc {
 
     /// Fills, solves and reads back one block: `(status, iterations, x)`.
     fn process_block(&self, blk: &mut Block, t: f64) -> BlockResult {
-        self.fill_block(blk);
+        self.fill_block(blk, t);
         let (status, iters, x) = match self.run_block(blk, t) {
             Ok((status, iters)) => {
                 let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
@@ -641,6 +753,7 @@ impl Mpc {
             Err(MpcError::Solver { status, .. }) if !is_infeasible(status) => self.solve_robust(blk, t)?,
             Err(e) => return Err(e),
         };
+        let x = gather(&x, &blk.colmap);
         if !self.cfg.solver.reuse_solver {
             blk.solver = None;
         }
@@ -650,25 +763,40 @@ impl Mpc {
         Ok((status, iters, x))
     }
 
-    /// Writes this tick's `A` values, `q` and `b` into the block.
-    fn fill_block(&self, blk: &mut Block) {
+    /// Writes this tick's `P` and `A` values, `q` and `b` into the block in its ring order
+    /// (widening the sparsity pattern and dropping the solver if a nonzero falls outside it).
+    fn fill_block(&self, blk: &mut Block, t: f64) {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
-        let mut k = 0;
-        let (slot, nz) = (&blk.slot, &mut blk.a.nzval);
-        self.a_entries(&blk.axes, |_, _, v| {
-            nz[slot[k]] = v;
-            k += 1;
-        });
-        let mut k = 0;
-        let (slot, nz) = (&blk.pslot, &mut blk.p.nzval);
-        self.p_entries(&blk.axes, |_, _, v| {
-            nz[slot[k]] = v;
-            k += 1;
-        });
+        let n0 = ((t / self.cfg.dt).round() as i64).rem_euclid(c as i64) as usize;
+        let j0 = self.tick.dec.first().map_or(0, |&j| j % nf);
+        self.set_maps(blk, n0, j0);
+        let mut missing: [Vec<(usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        for pass in 0..2 {
+            blk.p.nzval.iter_mut().for_each(|v| *v = 0.0);
+            blk.a.nzval.iter_mut().for_each(|v| *v = 0.0);
+            let (cm, rm) = (&blk.colmap, &blk.rowmap);
+            let (p, a) = (&mut blk.p, &mut blk.a);
+            self.p_entries(&blk.axes, |r, col, v| {
+                let (r, col) = triu(cm[r], cm[col]);
+                put(p, r, col, v, &mut missing[0]);
+            });
+            self.a_entries(&blk.axes, |r, col, v| put(a, rm[r], cm[col], v, &mut missing[1]));
+            let (mp, ma) = missing.split_at_mut(1);
+            self.pad_entries(&blk.pad, |r, col, v| put(p, r, col, v, &mut mp[0]), |r, col, v| put(a, r, col, v, &mut ma[0]));
+            if pass == 1 || missing.iter().all(Vec::is_empty) {
+                break;
+            }
+            let (n, m) = (blk.p.n, blk.a.m);
+            blk.p = csc_pattern(n, n, entries(&blk.p).chain(missing[0].drain(..)).collect());
+            blk.a = csc_pattern(m, n, entries(&blk.a).chain(missing[1].drain(..)).collect());
+            blk.solver = None;
+            blk.rebuilds += 1;
+        }
         let tk = &self.tick;
         let n_eq = self.n_eq(blk.axes.len());
         let half = 0.5 * self.cfg.foot_size;
         let m_dec = tk.dec.len();
+        let wz = self.wz();
         for (l, &a) in blk.axes.iter().enumerate() {
             let co = l * self.n_axis();
             let pc = &tk.pc[a];
@@ -680,27 +808,31 @@ impl Mpc {
                     pc[i + 1] - pc[i]
                 }
             };
-            let wz = self.wz();
             for j in 0..c {
-                blk.q[co + j] = if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) };
+                blk.q[blk.colmap[co + j]] = if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) };
             }
             for k in 0..nf {
                 // (2/dt^2) W'r
                 let v: f64 = (0..c).map(|i| tk.wd[k][i] * r(i)).sum();
-                blk.q[co + c + k] = wz * v;
+                blk.q[blk.colmap[co + c + k]] = wz * v;
             }
             if n_eq > 0 {
                 blk.b[l] = tk.stab_rhs[a];
             }
-            let base = n_eq + l * (2 * c + 2 * nf);
+            let base = n_eq + l * self.n_ineq_axis();
             for i in 0..2 * c {
-                blk.b[base + i] = half;
+                blk.b[blk.rowmap[base + i]] = half;
             }
             for k in 0..nf {
                 let [lo, hi] = if k < m_dec { tk.kin[a][k] } else { [-1.0, 1.0] };
-                blk.b[base + 2 * c + 2 * k] = hi;
-                blk.b[base + 2 * c + 2 * k + 1] = -lo;
+                blk.b[blk.rowmap[base + 2 * c + 2 * k]] = hi;
+                blk.b[blk.rowmap[base + 2 * c + 2 * k + 1]] = -lo;
             }
+            let d = blk.pad[l];
+            blk.q[l * self.n_phys_axis() + d] = 0.0;
+            let pad_rows = n_eq + l * self.n_ineq_phys_axis() + 2 * d;
+            blk.b[pad_rows] = half;
+            blk.b[pad_rows + 1] = half;
         }
     }
 
@@ -790,22 +922,48 @@ fn is_infeasible(status: SolverStatus) -> bool {
     )
 }
 
-/// CSC pattern of the triplets `(rows[k], cols[k])` (no duplicates) and the CSC position of
-/// each triplet.
-fn csc_pattern(m: usize, n: usize, rows: &[usize], cols: &[usize]) -> (CscMatrix<f64>, Vec<usize>) {
-    let mut order: Vec<usize> = (0..rows.len()).collect();
-    order.sort_by_key(|&k| (cols[k], rows[k]));
-    let mut slot = vec![0; rows.len()];
+/// The logical vector of a physical one: `out[i] = v[map[i]]` (empty if `v` is too short).
+fn gather(v: &[f64], map: &[usize]) -> Vec<f64> {
+    if map.iter().any(|&p| p >= v.len()) {
+        return Vec::new();
+    }
+    map.iter().map(|&p| v[p]).collect()
+}
+
+/// `(row, col)` of a symmetric matrix's entry in its upper triangle.
+fn triu(r: usize, c: usize) -> (usize, usize) {
+    (r.min(c), r.max(c))
+}
+
+/// Writes `v` at `(r, c)` of `m`'s pattern; a nonzero outside the pattern is pushed to `missing`.
+fn put(m: &mut CscMatrix<f64>, r: usize, c: usize, v: f64, missing: &mut Vec<(usize, usize)>) {
+    if v == 0.0 {
+        return;
+    }
+    let (lo, hi) = (m.colptr[c], m.colptr[c + 1]);
+    match m.rowval[lo..hi].binary_search(&r) {
+        Ok(k) => m.nzval[lo + k] = v,
+        Err(_) => missing.push((r, c)),
+    }
+}
+
+/// `(row, col)` of every stored entry of `m`.
+fn entries(m: &CscMatrix<f64>) -> impl Iterator<Item = (usize, usize)> + '_ {
+    (0..m.n).flat_map(move |c| (m.colptr[c]..m.colptr[c + 1]).map(move |k| (m.rowval[k], c)))
+}
+
+/// CSC pattern (zero values) of the `(row, col)` entries (duplicates merged).
+fn csc_pattern(m: usize, n: usize, mut ent: Vec<(usize, usize)>) -> CscMatrix<f64> {
+    ent.sort_unstable_by_key(|&(r, c)| (c, r));
+    ent.dedup();
     let mut colptr = vec![0; n + 1];
-    let mut rowval = Vec::with_capacity(rows.len());
-    for (pos, &k) in order.iter().enumerate() {
-        slot[k] = pos;
-        rowval.push(rows[k]);
-        colptr[cols[k] + 1] += 1;
+    for &(_, c) in &ent {
+        colptr[c + 1] += 1;
     }
     for j in 0..n {
         colptr[j + 1] += colptr[j];
     }
+    let rowval: Vec<usize> = ent.iter().map(|&(r, _)| r).collect();
     let nnz = rowval.len();
-    (CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz]), slot)
+    CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz])
 }

@@ -395,3 +395,88 @@ fn qps_the_tuned_settings_fail_numerically_are_solved_again() {
     assert!(mpc.robust_solves() > 0, "no QP needed the robust re-solve: the check would not see the bug");
     assert!(worst < 1e-4, "ZMP out of its square by {worst} m");
 }
+
+/// `plan` delayed by `ticks` samples of `dt` with `extra` zero-length steps to the start foot
+/// in front (same squares at `t + ticks dt`, decision feet `extra` indices later).
+fn delayed(plan: &[FictitiousFoot], ticks: usize, dt: f64, extra: usize) -> Vec<FictitiousFoot> {
+    let shift = ticks as f64 * dt;
+    let mut out = vec![plan[0]; extra + 1];
+    out.extend(plan[1..].iter().map(|f| FictitiousFoot {
+        move_start: f.move_start + shift,
+        move_end: f.move_end + shift,
+        ..*f
+    }));
+    out
+}
+
+#[test]
+fn ring_order_gives_the_same_tick_at_every_offset() {
+    // The QP's columns are a ring indexed by the absolute sample and the foot index; the same
+    // logical QP met at other ring offsets must give the same solution.
+    let plan = straight_plan(30, 0.075, 0.8);
+    let mut cfg = MpcConfig::trot();
+    cfg.solver.tol_gap = 1e-8;
+    cfg.solver.tol_feas = 1e-8;
+    let (dt, t) = (cfg.dt, 0.37);
+    let com = [[0.01, 0.05], [0.003, -0.02]];
+    let mut reference = None;
+    for (ticks, extra) in [(0, 0), (1, 1), (37, 2), (158, 0), (159, 1), (160, 2), (413, 0)] {
+        let p = delayed(&plan, ticks, dt, extra);
+        let t = t + ticks as f64 * dt;
+        let mut mpc = Mpc::new(cfg).unwrap();
+        // A tick before, so that the second goes through the reused solver's update path.
+        mpc.solve(&MpcInput { t: t - dt, com, zmp: [0.0, 0.001], plan: &p, extra_accel: [0.0; 2] }).unwrap();
+        let s = mpc.solve(&MpcInput { t, com, zmp: [0.0, 0.001], plan: &p, extra_accel: [0.0, 0.1] }).unwrap();
+        let steps: Vec<(usize, [f64; 2])> = s.footsteps.iter().map(|&(j, f)| (j - extra, f)).collect();
+        match &reference {
+            None => reference = Some((s.zmp_pred, steps)),
+            Some((pred, ref_steps)) => {
+                for (pa, sa) in pred.iter().zip(&s.zmp_pred) {
+                    for (x, y) in pa.iter().zip(sa) {
+                        assert!((x - y).abs() < 1e-6, "offset {ticks}/{extra}: ZMP {x} vs {y}");
+                    }
+                }
+                assert_eq!(ref_steps.len(), steps.len(), "offset {ticks}/{extra}");
+                for (r, q) in ref_steps.iter().zip(&steps) {
+                    assert_eq!(r.0, q.0, "offset {ticks}/{extra}");
+                    assert!((r.1[0] - q.1[0]).abs() < 1e-6 && (r.1[1] - q.1[1]).abs() < 1e-6, "{r:?} vs {q:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_periodic_gait_stops_widening_the_qp_pattern() {
+    // The cost couples footsteps with ZMP offsets only where the square's centre has a kink;
+    // in ring order those stay in their columns, so after a few steps no tick adds an entry.
+    let mut plan = straight_plan(60, 0.075, 0.8);
+    let cfg = MpcConfig::trot();
+    let mut mpc = Mpc::new(cfg).unwrap();
+    let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+    let mut at_10s = 0;
+    for k in 0..2000 {
+        if k == 1000 {
+            at_10s = mpc.pattern_rebuilds();
+        }
+        let s = mpc.solve(&MpcInput { t: k as f64 * cfg.dt, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).unwrap();
+        for &(j, f) in &s.footsteps {
+            plan[j].center = f;
+        }
+        for a in 0..2 {
+            let zd = s.zmp_vel[a][0];
+            let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
+            com[a] = [x, xd];
+            zmp[a] += zd * cfg.dt;
+        }
+    }
+    assert!(at_10s > 0, "the coupling never entered the pattern");
+    assert_eq!(mpc.pattern_rebuilds(), at_10s, "entries added after 10 s of a periodic gait");
+    // A fixed pattern holding every coupling entry: C + (C - 1) + F' C + F'(F' + 1)/2 in P.
+    let (c, nf) = (cfg.control_horizon, cfg.footsteps);
+    let dense_p = c + (c - 1) + nf * c + nf * (nf + 1) / 2;
+    let a_and_diag = (c + nf) + 2 * c + 2 * nf + 2 * (nf - 1) + (1 + 2 * c + 2 * nf);
+    for (nnz, _) in mpc.kkt_nnz() {
+        assert!(nnz + nf * c / 2 < dense_p + a_and_diag, "KKT nnz {nnz}: most of the coupling is still stored");
+    }
+}

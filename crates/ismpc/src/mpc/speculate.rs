@@ -89,7 +89,8 @@ impl Mpc {
         for (a, x) in x_all.into_iter().enumerate() {
             let Some(blk) = self.blocks.iter().find(|b| b.axes == [a]) else { return false };
             let Some(sol) = blk.solver.as_ref().map(|s| &s.solution) else { return false };
-            match self.sensitivity(a, x, &sol.s, &sol.z) {
+            let (s, z) = (super::gather(&sol.s, &blk.rowmap), super::gather(&sol.z, &blk.rowmap));
+            match self.sensitivity(a, x, &s, &z) {
                 Some(ax) => axes.push(ax),
                 None => return false,
             }
@@ -162,6 +163,9 @@ impl Mpc {
         let mut free = Vec::with_capacity(c);
         for i in 0..c {
             let (up, lo) = (1 + 2 * i, 2 + 2 * i);
+            // Both rows of a sample cannot be active (the square is foot_size > 0 wide): when an
+            // inactive row's multiplier has not decayed below its slack yet, the row with the
+            // smaller slack is the active one.
             match (act(up), act(lo)) {
                 (false, false) => {
                     free.push(i);
@@ -170,7 +174,8 @@ impl Mpc {
                 }
                 (true, false) => active.push((Row::Zmp { i, upper: true }, z[up])),
                 (false, true) => active.push((Row::Zmp { i, upper: false }, z[lo])),
-                (true, true) => return None,
+                (true, true) if s[up] <= s[lo] => active.push((Row::Zmp { i, upper: true }, z[up])),
+                (true, true) => active.push((Row::Zmp { i, upper: false }, z[lo])),
             }
         }
         for k in 0..m {
