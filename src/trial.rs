@@ -309,6 +309,8 @@ pub struct Summary {
     pub peak_joint_torque_nm: f64,
     /// When the peak torque was applied, s.
     pub peak_joint_torque_time_s: f64,
+    /// The joint that applied it (e.g. "RF_KFE").
+    pub peak_joint_torque_joint: String,
     /// Wall time of the whole loop, s.
     pub wall_s: f64,
     /// Wall time inside DART's World::step, s.
@@ -430,6 +432,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut max_slip: f64 = 0.0;
     let mut peak_tau: f64 = 0.0;
     let mut peak_tau_time = st.time;
+    let mut peak_tau_joint = 0;
     let mut slip = SlipMeter::default();
     let mut fall: Option<(f64, String)> = None;
     let dyn_every = controller.dynamics_period().max(1);
@@ -456,10 +459,10 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         }
         let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
         let applied = sim.set_joint_torques(&tau)?;
-        let step_peak = applied.iter().fold(0.0f64, |m, t| m.max(t.abs()));
-        if step_peak > peak_tau {
-            peak_tau = step_peak;
-            peak_tau_time = st.time;
+        for (j, t) in applied.iter().enumerate() {
+            if t.abs() > peak_tau {
+                (peak_tau, peak_tau_time, peak_tau_joint) = (t.abs(), st.time, j);
+            }
         }
         let push = cfg.push.at(st.time);
         if push_now != Some(push) {
@@ -498,6 +501,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         max_foot_slip_m: max_slip,
         peak_joint_torque_nm: peak_tau,
         peak_joint_torque_time_s: peak_tau_time,
+        peak_joint_torque_joint: joint_names().get(peak_tau_joint).cloned().unwrap_or_default(),
         wall_s,
         physics_wall_s: sim.physics_wall_s() - phys0,
         realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },

@@ -42,6 +42,9 @@ fn twenty_second_standing_trial_does_not_fall() {
     assert!(s["max_foot_slip_m"].as_f64().expect("slip") < 2e-3);
     let tau = s["peak_joint_torque_nm"].as_f64().expect("tau");
     assert!(tau > 1.0 && tau <= 80.0, "{tau}");
+    let joint = s["peak_joint_torque_joint"].as_str().expect("joint name");
+    let (leg, kind) = joint.split_once('_').expect("LEG_JOINT");
+    assert!(["LF", "LH", "RF", "RH"].contains(&leg) && ["HAA", "HFE", "KFE"].contains(&kind), "{joint}");
     for key in ["wall_s", "physics_wall_s", "realtime_factor", "min_base_height_m"] {
         assert!(s[key].as_f64().expect(key) > 0.0, "{key}");
     }

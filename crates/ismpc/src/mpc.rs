@@ -782,7 +782,11 @@ impl Mpc {
             });
             self.a_entries(&blk.axes, |r, col, v| put(a, rm[r], cm[col], v, &mut missing[1]));
             let (mp, ma) = missing.split_at_mut(1);
-            self.pad_entries(&blk.pad, |r, col, v| put(p, r, col, v, &mut mp[0]), |r, col, v| put(a, r, col, v, &mut ma[0]));
+            self.pad_entries(
+                &blk.pad,
+                |r, col, v| put(p, r, col, v, &mut mp[0]),
+                |r, col, v| put(a, r, col, v, &mut ma[0]),
+            );
             if pass == 1 || missing.iter().all(Vec::is_empty) {
                 break;
             }
