@@ -80,6 +80,54 @@ void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size
   }
 }
 
+// CoM (world, m) and its linear Jacobian (3 x kDofs, row-major at out[at..])
+// in one pass over the bodies; DART's getCOMLinearJacobian builds every body's
+// 6 x n Jacobian (90k instructions a call here). A DOF of body c's parent joint
+// moves c's subtree: with m_s its mass, h_s = sum m_b c_b its first moment
+// (world), R_c, o_c c's world rotation and origin and s the joint's relative
+// Jacobian column (angular; linear) in c's frame,
+//   J_com[:, dof] = R_c (m_s s_lin + s_ang x R_c^T (h_s - m_s o_c)) / M.
+template <std::size_t N>
+Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<double, N>& out, std::size_t at) {
+  for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;
+  const std::size_t nb = skel.getNumBodyNodes();
+  std::array<double, kMaxBodies> mass{};
+  std::array<Eigen::Vector3d, kMaxBodies> moment;
+  for (std::size_t i = 0; i < nb; ++i) moment[i].setZero();
+  double total = 0.0;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const double m = b->getMass();
+    const Eigen::Vector3d mc = m * b->getCOM();
+    total += m;
+    for (const BodyNode* a = b; a != nullptr; a = a->getParentBodyNode()) {
+      const std::size_t k = a->getIndexInSkeleton();
+      mass[k] += m;
+      moment[k] += mc;
+    }
+  }
+  if (!(total > 0.0)) throw std::runtime_error("CoM Jacobian: the robot has no mass");
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    if (b->getParentBodyNode() == nullptr) com += moment[i];
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n == 0) continue;
+    const Eigen::Isometry3d& tc = b->getWorldTransform();
+    const Eigen::Vector3d r = tc.linear().transpose() * (moment[i] - mass[i] * tc.translation());
+    const dart::math::Jacobian s = joint->getRelativeJacobian();
+    for (std::size_t d = 0; d < n; ++d) {
+      const std::size_t col = joint->getIndexInSkeleton(d);
+      if (col >= kDofs) throw std::runtime_error("CoM Jacobian: DOF index out of range");
+      const auto sc = s.col(static_cast<Eigen::Index>(d));
+      const Eigen::Vector3d v = tc.linear() * (mass[i] * sc.tail<3>() + sc.head<3>().cross(r)) / total;
+      for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
+    }
+  }
+  return com / total;
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -490,6 +538,8 @@ RawControl DartSim::read_control() const {
 // What the IK needs, kinematics only (no mass matrix, no Coriolis + gravity):
 // positions, base transform, CoM, foot points, and the 18 x 18 task Jacobian
 // (rows: CoM linear 3, base angular 3, points' linear 4 x 3; DART columns).
+// CoM, its Jacobian and the points' Jacobians come from com_jacobian and
+// point_jacobian (a test compares them with DART's to 1e-12).
 RawKinematics DartSim::read_kinematics() const {
   try {
     impl_->require_sizes("read_kinematics");
@@ -497,13 +547,12 @@ RawKinematics DartSim::read_kinematics() const {
     RawKinematics k{};
     copy_into(k.q, 0, skel->getPositions());
     copy_rows(k.base_tf, 0, 4, skel->getRootBodyNode()->getWorldTransform().matrix());
-    copy_rows(k.com, 0, 1, skel->getCOM());
-    copy_rows(k.task_jacobian, 0, kDofs, skel->getCOMLinearJacobian());
+    copy_rows(k.com, 0, 1, com_jacobian(*skel, k.task_jacobian, 0));
     copy_rows(k.task_jacobian, 3 * kDofs, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
     for (std::size_t i = 0; i < kPoints; ++i) {
       const auto& p = impl_->points[i];
       copy_rows(k.points_pos, 3 * i, 1, p.body->getWorldTransform() * p.offset);
-      copy_rows(k.task_jacobian, (6 + 3 * i) * kDofs, kDofs, skel->getLinearJacobian(p.body, p.offset));
+      point_jacobian(p, k.task_jacobian, (6 + 3 * i) * kDofs);
     }
     require_finite(k.q, "read_kinematics q");
     require_finite(k.base_tf, "read_kinematics base transform");

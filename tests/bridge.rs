@@ -455,9 +455,10 @@ fn random_state(seed: u64) -> RobotState {
     RobotState { base: BaseState { position, rotation: rpy_to_rotation(rpy), lin_vel, ang_vel }, joint_q, joint_dq }
 }
 
-/// The IK's one kinematics read (`kinematics`: no mass matrix, no h) must give the very values
-/// of `state()` and `dynamics()` at a random rotated, moving configuration, and its task
-/// Jacobian must map v onto the task velocities DART reports (ċ, ω, ṗ_feet).
+/// The IK's one kinematics read (`kinematics`: no mass matrix, no h; CoM, CoM and foot Jacobians
+/// computed by the shim) must give the values of `state()` and of DART's own Jacobians in
+/// `dynamics()` (to 1e-12) at a random rotated, moving configuration, and its task Jacobian must
+/// map v onto the task velocities DART reports (ċ, ω, ṗ_feet).
 #[test]
 fn kinematics_equal_the_state_and_dynamics_reads() {
     let mut s = sim(&SimConfig::default());
@@ -471,13 +472,16 @@ fn kinematics_equal_the_state_and_dynamics_reads() {
         assert_eq!(k.joint_q(), st.joint_q());
         assert_eq!(k.base_position, st.base.position);
         assert_eq!(k.base_rotation, st.base.rotation);
-        assert_eq!(k.com, st.com);
+        let com_diff = k.com.iter().zip(&st.com).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(com_diff < 1e-12, "seed {seed} CoM: {com_diff:e}");
         assert_eq!(k.feet, st.feet);
         let j = &k.task_jacobian;
-        assert_eq!(j.fixed_rows::<3>(0).into_owned(), d.com_jacobian, "seed {seed}");
+        let diff = (j.fixed_rows::<3>(0) - d.com_jacobian).amax();
+        assert!(diff < 1e-12 && d.com_jacobian.amax() > 0.1, "seed {seed} CoM Jacobian: {diff:e}");
         assert_eq!(j.fixed_rows::<3>(3).into_owned(), d.base_angular_jacobian, "seed {seed}");
         for leg in 0..4 {
-            assert_eq!(j.fixed_rows::<3>(6 + 3 * leg).into_owned(), d.foot_jacobians[leg], "seed {seed} leg {leg}");
+            let diff = (j.fixed_rows::<3>(6 + 3 * leg) - d.foot_jacobians[leg]).amax();
+            assert!(diff < 1e-12, "seed {seed} leg {leg}: {diff:e}");
         }
         // ẋ = J v against DART's own velocities (independent of the Jacobian code).
         let v = nalgebra::SVector::<f64, NDOF>::from_column_slice(&st.v);
@@ -497,18 +501,18 @@ fn kinematics_equal_the_state_and_dynamics_reads() {
 }
 
 /// The per-step reads at random rotated, moving configurations: the shim's own foot Jacobians
-/// (chain walk) against DART's `getLinearJacobian` (the IK's kinematics read), and the state
-/// read without the CoM against the full one (the same but for the CoM, which it leaves NaN).
+/// (chain walk) against DART's `getLinearJacobian` (the full dynamics read), and the state read
+/// without the CoM against the full one (the same but for the CoM, which it leaves NaN).
 #[test]
 fn per_step_reads_match_dart_at_random_states() {
     let mut s = sim(&SimConfig::default());
     for seed in [3u64, 11, 99] {
         s.set_state(&random_state(seed)).expect("set");
-        let k = s.kinematics().expect("kinematics");
         let c = s.control_terms().expect("control");
+        // DART's own getLinearJacobian (the full dynamics read).
+        let d = s.dynamics().expect("dynamics");
         for leg in 0..4 {
-            let dart = k.task_jacobian.fixed_rows::<3>(6 + 3 * leg).into_owned();
-            let diff = (c.foot_jacobians[leg] - dart).amax();
+            let diff = (c.foot_jacobians[leg] - d.foot_jacobians[leg]).amax();
             assert!(diff < 1e-12, "seed {seed} leg {leg}: {diff:e}");
         }
         let full = s.state().expect("state");
