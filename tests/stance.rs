@@ -247,10 +247,10 @@ fn friction_coefficient_reaches_the_contacts() {
 }
 
 /// The IK hands back the task Jacobian at the configuration it returns (so the walking loop
-/// need not read the dynamics again): equal, entry for entry, to `dynamics()` read on the Sim the
-/// IK leaves at its solution, equal to 1e-12 to a read at `sol.state` in another Sim (the base
-/// pose goes through a rotation matrix there), and it maps a joint rate onto the foot velocity
-/// DART reports.
+/// need not read the dynamics again): equal to 1e-12 to DART's Jacobians in `dynamics()` read on
+/// the Sim the IK leaves at its solution and at `sol.state` in another Sim (the base pose goes
+/// through a rotation matrix there; the previous iterate would differ by a Newton step), and it
+/// maps a joint rate onto the foot velocity DART reports.
 #[test]
 fn ik_solution_carries_the_task_jacobian_at_its_state() {
     let mut s = sim();
@@ -269,18 +269,15 @@ fn ik_solution_carries_the_task_jacobian_at_its_state() {
     let mut other = sim();
     other.set_state(&sol.state).expect("set");
     let there = other.dynamics().expect("dynamics");
-    for (d, exact) in [(&here, true), (&there, false)] {
+    // The shim builds the CoM and foot rows itself: DART's own (`dynamics`) to rounding.
+    for d in [&here, &there] {
         let mut want = nalgebra::SMatrix::<f64, 18, 18>::zeros();
         want.fixed_rows_mut::<3>(0).copy_from(&d.com_jacobian);
         want.fixed_rows_mut::<3>(3).copy_from(&d.base_angular_jacobian);
         for leg in 0..4 {
             want.fixed_rows_mut::<3>(6 + 3 * leg).copy_from(&d.foot_jacobians[leg]);
         }
-        if exact {
-            assert_eq!(*j, want);
-        } else {
-            assert!((j - want).amax() < 1e-12, "{}", (j - want).amax());
-        }
+        assert!((j - want).amax() < 1e-12, "{}", (j - want).amax());
     }
     // LF's knee at 1 rad/s: the LF rows give DART's foot velocity, the other feet stay still.
     let mut moving = sol.state;

@@ -9,7 +9,7 @@
 //! `cargo bench -p quadgait-ismpc --bench mpc_tick`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadgait_ismpc::{integrate, FictitiousFoot, Mpc, MpcConfig, MpcInput};
+use quadgait_ismpc::{FictitiousFoot, Mpc, MpcConfig, MpcInput};
 
 /// Feet `j * 0.075` m along x; each period `t_step` is half support, half moving phase.
 fn straight_plan(n: usize, t_step: f64) -> Vec<FictitiousFoot> {
@@ -39,15 +39,7 @@ fn record(cfg: MpcConfig, t_step: f64, ticks: usize) -> (Vec<FictitiousFoot>, Ve
         let Ok(s) = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] }) else {
             break;
         };
-        for &(j, f) in &s.footsteps {
-            plan[j].center = f;
-        }
-        for a in 0..2 {
-            let zd = s.zmp_vel[a][0];
-            let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
-            com[a] = [x, xd];
-            zmp[a] += zd * cfg.dt;
-        }
+        s.advance(mpc.eta(), cfg.dt, [0.0; 2], &mut plan, &mut com, &mut zmp);
     }
     (plan, out)
 }

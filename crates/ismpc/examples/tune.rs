@@ -78,15 +78,7 @@ fn main() {
                     let s = mpc.solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).unwrap();
                     times.push(s.solve_time_us);
                     it += s.iterations as f64;
-                    for &(j, f) in &s.footsteps {
-                        plan[j].center = f;
-                    }
-                    for a in 0..2 {
-                        let zd = s.zmp_vel[a][0];
-                        let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
-                        com[a] = [x, xd];
-                        zmp[a] += zd * cfg.dt;
-                    }
+                    s.advance(mpc.eta(), cfg.dt, [0.0; 2], &mut plan, &mut com, &mut zmp);
                 }
                 times.sort_by(f64::total_cmp);
                 println!(
@@ -135,15 +127,7 @@ fn main() {
                 }
                 times.push(s.solve_time_us);
                 it += s.iterations as f64;
-                for &(j, f) in &s.footsteps {
-                    plan[j].center = f;
-                }
-                for a in 0..2 {
-                    let zd = s.zmp_vel[a][0];
-                    let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, 0.01);
-                    com[a] = [x, xd];
-                    zmp[a] += zd * 0.01;
-                }
+                s.advance(mpc.eta(), 0.01, [0.0; 2], &mut plan, &mut com, &mut zmp);
             }
             times.sort_by(f64::total_cmp);
             println!("gap {gap:e} feas {feas:e}: median {:.0} us, {:.1} it, max |z - z_ref| {err:.2e} m, square violation {viol:.1e}", times[times.len() / 2], it / ticks as f64);

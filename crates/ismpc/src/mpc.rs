@@ -93,6 +93,34 @@ pub struct MpcSolution {
     pub ahead_us: f64,
 }
 
+impl MpcSolution {
+    /// One tick of the exact LIP the MPC plans for: writes [`MpcSolution::footsteps`] into
+    /// `plan` and moves `com` (`[x, xd]` per axis, m, m/s) and `zmp` (m) over `dt` (s) with the
+    /// first ZMP velocity and a constant extra CoM acceleration `accel` (m/s^2), by
+    /// [`crate::integrate`].
+    pub fn advance(
+        &self,
+        eta: f64,
+        dt: f64,
+        accel: [f64; 2],
+        plan: &mut [FictitiousFoot],
+        com: &mut [[f64; 2]; 2],
+        zmp: &mut [f64; 2],
+    ) {
+        for &(j, f) in &self.footsteps {
+            if let Some(foot) = plan.get_mut(j) {
+                foot.center = f;
+            }
+        }
+        for a in 0..2 {
+            let zd = self.zmp_vel[a].first().copied().unwrap_or(0.0);
+            let (x, xd) = crate::integrate(eta, com[a][0], com[a][1], zmp[a], zd, accel[a], dt);
+            com[a] = [x, xd];
+            zmp[a] += zd * dt;
+        }
+    }
+}
+
 /// Per-tick data shared by the QP blocks.
 #[derive(Debug, Default, Clone)]
 struct Tick {

@@ -381,16 +381,8 @@ fn qps_the_tuned_settings_fail_numerically_are_solved_again() {
         let sol = mpc
             .solve(&MpcInput { t, com, zmp, plan: &plan, extra_accel: [0.0; 2] })
             .unwrap_or_else(|e| panic!("tick {k}: {e}"));
-        for &(j, f) in &sol.footsteps {
-            plan[j].center = f;
-        }
+        sol.advance(eta, cfg.dt, [0.0; 2], &mut plan, &mut com, &mut zmp);
         worst = worst.max(square_violation(&plan, t, cfg.dt, &sol.zmp_pred, 0.5 * cfg.foot_size));
-        for a in 0..2 {
-            let zd = sol.zmp_vel[a][0];
-            let (x, xd) = integrate(eta, com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
-            com[a] = [x, xd];
-            zmp[a] += zd * cfg.dt;
-        }
     }
     assert!(mpc.robust_solves() > 0, "no QP needed the robust re-solve: the check would not see the bug");
     assert!(worst < 1e-4, "ZMP out of its square by {worst} m");
@@ -460,15 +452,7 @@ fn a_periodic_gait_stops_widening_the_qp_pattern() {
             at_10s = mpc.pattern_rebuilds();
         }
         let s = mpc.solve(&MpcInput { t: k as f64 * cfg.dt, com, zmp, plan: &plan, extra_accel: [0.0; 2] }).unwrap();
-        for &(j, f) in &s.footsteps {
-            plan[j].center = f;
-        }
-        for a in 0..2 {
-            let zd = s.zmp_vel[a][0];
-            let (x, xd) = integrate(mpc.eta(), com[a][0], com[a][1], zmp[a], zd, 0.0, cfg.dt);
-            com[a] = [x, xd];
-            zmp[a] += zd * cfg.dt;
-        }
+        s.advance(mpc.eta(), cfg.dt, [0.0; 2], &mut plan, &mut com, &mut zmp);
     }
     assert!(at_10s > 0, "the coupling never entered the pattern");
     assert_eq!(mpc.pattern_rebuilds(), at_10s, "entries added after 10 s of a periodic gait");
