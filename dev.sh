@@ -49,7 +49,7 @@ case "$cmd" in
     exec ./target/release/quadgait "$cmd" "$scenario" --out "out/$name" "$@" ;;
   test)
     install_missing "${APT_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; need_cargo
-    cargo test --release --workspace
+    cargo test --release --workspace --no-fail-fast
     cargo fmt --all -- --check
     cargo clippy --workspace --all-targets -- -D warnings ;;
   *)
