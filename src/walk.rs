@@ -155,7 +155,7 @@ impl Default for WalkOptions {
             feedback: true,
             stance_feet: StanceFeet::Measured,
             ik_iterations: 3,
-            ik_damping: 1e-4,
+            ik_damping: 3e-4,
             feedback_gain: 1.0,
             feedback_gain_vel: 0.0,
             velocity_tick_mean: true,

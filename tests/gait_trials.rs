@@ -135,6 +135,21 @@ fn trot_at_120_deg_lands_early_without_sliding() {
     assert!(f(&off, "max_foot_slip_m") > 0.015, "slip without the stop {}", f(&off, "max_foot_slip_m"));
 }
 
+/// The straight-knee bug: walking forward-right (300 deg) with 0.15 m steps the front right leg
+/// straightens sideways, and with the IK's damping at 1e-4 its knee hit the 80 N m limit at a
+/// late touchdown (3.36 s; the stretched leg turned mm of foot target into 0.2 rad of knee
+/// reference). At the default 3e-4 the trial passes; the old damping must still saturate.
+#[test]
+fn walk_at_300_deg_with_long_steps_keeps_its_knees_under_the_limit() {
+    let sets = ["gait.heading_deg=300.0", "gait.step_length=0.15"];
+    let (c, s) = trial("walk_h300", "walk_phi0.toml", &sets);
+    check_realizable("walk_h300", c, &s, true, 0.15, -60.0);
+    assert!(f(&s, "peak_joint_torque_nm") < 70.0, "peak {}", f(&s, "peak_joint_torque_nm"));
+    let (_, old) = trial("walk_h300_lambda1e-4", "walk_phi0.toml", &[sets[0], sets[1], "control.ik_damping=1e-4"]);
+    assert!(f(&old, "peak_joint_torque_nm") >= 79.9, "peak at 1e-4 {}", f(&old, "peak_joint_torque_nm"));
+    assert_eq!(old["peak_joint_torque_joint"], "RF_KFE", "{old:#}");
+}
+
 #[test]
 fn walk_phi0_walks_20_s() {
     let (c, s) = trial("walk_phi0", "walk_phi0.toml", &[]);

@@ -328,7 +328,11 @@ pub struct Control {
     pub kp: f64,
     /// Joint damping, N m s/rad.
     pub kd: f64,
-    /// Damping lambda of the damped least-squares IK.
+    /// Damping lambda of the damped least-squares IK, m^2. Default 3e-4: the walk at 300 deg with
+    /// 0.15 m steps straightens its front right leg sideways, and at 1e-4 the knee hit the 80 N m
+    /// limit at a late touchdown (headings sweeps: walk 36 of 36 at 3e-4 against 35, peak torque
+    /// max 65 against 80 N m; trot 36 of 36 at both, figures unchanged; 1e-3 also passed both but a
+    /// foot besides the swinging one left the ground on a median 62 walk ticks against 31).
     pub ik_damping: f64,
     /// The stance feet also push the base for the planner's CoM acceleration eta^2 (c - z)
     /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off
@@ -339,7 +343,7 @@ pub struct Control {
 
 impl Default for Control {
     fn default() -> Self {
-        Control { kp: 300.0, kd: 10.0, ik_damping: 1e-4, accel_feedforward: None }
+        Control { kp: 300.0, kd: 10.0, ik_damping: 3e-4, accel_feedforward: None }
     }
 }
 
