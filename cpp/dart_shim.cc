@@ -59,24 +59,34 @@ struct TrackedPoint {
 // are zero. This is Skeleton::getLinearJacobian's result at about a fifth of
 // its cost (it builds the body's full 6 x n spatial Jacobian first); a test
 // compares the two.
+// Writes, for every DOF of `joint` (child body world transform `tc`, s its
+// relative Jacobian column [angular; linear] in the child frame), the world
+// vector R_c (w s_lin + s_ang x r) / div into that DOF's column of the 3 x kDofs
+// row-major block at out[at..]: the velocity per DOF of a point (w = div = 1)
+// or of a subtree's mass-weighted centre (point_jacobian, com_jacobian).
+template <std::size_t N>
+void joint_columns(const dart::dynamics::Joint& joint, const Eigen::Isometry3d& tc, const Eigen::Vector3d& r,
+                   double w, double div, std::array<double, N>& out, std::size_t at, const char* what) {
+  const dart::math::Jacobian s = joint.getRelativeJacobian();
+  for (std::size_t d = 0; d < joint.getNumDofs(); ++d) {
+    const std::size_t col = joint.getIndexInSkeleton(d);
+    if (col >= kDofs) throw std::runtime_error(std::string(what) + ": DOF index out of range");
+    const auto sc = s.col(static_cast<Eigen::Index>(d));
+    const Eigen::Vector3d v = tc.linear() * (w * sc.tail<3>() + sc.head<3>().cross(r)) / div;
+    for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
+  }
+}
+
 template <std::size_t N>
 void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size_t at) {
   for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;
   const Eigen::Vector3d pw = p.body->getWorldTransform() * p.offset;
   for (const BodyNode* b = p.body; b != nullptr; b = b->getParentBodyNode()) {
     const auto* joint = b->getParentJoint();
-    const std::size_t n = joint->getNumDofs();
-    if (n == 0) continue;
+    if (joint->getNumDofs() == 0) continue;
     const Eigen::Isometry3d& tc = b->getWorldTransform();
     const Eigen::Vector3d r = tc.linear().transpose() * (pw - tc.translation());
-    const dart::math::Jacobian s = joint->getRelativeJacobian();
-    for (std::size_t d = 0; d < n; ++d) {
-      const std::size_t col = joint->getIndexInSkeleton(d);
-      if (col >= kDofs) throw std::runtime_error("point Jacobian: DOF index out of range");
-      const auto sc = s.col(static_cast<Eigen::Index>(d));
-      const Eigen::Vector3d v = tc.linear() * (sc.tail<3>() + sc.head<3>().cross(r));
-      for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
-    }
+    joint_columns(*joint, tc, r, 1.0, 1.0, out, at, "point Jacobian");
   }
 }
 
@@ -112,18 +122,10 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
     const BodyNode* b = skel.getBodyNode(i);
     if (b->getParentBodyNode() == nullptr) com += moment[i];
     const auto* joint = b->getParentJoint();
-    const std::size_t n = joint->getNumDofs();
-    if (n == 0) continue;
+    if (joint->getNumDofs() == 0) continue;
     const Eigen::Isometry3d& tc = b->getWorldTransform();
     const Eigen::Vector3d r = tc.linear().transpose() * (moment[i] - mass[i] * tc.translation());
-    const dart::math::Jacobian s = joint->getRelativeJacobian();
-    for (std::size_t d = 0; d < n; ++d) {
-      const std::size_t col = joint->getIndexInSkeleton(d);
-      if (col >= kDofs) throw std::runtime_error("CoM Jacobian: DOF index out of range");
-      const auto sc = s.col(static_cast<Eigen::Index>(d));
-      const Eigen::Vector3d v = tc.linear() * (mass[i] * sc.tail<3>() + sc.head<3>().cross(r)) / total;
-      for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
-    }
+    joint_columns(*joint, tc, r, mass[i], total, out, at, "CoM Jacobian");
   }
   return com / total;
 }

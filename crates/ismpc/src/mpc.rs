@@ -157,8 +157,9 @@ type BlockResult = Result<(SolverStatus, u32, Vec<f64>), MpcError>;
 /// `round(t / dt)`) and a padding variable (cost `wz d^2`, bounds `|d| <= foot_size / 2`, so
 /// `d = 0`) in the one left; `u_C` keeps column `C`, since the horizon's end crosses the
 /// centre's ramps and its coupling with `e` would otherwise walk through every column; the slot
-/// of decision foot `j` is `e`-column `j mod F'`. Rows follow their variable. A kink of the moving square's centre (a ramp's start or end, fixed in time)
-/// then keeps its column while it crosses the horizon, so the cost's `u`-`e` coupling, nonzero only at kinks, has a sparsity
+/// of decision foot `j` is `e`-column `j mod F'`. Rows follow their variable. A kink of the
+/// moving square's centre (a ramp's start or end, fixed in time) then keeps its column while it
+/// crosses the horizon, so the cost's `u`-`e` coupling, nonzero only at kinks, has a sparsity
 /// that changes only when a kink enters the horizon at a column it never used. Such an entry
 /// widens the pattern (union of all seen) and rebuilds the solver; a periodic gait stops adding
 /// entries after a few steps if its step period divides `C dt` (the seed's `C` is two steps; see
@@ -337,16 +338,20 @@ impl Mpc {
         self.n_ineq_axis() + 2
     }
 
+    /// `(column, first of its two bound rows)` of axis `l`'s padding variable at ring column `d`
+    /// in a block of `axes` axes.
+    fn pad_index(&self, axes: usize, l: usize, d: usize) -> (usize, usize) {
+        (l * self.n_phys_axis() + d, self.n_eq(axes) + l * self.n_ineq_phys_axis() + 2 * d)
+    }
+
     /// Emits the padding variables' entries: `(d, d) = wz` of `P` to `ep`, their bound rows
     /// `±d` of `A` to `ea` (physical indices).
     fn pad_entries(&self, pad: &[usize], mut ep: impl FnMut(usize, usize, f64), mut ea: impl FnMut(usize, usize, f64)) {
-        let n_eq = self.n_eq(pad.len());
         for (l, &d) in pad.iter().enumerate() {
-            let base = n_eq + l * self.n_ineq_phys_axis();
-            let col = l * self.n_phys_axis() + d;
+            let (col, row) = self.pad_index(pad.len(), l, d);
             ep(col, col, self.wz());
-            ea(base + 2 * d, col, 1.0);
-            ea(base + 2 * d + 1, col, -1.0);
+            ea(row, col, 1.0);
+            ea(row + 1, col, -1.0);
         }
     }
 
@@ -775,13 +780,15 @@ impl Mpc {
         self.fill_block(blk, t);
         let (status, iters, x) = match self.run_block(blk, t) {
             Ok((status, iters)) => {
-                let x = blk.solver.as_ref().map(|s| s.solution.x.clone()).unwrap_or_default();
+                let x = blk.solver.as_ref().map(|s| gather(&s.solution.x, &blk.colmap)).unwrap_or_default();
                 (status, iters, x)
             }
-            Err(MpcError::Solver { status, .. }) if !is_infeasible(status) => self.solve_robust(blk, t)?,
+            Err(MpcError::Solver { status, .. }) if !is_infeasible(status) => {
+                let (status, iters, x) = self.solve_robust(blk, t)?;
+                (status, iters, gather(&x, &blk.colmap))
+            }
             Err(e) => return Err(e),
         };
-        let x = gather(&x, &blk.colmap);
         if !self.cfg.solver.reuse_solver {
             blk.solver = None;
         }
@@ -860,11 +867,10 @@ impl Mpc {
                 blk.b[blk.rowmap[base + 2 * c + 2 * k]] = hi;
                 blk.b[blk.rowmap[base + 2 * c + 2 * k + 1]] = -lo;
             }
-            let d = blk.pad[l];
-            blk.q[l * self.n_phys_axis() + d] = 0.0;
-            let pad_rows = n_eq + l * self.n_ineq_phys_axis() + 2 * d;
-            blk.b[pad_rows] = half;
-            blk.b[pad_rows + 1] = half;
+            let (col, row) = self.pad_index(blk.axes.len(), l, blk.pad[l]);
+            blk.q[col] = 0.0;
+            blk.b[row] = half;
+            blk.b[row + 1] = half;
         }
     }
 
