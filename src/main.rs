@@ -134,7 +134,7 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
     println!("{}: {} s gait trial, {} run(s), medians", path.display(), sc.trial.duration, runs);
     let (mut wall, mut phys, mut plan, mut ik, mut mpc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut whole, mut wait, mut refw) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut ahead, mut spec) = (Vec::new(), Vec::new());
+    let (mut ahead, mut spec, mut active) = (Vec::new(), Vec::new(), Vec::new());
     let mut ends: Vec<[f64; 3]> = Vec::new();
     let mut fell = 0;
     for _ in 0..runs {
@@ -152,6 +152,7 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
             refw.push(g.reference_run_wall_s);
             ahead.push(g.planner_ahead_wall_s);
             spec.push(g.mpc_speculative_ticks as f64 / g.mpc_ticks.max(1) as f64);
+            active.push(g.mpc_active_set_qps as f64 / (g.mpc_active_set_qps + g.mpc_clarabel_qps).max(1) as f64);
         }
         ends.push(s.com_end);
         fell += usize::from(s.fell);
@@ -171,9 +172,10 @@ fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppError> 
         if p > 0.0 { 100.0 * (w - p) / p } else { 0.0 }
     );
     println!(
-        "second thread: QPs solved ahead {:.3} s, {:.0} % of the ticks used them",
+        "second thread: QPs solved ahead {:.3} s, {:.0} % of the ticks used them; {:.1} % of the axis QPs solved from the last active set, the rest by clarabel",
         trial::median(&ahead),
-        100.0 * trial::median(&spec)
+        100.0 * trial::median(&spec),
+        100.0 * trial::median(&active)
     );
     println!(
         "whole trial (setup, loop, open-loop reference run {:.3} s, figures) {:.3} s",

@@ -322,6 +322,8 @@ pub struct PlanStats {
     pub speculative_ticks: usize,
     /// QPs solved again with clarabel's robust settings ([`Planner::robust_solves`]).
     pub robust_solves: usize,
+    /// Axis QPs by method, the solves ahead included ([`Planner::qp_counts`]).
+    pub qp_counts: quadgait_planner::QpCounts,
 }
 
 /// What one planner tick gives the controller.
@@ -457,6 +459,7 @@ impl PlanStage {
             max_dcm_shift_m: self.max_dcm_shift_m,
             speculative_ticks: self.speculative_ticks,
             robust_solves: self.planner.robust_solves(),
+            qp_counts: self.planner.qp_counts(),
         }
     }
 
@@ -903,6 +906,11 @@ pub struct GaitMetrics {
     /// QPs that clarabel's tuned settings failed numerically, solved again with equilibration
     /// and iterative refinement.
     pub mpc_robust_solves: usize,
+    /// Axis QPs (two a tick, plus those solved ahead) solved from the last tick's active set
+    /// without clarabel (`SolverOptions::active_set`).
+    pub mpc_active_set_qps: usize,
+    /// Axis QPs solved by clarabel.
+    pub mpc_clarabel_qps: usize,
     pub mpc_first_fallback: Option<String>,
     /// Largest IK position miss after a tick's iterations, m.
     pub max_ik_miss_m: f64,
@@ -1010,6 +1018,8 @@ pub fn gait_metrics(
         mpc_max_dcm_shift_m: ctrl.stats.max_dcm_shift_m,
         mpc_speculative_ticks: ctrl.stats.speculative_ticks,
         mpc_robust_solves: ctrl.stats.robust_solves,
+        mpc_active_set_qps: ctrl.stats.qp_counts.active_set,
+        mpc_clarabel_qps: ctrl.stats.qp_counts.clarabel,
         mpc_first_fallback: ctrl.stats.first_fallback.clone(),
         max_ik_miss_m: ctrl.log.iter().fold(0.0, |m, l| m.max(l.ik_miss)),
         min_zmp_support_margin_m: ctrl

@@ -419,7 +419,7 @@ fn planner_pipeline_reruns_are_bit_identical() {
 }
 
 /// Solving ahead on the planner thread: re-runs are bit-identical, most ticks use the QP solved
-/// ahead, and the trial is the same-tick planner's to the QP solver's accuracy (no latency).
+/// ahead, most QPs are solved from the last tick's active set without clarabel, and the trial is the same-tick planner's to the QP solver's accuracy (no latency).
 #[test]
 fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
     let (a, ticks) = short_trot(false, true);
@@ -428,6 +428,9 @@ fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
     assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
     let spec = a["mpc_speculative_ticks"].as_u64().expect("mpc_speculative_ticks");
     assert!(spec * 10 >= ticks * 7, "{spec} of {ticks} ticks used the QP solved ahead");
+    let qps = |k: &str| a[k].as_u64().unwrap_or_else(|| panic!("{k}"));
+    let (act, clar) = (qps("mpc_active_set_qps"), qps("mpc_clarabel_qps"));
+    assert!(act >= 9 * clar, "{act} axis QPs from the last active set, {clar} by clarabel");
     let (local, _) = short_trot(false, false);
     assert_eq!(local["mpc_speculative_ticks"].as_u64(), Some(0));
     let end = |v: &serde_json::Value| -> Vec<f64> {

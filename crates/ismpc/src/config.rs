@@ -65,6 +65,11 @@ pub struct SolverOptions {
     /// `true`: build the clarabel solver once and overwrite its data every tick
     /// (`update_q/update_A/update_b`); `false`: build a new solver every tick.
     pub reuse_solver: bool,
+    /// Try the last tick's active set first: hold its rows as equalities, solve the reduced
+    /// KKT system exactly and, when the point is not optimal, move the violated rows in and
+    /// the negative multipliers out (at most 16 times); a point is taken only when it meets the
+    /// KKT conditions on the full matrices, else clarabel solves the tick. Default on.
+    pub active_set: bool,
 }
 
 impl Default for SolverOptions {
@@ -77,6 +82,7 @@ impl Default for SolverOptions {
             refine_max_iter: 0,
             refine_tol: 1e-13,
             reuse_solver: true,
+            active_set: true,
         }
     }
 }

@@ -16,5 +16,5 @@ pub use clarabel::solver::SolverStatus;
 pub use config::{BipedLimits, MpcConfig, QpLayout, SolverOptions, Tail};
 pub use error::MpcError;
 pub use lip::{integrate, Lip, GRAVITY};
-pub use mpc::{Mpc, MpcInput, MpcSolution};
+pub use mpc::{Mpc, MpcInput, MpcSolution, QpCounts};
 pub use plan::{alpha, square_center, validate_plan, weight, FictitiousFoot};

@@ -1,5 +1,6 @@
 //! The IS-MPC tick: QP assembly (ZMP offsets and footstep deviations as variables) and its
-//! solution with clarabel.
+//! solution: exactly from the last tick's active set when that (shifted by one sample, repaired
+//! by a few active-set steps) meets the KKT conditions ([`active`]), else with clarabel.
 //!
 //! # Formulation (per axis; x and y are independent since feet never rotate)
 //!
@@ -48,6 +49,7 @@ use crate::config::{MpcConfig, QpLayout, Tail};
 use crate::plan::{square_center, validate_plan, weight, FictitiousFoot};
 use crate::{Lip, MpcError};
 
+mod active;
 mod speculate;
 
 /// State and plan handed to one MPC tick.
@@ -144,6 +146,8 @@ struct Tick {
     kin: [Vec<[f64; 2]>; 2],
     /// Current ZMP per axis, m.
     z0: [f64; 2],
+    /// Absolute sample index of the tick, `round(t / dt)`.
+    n: i64,
 }
 
 /// `(status, iterations, x)` of one solved block.
@@ -194,6 +198,21 @@ pub struct Mpc {
     spec: Option<speculate::Spec>,
     /// QPs solved by [`Mpc::solve_robust`] after the tuned settings failed.
     robust_solves: std::sync::atomic::AtomicUsize,
+    /// Per axis, the last active set found (the next tick's guess).
+    warm: [Option<active::Warm>; 2],
+    /// Axis QPs solved so far.
+    counts: QpCounts,
+}
+
+/// Axis QPs solved by an [`Mpc`] (one per axis a tick, plus the ticks solved ahead), by method.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QpCounts {
+    /// By active-set steps from the last tick's active set ([`crate::config::SolverOptions::active_set`]).
+    pub active_set: usize,
+    /// By clarabel.
+    pub clarabel: usize,
+    /// Ticks whose solution was moved from a solve ahead ([`Mpc::speculate`]).
+    pub moved: usize,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -223,6 +242,8 @@ impl Mpc {
             blocks: Vec::new(),
             spec: None,
             robust_solves: std::sync::atomic::AtomicUsize::new(0),
+            warm: [None, None],
+            counts: QpCounts::default(),
         };
         let groups: Vec<Vec<usize>> = match config.layout {
             QpLayout::Block => vec![vec![0, 1]],
@@ -242,6 +263,11 @@ impl Mpc {
     /// solve with equilibration and iterative refinement solved, since [`Mpc::new`].
     pub fn robust_solves(&self) -> usize {
         self.robust_solves.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Axis QPs solved since [`Mpc::new`], by method.
+    pub fn qp_counts(&self) -> QpCounts {
+        self.counts
     }
 
     /// The configuration.
@@ -510,6 +536,7 @@ impl Mpc {
         let plan = input.plan;
         let tk = &mut self.tick;
         tk.z0 = input.zmp;
+        tk.n = (input.t / dt).round() as i64;
         for a in 0..2 {
             tk.pc[a].clear();
         }
@@ -669,38 +696,89 @@ impl Mpc {
             _ => [0.0; 2],
         };
         if let Some(spec) = self.spec.take() {
-            if let Some(x_all) = self.apply_spec(&spec, dcm_shift) {
+            let moved = self.apply_spec(&spec, dcm_shift);
+            // Either way the spec's active sets are the best guess for this tick.
+            let [sx, sy] = spec.axes;
+            self.remember(0, sx.set);
+            self.remember(1, sy.set);
+            if let Some(x_all) = moved {
+                self.counts.moved += 1;
                 let mut sol = self.finish(input, x_all, spec.iterations, spec.status, dcm_shift, start, true);
                 sol.ahead_us = spec.solve_us;
                 return Ok(sol);
             }
         }
-        let (iterations, worst, x_all) = self.solve_blocks(input.t)?;
+        let mut x_all: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut need = [true; 2];
+        if self.active_set_applies() {
+            for (a, x) in x_all.iter_mut().enumerate() {
+                if let Some((sol, set)) = self.solve_active(a, self.guess(a)) {
+                    self.counts.active_set += 1;
+                    self.remember(a, set);
+                    *x = sol.x;
+                    need[a] = false;
+                }
+            }
+        }
+        let (mut iterations, mut worst) = (0, SolverStatus::Solved);
+        if need.contains(&true) {
+            let (it, st, x_cl) = self.solve_blocks(input.t, need)?;
+            (iterations, worst) = (it, st);
+            for (a, x) in x_cl.into_iter().enumerate().filter(|(a, _)| need[*a]) {
+                if let Some(set) = self.clarabel_set(a) {
+                    self.remember(a, set);
+                }
+                x_all[a] = x;
+            }
+        }
         Ok(self.finish(input, x_all, iterations, worst, dcm_shift, start, false))
     }
 
-    /// Solves the prepared tick's blocks: `(iterations, worst status, x per axis)`.
-    fn solve_blocks(&mut self, t: f64) -> Result<(u32, SolverStatus, [Vec<f64>; 2]), MpcError> {
+    /// The active set of axis `a`'s last clarabel solution (None without one: a block holding
+    /// both axes, a solver not kept).
+    fn clarabel_set(&self, a: usize) -> Option<active::ActiveSet> {
+        let blk = self.blocks.iter().find(|b| b.axes == [a])?;
+        let sol = &blk.solver.as_ref()?.solution;
+        let (s, z) = (gather(&sol.s, &blk.rowmap), gather(&sol.z, &blk.rowmap));
+        active::ActiveSet::from_clarabel(self.cfg.control_horizon, self.tick.dec.len(), &s, &z)
+    }
+
+    /// Solves the prepared tick's blocks holding an axis of `need` with clarabel:
+    /// `(iterations, worst status, x per axis)` (x empty for an axis not solved).
+    fn solve_blocks(&mut self, t: f64, need: [bool; 2]) -> Result<(u32, SolverStatus, [Vec<f64>; 2]), MpcError> {
         let nax = self.n_axis();
         let mut x_all: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         let mut iterations = 0;
         let mut worst = SolverStatus::Solved;
         let mut blocks = std::mem::take(&mut self.blocks);
         let this = &*self;
-        let results: Vec<BlockResult> = if this.cfg.layout == QpLayout::PerAxisParallel && blocks.len() == 2 {
-            let (first, rest) = blocks.split_at_mut(1);
-            std::thread::scope(|scope| {
-                let handle = scope.spawn(|| this.process_block(&mut first[0], t));
-                let second = this.process_block(&mut rest[0], t);
-                let first =
-                    handle.join().unwrap_or(Err(MpcError::Setup { reason: "solver thread panicked".to_string(), t }));
-                vec![first, second]
-            })
-        } else {
-            blocks.iter_mut().map(|blk| this.process_block(blk, t)).collect()
-        };
+        let wanted = |blk: &Block| blk.axes.iter().any(|&a| need[a]);
+        let results: Vec<BlockResult> =
+            if this.cfg.layout == QpLayout::PerAxisParallel && blocks.len() == 2 && blocks.iter().all(wanted) {
+                let (first, rest) = blocks.split_at_mut(1);
+                std::thread::scope(|scope| {
+                    let handle = scope.spawn(|| this.process_block(&mut first[0], t));
+                    let second = this.process_block(&mut rest[0], t);
+                    let first = handle
+                        .join()
+                        .unwrap_or(Err(MpcError::Setup { reason: "solver thread panicked".to_string(), t }));
+                    vec![first, second]
+                })
+            } else {
+                blocks
+                    .iter_mut()
+                    .map(|blk| {
+                        if wanted(blk) {
+                            this.process_block(blk, t)
+                        } else {
+                            Ok((SolverStatus::Solved, 0, Vec::new()))
+                        }
+                    })
+                    .collect()
+            };
+        self.counts.clarabel += blocks.iter().filter(|b| wanted(b)).map(|b| b.axes.len()).sum::<usize>();
         let mut failure = None;
-        for (blk, res) in blocks.iter().zip(results) {
+        for (blk, res) in blocks.iter().zip(results).filter(|(b, _)| wanted(b)) {
             match res {
                 Ok((status, iters, x)) => {
                     iterations += iters;
@@ -831,47 +909,73 @@ impl Mpc {
             blk.solver = None;
             blk.rebuilds += 1;
         }
-        let tk = &self.tick;
         let n_eq = self.n_eq(blk.axes.len());
         let half = 0.5 * self.cfg.foot_size;
-        let m_dec = tk.dec.len();
-        let wz = self.wz();
         for (l, &a) in blk.axes.iter().enumerate() {
             let co = l * self.n_axis();
-            let pc = &tk.pc[a];
-            // r_0 = c_1 - z_0, r_i = c_{i+1} - c_i; q_j = 2 (r_j - r_{j+1}) / dt^2, q_{C-1} = 2 r_{C-1} / dt^2.
-            let r = |i: usize| {
-                if i == 0 {
-                    pc[1] - tk.z0[a]
-                } else {
-                    pc[i + 1] - pc[i]
-                }
-            };
-            for j in 0..c {
-                blk.q[blk.colmap[co + j]] = if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) };
+            for (j, v) in self.q_axis(a).into_iter().enumerate() {
+                blk.q[blk.colmap[co + j]] = v;
             }
-            for k in 0..nf {
-                // (2/dt^2) W'r
-                let v: f64 = (0..c).map(|i| tk.wd[k][i] * r(i)).sum();
-                blk.q[blk.colmap[co + c + k]] = wz * v;
-            }
+            let [stab, ineq] = self.b_axis(a);
             if n_eq > 0 {
-                blk.b[l] = tk.stab_rhs[a];
+                blk.b[l] = stab[0];
             }
             let base = n_eq + l * self.n_ineq_axis();
-            for i in 0..2 * c {
-                blk.b[blk.rowmap[base + i]] = half;
-            }
-            for k in 0..nf {
-                let [lo, hi] = if k < m_dec { tk.kin[a][k] } else { [-1.0, 1.0] };
-                blk.b[blk.rowmap[base + 2 * c + 2 * k]] = hi;
-                blk.b[blk.rowmap[base + 2 * c + 2 * k + 1]] = -lo;
+            for (i, v) in ineq.into_iter().enumerate() {
+                blk.b[blk.rowmap[base + i]] = v;
             }
             let (col, row) = self.pad_index(blk.axes.len(), l, blk.pad[l]);
             blk.q[col] = 0.0;
             blk.b[row] = half;
             blk.b[row + 1] = half;
         }
+    }
+
+    /// The cost's linear term of axis `a` in logical order `[u_1..u_C, e_0..e_{F'-1}]`: with
+    /// `r_0 = c_1 - z_0`, `r_i = c_{i+1} - c_i`, `q_j = 2 (r_j - r_{j+1}) / dt^2`,
+    /// `q_{C-1} = 2 r_{C-1} / dt^2` and `q_{C+k} = (2 / dt^2) (W'r)_k`.
+    fn q_axis(&self, a: usize) -> Vec<f64> {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let tk = &self.tick;
+        let wz = self.wz();
+        let pc = &tk.pc[a];
+        let r = |i: usize| {
+            if i == 0 {
+                pc[1] - tk.z0[a]
+            } else {
+                pc[i + 1] - pc[i]
+            }
+        };
+        let mut q = Vec::with_capacity(c + nf);
+        q.extend((0..c).map(|j| if j + 1 < c { wz * (r(j) - r(j + 1)) } else { wz * r(j) }));
+        q.extend((0..nf).map(|k| wz * (0..c).map(|i| tk.wd[k][i] * r(i)).sum::<f64>()));
+        q
+    }
+
+    /// The constraints' right-hand sides of axis `a` in logical order: `[stability]` (empty
+    /// without the stability constraint) and `[±u_i <= foot_size / 2 (2C), kinematic (2F')]`.
+    fn b_axis(&self, a: usize) -> [Vec<f64>; 2] {
+        let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
+        let tk = &self.tick;
+        let stab = if self.cfg.stability_constraint { vec![tk.stab_rhs[a]] } else { Vec::new() };
+        let mut ineq = vec![0.5 * self.cfg.foot_size; 2 * c];
+        for k in 0..nf {
+            let [lo, hi] = if k < tk.dec.len() { tk.kin[a][k] } else { [-1.0, 1.0] };
+            ineq.extend([hi, -lo]);
+        }
+        [stab, ineq]
+    }
+
+    /// Largest violation of axis `a`'s constraints at `x` (logical order), m: `|A_eq x - b_eq|`
+    /// and `A_in x - b_in` over the rows of [`Mpc::a_entries`].
+    fn violation(&self, a: usize, x: &[f64]) -> f64 {
+        let [stab, ineq] = self.b_axis(a);
+        let n_eq = stab.len();
+        let mut ax = vec![0.0; n_eq + ineq.len()];
+        self.a_entries(&[a], |r, col, v| ax[r] += v * x[col]);
+        let eq = stab.iter().zip(&ax).map(|(b, v)| (v - b).abs());
+        let inq = ineq.iter().zip(&ax[n_eq..]).map(|(b, v)| v - b);
+        eq.chain(inq).fold(0.0, f64::max)
     }
 
     fn settings(&self) -> DefaultSettings<f64> {

@@ -364,10 +364,12 @@ fn dcm_projection_solves_an_uncapturable_state_at_the_interval_edge() {
 /// Regression: the walk's QP (beta = 1e9) after sideways velocity kicks made clarabel's tuned
 /// settings (no equilibration, no refinement) stop with `InsufficientProgress` (a trial's planner
 /// then halted); those QPs are solved again with equilibration and refinement, and every tick
-/// keeps its ZMP in the square.
+/// keeps its ZMP in the square. The active-set path is off: it solves these ticks without
+/// clarabel, and the clarabel path is what this pins.
 #[test]
 fn qps_the_tuned_settings_fail_numerically_are_solved_again() {
-    let cfg = MpcConfig::walk();
+    let mut cfg = MpcConfig::walk();
+    cfg.solver.active_set = false;
     let mut plan = straight_plan(80, 0.075, 0.5);
     let mut mpc = Mpc::new(cfg).expect("valid config");
     let eta = mpc.eta();
@@ -405,10 +407,12 @@ fn delayed(plan: &[FictitiousFoot], ticks: usize, dt: f64, extra: usize) -> Vec<
 fn ring_order_gives_the_same_tick_at_every_offset() {
     // The QP's columns are a ring indexed by the absolute sample and the foot index; the same
     // logical QP met at other ring offsets must give the same solution.
+    // clarabel's ring order: the active-set path (which may skip clarabel) is off.
     let plan = straight_plan(30, 0.075, 0.8);
     let mut cfg = MpcConfig::trot();
     cfg.solver.tol_gap = 1e-8;
     cfg.solver.tol_feas = 1e-8;
+    cfg.solver.active_set = false;
     let (dt, t) = (cfg.dt, 0.37);
     let com = [[0.01, 0.05], [0.003, -0.02]];
     let mut reference = None;
@@ -442,8 +446,10 @@ fn ring_order_gives_the_same_tick_at_every_offset() {
 fn a_periodic_gait_stops_widening_the_qp_pattern() {
     // The cost couples footsteps with ZMP offsets only where the square's centre has a kink;
     // in ring order those stay in their columns, so after a few steps no tick adds an entry.
+    // clarabel's pattern: the active-set path (which would skip clarabel) is off.
     let mut plan = straight_plan(60, 0.075, 0.8);
-    let cfg = MpcConfig::trot();
+    let mut cfg = MpcConfig::trot();
+    cfg.solver.active_set = false;
     let mut mpc = Mpc::new(cfg).unwrap();
     let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
     let mut at_10s = 0;
@@ -462,5 +468,51 @@ fn a_periodic_gait_stops_widening_the_qp_pattern() {
     let a_and_diag = (c + nf) + 2 * c + 2 * nf + 2 * (nf - 1) + (1 + 2 * c + 2 * nf);
     for (nnz, _) in mpc.kkt_nnz() {
         assert!(nnz + nf * c / 2 < dense_p + a_and_diag, "KKT nnz {nnz}: most of the coupling is still stored");
+    }
+}
+
+/// The active-set path ([`quadgait_ismpc::SolverOptions::active_set`]) gives clarabel's
+/// solution on trot and walk runs with sideways kicks (the active set changing), at the same
+/// inputs each tick, and solves most ticks without clarabel.
+#[test]
+fn active_set_ticks_equal_clarabel_ticks() {
+    for (name, cfg, t_step) in [("trot", MpcConfig::trot(), 0.8), ("walk", MpcConfig::walk(), 0.5)] {
+        // clarabel tight on both (the fast one falls back to it at the start and after kicks).
+        let mut cfg = cfg;
+        (cfg.solver.tol_gap, cfg.solver.tol_feas, cfg.solver.refine_max_iter) = (1e-10, 1e-10, 10);
+        let mut plan = straight_plan(60, 0.075, t_step);
+        let mut fast = Mpc::new(cfg).unwrap();
+        let mut reference = {
+            let mut c = cfg;
+            c.solver.active_set = false;
+            Mpc::new(c).unwrap()
+        };
+        let eta = fast.eta();
+        let (mut com, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
+        let ticks = 600;
+        let mut worst = 0.0f64;
+        for k in 0..ticks {
+            if k % 100 == 50 {
+                com[1][1] += if k % 200 == 50 { 0.03 } else { -0.03 };
+            }
+            let input = MpcInput { t: k as f64 * cfg.dt, com, zmp, plan: &plan, extra_accel: [0.0; 2] };
+            let s = fast.solve(&input).unwrap_or_else(|e| panic!("{name} tick {k}: {e}"));
+            let r = reference.solve(&input).unwrap_or_else(|e| panic!("{name} tick {k}: {e}"));
+            for a in 0..2 {
+                for (x, y) in s.zmp_pred[a].iter().zip(&r.zmp_pred[a]) {
+                    worst = worst.max((x - y).abs());
+                }
+            }
+            for ((j, f), (jr, fr)) in s.footsteps.iter().zip(&r.footsteps) {
+                assert_eq!(j, jr);
+                worst = worst.max((f[0] - fr[0]).abs()).max((f[1] - fr[1]).abs());
+            }
+            s.advance(eta, cfg.dt, [0.0; 2], &mut plan, &mut com, &mut zmp);
+        }
+        assert!(worst < 1e-6, "{name}: active-set and clarabel ticks differ by {worst} m");
+        let n = fast.qp_counts();
+        assert_eq!(n.active_set + n.clarabel, 2 * ticks, "{name}: {n:?}");
+        assert!(n.active_set >= 2 * ticks * 9 / 10, "{name}: {n:?}");
+        assert_eq!(reference.qp_counts().active_set, 0);
     }
 }

@@ -1,7 +1,7 @@
 //! `Mpc::speculate`: a QP solved ahead for a predicted CoM and moved to the measured one must
 //! be the QP's solution at the measured state (checked against a fresh solver).
 
-use quadgait_ismpc::{integrate, FictitiousFoot, Mpc, MpcConfig, MpcInput, QpLayout};
+use quadgait_ismpc::{integrate, FictitiousFoot, Mpc, MpcConfig, MpcInput, QpLayout, SolverOptions};
 
 mod common;
 use common::straight_plan;
@@ -20,7 +20,9 @@ struct Outcome {
 fn run(cfg: MpcConfig, t_step: f64, ticks: usize, noise: impl Fn(usize) -> [f64; 2]) -> Outcome {
     let mut plan = straight_plan(60, 0.075, t_step);
     let mut mpc = Mpc::new(cfg).expect("config");
-    let mut fresh = Mpc::new(cfg).expect("config");
+    // The reference is clarabel alone (no speculation, no active-set path).
+    let mut fresh =
+        Mpc::new(MpcConfig { solver: SolverOptions { active_set: false, ..cfg.solver }, ..cfg }).expect("config");
     let eta = mpc.eta();
     let (mut pred, mut zmp) = ([[0.0; 2]; 2], [0.0; 2]);
     let mut out = Outcome { ticks, speculative: 0, max_zd_diff: 0.0, max_step_diff: 0.0 };
@@ -71,11 +73,11 @@ fn tight(mut cfg: MpcConfig) -> MpcConfig {
 
 #[test]
 fn speculation_at_the_exact_state_is_used_every_tick_and_matches_a_fresh_solve() {
-    let o = run(per_axis(MpcConfig::trot()), 0.8, 300, |_| [0.0; 2]);
+    let o = run(tight(per_axis(MpcConfig::trot())), 0.8, 300, |_| [0.0; 2]);
     // tick 0 has no speculation before it
     assert_eq!(o.speculative, o.ticks - 1);
-    assert!(o.max_zd_diff < 1e-9, "zd diff {:e}", o.max_zd_diff);
-    assert!(o.max_step_diff < 1e-12, "step diff {:e}", o.max_step_diff);
+    assert!(o.max_zd_diff < 1e-8, "zd diff {:e}", o.max_zd_diff);
+    assert!(o.max_step_diff < 1e-10, "step diff {:e}", o.max_step_diff);
 }
 
 #[test]
@@ -98,9 +100,10 @@ fn speculation_moved_to_a_measured_state_is_the_qp_solution_there() {
 #[test]
 fn a_slowly_drifting_measurement_keeps_the_active_set_on_most_ticks() {
     // a tracking error e(t) of 2 mm drifting over 2 s, at the default tolerances (1e-5): the
-    // state fed back moves by e(t_k) - e(t_{k-1}) off the prediction. Measured: trot 322, walk
-    // 307 of 400 ticks speculative (341 and 336 at 1e-6: a looser interior-point solution sits
-    // less clearly on its active set)
+    // state fed back moves by e(t_k) - e(t_{k-1}) off the prediction. Measured: trot 388, walk
+    // 372 of 400 ticks speculative (the solutions ahead are exact, from the active set; with
+    // clarabel's interior-point solutions, which sit less clearly on their active set, 322
+    // and 307)
     let e = |k: usize| {
         let t = k as f64 * 0.01;
         [0.002 * (std::f64::consts::PI * t).sin(), 0.002 * (std::f64::consts::PI * t).cos()]
@@ -118,7 +121,7 @@ fn a_slowly_drifting_measurement_keeps_the_active_set_on_most_ticks() {
         // clarabel's accuracy at these tolerances (~1e-4 m on the smooth modes of the ZMP
         // trajectory) is the difference; the exactness is checked at tight tolerances above
         assert!(o.max_zd_diff < 1e-2, "{name}: zd diff {:e}", o.max_zd_diff);
-        assert!(o.speculative * 10 >= o.ticks * 7, "{name}: only {}/{} speculative", o.speculative, o.ticks);
+        assert!(o.speculative * 100 >= o.ticks * 85, "{name}: only {}/{} speculative", o.speculative, o.ticks);
     }
 }
 

@@ -25,7 +25,7 @@ use quadgait_footplan as fp;
 use quadgait_ismpc as ismpc;
 
 pub use fp::{KinematicBox, Leg, Timing, WalkZmp};
-pub use ismpc::{MpcConfig, QpLayout, Tail};
+pub use ismpc::{MpcConfig, QpCounts, QpLayout, Tail};
 
 /// Everything that can go wrong while planning.
 #[derive(Debug, thiserror::Error)]
@@ -356,6 +356,11 @@ impl Planner {
     /// ([`ismpc::Mpc::robust_solves`]).
     pub fn robust_solves(&self) -> usize {
         self.mpc.robust_solves()
+    }
+
+    /// Axis QPs of the MPC so far by method ([`ismpc::Mpc::qp_counts`]).
+    pub fn qp_counts(&self) -> ismpc::QpCounts {
+        self.mpc.qp_counts()
     }
 
     /// The current fictitious plan (index 0: the initial support).

@@ -178,8 +178,9 @@ fn dcm_projection_plans_from_the_nearest_capturable_state_and_carries_on_from_it
 }
 
 /// Solving every tick's QP ahead for the planner's own state changes nothing when the tick then
-/// plans from that state (the open-loop run): the moved solution is clarabel's solution of the
-/// same QP, so the runs agree bit for bit, with and without a disturbance that re-places feet.
+/// plans from that state (the open-loop run): the moved solution is the same QP's solution, so
+/// the runs agree to rounding (both exact solutions of their active set, reached by other
+/// steps), with and without a disturbance that re-places feet.
 #[test]
 fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
     for accel_y in [0.0, 0.5] {
@@ -189,6 +190,8 @@ fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
             cfg.disturbance = Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
         }
         cfg.mpc.layout = quadgait_planner::QpLayout::PerAxis;
+        // clarabel tight: the ticks it solves (the first, after the disturbance) agree too.
+        (cfg.mpc.solver.tol_gap, cfg.mpc.solver.tol_feas) = (1e-11, 1e-11);
         let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
         let (mut plain, mut ahead) = (Planner::new(cfg.clone()).unwrap(), Planner::new(cfg).unwrap());
         let mut used = 0;
@@ -197,7 +200,14 @@ fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
             let b = ahead.tick(None).unwrap();
             assert!(!a.speculative);
             used += usize::from(b.speculative);
-            assert_eq!(a.reference, b.reference, "tick {k}, disturbance {accel_y}");
+            let (ra, rb) = (&a.reference, &b.reference);
+            let diff = [(&ra.com[..], &rb.com[..]), (&ra.com_vel, &rb.com_vel), (&ra.zmp, &rb.zmp)]
+                .into_iter()
+                .chain(ra.feet.iter().zip(&rb.feet).map(|(x, y)| (&x[..], &y[..])))
+                .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+                .fold(0.0f64, f64::max);
+            assert!(diff < 1e-10, "tick {k}, disturbance {accel_y}: references differ by {diff:e}");
+            assert_eq!(ra.contact, rb.contact, "tick {k}");
             assert_eq!(a.changed, b.changed, "tick {k}");
             ahead.speculate();
         }
