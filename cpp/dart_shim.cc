@@ -478,6 +478,7 @@ RawState DartSim::read_state(bool with_com) const {
       const auto& p = impl_->points[k];
       copy_rows(s.points_pos, 3 * k, 1, p.body->getWorldTransform() * p.offset);
       copy_rows(s.points_vel, 3 * k, 1, p.body->getLinearVelocity(p.offset));
+      copy_rows(s.points_ang_vel, 3 * k, 1, p.body->getAngularVelocity());
     }
     s.contact_bodies = 0;
     const auto& result = impl_->world->getLastCollisionResult();

@@ -34,6 +34,8 @@ mod ffi {
         com_vel: [f64; 3],
         points_pos: [f64; 12],
         points_vel: [f64; 12],
+        /// Angular velocity of each tracked point's body, rad/s, world.
+        points_ang_vel: [f64; 12],
         /// Bit b set: robot body b (DART body index) touched the ground in the last step.
         contact_bodies: u64,
     }
@@ -214,6 +216,8 @@ pub struct SimState {
     pub feet: [[f64; 3]; 4],
     /// Foot sphere centre velocities, m/s, world.
     pub feet_vel: [[f64; 3]; 4],
+    /// Angular velocities of the foot bodies, rad/s, world.
+    pub feet_ang_vel: [[f64; 3]; 4],
     /// Foot body touching the ground after the last step.
     pub foot_contact: [bool; 4],
     /// Names of the non-foot bodies touching the ground after the last step.
@@ -507,6 +511,7 @@ impl Sim {
             com_vel: raw.com_vel,
             feet: std::array::from_fn(|l| v3(&raw.points_pos, 3 * l)),
             feet_vel: std::array::from_fn(|l| v3(&raw.points_vel, 3 * l)),
+            feet_ang_vel: std::array::from_fn(|l| v3(&raw.points_ang_vel, 3 * l)),
             foot_contact,
             other_contacts,
         })

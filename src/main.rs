@@ -85,10 +85,11 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
         _ => println!("ran {:.2} s without falling", s.duration_s),
     }
     println!(
-        "min base height {:.3} m, max tilt {:.2} deg, max foot slip {:.1} mm, peak torque {:.1} N m ({} at {:.2} s)",
+        "min base height {:.3} m, max tilt {:.2} deg, max foot slip {:.1} mm (centre travel with rolling {:.1} mm), peak torque {:.1} N m ({} at {:.2} s)",
         s.min_base_height_m,
         s.max_tilt_deg,
         s.max_foot_slip_m * 1e3,
+        s.max_foot_travel_m * 1e3,
         s.peak_joint_torque_nm,
         s.peak_joint_torque_joint,
         s.peak_joint_torque_time_s

@@ -234,35 +234,79 @@ pub struct TrialConfig {
     pub fall: FallLimits,
 }
 
-/// Stance-foot slip ([`Summary::max_foot_slip_m`]): per foot the point where it first touched
-/// the ground in its current planned stance.
-#[derive(Debug, Clone, Default)]
+/// Stance-foot slip ([`Summary::max_foot_slip_m`]) and travel ([`Summary::max_foot_travel_m`])
+/// over each stance the reference plans for a foot, from where it first touched the ground in
+/// that stance.
+///
+/// The feet are spheres of radius `r` on flat ground: the material point at the bottom of a
+/// foot moves at `v_c = v + ω × (0, 0, -r) = (v_x - r ω_y, v_y + r ω_x)` (`v` the centre's
+/// velocity, `ω` the foot body's angular velocity), zero when the foot rolls. The slide is that
+/// point's horizontal displacement, `Δc - r ∫ (ω_y, -ω_x) dt` (`Δc` the centre's, the roll
+/// integrated by the trapezoid rule over the steps in contact); the travel is `|Δc|`, rolling
+/// included (a shank pitching 0.3 rad over a stance moves a 31 mm foot's centre 9 mm).
+#[derive(Debug, Clone)]
 pub struct SlipMeter {
-    anchors: [Option<[f64; 2]>; 4],
+    radius: f64,
+    legs: [SlipLeg; 4],
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct SlipLeg {
+    /// Centre at the stance's first touchdown, m.
+    anchor: Option<[f64; 2]>,
+    /// `r ∫ (ω_y, -ω_x) dt` since then, m.
+    rolled: [f64; 2],
+    /// `ω` at the last step in contact, rad/s.
+    last_w: Option<[f64; 3]>,
 }
 
 impl SlipMeter {
-    /// One physics step: feet positions (m, world), DART's contacts and the reference's stance
-    /// set; returns the largest horizontal distance of a stance foot from its anchor now, m. A
-    /// planned stance (a swing foot's scuff is not slip) is measured from its first touchdown
-    /// on, and the anchor is kept while the foot chatters on and off the ground, so a slide in
-    /// small hops counts in full.
-    pub fn update(&mut self, feet: &[[f64; 3]; 4], contact: &[bool; 4], stance: &[bool; 4]) -> f64 {
-        let mut worst: f64 = 0.0;
-        for (leg, anchor) in self.anchors.iter_mut().enumerate() {
+    /// A meter for feet of radius `radius` (m).
+    pub fn new(radius: f64) -> SlipMeter {
+        SlipMeter { radius, legs: [SlipLeg::default(); 4] }
+    }
+
+    /// One physics step of `dt` (s): foot centres (m, world), the foot bodies' angular
+    /// velocities (rad/s, world), DART's contacts and the reference's stance set; returns the
+    /// largest slide and the largest travel of a stance foot now, m. A planned stance (a swing
+    /// foot's scuff is not slip) is measured from its first touchdown on, and the anchor is kept
+    /// while the foot chatters on and off the ground, so a slide in small hops counts in full
+    /// (the roll only accrues in contact).
+    pub fn update(
+        &mut self,
+        feet: &[[f64; 3]; 4],
+        feet_w: &[[f64; 3]; 4],
+        contact: &[bool; 4],
+        stance: &[bool; 4],
+        dt: f64,
+    ) -> (f64, f64) {
+        let (mut slide, mut travel): (f64, f64) = (0.0, 0.0);
+        for (leg, m) in self.legs.iter_mut().enumerate() {
             let xy = [feet[leg][0], feet[leg][1]];
-            if stance[leg] {
-                if anchor.is_none() && contact[leg] {
-                    *anchor = Some(xy);
-                }
-                if let Some(a) = *anchor {
-                    worst = worst.max((xy[0] - a[0]).hypot(xy[1] - a[1]));
-                }
-            } else {
-                *anchor = None;
+            if !stance[leg] {
+                *m = SlipLeg::default();
+                continue;
             }
+            if m.anchor.is_none() && contact[leg] {
+                m.anchor = Some(xy);
+            }
+            let Some(a) = m.anchor else { continue };
+            let w = feet_w[leg];
+            if contact[leg] {
+                if let Some(w0) = m.last_w {
+                    let h = 0.5 * self.radius * dt;
+                    m.rolled[0] += h * (w0[1] + w[1]);
+                    m.rolled[1] -= h * (w0[0] + w[0]);
+                }
+                m.last_w = Some(w);
+            } else {
+                m.last_w = None;
+            }
+            let d = [xy[0] - a[0], xy[1] - a[1]];
+            travel = travel.max(d[0].hypot(d[1]));
+            slide = slide.max((d[0] - m.rolled[0]).hypot(d[1] - m.rolled[1]));
         }
-        worst
+        (slide, travel)
     }
 }
 
@@ -301,10 +345,14 @@ pub struct Summary {
     pub min_base_height_m: f64,
     /// Largest |roll| or |pitch|, degrees.
     pub max_tilt_deg: f64,
-    /// Largest horizontal slide of a stance foot, m: over each stance the reference plans for a
-    /// foot, its distance from where it first touched the ground in that stance, at every step
-    /// (a foot that chatters on and off the ground while it slides is still measured).
+    /// Largest horizontal slide of a stance foot's contact point, m ([`SlipMeter`]): over each
+    /// stance the reference plans for a foot, the displacement since its first touchdown of the
+    /// material point at the bottom of the foot sphere (the centre's less the rolling), at every
+    /// step (a foot that chatters on and off the ground while it slides is still measured).
     pub max_foot_slip_m: f64,
+    /// Largest horizontal distance of a stance foot's centre from where it first touched the
+    /// ground in that stance, m: the slide plus the sphere's rolling.
+    pub max_foot_travel_m: f64,
     /// Largest |τ| applied (after the clamp), N m.
     pub peak_joint_torque_nm: f64,
     /// When the peak torque was applied, s.
@@ -429,11 +477,11 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut t_tick = st.time;
     let mut min_z = st.base.position[2];
     let mut max_tilt: f64 = 0.0;
-    let mut max_slip: f64 = 0.0;
+    let (mut max_slip, mut max_travel): (f64, f64) = (0.0, 0.0);
     let mut peak_tau: f64 = 0.0;
     let mut peak_tau_time = st.time;
     let mut peak_tau_joint = 0;
-    let mut slip = SlipMeter::default();
+    let mut slip = SlipMeter::new(sim.robot().foot_radius);
     let mut fall: Option<(f64, String)> = None;
     let dyn_every = controller.dynamics_period().max(1);
     let mut halted: Option<String> = None;
@@ -476,7 +524,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         min_z = min_z.min(st.base.position[2]);
         let [roll, pitch, _] = st.base.rpy();
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
-        max_slip = max_slip.max(slip.update(&st.feet, &st.foot_contact, &reference.stance));
+        let (s, tr) = slip.update(&st.feet, &st.feet_ang_vel, &st.foot_contact, &reference.stance, dt);
+        (max_slip, max_travel) = (max_slip.max(s), max_travel.max(tr));
         if let Some(reason) = fall_reason(&st, &cfg.fall) {
             fall = Some((st.time, reason));
             break;
@@ -499,6 +548,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         min_base_height_m: min_z,
         max_tilt_deg: max_tilt,
         max_foot_slip_m: max_slip,
+        max_foot_travel_m: max_travel,
         peak_joint_torque_nm: peak_tau,
         peak_joint_torque_time_s: peak_tau_time,
         peak_joint_torque_joint: joint_names().get(peak_tau_joint).cloned().unwrap_or_default(),
@@ -737,19 +787,23 @@ pub fn median(v: &[f64]) -> f64 {
 mod tests {
     use super::SlipMeter;
 
+    const R: f64 = 0.031;
+    const DT: f64 = 1e-3;
+    const STILL: [[f64; 3]; 4] = [[0.0; 3]; 4];
+
     /// The slip bug: a stance foot that lost contact every other step while it slid kept being
     /// re-anchored, so a 5 cm slide in 1 mm hops read as 1 mm (seen: a trot's stance foot sliding
     /// 5.5 cm over 0.3 s, chattering, under a 12.8 mm reported slip).
     #[test]
     fn chattering_stance_foot_slides_in_full() {
-        let mut m = SlipMeter::default();
+        let mut m = SlipMeter::new(R);
         let stance = [true; 4];
         let mut worst: f64 = 0.0;
         for k in 0..=50 {
             let mut feet = [[0.0, 0.0, 0.03]; 4];
             feet[3][1] = -0.001 * k as f64;
             let contact = [true, true, true, k % 2 == 0];
-            worst = worst.max(m.update(&feet, &contact, &stance));
+            worst = worst.max(m.update(&feet, &STILL, &contact, &stance, DT).0);
         }
         assert!((worst - 0.05).abs() < 1e-12, "{worst}");
     }
@@ -758,16 +812,43 @@ mod tests {
     /// and a foot planned in stance but not yet down (late touchdown) is not measured in the air.
     #[test]
     fn a_new_stance_starts_at_its_touchdown() {
-        let mut m = SlipMeter::default();
+        let mut m = SlipMeter::new(R);
         let feet = |x: f64| [[0.0, 0.0, 0.03], [x, 0.0, 0.03], [0.0, 0.0, 0.03], [0.0, 0.0, 0.03]];
-        assert_eq!(m.update(&feet(0.0), &[true; 4], &[true; 4]), 0.0);
+        let mut up = |x: f64, c: [bool; 4], s: [bool; 4]| m.update(&feet(x), &STILL, &c, &s, DT).0;
+        assert_eq!(up(0.0, [true; 4], [true; 4]), 0.0);
         // Swing 0.15 m forward: not slip.
-        assert_eq!(m.update(&feet(0.15), &[true, false, true, true], &[true, false, true, true]), 0.0);
+        assert_eq!(up(0.15, [true, false, true, true], [true, false, true, true]), 0.0);
         // Planned down, still in the air and moving: not measured yet.
-        assert_eq!(m.update(&feet(0.16), &[true, false, true, true], &[true; 4]), 0.0);
+        assert_eq!(up(0.16, [true, false, true, true], [true; 4]), 0.0);
         // Touchdown at 0.16, then a 3 mm slide.
-        assert_eq!(m.update(&feet(0.16), &[true; 4], &[true; 4]), 0.0);
-        let s = m.update(&feet(0.163), &[true; 4], &[true; 4]);
+        assert_eq!(up(0.16, [true; 4], [true; 4]), 0.0);
+        let s = up(0.163, [true; 4], [true; 4]);
         assert!((s - 0.003).abs() < 1e-12, "{s}");
+    }
+
+    /// A foot rolling without slipping (centre at `r θ(t)`, `ω_y = θ'`, here over 0.3 rad along
+    /// a diagonal) travels `r θ` and slides nothing; the same centre motion without the rotation
+    /// is all slide.
+    #[test]
+    fn a_rolling_foot_travels_but_does_not_slide() {
+        let (dir, n) = ([0.6, -0.8], 300);
+        let theta = |k: usize| 0.3 * (k as f64 / n as f64).powi(2);
+        let rate = |k: usize| 0.6 * k as f64 / (n as f64).powi(2) / DT;
+        let (mut rolling, mut skidding) = (SlipMeter::new(R), SlipMeter::new(R));
+        let (mut worst_roll, mut worst_skid) = ((0.0f64, 0.0f64), 0.0f64);
+        for k in 0..=n {
+            let d = R * theta(k);
+            let mut feet = [[0.0, 0.0, R]; 4];
+            feet[2] = [d * dir[0], d * dir[1], R];
+            // Rolling along dir: ω = θ' (ẑ × dir) = θ' (-dir_y, dir_x, 0).
+            let mut w = STILL;
+            w[2] = [-rate(k) * dir[1], rate(k) * dir[0], 0.0];
+            let r = rolling.update(&feet, &w, &[true; 4], &[true; 4], DT);
+            worst_roll = (worst_roll.0.max(r.0), worst_roll.1.max(r.1));
+            worst_skid = worst_skid.max(skidding.update(&feet, &STILL, &[true; 4], &[true; 4], DT).0);
+        }
+        assert!(worst_roll.0 < 1e-6, "a rolling foot slid {} m", worst_roll.0);
+        assert!((worst_roll.1 - 0.3 * R).abs() < 1e-12, "travel {}", worst_roll.1);
+        assert!((worst_skid - 0.3 * R).abs() < 1e-12, "slide {worst_skid}");
     }
 }

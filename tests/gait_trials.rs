@@ -145,6 +145,10 @@ fn walk_at_300_deg_with_long_steps_keeps_its_knees_under_the_limit() {
     let (c, s) = trial("walk_h300", "walk_phi0.toml", &sets);
     check_realizable("walk_h300", c, &s, true, 0.15, -60.0);
     assert!(f(&s, "peak_joint_torque_nm") < 70.0, "peak {}", f(&s, "peak_joint_torque_nm"));
+    // The stretched front right foot rolls: its centre travelled 18.7 mm over a stance, its
+    // contact point slid 5.7 mm (measured); slip counted as centre travel was the sweeps' edge.
+    let (slip, travel) = (f(&s, "max_foot_slip_m"), f(&s, "max_foot_travel_m"));
+    assert!(travel > slip + 0.008, "slip {slip} m, centre travel {travel} m");
     let (_, old) = trial("walk_h300_lambda1e-4", "walk_phi0.toml", &[sets[0], sets[1], "control.ik_damping=1e-4"]);
     assert!(f(&old, "peak_joint_torque_nm") >= 79.9, "peak at 1e-4 {}", f(&old, "peak_joint_torque_nm"));
     assert_eq!(old["peak_joint_torque_joint"], "RF_KFE", "{old:#}");
