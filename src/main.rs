@@ -103,6 +103,12 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
     );
     if let Some(g) = &s.gait {
         let c = &g.criteria;
+        if g.step_length_m < g.requested_step_length_m {
+            println!(
+                "steps of {:.3} m: gait.step_length {:.3} m is cut to gait.max_step_length",
+                g.step_length_m, g.requested_step_length_m
+            );
+        }
         println!(
             "verdict: {} (distance {:.3} m vs plan {:.3} m, error {:.1} % <= 20 %; heading {:.1} vs {:.1} deg, error {:.2} <= 5; \
              slip {:.1} mm < 20; peak torque {:.1} < {:.0} N m; CoM tracking RMSE {:.1} mm; {} MPC ticks, solve median {:.0} us, \

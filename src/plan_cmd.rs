@@ -311,7 +311,7 @@ fn title_of(s: &Scenario, path: &Path) -> String {
         "{name}: {}, phi = {} deg, step {} m, {} s",
         gait_name(s),
         s.gait.heading_deg,
-        s.gait.step_length,
+        s.gait.planned_step_length(),
         s.trial.duration
     )
 }
@@ -321,6 +321,15 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
     let out = out.map_or_else(|| default_out(scenario), Path::to_path_buf);
     let run = || -> Result<PlanSummary, AppError> {
         let s = Scenario::load(scenario, set)?;
+        if s.gait.planned_step_length() < s.gait.step_length {
+            let mut stdout = std::io::stdout().lock();
+            let _ = writeln!(
+                stdout,
+                "steps of {:.3} m: gait.step_length {:.3} m is cut to gait.max_step_length",
+                s.gait.planned_step_length(),
+                s.gait.step_length
+            );
+        }
         let o = run_plan(&s)?;
         write_plan_outputs(&o, &out, &title_of(&s, scenario))?;
         Ok(o.summary)

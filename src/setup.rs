@@ -40,7 +40,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
     let d = &s.disturbance;
     Ok(PlannerConfig {
         gait,
-        step_length: s.gait.step_length,
+        step_length: s.gait.planned_step_length(),
         heading_rad: s.gait.heading_rad(),
         length: s.robot.length,
         half_width: s.robot.half_width,

@@ -931,6 +931,10 @@ pub struct GaitMetrics {
     /// Wall time of the open-loop reference run, s: after the trial by default, on its own
     /// thread during it with [`WalkOptions::reference_thread`]; not in `wall_s` either way.
     pub reference_run_wall_s: f64,
+    /// The step length the plan took (`gait.step_length` cut to `gait.max_step_length`), m.
+    pub step_length_m: f64,
+    /// `gait.step_length` as given, m.
+    pub requested_step_length_m: f64,
     pub passed: bool,
     pub criteria: Criteria,
 }
@@ -1035,6 +1039,8 @@ pub fn gait_metrics(
         planner_ahead_wall_s: ctrl.planner_ahead_wall_s,
         ik_wall_s: ctrl.ik_wall_s,
         reference_run_wall_s: 0.0,
+        step_length_m: 0.0,
+        requested_step_length_m: 0.0,
         passed: criteria.all_ok(),
         criteria,
     }
@@ -1340,6 +1346,7 @@ pub fn run_gait(
     let effort = robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
     let mut m = gait_metrics(&outcome.summary, &ctrl, &plan_com, plan_end, effort, cfg.duration);
     m.reference_run_wall_s = if opts.reference_thread { ref_wall } else { w0.elapsed().as_secs_f64() };
+    (m.step_length_m, m.requested_step_length_m) = (scenario.gait.planned_step_length(), scenario.gait.step_length);
     outcome.summary.gait = Some(m);
     let timing = stage.planner().config().timing;
     outcome.footholds = stage

@@ -135,6 +135,19 @@ fn trot_at_120_deg_lands_early_without_sliding() {
     assert!(f(&off, "max_foot_slip_m") > 0.015, "slip without the stop {}", f(&off, "max_foot_slip_m"));
 }
 
+/// A step longer than the trot realizes at every heading (0.30 m sideways: at 0.25 m the trot at
+/// 90 deg saturates a knee and falls) is cut to `gait.max_step_length` (0.20 m), and walks; with
+/// the cut lifted the same trial fails.
+#[test]
+fn a_step_beyond_the_trots_reach_is_cut_to_it_and_walks() {
+    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.30"];
+    let (c, s) = trial("trot_h90_long", "trot_phi0.toml", &sets);
+    check_realizable("trot_h90_long", c, &s, false, 0.20, 90.0);
+    assert_eq!((f(&s, "step_length_m"), f(&s, "requested_step_length_m")), (0.20, 0.30));
+    let (_, uncut) = trial("trot_h90_long_uncut", "trot_phi0.toml", &[sets[0], sets[1], "gait.max_step_length=0.30"]);
+    assert_eq!(uncut["passed"], false, "{uncut:#}");
+}
+
 /// The straight-knee bug: walking forward-right (300 deg) with 0.15 m steps the front right leg
 /// straightens sideways, and with the IK's damping at 1e-4 its knee hit the 80 N m limit at a
 /// late touchdown (3.36 s; the stretched leg turned mm of foot target into 0.2 rad of knee

@@ -119,8 +119,15 @@ pub struct Gait {
     pub kind: GaitKind,
     /// phi: walking direction in the world x-y plane, degrees from +x, counter-clockwise.
     pub heading_deg: f64,
-    /// disp_A: step length along phi, m (the first step of each foot is half of it).
+    /// disp_A: step length along phi, m (the first step of each foot is half of it); a step
+    /// longer than [`Gait::max_step_length`] is cut to it.
     pub step_length: f64,
+    /// Longest step the plan takes, m: a longer `step_length` is cut to this, keeping phi (as
+    /// the seed cuts steps to the kinematic box). Default: trot 0.20, walk 0.15, the longest
+    /// steps every one of 12 headings realized (`scenarios/sweeps/long_steps.toml`,
+    /// `walk_long_steps.toml`: trot 12 of 12 at 0.20 m, 5 at 0.25 m; walk 12 of 12 at 0.15 m, 8 at
+    /// 0.20 m). The kinematic box is wider: it also bounds the MPC's footstep corrections.
+    pub max_step_length: Option<f64>,
     /// Duration of one step, s. Default: trot 0.8, walk 0.5.
     pub step_time: Option<f64>,
     /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk 0.35
@@ -157,6 +164,7 @@ impl Default for Gait {
             kind: GaitKind::Stand,
             heading_deg: 0.0,
             step_length: 0.15,
+            max_step_length: None,
             step_time: None,
             swing_time: None,
             swing_height: 0.03,
@@ -168,6 +176,19 @@ impl Default for Gait {
 }
 
 impl Gait {
+    /// [`Gait::max_step_length`] with the gait's default when unset, m.
+    pub fn max_step_length(&self) -> f64 {
+        self.max_step_length.unwrap_or(match self.kind {
+            GaitKind::Walk => 0.15,
+            _ => 0.20,
+        })
+    }
+
+    /// The step length the plan takes: `step_length` cut to [`Gait::max_step_length`], m.
+    pub fn planned_step_length(&self) -> f64 {
+        self.step_length.min(self.max_step_length())
+    }
+
     /// Step duration, s, with the gait's default when unset.
     pub fn step_time(&self) -> f64 {
         self.step_time.unwrap_or(match self.kind {
@@ -457,13 +478,14 @@ impl Scenario {
         let bad = |key: &str, reason: String| {
             Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
         };
-        let positive: [(&str, f64); 14] = [
+        let positive: [(&str, f64); 15] = [
             ("robot.com_height", self.robot.com_height),
             ("robot.length", self.robot.length),
             ("robot.half_width", self.robot.half_width),
             ("robot.foot_size", self.robot.foot_size),
             ("gait.step_time", self.gait.step_time()),
             ("gait.swing_time", self.gait.swing_time()),
+            ("gait.max_step_length", self.gait.max_step_length()),
             ("kinematics.forward", self.kinematics.forward),
             ("kinematics.backward", self.kinematics.backward),
             ("kinematics.inside", self.kinematics.inside),

@@ -29,6 +29,15 @@ fn gait_dependent_defaults_follow_the_seed() {
     assert!(walk.control.accel_feedforward(walk.gait.kind) && !trot.control.accel_feedforward(trot.gait.kind));
     let on = parse("[gait]\nkind = \"trot\"", &["control.accel_feedforward=true"]).unwrap();
     assert!(on.control.accel_feedforward(on.gait.kind));
+    // Steps are cut to the longest the gait realized at every heading: trot 0.20 m, walk 0.15 m.
+    let long = ["gait.step_length=0.3"];
+    let (trot, walk) =
+        (parse("[gait]\nkind = \"trot\"", &long).unwrap(), parse("[gait]\nkind = \"walk\"", &long).unwrap());
+    assert_eq!((trot.gait.planned_step_length(), walk.gait.planned_step_length()), (0.20, 0.15));
+    assert_eq!(trot.gait.step_length, 0.3);
+    let wide = parse("[gait]\nkind = \"trot\"\nmax_step_length = 0.5", &long).unwrap();
+    assert_eq!(wide.gait.planned_step_length(), 0.3);
+    assert_eq!(parse("[gait]\nkind = \"walk\"", &[]).unwrap().gait.planned_step_length(), 0.15);
 }
 
 #[test]
@@ -88,6 +97,7 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[push]\nforce = [0.0, inf, 0.0]", "push.force"),
         ("[robot]\nfoot_size = 1.0", "robot.foot_size"),
         ("[mpc]\ndcm_margin = -0.001", "mpc.dcm_margin"),
+        ("[gait]\nmax_step_length = 0.0", "gait.max_step_length"),
     ] {
         let e = parse(text, &[]).unwrap_err();
         assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
