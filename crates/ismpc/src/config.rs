@@ -68,7 +68,10 @@ pub struct SolverOptions {
     /// Try the last tick's active set first: hold its rows as equalities, solve the reduced
     /// KKT system exactly and, when the point is not optimal, move the violated rows in and
     /// the negative multipliers out (at most 16 times); a point is taken only when it meets the
-    /// KKT conditions on the full matrices, else clarabel solves the tick. Default on.
+    /// KKT conditions on the full matrices, else clarabel solves the tick. Default on: 99.3 % of
+    /// a 20 s trot's axis QPs, 99.5 % of a walk's, come from it; the trot's MPC solve median fell
+    /// from 1.0-1.3 ms to 64-104 us a tick, and an 8 s trot `quadgait plan` from 12.0 G to 1.0 G
+    /// instructions (callgrind).
     pub active_set: bool,
 }
 
