@@ -238,6 +238,22 @@ fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     assert_eq!(changed as f64, f(&s, "changed_count"));
 }
 
+/// The distorted-stance bug: after 100 N for 0.3 s sideways the trot's foot replacements kept each
+/// later step's displacement, so the re-placed diagonal stayed offset from the other; 75
+/// re-placements later the right front foot stood 0.10 m inward, the planned ZMP left the support
+/// and the robot fell at 12.06 s. Later steps now restore the stance's shape (10 re-placements
+/// over 20 s, passed).
+#[test]
+fn a_sideways_push_leaves_the_trot_its_stance_shape() {
+    let sets = ["push.start=5.0", "push.duration=0.3", "push.force=[0.0, 100.0, 0.0]", "trial.duration=14.0"];
+    let (c, s) = trial("trot_push_shape", "trot_phi0.toml", &sets);
+    assert_eq!(c, 0, "{s:#}");
+    assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
+    assert_eq!(s["passed"], Value::Bool(true), "{s:#}");
+    let n = f(&s, "changed_count");
+    assert!((1.0..30.0).contains(&n), "{n} foot replacements: {s:#}");
+}
+
 /// Regression: a planner failure mid-trial (here provoked by full CoM velocity feedback without
 /// the DCM projection, which makes the IS-MPC QP infeasible within seconds) ended the program
 /// with exit 2 and no summary, as if the input were bad; now the trial stops there, exit 1,

@@ -85,13 +85,18 @@ impl Footplan {
     }
 
     /// Changes the landing of step `k` to `feet_after` (e.g. from [`crate::replace_feet`]) and
-    /// re-chains the later steps: each keeps its displacement, now from the new footholds, so each
-    /// later foot move stays inside its kinematic box.
+    /// re-chains the later steps so that the stance takes its planned shape again, translated by
+    /// the mean move `m` of step `k`'s re-placed feet: each later step puts its moving feet at their
+    /// planned landing plus `m`, its displacement cut to the leg's kinematic box (keeping its
+    /// direction; what is left is made up by the leg's next steps). The standing feet of step `k`
+    /// thus follow the re-placed ones, and a re-placed foot gives back its own share of the move
+    /// beyond `m`. (Keeping each later step's displacement instead left the two diagonals offset
+    /// for good: after 100 N for 0.3 s sideways, 75 re-placements had pulled the trot's right
+    /// front foot 0.10 m inward, the ZMP left the support and the robot fell at 12 s.)
     ///
     /// Errors if `k` is past the end, a point is not finite, or a leg that stands during step `k`
     /// would move (more than 1e-12 m).
     pub fn replace_landing(&mut self, k: usize, feet_after: [Vector2<f64>; 4]) -> Result<(), FootplanError> {
-        let n = self.steps.len();
         let Some(step) = self.steps.get_mut(k) else {
             return Err(FootplanError::InvalidParam {
                 name: "k",
@@ -112,14 +117,20 @@ impl Footplan {
                 });
             }
         }
+        let mean = step.moving.iter().map(|l| feet_after[l.index()] - step.feet_after[l.index()]).sum::<Vector2<f64>>()
+            / step.moving.len().max(1) as f64;
+        let planned: Vec<[Vector2<f64>; 4]> = self.steps[k + 1..].iter().map(|s| s.feet_after).collect();
+        let step = &mut self.steps[k];
         step.feet_after = feet_after;
         step.replaced = true;
+        let kin = self.params.kin;
         let mut feet = feet_after;
-        for j in (k + 1)..n {
-            let s = &mut self.steps[j];
+        for (s, planned) in self.steps[k + 1..].iter_mut().zip(planned) {
             s.feet_before = feet;
-            for leg in &s.moving {
-                feet[leg.index()] += s.displacement;
+            for &leg in &s.moving {
+                let i = leg.index();
+                let d = planned[i] + mean - feet[i];
+                feet[i] += d * kin.max_scale(leg, &d);
             }
             s.feet_after = feet;
         }

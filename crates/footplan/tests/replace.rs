@@ -180,15 +180,23 @@ fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
     let steps = tl.plan().steps();
     assert!(steps[k].replaced && !steps[k + 1].replaced);
     assert_eq!(steps[k].feet_after, new);
-    // earlier steps untouched, later ones shifted by the replacement and still chained
+    // earlier steps untouched; later ones chained, inside their boxes, and heading back to the
+    // planned stance moved by the re-placed feet's mean move m: once every leg has stepped after
+    // step k, all four feet stand at their planned place + m (the stance's shape is restored)
     assert_eq!(&steps[..k], &nominal.steps()[..k]);
+    let m = s.moving.iter().map(|l| new[l.index()] - s.feet_after[l.index()]).sum::<Vector2<f64>>() / 2.0;
+    assert!(m.norm() > 0.01, "the replacement moved the feet by {m:?}");
     for j in (k + 1)..steps.len() {
         assert_eq!(steps[j].feet_before, steps[j - 1].feet_after);
         for leg in &steps[j].moving {
             let d = steps[j].feet_after[leg.index()] - steps[j].feet_before[leg.index()];
-            assert!((d - nominal.steps()[j].displacement).norm() < 1e-15);
-            assert!(TIGHT.contains(*leg, &d, 1e-12));
+            assert!(TIGHT.contains(*leg, &d, 1e-12), "step {j} {leg:?}: {d:?}");
         }
+    }
+    let (last, planned) = (&steps[steps.len() - 1], &nominal.steps()[steps.len() - 1]);
+    for leg in Leg::ALL {
+        let i = leg.index();
+        assert!((last.feet_after[i] - (planned.feet_after[i] + m)).norm() < 1e-12, "{leg:?}");
     }
     let f = tl.fictitious_feet();
     assert!((f[k + 1].center - diagonal_crossing(&new).expect("crossing")).norm() < 1e-15);
