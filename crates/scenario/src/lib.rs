@@ -125,7 +125,7 @@ pub struct Gait {
     /// Longest step the plan takes, m: a longer `step_length` is cut to this, keeping phi (as
     /// the seed cuts steps to the kinematic box). Default: trot 0.20, walk 0.15, the longest
     /// steps every one of 12 headings realized (`scenarios/sweeps/long_steps.toml`,
-    /// `walk_long_steps.toml`: trot 12 of 12 at 0.20 m, 5 at 0.25 m; walk 12 of 12 at 0.15 m, 8 at
+    /// `walk_long_steps.toml`: trot 12 of 12 at 0.20 m, 6 at 0.25 m; walk 12 of 12 at 0.15 m, 8 at
     /// 0.20 m). The kinematic box is wider: it also bounds the MPC's footstep corrections.
     pub max_step_length: Option<f64>,
     /// Duration of one step, s. Default: trot 0.8, walk 0.5.
