@@ -86,11 +86,13 @@ impl Footplan {
 
     /// Changes the landing of step `k` to `feet_after` (e.g. from [`crate::replace_feet`]) and
     /// re-chains the later steps so that the stance takes its planned shape again, translated by
-    /// the mean move `m` of step `k`'s re-placed feet: each later step puts its moving feet at their
-    /// planned landing plus `m`, its displacement cut to the leg's kinematic box (keeping its
-    /// direction; what is left is made up by the leg's next steps). The standing feet of step `k`
-    /// thus follow the re-placed ones, and a re-placed foot gives back its own share of the move
-    /// beyond `m`. (Keeping each later step's displacement instead left the two diagonals offset
+    /// the move `m` of the four feet's centroid that the re-placement made (the sum of the re-placed
+    /// feet's moves / 4; about the move of the support point the MPC asked for): each later step
+    /// puts its moving feet at their planned landing plus `m`, its displacement cut to the leg's
+    /// kinematic box (keeping its direction; what is left is made up by the leg's next steps). The
+    /// standing feet of step `k` thus follow, and a re-placed foot gives back its move beyond `m`.
+    /// (With `m` the re-placed feet's own mean move, twice the support point's in trot, the
+    /// pushes sweep fell 8 of 15 times against 7.) (Keeping each later step's displacement instead left the two diagonals offset
     /// for good: after 100 N for 0.3 s sideways, 75 re-placements had pulled the trot's right
     /// front foot 0.10 m inward, the ZMP left the support and the robot fell at 12 s.)
     ///
@@ -117,8 +119,8 @@ impl Footplan {
                 });
             }
         }
-        let mean = step.moving.iter().map(|l| feet_after[l.index()] - step.feet_after[l.index()]).sum::<Vector2<f64>>()
-            / step.moving.len().max(1) as f64;
+        let mean =
+            step.moving.iter().map(|l| feet_after[l.index()] - step.feet_after[l.index()]).sum::<Vector2<f64>>() / 4.0;
         let planned: Vec<[Vector2<f64>; 4]> = self.steps[k + 1..].iter().map(|s| s.feet_after).collect();
         let step = &mut self.steps[k];
         step.feet_after = feet_after;

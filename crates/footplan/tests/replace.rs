@@ -167,7 +167,8 @@ fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
         length: C,
         half_width: B,
         kin: TIGHT,
-        steps: 6,
+        // enough steps after k for the box-cut catch-up to finish
+        steps: 12,
     };
     let timing = Timing { initial_stance: 0.5, step_time: 0.8, swing_time: 0.5 };
     let mut tl = Timeline::new(Footplan::new(&p).expect("valid"), timing).expect("valid");
@@ -181,11 +182,11 @@ fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
     assert!(steps[k].replaced && !steps[k + 1].replaced);
     assert_eq!(steps[k].feet_after, new);
     // earlier steps untouched; later ones chained, inside their boxes, and heading back to the
-    // planned stance moved by the re-placed feet's mean move m: once every leg has stepped after
-    // step k, all four feet stand at their planned place + m (the stance's shape is restored)
+    // planned stance moved by the re-placement's move m of the four feet's centroid: once every leg
+    // has stepped after step k, all four feet stand at their planned place + m (the shape is back)
     assert_eq!(&steps[..k], &nominal.steps()[..k]);
-    let m = s.moving.iter().map(|l| new[l.index()] - s.feet_after[l.index()]).sum::<Vector2<f64>>() / 2.0;
-    assert!(m.norm() > 0.01, "the replacement moved the feet by {m:?}");
+    let m = s.moving.iter().map(|l| new[l.index()] - s.feet_after[l.index()]).sum::<Vector2<f64>>() / 4.0;
+    assert!(m.norm() > 0.005, "the replacement moved the centroid by {m:?}");
     for j in (k + 1)..steps.len() {
         assert_eq!(steps[j].feet_before, steps[j - 1].feet_after);
         for leg in &steps[j].moving {
@@ -196,7 +197,9 @@ fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
     let (last, planned) = (&steps[steps.len() - 1], &nominal.steps()[steps.len() - 1]);
     for leg in Leg::ALL {
         let i = leg.index();
-        assert!((last.feet_after[i] - (planned.feet_after[i] + m)).norm() < 1e-12, "{leg:?}");
+        // micrometres may stay: the nominal steps sit on the box's edge, and the cut keeps direction
+        let left = (last.feet_after[i] - (planned.feet_after[i] + m)).norm();
+        assert!(left < 1e-5, "{leg:?}: {left} m from the planned stance + m");
     }
     let f = tl.fictitious_feet();
     assert!((f[k + 1].center - diagonal_crossing(&new).expect("crossing")).norm() < 1e-15);
