@@ -51,14 +51,6 @@ struct TrackedPoint {
   Eigen::Vector3d offset;  // m, in the body frame
 };
 
-// Linear Jacobian (world frame, 3 x kDofs, row-major from `at` in `out`) of a
-// tracked point, by walking its body's chain to the root: a joint with
-// relative Jacobian S (6 x n, child body coordinates [angular; linear]) moves
-// the point at p by R_c (S_v + S_w x r) per DOF, r = R_c^T (p - p_c) and
-// (R_c, p_c) the child body's world transform. Columns of DOFs off the chain
-// are zero. This is Skeleton::getLinearJacobian's result at about a fifth of
-// its cost (it builds the body's full 6 x n spatial Jacobian first); a test
-// compares the two.
 // Writes, for every DOF of `joint` (child body world transform `tc`, s its
 // relative Jacobian column [angular; linear] in the child frame), the world
 // vector R_c (w s_lin + s_ang x r) / div into that DOF's column of the 3 x kDofs
@@ -77,6 +69,14 @@ void joint_columns(const dart::dynamics::Joint& joint, const Eigen::Isometry3d& 
   }
 }
 
+// Linear Jacobian (world frame, 3 x kDofs, row-major from `at` in `out`) of a
+// tracked point, by walking its body's chain to the root: a joint with
+// relative Jacobian S (6 x n, child body coordinates [angular; linear]) moves
+// the point at p by R_c (S_v + S_w x r) per DOF, r = R_c^T (p - p_c) and
+// (R_c, p_c) the child body's world transform. Columns of DOFs off the chain
+// are zero. This is Skeleton::getLinearJacobian's result at about a fifth of
+// its cost (it builds the body's full 6 x n spatial Jacobian first); a test
+// compares the two.
 template <std::size_t N>
 void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size_t at) {
   for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;

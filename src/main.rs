@@ -103,11 +103,8 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>) -> Result<bo
     );
     if let Some(g) = &s.gait {
         let c = &g.criteria;
-        if g.step_length_m < g.requested_step_length_m {
-            println!(
-                "steps of {:.3} m: gait.step_length {:.3} m is cut to gait.max_step_length",
-                g.step_length_m, g.requested_step_length_m
-            );
+        if let Some(note) = quadgait::setup::step_cut_note(g.step_length_m, g.requested_step_length_m) {
+            println!("{note}");
         }
         println!(
             "verdict: {} (distance {:.3} m vs plan {:.3} m, error {:.1} % <= 20 %; heading {:.1} vs {:.1} deg, error {:.2} <= 5; \

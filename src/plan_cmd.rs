@@ -321,14 +321,8 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
     let out = out.map_or_else(|| default_out(scenario), Path::to_path_buf);
     let run = || -> Result<PlanSummary, AppError> {
         let s = Scenario::load(scenario, set)?;
-        if s.gait.planned_step_length() < s.gait.step_length {
-            let mut stdout = std::io::stdout().lock();
-            let _ = writeln!(
-                stdout,
-                "steps of {:.3} m: gait.step_length {:.3} m is cut to gait.max_step_length",
-                s.gait.planned_step_length(),
-                s.gait.step_length
-            );
+        if let Some(note) = crate::setup::step_cut_note(s.gait.planned_step_length(), s.gait.step_length) {
+            let _ = writeln!(std::io::stdout().lock(), "{note}");
         }
         let o = run_plan(&s)?;
         write_plan_outputs(&o, &out, &title_of(&s, scenario))?;

@@ -6,6 +6,13 @@ use quadgait_scenario::{GaitKind, Scenario};
 
 use crate::error::AppError;
 
+/// The line `quadgait trial` and `quadgait plan` print when `gait.step_length` (`requested`, m)
+/// was cut to `gait.max_step_length` (the plan's step `planned`, m); None when it was not.
+pub fn step_cut_note(planned: f64, requested: f64) -> Option<String> {
+    (planned < requested)
+        .then(|| format!("steps of {planned:.3} m: gait.step_length {requested:.3} m is cut to gait.max_step_length"))
+}
+
 /// Planner settings of a scenario: stance (robot.*), gait (gait.*), kinematic box (kinematics.*),
 /// IS-MPC (mpc.*), the plan's length (trial.duration) and the LIP disturbance (disturbance.*).
 pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {

@@ -211,8 +211,6 @@ pub struct QpCounts {
     pub active_set: usize,
     /// By clarabel.
     pub clarabel: usize,
-    /// Ticks whose solution was moved from a solve ahead ([`Mpc::speculate`]).
-    pub moved: usize,
 }
 
 impl std::fmt::Debug for Mpc {
@@ -702,7 +700,6 @@ impl Mpc {
             self.remember(0, sx.set);
             self.remember(1, sy.set);
             if let Some(x_all) = moved {
-                self.counts.moved += 1;
                 let mut sol = self.finish(input, x_all, spec.iterations, spec.status, dcm_shift, start, true);
                 sol.ahead_us = spec.solve_us;
                 return Ok(sol);
@@ -855,7 +852,7 @@ impl Mpc {
 
     /// Fills, solves and reads back one block: `(status, iterations, x)`.
     fn process_block(&self, blk: &mut Block, t: f64) -> BlockResult {
-        self.fill_block(blk, t);
+        self.fill_block(blk);
         let (status, iters, x) = match self.run_block(blk, t) {
             Ok((status, iters)) => {
                 let x = blk.solver.as_ref().map(|s| gather(&s.solution.x, &blk.colmap)).unwrap_or_default();
@@ -878,9 +875,9 @@ impl Mpc {
 
     /// Writes this tick's `P` and `A` values, `q` and `b` into the block in its ring order
     /// (widening the sparsity pattern and dropping the solver if a nonzero falls outside it).
-    fn fill_block(&self, blk: &mut Block, t: f64) {
+    fn fill_block(&self, blk: &mut Block) {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
-        let n0 = ((t / self.cfg.dt).round() as i64).rem_euclid(c as i64) as usize;
+        let n0 = self.tick.n.rem_euclid(c as i64) as usize;
         let j0 = self.tick.dec.first().map_or(0, |&j| j % nf);
         self.set_maps(blk, n0, j0);
         let mut missing: [Vec<(usize, usize)>; 2] = [Vec::new(), Vec::new()];

@@ -132,11 +132,12 @@ impl Mpc {
     /// Axis `a`'s QP from the active set `guess` by active-set steps: the solution and its set,
     /// or None when the steps do not reach the optimum or meet a singular system.
     pub(super) fn solve_active(&self, a: usize, guess: ActiveSet) -> Option<(EqSolution, ActiveSet)> {
+        let q = self.q_axis(a);
         let mut set = guess;
         for _ in 0..MAX_STEPS {
-            let sol = self.solve_eq(a, &set)?;
+            let sol = self.solve_eq(a, &set, &q)?;
             match self.repair(a, &set, &sol.x, sol.held.iter().map(|&(row, z, _)| (row, z))) {
-                None if self.kkt_holds(a, &sol) => return Some((sol, set)),
+                None if self.kkt_holds(a, &sol, &q) => return Some((sol, set)),
                 None => return None,
                 Some(next) => set = next,
             }
@@ -186,19 +187,18 @@ impl Mpc {
         changed.then_some(next)
     }
 
-    /// Whether `sol` meets the KKT conditions of axis `a`'s prepared QP on the full matrices
-    /// ([`Mpc::p_entries`], [`Mpc::a_entries`]), independently of how it was found: every
+    /// Whether `sol` meets the KKT conditions of axis `a`'s prepared QP (linear term `q`) on the
+    /// full matrices ([`Mpc::p_entries`], [`Mpc::a_entries`]), independently of how it was found: every
     /// constraint within [`KKT_TOL`] (m) and `P x + q + A'y` within [`KKT_TOL`] of each
     /// variable's `sum_j |P_ij x_j| + |q_i| + 1` (a near-singular reduced system passes its own
     /// residual check with huge multipliers but fails this one). Signs are [`Mpc::repair`]'s.
-    fn kkt_holds(&self, a: usize, sol: &EqSolution) -> bool {
+    fn kkt_holds(&self, a: usize, sol: &EqSolution, q: &[f64]) -> bool {
         let c = self.cfg.control_horizon;
         let x = &sol.x;
         if self.violation(a, x) > KKT_TOL {
             return false;
         }
-        let q = self.q_axis(a);
-        let mut grad = q.clone();
+        let mut grad = q.to_vec();
         let mut scale: Vec<f64> = q.iter().map(|v| 1.0 + v.abs()).collect();
         self.p_entries(&[a], |r, col, v| {
             grad[r] += v * x[col];
@@ -222,10 +222,11 @@ impl Mpc {
         grad.iter().zip(&scale).all(|(g, s)| g.abs() <= KKT_TOL * s)
     }
 
-    /// Axis `a`'s prepared QP with the rows of `set` held as equalities (module docs): its
-    /// solution, derivative with respect to the stability row's right-hand side and the held
-    /// rows' multipliers. None when the reduced system is singular or badly solved.
-    pub(super) fn solve_eq(&self, a: usize, set: &ActiveSet) -> Option<EqSolution> {
+    /// Axis `a`'s prepared QP (linear term `q`, [`Mpc::q_axis`]) with the rows of `set` held as
+    /// equalities (module docs): its solution, derivative with respect to the stability row's
+    /// right-hand side and the held rows' multipliers. None when the reduced system is singular
+    /// or badly solved.
+    pub(super) fn solve_eq(&self, a: usize, set: &ActiveSet, q: &[f64]) -> Option<EqSolution> {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let tk = &self.tick;
         let m = tk.dec.len();
@@ -234,7 +235,9 @@ impl Mpc {
         }
         let half = 0.5 * self.cfg.foot_size;
         let wz = self.wz();
-        let q = self.q_axis(a);
+        if q.len() != c + nf {
+            return None;
+        }
         let fixed = |i: usize| set.zmp[i].map(|up| if up { half } else { -half });
         let free: Vec<usize> = (0..c).filter(|&i| set.zmp[i].is_none()).collect();
         let nfr = free.len();
