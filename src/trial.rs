@@ -386,6 +386,9 @@ pub struct Row {
     pub contact: [bool; 4],
     /// What a gait controller asked at this tick (None for a stand or after the last tick).
     pub reference: Option<RowReference>,
+    /// Per joint ([`joint_names`] order), the applied torque of largest magnitude over the
+    /// physics steps from this row to the next, N m, signed (None on the final row).
+    pub tau_peak: Option<[f64; 12]>,
 }
 
 /// A gait tick's planner side, world frame: trial.csv's last columns.
@@ -453,7 +456,16 @@ fn row(st: &SimState) -> Row {
         feet: st.feet,
         contact: st.foot_contact,
         reference: None,
+        tau_peak: None,
     }
+}
+
+/// Give the last row the torque peaks gathered since it was written, and start a new gather.
+fn close_row_torques(rows: &mut [Row], tick_tau: &mut [f64; 12]) {
+    if let Some(last) = rows.last_mut() {
+        last.tau_peak = Some(*tick_tau);
+    }
+    *tick_tau = [0.0; 12];
 }
 
 /// Run the loop from the sim's current state: every physics step reads the
@@ -489,6 +501,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut d = sim.control_terms()?;
     // The push held by the Sim: set only when it changes (a body lookup by name in the shim).
     let mut push_now: Option<[f64; 3]> = None;
+    // Signed torque of largest magnitude per joint since the last row.
+    let mut tick_tau = [0.0_f64; 12];
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
@@ -499,6 +513,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
                 halted = Some(why);
                 break;
             }
+            close_row_torques(&mut rows, &mut tick_tau);
             rows.push(row(&st));
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
@@ -510,6 +525,9 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         for (j, t) in applied.iter().enumerate() {
             if t.abs() > peak_tau {
                 (peak_tau, peak_tau_time, peak_tau_joint) = (t.abs(), st.time, j);
+            }
+            if let Some(slot) = tick_tau.get_mut(j).filter(|s| t.abs() > s.abs()) {
+                *slot = *t;
             }
         }
         let push = cfg.push.at(st.time);
@@ -533,6 +551,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     }
     // After a fall or a halt the last read may lack the CoM: read the full state once more.
     let st = sim.state()?;
+    close_row_torques(&mut rows, &mut tick_tau);
     rows.push(row(&st));
     frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
     sim.set_base_force([0.0; 3])?;
@@ -740,6 +759,9 @@ pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError>
     if with_ref {
         text.push_str(REFERENCE_COLUMNS);
     }
+    for j in joint_names() {
+        text.push_str(&format!(",tau_{j}"));
+    }
     text.push('\n');
     for r in &outcome.rows {
         let mut line = format!("{:.3}", r.time);
@@ -759,6 +781,10 @@ pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError>
             // the final state has no tick: empty cells
             (true, None) => line.push_str(&",".repeat(REFERENCE_COLUMNS.matches(',').count())),
             (false, _) => {}
+        }
+        match r.tau_peak {
+            Some(tau) => tau.iter().for_each(|t| line.push_str(&format!(",{t:.3}"))),
+            None => line.push_str(&",".repeat(12)),
         }
         line.push('\n');
         text.push_str(&line);

@@ -52,9 +52,20 @@ fn twenty_second_standing_trial_does_not_fall() {
     let csv = std::fs::read_to_string(out.join("trial.csv")).expect("csv");
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 1 + 2001);
-    assert_eq!(lines[0].split(',').count(), 26);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header.len(), 26 + 12);
+    assert_eq!(header[22..26], ["LF_contact", "LH_contact", "RF_contact", "RH_contact"]);
     assert!(lines[2].starts_with("0.010,"));
-    assert!(lines[2].ends_with(",1,1,1,1"), "{}", lines[2]);
+    let row2: Vec<&str> = lines[2].split(',').collect();
+    assert_eq!(row2[22..26], ["1", "1", "1", "1"], "{}", lines[2]);
+    // The per-row torque peaks hold the summary's peak, on the summary's joint; the final row has none.
+    let col = header.iter().position(|h| *h == format!("tau_{joint}")).expect("torque column");
+    let peak_csv = lines[1..lines.len() - 1]
+        .iter()
+        .map(|l| l.split(',').nth(col).expect("cell").parse::<f64>().expect("torque").abs())
+        .fold(0.0, f64::max);
+    assert!((peak_csv - tau).abs() < 1e-3, "csv {peak_csv} vs summary {tau}");
+    assert!(lines[lines.len() - 1].ends_with(&",".repeat(12)), "{}", lines[lines.len() - 1]);
 }
 
 #[test]
