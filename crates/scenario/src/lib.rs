@@ -134,7 +134,9 @@ pub struct Gait {
     /// (walk headings sweep: 0.30 s passed 32 of 36 with 80 N m peaks, 0.35 s 35 of 36 with at most
     /// 74 N m, 0.40 s 35 of 36 but the four-feet phase too short for the CoM feedback's gate).
     pub swing_time: Option<f64>,
-    /// Apex height of the quadratic swing profile, m.
+    /// Apex height of the quadratic swing profile, m. Default 0.03; the seed's 0.02 passes the
+    /// headings sweeps too, but with 0.20 m trot steps only 6 of 12 headings against 12
+    /// (`scenarios/sweeps/apex.toml`), and 1 of the 15 pushes against 4.
     pub swing_height: f64,
     /// Quad support before the first step, s.
     pub initial_stance: f64,
