@@ -35,7 +35,8 @@
 //! 2. IK targets: CoM = planner's CoM; base level with yaw 0; stance feet (the planner's contact
 //!    flags) where they last stood on the ground in this stance ([`StanceFeet::Measured`]; a
 //!    planned stance foot not yet down goes to its foothold) or at their planned footholds;
-//!    swing feet on the planner's swing profile, except that one DART finds on the ground in the
+//!    swing feet on the planner's swing profile (shifted to start where the foot stood with
+//!    [`WalkOptions::blend_liftoff`]), except that one DART finds on the ground in the
 //!    second half of its swing stays where it landed ([`WalkOptions::early_touchdown`]). The IK
 //!    ([`ik::solve`]) runs a few Newton iterations on a kinematic [`Sim`], warm-started from the
 //!    previous tick's solution;
@@ -112,7 +113,17 @@ pub struct WalkOptions {
     /// step (callgrind), and holding it over 5 steps (`QUADGAIT_DYN_PERIOD=5`) made the headings
     /// sweep pass 31 of 36 (2 fell, 0.15 m steps at 120 and 300 deg; 80 N m peaks) against 36.
     pub dynamics_period: u64,
-    /// Start each swing at the measured foot and blend the offset out over the swing.
+    /// Start each swing where the foot stood (`control.swing_from_measured`): with
+    /// o = p_measured − p_planned at lift-off, the swing target is `p(s) + (1 − h(s)) o` and its
+    /// velocity `ṗ(s) − h'(s) o / T`, `h(s) = 3 s² − 2 s³` the profile's horizontal blend (the
+    /// planned profile from the measured foot to the planned foothold). Off, a foot that landed
+    /// early (up to half a step short, [`WalkOptions::early_touchdown`]) jumps to its planned
+    /// foothold at lift-off: the trot at 90 deg with 0.25 m steps jumped 17 cm, put 80 N m on the
+    /// lifting legs, flung the foot 3 cm above its apex and fell at 5.4 s. Default off: the planner
+    /// does not learn where an early foot stands, and a jump back to the plan at lift-off is what
+    /// brings the trot's stance back to the plan's shape after a push (in
+    /// `a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on` a hind foot held down
+    /// by the rolled body scuffed through its swing and stopped 24 cm short of its foothold).
     pub blend_liftoff: bool,
     /// Run the planner on its own thread as a one-tick pipeline ([`PlanStage`]): tick k's
     /// reference comes from the measured state of tick k − 1. Default off (`QUADGAIT_PIPELINE=1`
@@ -369,6 +380,17 @@ impl Gate {
 /// `sign(e) · max(|e| − d, 0)`.
 fn deadband(e: f64, d: f64) -> f64 {
     e.signum() * (e.abs() - d).max(0.0)
+}
+
+/// The lift-off offset's weight `1 − h(s)` in a swing target, `elapsed` s into a swing of
+/// `swing_time` s (`s = elapsed / swing_time` clamped to [0, 1]), and its rate `−h'(s) / T`,
+/// 1/s ([`WalkOptions::blend_liftoff`]; (0, 0) when off).
+pub fn liftoff_weight(on: bool, elapsed: f64, swing_time: f64) -> (f64, f64) {
+    if !on {
+        return (0.0, 0.0);
+    }
+    let s = (elapsed / swing_time).clamp(0.0, 1.0);
+    (1.0 - s * s * (3.0 - 2.0 * s), -6.0 * s * (1.0 - s) / swing_time)
 }
 
 /// The pure-Rust half of the walking controller: the IS-MPC planner with the gated measured-CoM
@@ -697,7 +719,7 @@ impl Controller for WalkController {
         let w1 = Instant::now();
 
         // A swing starts where the foot really is: at lift-off the offset o = p_measured − p_planned
-        // is recorded and the swing target is p_planned(s) + (1 − s) o, s = swing fraction.
+        // is recorded and the swing target is p_planned(s) + (1 − h(s)) o ([`WalkOptions::blend_liftoff`]).
         let swing_time = self.swing_time;
         for leg in 0..4 {
             if !r.contact[leg] && self.prev_contact[leg] {
@@ -738,8 +760,8 @@ impl Controller for WalkController {
                 }
             } else {
                 let p = self.map.foot(r.feet[leg]);
-                let (t0, o) = self.liftoff[leg];
-                let w = if self.opts.blend_liftoff { (1.0 - (st.time - t0) / swing_time).clamp(0.0, 1.0) } else { 0.0 };
+                let o = self.liftoff[leg].1;
+                let w = liftoff_weight(self.opts.blend_liftoff, st.time - self.liftoff[leg].0, swing_time).0;
                 match early[leg] {
                     Some(e) => [e[0], e[1], p[2]],
                     None => std::array::from_fn(|k| p[k] + w * o[k]),
@@ -761,8 +783,13 @@ impl Controller for WalkController {
         xd[1] = r.com_vel[1];
         for leg in 0..4 {
             if !r.contact[leg] {
+                let (o, dw) = (
+                    self.liftoff[leg].1,
+                    liftoff_weight(self.opts.blend_liftoff, st.time - self.liftoff[leg].0, swing_time).1,
+                );
                 for k in 0..3 {
-                    xd[6 + 3 * leg + k] = if early[leg].is_some() && k < 2 { 0.0 } else { r.feet_vel[leg][k] };
+                    xd[6 + 3 * leg + k] =
+                        if early[leg].is_some() && k < 2 { 0.0 } else { r.feet_vel[leg][k] + dw * o[k] };
                 }
             }
         }
@@ -1047,12 +1074,14 @@ pub fn gait_metrics(
 }
 
 impl WalkOptions {
-    /// `mpc.feedback` and `control.ik_damping` of a scenario, other settings default.
+    /// `mpc.feedback`, `control.ik_damping`, `control.accel_feedforward` and
+    /// `control.swing_from_measured` of a scenario, other settings default.
     pub fn of_scenario(s: &quadgait_scenario::Scenario) -> WalkOptions {
         let mut o = WalkOptions {
             feedback: s.mpc.feedback,
             ik_damping: s.control.ik_damping,
             accel_feedforward: s.control.accel_feedforward(s.gait.kind),
+            blend_liftoff: s.control.swing_from_measured,
             ..WalkOptions::default()
         };
         // Development knobs (measured in the report), not scenario keys.
@@ -1086,9 +1115,6 @@ impl WalkOptions {
         }
         if let Some(v) = env("QUADGAIT_DEADBAND") {
             o.deadband_m = v.max(0.0);
-        }
-        if std::env::var("QUADGAIT_BLEND").is_ok() {
-            o.blend_liftoff = true;
         }
         if std::env::var("QUADGAIT_NO_GATE").is_ok() {
             o.quad_gate = false;

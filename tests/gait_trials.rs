@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use quadgait::trial::Reference;
-use quadgait::walk::{displacement, heading_error_deg, solve_stats, Criterion, FrameMap};
+use quadgait::walk::{displacement, heading_error_deg, liftoff_weight, solve_stats, Criterion, FrameMap};
 use serde_json::Value;
 
 fn root() -> &'static Path {
@@ -146,6 +146,26 @@ fn a_step_beyond_the_trots_reach_is_cut_to_it_and_walks() {
     assert_eq!((f(&s, "step_length_m"), f(&s, "requested_step_length_m")), (0.20, 0.30));
     let (_, uncut) = trial("trot_h90_long_uncut", "trot_phi0.toml", &[sets[0], sets[1], "gait.max_step_length=0.30"]);
     assert_eq!(uncut["passed"], false, "{uncut:#}");
+}
+
+/// The lift-off jump: a trot foot that lands early (the body rolled toward it) stands short of
+/// its foothold, and its next swing started at the planned foothold, so the leg's reference
+/// jumped (17 cm, 80 N m on the lifting legs, the foot flung 3 cm above its apex) and the trot at
+/// 90 deg with 0.25 m steps fell at 5.4 s. With `control.swing_from_measured` the swing starts
+/// where the foot stands and that trot walks; it stays opt-in (pushes fare worse with it).
+#[test]
+fn with_swing_from_measured_an_early_foot_lifts_off_from_where_it_stands() {
+    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.25", "gait.max_step_length=0.25"];
+    let (c, s) = trial(
+        "trot_h90_025_from_measured",
+        "trot_phi0.toml",
+        &[sets[0], sets[1], sets[2], "control.swing_from_measured=true"],
+    );
+    check_realizable("trot_h90_025_from_measured", c, &s, false, 0.25, 90.0);
+    assert!(f(&s, "peak_joint_torque_nm") < 65.0, "peak {}", f(&s, "peak_joint_torque_nm"));
+    let (_, planned) = trial("trot_h90_025", "trot_phi0.toml", &sets);
+    assert_eq!(planned["fell"], Value::Bool(true), "{planned:#}");
+    assert_eq!(planned["peak_joint_torque_nm"], 80.0, "{planned:#}");
 }
 
 /// The straight-knee bug: walking forward-right (300 deg) with 0.15 m steps the front right leg
@@ -291,6 +311,25 @@ fn reference_interpolates_joint_angles_linearly_between_ticks() {
         assert_eq!(a.joint_dq[i], i as f64);
     }
     assert_eq!(r.at(0.0), r);
+}
+
+/// The swing from where the foot stood: the lift-off offset's weight is 1 at lift-off and 0 at
+/// touchdown, with zero rate at both ends (the swing's horizontal velocity stays continuous), and
+/// its rate is the weight's derivative.
+#[test]
+fn liftoff_offset_fades_smoothly_over_the_swing() {
+    let t = 0.5;
+    assert_eq!(liftoff_weight(true, 0.0, t), (1.0, 0.0));
+    assert_eq!(liftoff_weight(true, t, t), (0.0, 0.0));
+    assert_eq!(liftoff_weight(true, 2.0 * t, t), (0.0, 0.0));
+    assert!((liftoff_weight(true, 0.25, t).0 - 0.5).abs() < 1e-15);
+    let h = 1e-6;
+    for i in 1..10 {
+        let e = t * i as f64 / 10.0;
+        let fd = (liftoff_weight(true, e + h, t).0 - liftoff_weight(true, e - h, t).0) / (2.0 * h);
+        assert!((fd - liftoff_weight(true, e, t).1).abs() < 1e-6, "at {e} s");
+    }
+    assert_eq!(liftoff_weight(false, 0.1, t), (0.0, 0.0));
 }
 
 #[test]

@@ -362,11 +362,17 @@ pub struct Control {
     /// (headings sweeps, 36 trials each: walk 36 pass with it, 35 without; trot 35 with it, 36
     /// without; walk CoM tracking RMSE 0.6-1.0 mm with it, 1.0-1.3 mm without).
     pub accel_feedforward: Option<bool>,
+    /// Each swing starts where the foot stands, not at its planned foothold (the offset fades out
+    /// over the swing). Default off. On, a foot that landed early no longer jumps to its foothold
+    /// when it lifts off, and the trot with 0.25 m steps passes 10 of 12 headings against 6
+    /// (`long_steps.toml`), but the pushes sweep passes 1 of 15 against 4, and the push that
+    /// raises `changed` in the regression tests is no longer walked through (README).
+    pub swing_from_measured: bool,
 }
 
 impl Default for Control {
     fn default() -> Self {
-        Control { kp: 300.0, kd: 10.0, ik_damping: 3e-4, accel_feedforward: None }
+        Control { kp: 300.0, kd: 10.0, ik_damping: 3e-4, accel_feedforward: None, swing_from_measured: false }
     }
 }
 

@@ -29,6 +29,9 @@ fn gait_dependent_defaults_follow_the_seed() {
     assert!(walk.control.accel_feedforward(walk.gait.kind) && !trot.control.accel_feedforward(trot.gait.kind));
     let on = parse("[gait]\nkind = \"trot\"", &["control.accel_feedforward=true"]).unwrap();
     assert!(on.control.accel_feedforward(on.gait.kind));
+    assert!(!trot.control.swing_from_measured && !walk.control.swing_from_measured);
+    let from = parse("[gait]\nkind = \"trot\"", &["control.swing_from_measured=true"]).unwrap();
+    assert!(from.control.swing_from_measured);
     // Steps are cut to the longest the gait realized at every heading: trot 0.20 m, walk 0.15 m.
     let long = ["gait.step_length=0.3"];
     let (trot, walk) =
