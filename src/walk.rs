@@ -15,7 +15,8 @@
 //!    behind) from a CoM state: with `mpc.feedback` (default) the planner's own LIP state
 //!    corrected by the measured CoM position, `c_fb = c_own + α·dz(c_measured − c_own)` with a
 //!    2 mm per-axis deadband dz and α = 1, applied only when the plan and DART both have the four
-//!    feet down since ≥ 0.1 s; the velocity stays the planner's (α_v = 0). A fed state the QP
+//!    feet down, in the last 0.2 s of the four-feet phase ([`settle_time`]; from 0.1 s into the
+//!    default trot's); the velocity stays the planner's (α_v = 0). A fed state the QP
 //!    cannot capture is moved into the QP's feasible DCM interval (`mpc.project_dcm`, velocity
 //!    only). Measured (figures in the report): full position + velocity feedback every tick makes
 //!    the trots fall within 3.3-5.7 s and the walks' QPs fail (clarabel: insufficient progress)
@@ -92,7 +93,7 @@ pub struct WalkOptions {
     /// Feed the measured state back only when the plan and DART both have the four feet down
     /// and the last contact change is `settle_s` old (else the tick plans from its own state).
     pub quad_gate: bool,
-    /// s.
+    /// s. From a scenario: [`settle_time`] of its four-feet phase.
     pub settle_s: f64,
     /// Position deadband d (m): the planner gets `c_own + α·sign(e)·max(|e| − d, 0)` per axis,
     /// e = c_measured − c_own; errors within d are left to the whole-body tracking. Default 2 mm:
@@ -375,6 +376,17 @@ impl Gate {
                 && m.foot_contact == [true; 4]
                 && m.time - self.last_switch >= opts.settle_s - 1e-9)
     }
+}
+
+/// [`WalkOptions::settle_s`] for a four-feet phase of `four_feet` s (step time − swing time):
+/// `max(four_feet − 0.2, 0)`, s, so the gate is open for the last 0.2 s of the phase (all of a
+/// shorter one). 0.1 s for the default trot (0.3 s phase). Measured against the fixed 0.1 s it
+/// replaces: with 1 s steps (0.3 s) the measured sway re-placed feet 27-70 times and turned the
+/// trot 5-6 deg off its heading at 30, 150, 210 and 330 deg; with 0.6 s steps (0) the gate had
+/// opened on one tick a step and the trot saturated a knee at 60, 120, 240 and 300 deg (0.033 s
+/// and 0.05 s still saturated it at 90 and 270 deg).
+pub fn settle_time(four_feet: f64) -> f64 {
+    (four_feet - 0.2).max(0.0)
 }
 
 /// `sign(e) · max(|e| − d, 0)`.
@@ -718,8 +730,8 @@ impl Controller for WalkController {
         }
         let w1 = Instant::now();
 
-        // A swing starts where the foot really is: at lift-off the offset o = p_measured − p_planned
-        // is recorded and the swing target is p_planned(s) + (1 − h(s)) o ([`WalkOptions::blend_liftoff`]).
+        // At lift-off the offset o = p_measured − p_planned is recorded; with
+        // [`WalkOptions::blend_liftoff`] the swing target is p_planned(s) + (1 − h(s)) o.
         let swing_time = self.swing_time;
         for leg in 0..4 {
             if !r.contact[leg] && self.prev_contact[leg] {
@@ -1082,6 +1094,7 @@ impl WalkOptions {
             ik_damping: s.control.ik_damping,
             accel_feedforward: s.control.accel_feedforward(s.gait.kind),
             blend_liftoff: s.control.swing_from_measured,
+            settle_s: settle_time(s.gait.step_time() - s.gait.swing_time()),
             ..WalkOptions::default()
         };
         // Development knobs (measured in the report), not scenario keys.

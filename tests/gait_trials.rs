@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use quadgait::trial::Reference;
-use quadgait::walk::{displacement, heading_error_deg, liftoff_weight, solve_stats, Criterion, FrameMap};
+use quadgait::walk::{displacement, heading_error_deg, liftoff_weight, settle_time, solve_stats, Criterion, FrameMap};
 use serde_json::Value;
 
 fn root() -> &'static Path {
@@ -47,20 +47,33 @@ fn f(v: &Value, key: &str) -> f64 {
 
 /// Support-point travel of the plan by hand: `n` steps completed by `t_end`, each moving the
 /// support point by step_length / 2 (trot: two of four feet) or step_length / 4 (walk: one foot).
-fn hand_plan_distance(walk: bool, step_length: f64, duration: f64) -> f64 {
-    let (t0, step) = if walk { (0.5, 0.5) } else { (0.5, 0.8) };
-    let n = ((duration - t0) / step).floor();
+fn hand_plan_distance(walk: bool, step_length: f64, duration: f64, step_time: f64) -> f64 {
+    let t0 = 0.5;
+    let n = ((duration - t0) / step_time).floor();
     n * step_length / if walk { 4.0 } else { 2.0 }
 }
 
 /// The criteria of point 4 from the raw figures; panics with all the figures on a failure.
 fn check_realizable(name: &str, code: i32, s: &Value, walk: bool, step_length: f64, heading_deg: f64) {
+    check_realizable_timed(name, code, s, walk, step_length, heading_deg, if walk { 0.5 } else { 0.8 });
+}
+
+/// [`check_realizable`] for steps of `step_time` s.
+fn check_realizable_timed(
+    name: &str,
+    code: i32,
+    s: &Value,
+    walk: bool,
+    step_length: f64,
+    heading_deg: f64,
+    step_time: f64,
+) {
     let xy = |key: &str, i: usize| s[key][i].as_f64().unwrap_or_else(|| panic!("{name}: no {key}[{i}]: {s}"));
     let (dx, dy) = (xy("com_end", 0) - xy("com_start", 0), xy("com_end", 1) - xy("com_start", 1));
     let dist = dx.hypot(dy);
     let head = dy.atan2(dx).to_degrees();
     let plan = f(s, "plan_distance_m");
-    let hand = hand_plan_distance(walk, step_length, 20.0);
+    let hand = hand_plan_distance(walk, step_length, 20.0, step_time);
     let msg = format!("{name}: {s:#}");
     assert_eq!(code, 0, "exit code: {msg}");
     assert_eq!(s["fell"], Value::Bool(false), "{msg}");
@@ -166,6 +179,34 @@ fn with_swing_from_measured_an_early_foot_lifts_off_from_where_it_stands() {
     let (_, planned) = trial("trot_h90_025", "trot_phi0.toml", &sets);
     assert_eq!(planned["fell"], Value::Bool(true), "{planned:#}");
     assert_eq!(planned["peak_joint_torque_nm"], 80.0, "{planned:#}");
+}
+
+/// The fixed settle bug: the CoM feedback gate opened 0.1 s after the four feet were down,
+/// whatever the step time. With 0.6 s steps (a 0.1 s four-feet phase) it opened on one tick a
+/// step, and the trot at 120 deg saturated a knee and slid 97 mm; with 1 s steps (0.5 s) the
+/// measured sway kept re-placing feet (27 times) and the trot at 30 deg ended 5.7 deg off its
+/// heading. The gate now opens for the phase's last 0.2 s (all of a shorter one).
+#[test]
+fn the_feedback_gate_follows_the_step_time() {
+    let (c, s) = trial("trot_h120_step06", "trot_phi0.toml", &["gait.heading_deg=120.0", "gait.step_time=0.6"]);
+    check_realizable_timed("trot_h120_step06", c, &s, false, 0.15, 120.0, 0.6);
+    let (c, s) = trial("trot_h30_step10", "trot_phi0.toml", &["gait.heading_deg=30.0", "gait.step_time=1.0"]);
+    check_realizable_timed("trot_h30_step10", c, &s, false, 0.15, 30.0, 1.0);
+    let (_, fixed) = trial_env(
+        "trot_h30_step10_settle01",
+        "trot_phi0.toml",
+        &["gait.heading_deg=30.0", "gait.step_time=1.0"],
+        &[("QUADGAIT_SETTLE", "0.1")],
+    );
+    assert_eq!(fixed["passed"], Value::Bool(false), "{fixed:#}");
+}
+
+#[test]
+fn settle_time_leaves_the_last_fifth_of_a_second_of_the_four_feet_phase() {
+    assert!((settle_time(0.8 - 0.5) - 0.1).abs() < 1e-12);
+    assert!((settle_time(0.5) - 0.3).abs() < 1e-12);
+    assert_eq!(settle_time(0.1), 0.0);
+    assert_eq!(settle_time(0.2), 0.0);
 }
 
 /// The straight-knee bug: walking forward-right (300 deg) with 0.15 m steps the front right leg
