@@ -16,7 +16,8 @@
 //! before any trial runs. Trial `i` runs as `quadgait trial BASE --set ...
 //! --out DIR/trials/NNN` (separate processes, because in-process DART worlds
 //! share a mutex); its `summary.json` gives the row of `DIR/results.csv`, and
-//! `DIR/results.png` plots the sweep ([`quadgait_viz::plot_sweep`]).
+//! `DIR/results.png` plots the sweep ([`quadgait_viz::plot_sweep`]) over its first two varying
+//! numeric keys; the title names the other varying keys, whose trials share the plotted spots.
 //!
 //! Ctrl-C: no new trial starts, running trials are killed (their rows are
 //! left out), finished rows are written; the command then exits 130.
@@ -722,6 +723,19 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
         .collect();
     let base = sweep.base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let mut title = format!("sweep {} on {base}", sweep.name);
+    // Keys that vary but are no axis share the plotted points: name them.
+    let overlaid: Vec<&str> = (0..sweep.keys.len())
+        .filter(|k| !axes.contains(k))
+        .filter(|&k| {
+            let mut vals = sweep.trials.iter().map(|t| t.values.get(k).cloned().flatten());
+            let first = vals.next().flatten();
+            vals.any(|v| v != first)
+        })
+        .map(|k| sweep.keys[k].as_str())
+        .collect();
+    if !overlaid.is_empty() && !axes.is_empty() {
+        title.push_str(&format!(" ({} overlaid)", overlaid.join(", ")));
+    }
     let missing = sweep.trials.len().saturating_sub(points.len());
     if missing > 0 {
         title.push_str(&format!(": {missing} of {} trials not drawn (no summary)", sweep.trials.len()));

@@ -242,12 +242,15 @@ fn plot_axes_are_the_varying_numeric_keys() {
     let p = sweep_plot(&s, &fake(&s));
     assert_eq!(p.keys, ["k.x", "k.y"]);
     assert_eq!(p.points.len(), 16);
+    // The varying keys that are no axis are named: their trials share the plotted points.
+    assert!(p.title.ends_with("(k.s, k.z overlaid)"), "{}", p.title);
     // trial 5 = (s 0, x 1, y 0, z 1) in mixed radix 2-2-2-2: x = 2.0, y = 3
     assert_eq!((p.points[5].values.clone(), p.points[5].fell, p.points[5].distance), (vec![2.0, 3.0], true, 2.5));
     // Nothing varies: the trial number is the axis, distance the ordinate.
     let s = Sweep::parse_str("base = \"b\"\n[[case]]\nset = []\n[[case]]\nset = []\n", Path::new("x.toml")).expect("p");
     let p = sweep_plot(&s, &fake(&s));
     assert_eq!(p.keys, ["trial"]);
+    assert!(!p.title.contains("overlaid"), "{}", p.title);
     assert_eq!(p.points.iter().map(|q| q.values[0]).collect::<Vec<_>>(), [0.0, 1.0]);
     assert!(!p.title.contains("not drawn"), "{}", p.title);
     // A trial without a result is left out and counted in the title.

@@ -351,6 +351,7 @@ where
 
 /// Sweep plot, 1000x800 px PNG. Two keys: one point per trial at (key 0, key 1), green circle if it
 /// survived, red cross if it fell. One key: distance walked vs the key, fell marked by red crosses.
+/// Trials on one spot (other keys varying) are labelled "k of n fell" ([`sweep_groups`]).
 pub fn plot_sweep(path: impl AsRef<Path>, sweep: &SweepPlot) -> Result<(), VizError> {
     let path = path.as_ref();
     let nk = sweep.keys.len();
@@ -399,6 +400,17 @@ where
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart.draw_series(LineSeries::new(line, BLACK.mix(0.6).stroke_width(1)))?;
     }
+    // Trials on one spot (keys beyond the plotted ones): how many of them fell.
+    for (x, y, fell, n) in sweep_groups(sweep) {
+        if n > 1 {
+            let label = format!("{fell} of {n} fell");
+            // left of the marker near the right edge, so the label stays inside the plot
+            let dx = if x > xr.0 + 0.85 * (xr.1 - xr.0) { -80 } else { 9 };
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x, y)) + Text::new(label, (dx, -18), (FONT, 13).into_font().color(&BLACK)),
+            ))?;
+        }
+    }
     let ok: Vec<&SweepPoint> = sweep.points.iter().filter(|p| !p.fell).collect();
     let fell: Vec<&SweepPoint> = sweep.points.iter().filter(|p| p.fell).collect();
     chart
@@ -419,9 +431,37 @@ where
     Ok(())
 }
 
+/// The sweep's plotted spots in first-seen order: `(x, y, fell, trials)`, y the second key or the
+/// distance with one key. Points on the same spot (exactly equal coordinates) are one group.
+pub fn sweep_groups(sweep: &SweepPlot) -> Vec<(f64, f64, usize, usize)> {
+    let mut out: Vec<(f64, f64, usize, usize)> = Vec::new();
+    for p in &sweep.points {
+        let (x, y) = (p.values[0], if sweep.keys.len() == 2 { p.values[1] } else { p.distance });
+        match out.iter_mut().find(|g| g.0 == x && g.1 == y) {
+            Some(g) => {
+                g.2 += usize::from(p.fell);
+                g.3 += 1;
+            }
+            None => out.push((x, y, usize::from(p.fell), 1)),
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sweep_points_on_one_spot_are_counted_together() {
+        let pt = |x: f64, y: f64, fell: bool| SweepPoint { values: vec![x, y], distance: 1.0, fell };
+        let sweep = SweepPlot {
+            title: "t".into(),
+            keys: vec!["a".into(), "b".into()],
+            points: vec![pt(1.0, 0.1, false), pt(2.0, 0.1, true), pt(1.0, 0.1, true), pt(1.0, 0.2, false)],
+        };
+        assert_eq!(sweep_groups(&sweep), vec![(1.0, 0.1, 1, 2), (2.0, 0.1, 1, 1), (1.0, 0.2, 0, 1)]);
+    }
 
     #[test]
     fn equal_ranges_gives_equal_metres_per_pixel_and_keeps_data() {
