@@ -683,13 +683,14 @@ pub fn plot_value(v: &toml::Value) -> Option<f64> {
 /// different numeric values (the first two of them; none: the trial number),
 /// one point per finished trial that has a summary and a value on every axis.
 pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::SweepPlot {
+    // Whether the items differ (false for none or one).
+    fn varies<T: PartialEq>(mut it: impl Iterator<Item = T>) -> bool {
+        let first = it.next();
+        first.is_some() && it.any(|v| Some(v) != first)
+    }
     let axes: Vec<usize> = (0..sweep.keys.len())
         .filter(|&k| {
-            let vals: Vec<Option<f64>> =
-                sweep.trials.iter().map(|t| t.values.get(k).and_then(Option::as_ref).and_then(plot_value)).collect();
-            let mut numbers = vals.iter().flatten();
-            let first = numbers.next();
-            first.is_some() && numbers.any(|v| Some(v) != first)
+            varies(sweep.trials.iter().filter_map(|t| t.values.get(k).and_then(Option::as_ref).and_then(plot_value)))
         })
         .take(2)
         .collect();
@@ -726,11 +727,7 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
     // Keys that vary but are no axis share the plotted points: name them.
     let overlaid: Vec<&str> = (0..sweep.keys.len())
         .filter(|k| !axes.contains(k))
-        .filter(|&k| {
-            let mut vals = sweep.trials.iter().map(|t| t.values.get(k).cloned().flatten());
-            let first = vals.next().flatten();
-            vals.any(|v| v != first)
-        })
+        .filter(|&k| varies(sweep.trials.iter().map(|t| t.values.get(k).cloned().flatten())))
         .map(|k| sweep.keys[k].as_str())
         .collect();
     if !overlaid.is_empty() && !axes.is_empty() {

@@ -760,6 +760,10 @@ impl Controller for WalkController {
         }
         let early = self.early;
         let stood = self.stood;
+        // Per leg: the lift-off offset's weight in the swing target and its rate.
+        let blend: [(f64, f64); 4] = std::array::from_fn(|leg| {
+            liftoff_weight(self.opts.blend_liftoff, st.time - self.liftoff[leg].0, swing_time)
+        });
         let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
             if r.contact[leg] {
                 // A planned stance foot not yet down (late touchdown) goes to its foothold: held
@@ -772,8 +776,7 @@ impl Controller for WalkController {
                 }
             } else {
                 let p = self.map.foot(r.feet[leg]);
-                let o = self.liftoff[leg].1;
-                let w = liftoff_weight(self.opts.blend_liftoff, st.time - self.liftoff[leg].0, swing_time).0;
+                let (o, w) = (self.liftoff[leg].1, blend[leg].0);
                 match early[leg] {
                     Some(e) => [e[0], e[1], p[2]],
                     None => std::array::from_fn(|k| p[k] + w * o[k]),
@@ -795,10 +798,7 @@ impl Controller for WalkController {
         xd[1] = r.com_vel[1];
         for leg in 0..4 {
             if !r.contact[leg] {
-                let (o, dw) = (
-                    self.liftoff[leg].1,
-                    liftoff_weight(self.opts.blend_liftoff, st.time - self.liftoff[leg].0, swing_time).1,
-                );
+                let (o, dw) = (self.liftoff[leg].1, blend[leg].1);
                 for k in 0..3 {
                     xd[6 + 3 * leg + k] =
                         if early[leg].is_some() && k < 2 { 0.0 } else { r.feet_vel[leg][k] + dw * o[k] };
