@@ -1,29 +1,29 @@
-//! quadgait: IS-MPC quadruped gaits checked on ANYmal B in DART.
+//! quadgait: IS-MPC quadruped gaits checked on ANYmal B in DART — the application.
 //!
-//! This root package is the only place that knows DART:
-//! - [`dart`]: the cxx bridge and the safe [`Sim`] wrapper (DOF layout in its docs:
-//!   `q = [rot(3), pos(3), LF_HAA, LF_HFE, LF_KFE, LH_.., RF_.., RH_..]`);
-//! - [`robot`]: the URDF read with urdf-rs (joints, limits, mass, feet, collision shapes);
-//! - [`ik`]: damped least-squares whole-body IK on DART's Jacobians;
-//! - [`plan_cmd`]: `quadgait plan`, the planner alone (no DART) and its CSV, JSON and plots;
-//! - [`replay`]: a trial's replay page and snapshots through quadgait-viz;
-//! - [`trial`]: the DART trial loop, the standing controller, fall detection and outputs.
-//! - [`walk`]: the walking controller (planner + whole-body IK per MPC tick) and the gait figures.
-//! - [`sweep`]: `quadgait sweep`, many trials of one scenario as parallel child processes.
+//! Data flows one way: scenario ([`quadgait_scenario`]) → [`setup`] → planner
+//! ([`quadgait_planner`]) → control ([`quadgait_control`], with the IK and the simulator of
+//! [`quadgait_dart`]) → [`trial`] loop → [`metrics`] → outputs ([`run`], [`replay`]).
+//! - [`setup`]: the one translation of scenario keys into each layer's settings;
+//! - [`trial`]: the DART loop, the standing controller, fall detection, the slip meter;
+//! - [`gait`]: the walking controller's DART half (planner thread, IK) and its trial;
+//! - [`metrics`]: gait figures and the verdict against `[verdict]`;
+//! - [`run`]: a trial from a scenario file to summary.json, trial.csv and the tick log;
+//! - [`plan_cmd`]: `quadgait plan`, the planner alone on its LIP;
+//! - [`sweep`]: `quadgait sweep`, many trials as parallel child processes;
+//! - [`bench`]: `quadgait bench`;
+//! - [`replay`]: a trial's replay page and snapshots through quadgait-viz.
 //!
 //! Leg order everywhere: LF, LH, RF, RH; per leg HAA, HFE, KFE.
 
-pub mod dart;
+pub mod bench;
 pub mod error;
-pub mod ik;
+pub mod gait;
+pub mod metrics;
 pub mod plan_cmd;
 pub mod replay;
-pub mod robot;
+pub mod run;
 pub mod setup;
 pub mod sweep;
 pub mod trial;
-pub mod walk;
 
-pub use dart::{Collision, Dynamics, RobotState, Sim, SimConfig, SimError, SimState};
 pub use error::AppError;
-pub use robot::Robot;

@@ -23,16 +23,10 @@ use quadgait_scenario::Scenario;
 use quadgait_viz as viz;
 use serde::Serialize;
 
-use crate::error::AppError;
-use crate::robot::LEGS;
+use quadgait_robot::LEGS;
 
-/// Percentiles of the MPC solve time, µs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SolveTimes {
-    pub median: f64,
-    pub p99: f64,
-    pub max: f64,
-}
+use crate::error::AppError;
+use crate::metrics::{solve_stats, SolveStats};
 
 /// summary.json of `quadgait plan`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -55,7 +49,7 @@ pub struct PlanSummary {
     pub changed_count: usize,
     /// Times of those ticks, s.
     pub changed_at_s: Vec<f64>,
-    pub mpc_solve_us: SolveTimes,
+    pub mpc_solve_us: SolveStats,
     /// Largest number of solver iterations in one tick.
     pub max_iterations: u32,
     /// 1 when an MPC solve failed (the run stopped there), else 0.
@@ -92,17 +86,6 @@ pub struct PlanOutcome {
     pub samples: Vec<viz::PlanSample>,
 }
 
-/// Value at quantile `q` ∈ [0, 1] (nearest rank: the ⌈q n⌉-th smallest) of finite values; 0 when none.
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return 0.0;
-    }
-    s.sort_by(f64::total_cmp);
-    let rank = (q.clamp(0.0, 1.0) * s.len() as f64).ceil() as usize;
-    s[rank.clamp(1, s.len()) - 1]
-}
-
 fn gait_name(s: &Scenario) -> String {
     format!("{:?}", s.gait.kind).to_lowercase()
 }
@@ -121,13 +104,16 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     let half = foot_size / 2.0;
     let n_ticks = (s.trial.duration / dt).round() as usize;
     if n_ticks == 0 {
-        return Err(AppError::Input {
-            key: format!("{}: trial.duration", s.source.display()),
+        return Err(AppError::Setup {
+            file: s.source.clone(),
+            key: "trial.duration".into(),
             reason: format!("{} s is shorter than one MPC tick (mpc.timestep = {dt} s)", s.trial.duration),
         });
     }
-    let mut planner = Planner::new(cfg)
-        .map_err(|e| AppError::Input { key: s.source.display().to_string(), reason: e.to_string() })?;
+    let mut planner = Planner::new(cfg).map_err(planner_input(s))?;
+    // The seed's LIP disturbance (section 8.4): an input of each tick on its window.
+    let d = &s.disturbance;
+    let disturbed = d.duration > 0.0 && d.accel != [0.0; 2];
     let first = planner.sample(0.0).map_err(planner_input(s))?;
     let mut ticks = Vec::with_capacity(n_ticks);
     let mut samples = Vec::with_capacity(2 * n_ticks + 1);
@@ -150,6 +136,10 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         }
     };
     for _ in 0..n_ticks {
+        if disturbed {
+            let t = planner.time();
+            planner.set_external_accel(if t >= d.start && t < d.start + d.duration { d.accel } else { [0.0; 2] });
+        }
         let rep = match planner.tick(None) {
             Ok(r) => r,
             Err(e) => {
@@ -201,11 +191,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         max_zmp_violation_m: max_violation,
         changed_count: planner.changed_count(),
         changed_at_s: changed_at,
-        mpc_solve_us: SolveTimes {
-            median: quantile(&solve_us, 0.5),
-            p99: quantile(&solve_us, 0.99),
-            max: quantile(&solve_us, 1.0),
-        },
+        mpc_solve_us: solve_stats(&solve_us),
         max_iterations: max_iter,
         qp_failures,
         ticks: ticks.len(),
@@ -217,7 +203,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
 }
 
 fn planner_input(s: &Scenario) -> impl Fn(PlannerError) -> AppError + '_ {
-    move |e| AppError::Input { key: s.source.display().to_string(), reason: e.to_string() }
+    move |source| AppError::Planner { file: s.source.clone(), source }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> AppError + '_ {
@@ -331,7 +317,7 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
     match run() {
         Err(e) => {
             eprintln!("quadgait: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
         Ok(sum) => {
             // writeln, not println: a closed stdout (`| head`) must not panic; the files are written already
@@ -358,21 +344,5 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
                 None => ExitCode::SUCCESS,
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantile_is_the_nearest_rank() {
-        // 1..=100: the median by nearest rank is the 50th value, p99 the 99th
-        let v: Vec<f64> = (1..=100).rev().map(f64::from).collect();
-        assert_eq!(quantile(&v, 0.5), 50.0);
-        assert_eq!(quantile(&v, 0.99), 99.0);
-        assert_eq!(quantile(&v, 1.0), 100.0);
-        assert_eq!(quantile(&[f64::NAN, 3.0], 0.5), 3.0);
-        assert_eq!(quantile(&[], 0.5), 0.0);
     }
 }

@@ -1,13 +1,15 @@
 //! Trial → quadgait-viz: `replay.html` (3D replay page) and `snapshots.png` (six frames, 3 × 2) of a
-//! DART trial, written by the trial's replay hook ([`write_visuals`] is a [`crate::trial::ReplayHook`]).
+//! DART trial, written by the trial's replay hook ([`write_visuals`] is a [`crate::run::ReplayHook`]).
 
 use std::path::Path;
 
 use quadgait_viz as viz;
 
+use quadgait_dart::Robot;
+
 use crate::error::AppError;
-use crate::robot::{Robot, ShapeKind};
-use crate::trial::{Frame, TrialFoothold, TrialOutcome};
+use crate::run::TrialOutcome;
+use crate::trial::{Frame, TrialFoothold};
 
 /// Side of a drawn foothold square, m (the scenario's default `robot.foot_size`).
 pub const FOOTHOLD_SIDE: f64 = 0.02;
@@ -31,20 +33,7 @@ pub fn geometry(robot: &Robot, names: &[&str]) -> (viz::RobotGeometry, Vec<usize
         if l.shapes.is_empty() {
             continue;
         }
-        let collisions = l
-            .shapes
-            .iter()
-            .map(|s| viz::Collision {
-                shape: match s.kind {
-                    ShapeKind::Box { size } => viz::Shape::Box { size },
-                    ShapeKind::Cylinder { radius, length } => viz::Shape::Cylinder { radius, length },
-                    ShapeKind::Sphere { radius } => viz::Shape::Sphere { radius },
-                },
-                xyz: s.xyz,
-                rpy: s.rpy,
-            })
-            .collect();
-        links.push(viz::LinkGeometry { name: l.link.clone(), collisions });
+        links.push(viz::LinkGeometry { name: l.link.clone(), collisions: l.shapes.clone() });
         index.push(i);
     }
     (viz::RobotGeometry { links }, index)
@@ -69,11 +58,12 @@ pub fn frame_stride(frames: usize, links: usize) -> usize {
 /// ReplayData of a trial: geometry from the URDF's collision shapes, poses per frame in link order,
 /// CoM and ZMP traces, footholds and the fall time.
 pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result<viz::ReplayData, AppError> {
+    let zmp = outcome.zmp();
     let log = TrialLog {
         frames: &outcome.frames,
-        zmp: &outcome.zmp,
+        zmp: &zmp,
         footholds: &outcome.footholds,
-        fell_at: outcome.summary.fall_time_s,
+        fell_at: outcome.summary.trial.fall_time_s,
     };
     replay_data_of(&log, robot, title)
 }
@@ -132,7 +122,7 @@ fn viz_err(path: &Path) -> impl FnOnce(viz::VizError) -> AppError + '_ {
 /// The replay hook: `dir/replay.html` and `dir/snapshots.png` of a trial.
 pub fn write_visuals(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Result<(), AppError> {
     let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    let s = &outcome.summary;
+    let s = &outcome.summary.trial;
     let verdict = match s.fall_time_s {
         Some(t) => format!("fell at {t:.2} s"),
         None => format!("{:.1} s, did not fall", s.duration_s),
@@ -170,7 +160,7 @@ mod tests {
 
     #[test]
     fn poses_follow_the_urdf_link_order_whatever_the_body_order() {
-        let robot = Robot::load(&quadgait_scenario::default_urdf()).expect("URDF");
+        let robot = Robot::builtin().expect("URDF");
         // bodies in reverse URDF order, link i at x = i (its URDF index), plus one body the URDF lacks
         let mut bodies: Vec<(String, [f64; 16])> = robot
             .links

@@ -1,10 +1,15 @@
-//! From a scenario to the planner's settings: the one place where scenario keys meet
-//! `quadgait-planner` (shared by `quadgait plan` and the DART trials).
+//! From a scenario to the settings of each layer: the one place where scenario keys meet the
+//! planner, the controller, the thread layout, the loop and the verdict (shared by `quadgait plan`,
+//! `quadgait trial`, `sweep` and `bench`).
 
-use quadgait_planner::{Disturbance, Gait, KinematicBox, MpcConfig, PlannerConfig, QpLayout, Tail, Timing, WalkZmp};
-use quadgait_scenario::{GaitKind, Scenario};
+use quadgait_control::{settle_time, ControlOptions};
+use quadgait_dart::{Robot, SimConfig};
+use quadgait_planner::{Gait, KinematicBox, MpcConfig, PlannerConfig, QpLayout, Tail, Timing, WalkZmp};
+use quadgait_scenario::{GaitKind, Runtime, Scenario, Verdict};
 
 use crate::error::AppError;
+use crate::trial::{FallLimits, PushSpec, TrialConfig};
+use quadgait_control::Gains;
 
 /// The line `quadgait trial` and `quadgait plan` print when `gait.step_length` (`requested`, m)
 /// was cut to `gait.max_step_length` (the plan's step `planned`, m); None when it was not.
@@ -13,8 +18,95 @@ pub fn step_cut_note(planned: f64, requested: f64) -> Option<String> {
         .then(|| format!("steps of {planned:.3} m: gait.step_length {requested:.3} m is cut to gait.max_step_length"))
 }
 
+/// A DART trial's settings, each layer's own.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The robot model (`robot.urdf`, or the built-in ANYmal B).
+    pub robot: Robot,
+    /// The open-loop planner's settings (plans, a trial's reference run); the trial's own planner
+    /// differs only in its QP layout ([`crate::gait::loop_layout`]).
+    pub planner: PlannerConfig,
+    pub control: ControlOptions,
+    pub runtime: Runtime,
+    pub trial: TrialConfig,
+    pub verdict: Verdict,
+}
+
+/// Every setting of a trial from the scenario `s`, the robot model loaded (a URDF that cannot be
+/// read names the scenario file and `robot.urdf`).
+pub fn setup(s: &Scenario) -> Result<Setup, AppError> {
+    let robot = Robot::load_or_builtin(s.robot.urdf.as_deref()).map_err(|e| AppError::Setup {
+        file: s.source.clone(),
+        key: "robot.urdf".into(),
+        reason: e.to_string(),
+    })?;
+    let trial = trial_config(s, robot.total_mass)?;
+    Ok(Setup {
+        planner: planner_config(s)?,
+        control: control_options(s),
+        runtime: s.runtime,
+        trial,
+        verdict: s.verdict.clone(),
+        robot,
+    })
+}
+
+/// The controller's options: `[control]` and `mpc.feedback`, the gait-dependent defaults resolved.
+pub fn control_options(s: &Scenario) -> ControlOptions {
+    let c = &s.control;
+    ControlOptions {
+        feedback: s.mpc.feedback,
+        feedback_gain: c.feedback_gain,
+        feedback_velocity_gain: c.feedback_velocity_gain,
+        feedback_deadband: c.feedback_deadband,
+        feedback_velocity_deadband: c.feedback_velocity_deadband,
+        feedback_gate: c.feedback_gate,
+        feedback_settle: c.feedback_settle.unwrap_or_else(|| settle_time(s.gait.step_time() - s.gait.swing_time())),
+        ik_iterations: c.ik_iterations,
+        ik_damping: c.ik_damping,
+        accel_feedforward: c.accel_feedforward(s.gait.kind),
+        swing_from_measured: c.swing_from_measured,
+        early_touchdown: c.early_touchdown,
+        kp: c.kp,
+        kd: c.kd,
+    }
+}
+
+/// The loop's settings: `[trial]`, `[fall]`, the joint gains, and the base force: `push.*`, or
+/// `disturbance.*` as the physically equivalent force `F = m a` (N, world x/y) of a robot of
+/// `total_mass` kg on its window (both at once is an error naming the keys).
+pub fn trial_config(s: &Scenario, total_mass: f64) -> Result<TrialConfig, AppError> {
+    let d = &s.disturbance;
+    let push = if d.duration > 0.0 && d.accel != [0.0; 2] {
+        if s.push.duration > 0.0 {
+            return Err(AppError::Setup {
+                file: s.source.clone(),
+                key: "disturbance".into(),
+                reason: "push.* and disturbance.* together are not supported in a trial".into(),
+            });
+        }
+        PushSpec {
+            start: d.start,
+            duration: d.duration,
+            force: [total_mass * d.accel[0], total_mass * d.accel[1], 0.0],
+        }
+    } else {
+        PushSpec { start: s.push.start, duration: s.push.duration, force: s.push.force }
+    };
+    Ok(TrialConfig {
+        duration: s.trial.duration,
+        mpc_timestep: s.mpc.timestep,
+        sim: SimConfig { timestep: s.trial.physics_timestep, collision: s.trial.collision, friction: s.trial.friction },
+        gains: Gains { kp: s.control.kp, kd: s.control.kd },
+        push,
+        fall: FallLimits { min_base_height: s.fall.min_base_height, max_tilt_deg: s.fall.max_tilt_deg },
+    })
+}
+
 /// Planner settings of a scenario: stance (robot.*), gait (gait.*), kinematic box (kinematics.*),
-/// IS-MPC (mpc.*), the plan's length (trial.duration) and the LIP disturbance (disturbance.*).
+/// IS-MPC (mpc.*), the QP layout of the open-loop runs (runtime.parallel_axes) and the plan's
+/// length (trial.duration). The LIP disturbance of `quadgait plan` is an input of each tick, not a
+/// setting (`Planner::set_external_accel`).
 pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
     let gait = match s.gait.kind {
         GaitKind::Stand => Gait::Stand,
@@ -39,12 +131,10 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         },
         stability_constraint: s.mpc.stability_constraint,
         project_dcm: s.mpc.project_dcm.then_some(s.mpc.dcm_margin),
-        layout: if s.mpc.parallel_axes { QpLayout::PerAxisParallel } else { QpLayout::PerAxis },
+        layout: if s.runtime.parallel_axes { QpLayout::PerAxisParallel } else { QpLayout::PerAxis },
         ..base
     };
-    mpc.validate()
-        .map_err(|e| AppError::Input { key: format!("{}: mpc", s.source.display()), reason: e.to_string() })?;
-    let d = &s.disturbance;
+    mpc.validate().map_err(|e| AppError::Setup { file: s.source.clone(), key: "mpc".into(), reason: e.to_string() })?;
     Ok(PlannerConfig {
         gait,
         step_length: s.gait.planned_step_length(),
@@ -70,11 +160,6 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         walk_zmp_clearance: s.gait.walk_zmp_clearance,
         mpc,
         duration: s.trial.duration,
-        disturbance: (d.duration > 0.0 && d.accel != [0.0; 2]).then_some(Disturbance {
-            start: d.start,
-            duration: d.duration,
-            accel: d.accel,
-        }),
         replace_tolerance: s.robot.foot_size / 2.0,
         max_failed_ticks: s.mpc.max_failed_ticks,
     })
@@ -84,13 +169,44 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
 mod tests {
     use std::path::Path;
 
-    /// The scenario crate cannot see the planner's constant; its default must be the same figure.
+    fn walk() -> quadgait_scenario::Scenario {
+        quadgait_scenario::Scenario::from_str_with("[gait]\nkind = \"walk\"", Path::new("w.toml"), &[])
+            .expect("walk scenario")
+    }
+
+    /// The scenario crate cannot see the planner's constants; its defaults must be the same figures.
     #[test]
-    fn scenario_default_walk_clearance_is_the_planners() {
-        let s = quadgait_scenario::Scenario::from_str_with("[gait]\nkind = \"walk\"", Path::new("w.toml"), &[])
-            .expect("walk scenario");
+    fn scenario_defaults_are_the_planners() {
+        let s = walk();
         assert_eq!(s.gait.walk_zmp_clearance, quadgait_planner::WALK_ZMP_CLEARANCE);
         let cfg = super::planner_config(&s).expect("planner config");
         assert_eq!(cfg.walk_zmp_clearance, quadgait_planner::WALK_ZMP_CLEARANCE);
+        assert_eq!(s.gait.swing_time(), quadgait_planner::WALK_SWING_TIME);
+        let seed = quadgait_planner::PlannerConfig::seed(quadgait_planner::Gait::Walk, 0.0, 0.1);
+        assert_eq!(seed.timing.swing_time, s.gait.swing_time());
+        assert_eq!(seed.timing.step_time, s.gait.step_time());
+        let trot = quadgait_planner::PlannerConfig::seed(quadgait_planner::Gait::Trot, 0.0, 0.1);
+        let t = quadgait_scenario::Scenario::from_str_with("[gait]\nkind = \"trot\"", Path::new("t.toml"), &[])
+            .expect("trot scenario");
+        assert_eq!((trot.timing.step_time, trot.timing.swing_time), (t.gait.step_time(), t.gait.swing_time()));
+    }
+
+    /// The controller's options are the scenario's keys, the settle time from the gait's phase.
+    #[test]
+    fn control_options_take_the_keys_and_the_settle_rule() {
+        let s = walk();
+        let o = super::control_options(&s);
+        assert!(o.accel_feedforward);
+        assert!((o.feedback_settle - 0.0).abs() < 1e-12, "walk: 0.15 s phase -> {}", o.feedback_settle);
+        let t = quadgait_scenario::Scenario::from_str_with(
+            "[gait]\nkind = \"trot\"\n[control]\nfeedback_deadband = 0.004\nik_iterations = 5",
+            Path::new("t.toml"),
+            &[],
+        )
+        .expect("trot");
+        let o = super::control_options(&t);
+        assert!((o.feedback_settle - 0.1).abs() < 1e-12);
+        assert_eq!((o.feedback_deadband, o.ik_iterations, o.accel_feedforward), (0.004, 5, false));
+        assert_eq!(o.validate(), Ok(()));
     }
 }

@@ -444,8 +444,9 @@ fn run_child(sweep: &Sweep, t: &TrialSpec, opts: &RunOptions) -> Option<TrialRes
     }
     cmd.arg("--out").arg(&dir).stdin(Stdio::null()).stdout(stdout).stderr(stderr);
     if opts.jobs > 1 {
-        // Several trials share the cores: their planner threads block instead of polling.
-        cmd.env("QUADGAIT_SPIN", "0");
+        // Several trials share the cores: their planner threads block instead of polling (a
+        // thread-layout key: wall times change, figures do not; the summary's options record it).
+        cmd.arg("--set").arg("runtime.spin_wait=false");
     }
     // Own process group: a terminal's Ctrl-C reaches only the sweep, which decides what the children do.
     cmd.process_group(0);

@@ -1,22 +1,20 @@
-//! DART trial: IK stance, a physics loop at the scenario's physics rate with
-//! a [`Controller`] called every MPC tick, joint torques every physics step,
-//! pushes, fall detection, and the outputs (summary.json, trial.csv, body
-//! pose frames for a replay writer).
+//! The DART trial loop: the IK stance, a physics loop at the scenario's physics rate with a
+//! [`Controller`] called every MPC tick, joint torques every physics step ([`joint_torques`]),
+//! pushes, fall detection and the slip meter. It knows no gait: a controller hands it references
+//! and, per tick, what the tick's trial.csv row records ([`TickOut`]).
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use crate::dart::{
-    rpy_to_rotation, BaseState, BodyPose, Collision, FeedforwardTerms, RobotState, Sim, SimConfig, SimState,
-    TaskJacobian,
+use quadgait_control::{joint_torques as torque_law, Gains, Reference};
+use quadgait_dart::ik::{self, IkOptions, IkSolution, IkTargets};
+use quadgait_dart::{
+    joint_names, rpy_to_rotation, BaseState, BodyPose, ControlTerms, Robot, RobotState, Sim, SimConfig, SimState,
 };
+
 use crate::error::AppError;
-use crate::ik::{self, IkOptions, IkSolution, IkTargets};
-use crate::robot::{joint_names, Robot, LEGS};
 
 /// Upstream standing pose (ANYmal B SRDF "standing"), quadgait order: front
 /// knees negative, hind knees positive (the "><" configuration).
@@ -31,42 +29,20 @@ pub const STANDING_BASE_Z: f64 = 0.4792;
 /// Largest IK miss accepted for a stance, m.
 pub const STANCE_TOLERANCE: f64 = 1e-4;
 
-/// What a controller asks of the joints until its next tick.
+/// What a controller's tick gives the loop: the joint references until the next tick, and what
+/// trial.csv's row of this tick records of the controller (None: no columns of its own).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Reference {
-    /// Joint angles, rad, quadgait order.
-    pub joint_q: [f64; 12],
-    /// Joint rates, rad/s.
-    pub joint_dq: [f64; 12],
-    /// Feet meant to be on the ground (carry the body), [`LEGS`] order.
-    pub stance: [bool; 4],
-    /// Generalized force the stance contacts add on the base DOFs beyond `h_base`, N m and N
-    /// (free-joint order [rot(3), pos(3)]): `J_com,baseᵀ m c̈*` for a CoM meant to accelerate at
-    /// c̈* (zero: static balance).
-    pub base_force: [f64; 6],
+pub struct TickOut {
+    pub reference: Reference,
+    pub record: Option<RowReference>,
 }
 
-impl Reference {
-    /// The reference `elapsed` s after its tick: `q*(t) = q* + q̇* · elapsed` (rad), rates held.
-    pub fn at(&self, elapsed: f64) -> Reference {
-        Reference { joint_q: std::array::from_fn(|i| self.joint_q[i] + self.joint_dq[i] * elapsed), ..*self }
-    }
-}
-
-/// A gait controller, called once per MPC tick (every `mpc_timestep`); the
-/// loop turns its [`Reference`] into torques every physics step
-/// ([`joint_torques`]). A controller that needs IK must run it on its own
-/// kinematic [`Sim`] (e.g. `Sim::from_robot(robot.clone(), &cfg)`): [`ik::solve`]
-/// moves the Sim it is given.
+/// A controller, called once per MPC tick (every `mpc_timestep`); the loop turns its
+/// [`Reference`] into torques every physics step ([`joint_torques`]). A controller that needs IK
+/// must run it on its own kinematic [`Sim`]: [`ik::solve`] moves the Sim it is given.
 pub trait Controller {
     /// References for the interval starting at `state.time`.
-    fn tick(&mut self, state: &SimState) -> Result<Reference, AppError>;
-
-    /// Physics steps between reads of the dynamics terms (h, contact Jacobians) that the
-    /// feedforward uses; they are held in between. 1 = every step (the default).
-    fn dynamics_period(&self) -> u64 {
-        1
-    }
+    fn tick(&mut self, state: &SimState) -> Result<TickOut, AppError>;
 
     /// Why the controller cannot go on (e.g. its planner failed); the loop then stops at the
     /// tick and reports it in [`Summary::halted`]. None by default.
@@ -83,111 +59,19 @@ pub struct StandController {
 
 impl StandController {
     pub fn new(joint_q: [f64; 12]) -> Self {
-        StandController {
-            reference: Reference { joint_q, joint_dq: [0.0; 12], stance: [true; 4], base_force: [0.0; 6] },
-        }
+        StandController { reference: Reference::hold(joint_q) }
     }
 }
 
 impl Controller for StandController {
-    fn tick(&mut self, _state: &SimState) -> Result<Reference, AppError> {
-        Ok(self.reference)
+    fn tick(&mut self, _state: &SimState) -> Result<TickOut, AppError> {
+        Ok(TickOut { reference: self.reference, record: None })
     }
 }
 
-/// Joint PD gains.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gains {
-    /// N m/rad.
-    pub kp: f64,
-    /// N m s/rad.
-    pub kd: f64,
-}
-
-/// Stance-contact balance feedforward, N m, quadgait order.
-///
-/// With h = Coriolis + gravity and J_c the stacked linear Jacobians of the
-/// stance feet, the base rows of the static balance `h = Sᵀτ + J_cᵀ f` give
-/// `J_c,baseᵀ f = h_base`, solved for the least-norm contact forces
-/// `f = A⁺ h_base` (A = J_c,baseᵀ, 6 × 3k); then `τ_ff = h_joints − J_c,jointsᵀ f`.
-/// No stance foot: τ_ff = h_joints.
-pub fn balance_feedforward<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [f64; 12] {
-    accelerating_feedforward(d, stance, &[0.0; 6])
-}
-
-/// [`balance_feedforward`] for a base that must also receive `base_force` (N m, N; see
-/// [`Reference::base_force`]): `J_c,baseᵀ f = h_base + base_force`.
-pub fn accelerating_feedforward<D: FeedforwardTerms + ?Sized>(
-    d: &D,
-    stance: &[bool; 4],
-    base_force: &[f64; 6],
-) -> [f64; 12] {
-    let h = d.coriolis_gravity();
-    let mut tau: [f64; 12] = std::array::from_fn(|i| h[6 + i]);
-    for (leg, f) in accelerating_contact_forces(d, stance, base_force).iter().enumerate() {
-        let f = nalgebra::Vector3::from(*f);
-        let jt_f = d.foot_jacobians()[leg].transpose() * f; // 18
-        for (i, t) in tau.iter_mut().enumerate() {
-            *t -= jt_f[6 + i];
-        }
-    }
-    tau
-}
-
-/// Least-norm contact forces (N, world frame, [`LEGS`] order; zero for
-/// swing feet) solving the base rows `J_c,baseᵀ f = h_base`: `f = Aᵀ (A Aᵀ)⁻¹ h_base`
-/// with A = J_c,baseᵀ (a 1e-9 ridge keeps a lone foot's singular A Aᵀ solvable).
-pub fn contact_forces<D: FeedforwardTerms + ?Sized>(d: &D, stance: &[bool; 4]) -> [[f64; 3]; 4] {
-    accelerating_contact_forces(d, stance, &[0.0; 6])
-}
-
-/// [`contact_forces`] solving `J_c,baseᵀ f = h_base + base_force`.
-pub fn accelerating_contact_forces<D: FeedforwardTerms + ?Sized>(
-    d: &D,
-    stance: &[bool; 4],
-    base_force: &[f64; 6],
-) -> [[f64; 3]; 4] {
-    let h = d.coriolis_gravity();
-    let jac = d.foot_jacobians();
-    let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
-    let mut out = [[0.0; 3]; 4];
-    if legs.is_empty() {
-        return out;
-    }
-    let k = 3 * legs.len();
-    let a = DMatrix::from_fn(6, k, |r, c| jac[legs[c / 3]][(c % 3, r)]);
-    let hb = DVector::from_fn(6, |r, _| h[r] + base_force[r]);
-    let aat = &a * a.transpose() + DMatrix::identity(6, 6) * 1e-9;
-    let Some(y) = aat.lu().solve(&hb) else {
-        return out;
-    };
-    let f = a.transpose() * y;
-    for (i, &leg) in legs.iter().enumerate() {
-        out[leg] = [f[3 * i], f[3 * i + 1], f[3 * i + 2]];
-    }
-    out
-}
-
-/// `J_com,baseᵀ m a`, N m and N: the generalized force on the base DOFs that accelerates a
-/// robot of `mass` kg at `accel` (m/s², world) through its CoM ([`Reference::base_force`]);
-/// rows 0..3 of `task_jacobian` are J_com.
-pub fn accel_base_force(task_jacobian: &TaskJacobian, mass: f64, accel: [f64; 3]) -> [f64; 6] {
-    std::array::from_fn(|c| (0..3).map(|k| task_jacobian[(k, c)] * mass * accel[k]).sum())
-}
-
-/// Joint torques: `τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff` with τ_ff from
-/// [`accelerating_feedforward`] (the reference's stance and base force), N m, before the effort
-/// clamp of [`Sim`].
-pub fn joint_torques<D: FeedforwardTerms + ?Sized>(
-    reference: &Reference,
-    state: &SimState,
-    d: &D,
-    g: &Gains,
-) -> [f64; 12] {
-    let ff = accelerating_feedforward(d, &reference.stance, &reference.base_force);
-    let q = state.joint_q();
-    let dq = state.joint_dq();
-    std::array::from_fn(|i| g.kp * (reference.joint_q[i] - q[i]) + g.kd * (reference.joint_dq[i] - dq[i]) + ff[i])
+/// The torque law of `quadgait-control` at the simulated state with DART's h and foot Jacobians.
+pub fn joint_torques(reference: &Reference, state: &SimState, d: &ControlTerms, g: &Gains) -> [f64; 12] {
+    torque_law(reference, &state.joint_q(), &state.joint_dq(), &d.coriolis_gravity, &d.foot_jacobians, g)
 }
 
 /// An external force on the base, world frame.
@@ -332,9 +216,9 @@ pub fn fall_reason(state: &SimState, limits: &FallLimits) -> Option<String> {
     None
 }
 
-/// summary.json.
+/// The loop's own figures of a trial (summary.json's physical part).
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Summary {
+pub struct LoopFigures {
     pub fell: bool,
     pub fall_time_s: Option<f64>,
     pub fall_reason: Option<String>,
@@ -369,9 +253,6 @@ pub struct Summary {
     pub collision: String,
     /// The controller stopped the trial early without a fall (e.g. "planner failed at 10.170 s: ...").
     pub halted: Option<String>,
-    /// Gait figures and verdict (walking controller only; flattened into summary.json).
-    #[serde(flatten)]
-    pub gait: Option<crate::walk::GaitMetrics>,
 }
 
 /// One trial.csv row (every MPC tick).
@@ -407,7 +288,7 @@ pub struct RowReference {
 }
 
 /// trial.csv's columns after the contacts when a gait controller ran.
-const REFERENCE_COLUMNS: &str =
+pub const REFERENCE_COLUMNS: &str =
     ",com_vx,com_vy,com_ref_x,com_ref_y,com_ref_z,com_vel_ref_x,com_vel_ref_y,zmp_x,zmp_y,changed";
 
 /// Body poses at one instant (for a 3D replay).
@@ -425,7 +306,7 @@ pub struct Frame {
 /// A foothold of the trial, world frame of the trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrialFoothold {
-    /// Leg index in [`LEGS`] order: 0 LF, 1 LH, 2 RF, 3 RH.
+    /// Leg index in LEGS order: 0 LF, 1 LH, 2 RF, 3 RH.
     pub leg: usize,
     /// Foot centre on the ground, m.
     pub xy: [f64; 2],
@@ -433,18 +314,15 @@ pub struct TrialFoothold {
     pub t_touchdown: Option<f64>,
 }
 
-/// What a trial produced.
+/// What the loop produced.
 #[derive(Debug, Clone)]
-pub struct TrialOutcome {
-    pub summary: Summary,
+pub struct LoopOutcome {
+    pub figures: LoopFigures,
+    /// One row per tick, and the final state.
     pub rows: Vec<Row>,
     /// Body poses every MPC tick and at the end; after a fall they go on for [`FALL_SETTLE_S`] more
-    /// (the rows and the summary stop at the fall).
+    /// (the rows and the figures stop at the fall).
     pub frames: Vec<Frame>,
-    /// Footholds (planned for a gait; the four stance feet for a stand).
-    pub footholds: Vec<TrialFoothold>,
-    /// ZMP on the ground per frame (same length as `frames`), m; `None` when not known.
-    pub zmp: Vec<Option<[f64; 2]>>,
 }
 
 fn row(st: &SimState) -> Row {
@@ -472,7 +350,7 @@ fn close_row_torques(rows: &mut [Row], tick_tau: &mut [f64; 12]) {
 /// state, computes torques from the current [`Reference`], applies the push,
 /// steps DART once and checks for a fall; the controller is called every
 /// `mpc_timestep`. Stops at `duration` or at the first fall.
-pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) -> Result<TrialOutcome, AppError> {
+pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) -> Result<LoopOutcome, AppError> {
     let dt = sim.timestep();
     let per_tick = (cfg.mpc_timestep / dt).round().max(1.0) as u64;
     let n_steps = (cfg.duration / dt).round() as u64;
@@ -481,11 +359,11 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let steps0 = sim.step_count();
     let mut st = sim.state()?;
     let com_start = st.com;
-    let footholds: Vec<TrialFoothold> =
-        (0..4).map(|leg| TrialFoothold { leg, xy: [st.feet[leg][0], st.feet[leg][1]], t_touchdown: None }).collect();
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
     let mut frames = Vec::with_capacity(rows.capacity());
-    let mut reference = controller.tick(&st)?;
+    let first = controller.tick(&st)?;
+    let mut reference = first.reference;
+    let mut record = first.record;
     let mut t_tick = st.time;
     let mut min_z = st.base.position[2];
     let mut max_tilt: f64 = 0.0;
@@ -495,7 +373,6 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut peak_tau_joint = 0;
     let mut slip = SlipMeter::new(sim.robot().foot_radius);
     let mut fall: Option<(f64, String)> = None;
-    let dyn_every = controller.dynamics_period().max(1);
     let mut halted: Option<String> = None;
     // Per-step read of h and the foot Jacobians only (the feedforward uses nothing else).
     let mut d = sim.control_terms()?;
@@ -506,7 +383,8 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     for k in 0..n_steps {
         if k % per_tick == 0 {
             if k > 0 {
-                reference = controller.tick(&st)?;
+                let out = controller.tick(&st)?;
+                (reference, record) = (out.reference, out.record);
                 t_tick = st.time;
             }
             if let Some(why) = controller.halted() {
@@ -514,10 +392,10 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
                 break;
             }
             close_row_torques(&mut rows, &mut tick_tau);
-            rows.push(row(&st));
+            rows.push(Row { reference: record, ..row(&st) });
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
-        if k > 0 && k % dyn_every == 0 {
+        if k > 0 {
             d = sim.control_terms()?;
         }
         let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
@@ -557,7 +435,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     sim.set_base_force([0.0; 3])?;
     let wall_s = wall0.elapsed().as_secs_f64();
     let duration_s = st.time;
-    let summary = Summary {
+    let figures = LoopFigures {
         fell: fall.is_some(),
         fall_time_s: fall.as_ref().map(|f| f.0),
         fall_reason: fall.map(|f| f.1),
@@ -577,14 +455,12 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),
         halted,
-        gait: None,
     };
-    if summary.fell {
+    if figures.fell {
         // Frames only: a failure here just ends the replay at the fall.
         let _ = settle_after_fall(sim, &reference, &cfg.gains, per_tick, &mut frames);
     }
-    let zmp = vec![None; frames.len()];
-    Ok(TrialOutcome { summary, rows, frames, footholds, zmp })
+    Ok(LoopOutcome { figures, rows, frames })
 }
 
 /// Simulated time logged after a fall for the replay (frames only, not rows or summary), s.
@@ -677,136 +553,6 @@ pub fn solve_stance(
         });
     }
     Ok(sol)
-}
-
-/// The loop settings of a scenario.
-pub fn config_of(s: &quadgait_scenario::Scenario) -> TrialConfig {
-    TrialConfig {
-        duration: s.trial.duration,
-        mpc_timestep: s.mpc.timestep,
-        sim: SimConfig { timestep: s.trial.physics_timestep, collision: s.trial.collision, friction: s.trial.friction },
-        gains: Gains { kp: s.control.kp, kd: s.control.kd },
-        push: PushSpec { start: s.push.start, duration: s.push.duration, force: s.push.force },
-        fall: FallLimits { min_base_height: s.fall.min_base_height, max_tilt_deg: s.fall.max_tilt_deg },
-    }
-}
-
-/// Hook for a replay writer (quadgait-viz): called after the outputs are
-/// written with the outcome (body pose frames), the robot model (collision
-/// shapes per link) and the output folder.
-pub type ReplayHook<'a> = &'a dyn Fn(&TrialOutcome, &Robot, &Path) -> Result<(), AppError>;
-
-/// Load a scenario, solve the stance, run the standing trial, write
-/// `out/summary.json` and `out/trial.csv`, then call `replay` if given.
-pub fn run_scenario(
-    path: &Path,
-    overrides: &[String],
-    out: &Path,
-    replay: Option<ReplayHook<'_>>,
-) -> Result<TrialOutcome, AppError> {
-    let scenario = quadgait_scenario::Scenario::load(path, overrides)?;
-    let outcome_and_robot = run_loaded(&scenario, None)?;
-    write_outputs(&outcome_and_robot.0, out)?;
-    if let Some(hook) = replay {
-        hook(&outcome_and_robot.0, &outcome_and_robot.1, out)?;
-    }
-    Ok(outcome_and_robot.0)
-}
-
-/// Run an already loaded scenario (the standing controller; `collision`
-/// overrides the scenario's detector). Returns the outcome and the robot.
-pub fn run_loaded(
-    scenario: &quadgait_scenario::Scenario,
-    collision: Option<Collision>,
-) -> Result<(TrialOutcome, Robot), AppError> {
-    let mut cfg = config_of(scenario);
-    if let Some(c) = collision {
-        cfg.sim.collision = c;
-    }
-    if scenario.gait.kind != quadgait_scenario::GaitKind::Stand {
-        return crate::walk::run_gait(scenario, cfg, &crate::walk::WalkOptions::of_scenario(scenario));
-    }
-    let mut sim = Sim::load(&scenario.robot.urdf, &cfg.sim)?;
-    let r = &scenario.robot;
-    let stance =
-        solve_stance(&mut sim, &scenario.source, r.com_height, r.length, r.half_width, scenario.control.ik_damping)?;
-    sim.set_state(&stance.state)?;
-    let mut controller = StandController::new(stance.state.joint_q);
-    let outcome = run(&mut sim, &mut controller, &cfg)?;
-    Ok((outcome, sim.robot().clone()))
-}
-
-fn io_err(path: PathBuf) -> impl FnOnce(std::io::Error) -> AppError {
-    move |source| AppError::Io { path, source }
-}
-
-/// Write `dir/summary.json` and `dir/trial.csv` (creating `dir`).
-pub fn write_outputs(outcome: &TrialOutcome, dir: &Path) -> Result<(), AppError> {
-    std::fs::create_dir_all(dir).map_err(io_err(dir.to_path_buf()))?;
-    let sp = dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&outcome.summary)
-        .map_err(|e| AppError::Io { path: sp.clone(), source: std::io::Error::other(e) })?;
-    std::fs::write(&sp, json + "\n").map_err(io_err(sp.clone()))?;
-    let cp = dir.join("trial.csv");
-    let mut text = String::from("time_s,base_x,base_y,base_z,roll,pitch,yaw,com_x,com_y,com_z");
-    for leg in LEGS {
-        text.push_str(&format!(",{leg}_x,{leg}_y,{leg}_z"));
-    }
-    for leg in LEGS {
-        text.push_str(&format!(",{leg}_contact"));
-    }
-    let with_ref = outcome.rows.iter().any(|r| r.reference.is_some());
-    if with_ref {
-        text.push_str(REFERENCE_COLUMNS);
-    }
-    for j in joint_names() {
-        text.push_str(&format!(",tau_{j}"));
-    }
-    text.push('\n');
-    for r in &outcome.rows {
-        let mut line = format!("{:.3}", r.time);
-        for v in r.base_pos.iter().chain(&r.base_rpy).chain(&r.com).chain(r.feet.iter().flatten()) {
-            line.push_str(&format!(",{v:.6}"));
-        }
-        for c in r.contact {
-            line.push_str(if c { ",1" } else { ",0" });
-        }
-        match (with_ref, r.reference) {
-            (true, Some(g)) => {
-                for v in g.com_vel.iter().chain(&g.com_ref).chain(&g.com_vel_ref).chain(&g.zmp) {
-                    line.push_str(&format!(",{v:.6}"));
-                }
-                line.push_str(if g.changed { ",1" } else { ",0" });
-            }
-            // the final state has no tick: empty cells
-            (true, None) => line.push_str(&",".repeat(REFERENCE_COLUMNS.matches(',').count())),
-            (false, _) => {}
-        }
-        match r.tau_peak {
-            Some(tau) => tau.iter().for_each(|t| line.push_str(&format!(",{t:.3}"))),
-            None => line.push_str(&",".repeat(12)),
-        }
-        line.push('\n');
-        text.push_str(&line);
-    }
-    let mut f = std::fs::File::create(&cp).map_err(io_err(cp.clone()))?;
-    f.write_all(text.as_bytes()).map_err(io_err(cp))?;
-    Ok(())
-}
-
-/// Median of a non-empty slice (NaN-free input), else 0.
-pub fn median(v: &[f64]) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return 0.0;
-    }
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
 }
 
 #[cfg(test)]

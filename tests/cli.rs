@@ -1,4 +1,5 @@
-//! The real binary: standing trial, a hard shove, and bad input (exit 2).
+//! The real binary: standing trial, a hard shove, bad input (exit 2), and a copy of the binary
+//! run away from its source tree.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -129,10 +130,63 @@ fn bad_input_exits_2_naming_file_and_key() {
     expect_exit_2(&["trial", st, "--set", "trial.physics_timestep=0.003"], &["stand.toml", "trial.physics_timestep"]);
     let no_urdf = dir.join("nourdf.toml");
     std::fs::write(&no_urdf, "[robot]\nurdf = \"missing.urdf\"\n").expect("write");
-    expect_exit_2(&["trial", no_urdf.to_str().expect("utf8")], &["missing.urdf"]);
+    expect_exit_2(&["trial", no_urdf.to_str().expect("utf8")], &["nourdf.toml", "robot.urdf", "missing.urdf"]);
+    // The new keys are validated like the old ones.
+    expect_exit_2(&["trial", st, "--set", "control.feedback_gain=1.5"], &["stand.toml", "control.feedback_gain"]);
+    expect_exit_2(&["trial", st, "--set", "control.ik_iterations=0"], &["stand.toml", "control.ik_iterations"]);
+    expect_exit_2(&["trial", st, "--set", "verdict.max_foot_slip=nan"], &["stand.toml", "verdict.max_foot_slip"]);
+    expect_exit_2(&["trial", st, "--set", "runtime.threads=2"], &["stand.toml", "threads"]);
     let bad_urdf = dir.join("bad.urdf");
     std::fs::write(&bad_urdf, "<robot name='x'><link name='a'>").expect("write");
     let bad_urdf_toml = dir.join("badurdf.toml");
     std::fs::write(&bad_urdf_toml, "[robot]\nurdf = \"bad.urdf\"\n").expect("write");
     expect_exit_2(&["trial", bad_urdf_toml.to_str().expect("utf8")], &["bad.urdf"]);
+}
+
+/// A binary copied out of the build (as `cargo install` leaves it) still has its robot: the
+/// default URDF is built in, not read from the source tree. Run from an empty folder with a
+/// scenario of its own, it stands its 0.5 s and says where the model came from.
+#[test]
+fn a_copied_binary_runs_without_its_source_tree() {
+    let dir = tmp("copied");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let exe = dir.join("quadgait");
+    std::fs::copy(env!("CARGO_BIN_EXE_quadgait"), &exe).expect("copy the binary");
+    std::fs::write(dir.join("s.toml"), "[trial]\nduration = 0.5\n").expect("write");
+    let o = Command::new(&exe)
+        .current_dir(&dir)
+        .args(["trial", "s.toml", "--out", "out"])
+        .env_remove("CARGO_MANIFEST_DIR")
+        .output()
+        .expect("run the copy");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&dir.join("out"));
+    assert_eq!(s["fell"], false);
+    assert!((s["duration_s"].as_f64().expect("dur") - 0.5).abs() < 1e-9);
+    assert!(dir.join("out/replay.html").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The controller's per-tick log is a flag, not an environment variable: one row per MPC tick.
+#[test]
+fn tick_log_flag_writes_one_row_per_tick() {
+    let dir = tmp("ticklog");
+    let trot = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
+    let log = dir.join("ticks.csv");
+    let o = run(&[
+        "trial",
+        trot.to_str().expect("utf8"),
+        "--set",
+        "trial.duration=0.5",
+        "--out",
+        dir.join("out").to_str().expect("utf8"),
+        "--tick-log",
+        log.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&log).expect("tick log");
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("t,cx,cy,cz,"), "{}", lines[0]);
+    assert_eq!(lines.len(), 1 + 50, "header and 50 ticks");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -6,8 +6,6 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use quadgait::trial::Reference;
-use quadgait::walk::{displacement, heading_error_deg, liftoff_weight, settle_time, solve_stats, Criterion, FrameMap};
 use serde_json::Value;
 
 fn root() -> &'static Path {
@@ -16,11 +14,6 @@ fn root() -> &'static Path {
 
 /// Run `quadgait trial` on a scenario with overrides; (exit code, summary.json).
 fn trial(name: &str, scenario: &str, sets: &[&str]) -> (i32, Value) {
-    trial_env(name, scenario, sets, &[])
-}
-
-/// [`trial`] with environment variables for the child (the controller's development knobs).
-fn trial_env(name: &str, scenario: &str, sets: &[&str], env: &[(&str, &str)]) -> (i32, Value) {
     let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials").join(name);
     let _ = std::fs::remove_dir_all(&out);
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
@@ -29,10 +22,7 @@ fn trial_env(name: &str, scenario: &str, sets: &[&str], env: &[(&str, &str)]) ->
         cmd.arg("--set").arg(s);
     }
     // The tests run trials side by side: planner threads block instead of polling.
-    cmd.env("QUADGAIT_SPIN", "0");
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
+    cmd.arg("--set").arg("runtime.spin_wait=false");
     let o = cmd.output().expect("run quadgait");
     let code = o.status.code().unwrap_or(-1);
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
@@ -83,10 +73,15 @@ fn check_realizable_timed(
     assert!((plan / hand - 1.0).abs() < 0.10, "plan {plan} m vs {hand} m by hand: {msg}");
     let dh = (f(s, "plan_heading_deg") - heading_deg + 540.0).rem_euclid(360.0) - 180.0;
     assert!(dh.abs() < 1.0, "plan heading: {msg}");
-    assert!((dist / plan - 1.0).abs() <= 0.20, "distance {dist} m vs plan {plan} m: {msg}");
+    // The verdict's limits as the summary states them (`[verdict]`), and their defaults.
+    let limit = |c: &str| s["criteria"][c]["limit"].as_f64().unwrap_or_else(|| panic!("no {c} limit: {msg}"));
+    let (d_max, h_max, slip_max) = (limit("distance_error"), limit("heading_error_deg"), limit("foot_slip_m"));
+    let v = quadgait_scenario::Verdict::default();
+    assert_eq!((d_max, h_max, slip_max), (v.max_distance_error, v.max_heading_error_deg, v.max_foot_slip), "{msg}");
+    assert!((dist / plan - 1.0).abs() <= d_max, "distance {dist} m vs plan {plan} m: {msg}");
     let eh = (head - f(s, "plan_heading_deg") + 540.0).rem_euclid(360.0) - 180.0;
-    assert!(eh.abs() <= 5.0, "heading {head} deg: {msg}");
-    assert!(f(s, "max_foot_slip_m") < 0.02, "slip: {msg}");
+    assert!(eh.abs() <= h_max, "heading {head} deg: {msg}");
+    assert!(f(s, "max_foot_slip_m") < slip_max, "slip: {msg}");
     assert!(f(s, "peak_joint_torque_nm") < 80.0, "torque saturated: {msg}");
     assert!(f(s, "com_tracking_rmse_m") < 0.05, "tracking: {msg}");
     assert_eq!(s["passed"], Value::Bool(true), "verdict: {msg}");
@@ -144,7 +139,7 @@ fn trot_at_120_deg_lands_early_without_sliding() {
     assert!(f(&s, "max_foot_slip_m") < 0.012, "slip {}", f(&s, "max_foot_slip_m"));
     // The same trial dragging the early foot on (the old behaviour) slides past the 2 cm limit.
     let (_, off) =
-        trial_env("trot_h120_dragged", "trot_phi0.toml", &["gait.heading_deg=120.0"], &[("QUADGAIT_EARLY", "0")]);
+        trial("trot_h120_dragged", "trot_phi0.toml", &["gait.heading_deg=120.0", "control.early_touchdown=false"]);
     assert!(f(&off, "max_foot_slip_m") > 0.015, "slip without the stop {}", f(&off, "max_foot_slip_m"));
 }
 
@@ -192,21 +187,12 @@ fn the_feedback_gate_follows_the_step_time() {
     check_realizable_timed("trot_h120_step06", c, &s, false, 0.15, 120.0, 0.6);
     let (c, s) = trial("trot_h30_step10", "trot_phi0.toml", &["gait.heading_deg=30.0", "gait.step_time=1.0"]);
     check_realizable_timed("trot_h30_step10", c, &s, false, 0.15, 30.0, 1.0);
-    let (_, fixed) = trial_env(
+    let (_, fixed) = trial(
         "trot_h30_step10_settle01",
         "trot_phi0.toml",
-        &["gait.heading_deg=30.0", "gait.step_time=1.0"],
-        &[("QUADGAIT_SETTLE", "0.1")],
+        &["gait.heading_deg=30.0", "gait.step_time=1.0", "control.feedback_settle=0.1"],
     );
     assert_eq!(fixed["passed"], Value::Bool(false), "{fixed:#}");
-}
-
-#[test]
-fn settle_time_leaves_the_last_fifth_of_a_second_of_the_four_feet_phase() {
-    assert!((settle_time(0.8 - 0.5) - 0.1).abs() < 1e-12);
-    assert!((settle_time(0.5) - 0.3).abs() < 1e-12);
-    assert_eq!(settle_time(0.1), 0.0);
-    assert_eq!(settle_time(0.2), 0.0);
 }
 
 /// The straight-knee bug: walking forward-right (300 deg) with 0.15 m steps the front right leg
@@ -321,11 +307,10 @@ fn a_sideways_push_leaves_the_trot_its_stance_shape() {
 /// with `halted` and a failed verdict.
 #[test]
 fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
-    let (c, s) = trial_env(
+    let (c, s) = trial(
         "trot_full_feedback",
         "trot_phi0.toml",
-        &["trial.duration=8.0", "mpc.project_dcm=false"],
-        &[("QUADGAIT_FB_VEL", "1")],
+        &["trial.duration=8.0", "mpc.project_dcm=false", "control.feedback_velocity_gain=1"],
     );
     assert_eq!(c, 1, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
@@ -336,78 +321,23 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
     assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(false), "{s:#}");
 }
 
-// Pure pieces, against hand-worked values.
-
+/// The house move (crates control and dart, one controller interface) changed no figure: the
+/// default trot and walk end where they ended before it, to 1e-9, with the same peak torque.
 #[test]
-fn reference_interpolates_joint_angles_linearly_between_ticks() {
-    let r = Reference {
-        joint_q: [0.1; 12],
-        joint_dq: std::array::from_fn(|i| i as f64),
-        stance: [true; 4],
-        base_force: [0.0; 6],
-    };
-    let a = r.at(0.004);
-    for i in 0..12 {
-        assert!((a.joint_q[i] - (0.1 + 0.004 * i as f64)).abs() < 1e-15);
-        assert_eq!(a.joint_dq[i], i as f64);
+fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
+    // summary.json of 17e8bbf (before the move), `quadgait trial scenarios/X.toml`.
+    let pins = [
+        ("trot_phi0", 1.8127119703771164, -0.7988852077746018, 40.229389609340785),
+        ("walk_phi0", 0.9602027006366448, 0.6127802748653526, 41.874580437108015),
+    ];
+    for (name, distance, heading, peak) in pins {
+        let (c, s) = trial(&format!("{name}_pinned"), &format!("{name}.toml"), &[]);
+        assert_eq!(c, 0, "{s:#}");
+        for (key, want) in [("distance_m", distance), ("heading_deg", heading), ("peak_joint_torque_nm", peak)] {
+            assert!((f(&s, key) - want).abs() <= 1e-9, "{name} {key}: {} against {want}", f(&s, key));
+        }
+        // The options the run used are recorded.
+        assert_eq!(s["options"]["control"]["ik_iterations"], 3, "{s:#}");
+        assert_eq!(s["options"]["runtime"]["spin_wait"], false, "{s:#}");
     }
-    assert_eq!(r.at(0.0), r);
-}
-
-/// The swing from where the foot stood: the lift-off offset's weight is 1 at lift-off and 0 at
-/// touchdown, with zero rate at both ends (the swing's horizontal velocity stays continuous), and
-/// its rate is the weight's derivative.
-#[test]
-fn liftoff_offset_fades_smoothly_over_the_swing() {
-    let t = 0.5;
-    assert_eq!(liftoff_weight(true, 0.0, t), (1.0, 0.0));
-    assert_eq!(liftoff_weight(true, t, t), (0.0, 0.0));
-    assert_eq!(liftoff_weight(true, 2.0 * t, t), (0.0, 0.0));
-    assert!((liftoff_weight(true, 0.25, t).0 - 0.5).abs() < 1e-15);
-    let h = 1e-6;
-    for i in 1..10 {
-        let e = t * i as f64 / 10.0;
-        let fd = (liftoff_weight(true, e + h, t).0 - liftoff_weight(true, e - h, t).0) / (2.0 * h);
-        assert!((fd - liftoff_weight(true, e, t).1).abs() < 1e-6, "at {e} s");
-    }
-    assert_eq!(liftoff_weight(false, 0.1, t), (0.0, 0.0));
-}
-
-#[test]
-fn frame_map_puts_the_planners_initial_com_over_the_origin_and_feet_at_sphere_centres() {
-    let m = FrameMap { x0: 0.44, foot_radius: 0.031 };
-    assert_eq!(m.point([0.44, 0.0, 0.5]), [0.0, 0.0, 0.5]);
-    assert_eq!(m.foot([0.88, -0.259, 0.0]), [0.44, -0.259, 0.031]);
-    let p = [0.3, 0.2, 0.5];
-    assert_eq!(m.point(m.to_planner(p)), p);
-}
-
-#[test]
-fn displacement_and_heading_error_by_hand() {
-    let (d, h) = displacement([1.0, 1.0, 0.5], [1.0 - 3.0, 1.0 - 4.0, 0.0]);
-    assert!((d - 5.0).abs() < 1e-12);
-    assert!((h - (-4f64).atan2(-3.0).to_degrees()).abs() < 1e-12);
-    // Wrapping: -179 vs 179 is 2 degrees apart, 90 vs -90 is 180.
-    assert!((heading_error_deg(-179.0, 179.0) - 2.0).abs() < 1e-12);
-    assert!((heading_error_deg(90.0, -90.0) - 180.0).abs() < 1e-12);
-    assert!((heading_error_deg(10.0, 365.0) - 5.0).abs() < 1e-12);
-}
-
-#[test]
-fn solve_stats_nearest_rank_p99_and_nan_ignored() {
-    let v: Vec<f64> = (1..=200).map(f64::from).chain([f64::NAN]).collect();
-    let s = solve_stats(&v);
-    assert_eq!(s.median, 100.5);
-    assert_eq!(s.p99, 198.0); // ceil(0.99 * 200) = 198th smallest
-    assert_eq!(s.max, 200.0);
-    let e = solve_stats(&[]);
-    assert_eq!((e.median, e.p99, e.max), (0.0, 0.0, 0.0));
-}
-
-#[test]
-fn criterion_nan_fails_and_saturation_at_the_limit_fails() {
-    assert!(!Criterion::at_most(f64::NAN, 1.0).ok);
-    assert!(Criterion::at_most(1.0, 1.0).ok);
-    assert!(!Criterion::below(80.0, 80.0).ok);
-    assert!(Criterion::below(79.9, 80.0).ok);
 }

@@ -3,13 +3,43 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Vector3};
-use quadgait::dart::BaseState;
-use quadgait::ik::{self, IkOptions};
-use quadgait::trial::{
-    accel_base_force, accelerating_contact_forces, accelerating_feedforward, balance_feedforward, contact_forces,
-    fall_reason, flipped_knees, median, solve_stance, stance_targets, FallLimits, PushSpec, STANDING_POSE,
-};
-use quadgait::{AppError, RobotState, Sim, SimConfig, SimState};
+use quadgait::metrics::median;
+use quadgait::trial::{fall_reason, flipped_knees, solve_stance, stance_targets, FallLimits, PushSpec, STANDING_POSE};
+use quadgait::AppError;
+use quadgait_dart::ik::{self, IkOptions};
+use quadgait_dart::{BaseState, ControlTerms, Dynamics, RobotState, Sim, SimConfig, SimState};
+
+/// The feedforward maths of quadgait-control on DART's terms.
+trait Terms {
+    fn terms(&self) -> (&nalgebra::SVector<f64, 18>, &[quadgait_control::Jac; 4]);
+}
+impl Terms for Dynamics {
+    fn terms(&self) -> (&nalgebra::SVector<f64, 18>, &[quadgait_control::Jac; 4]) {
+        (&self.coriolis_gravity, &self.foot_jacobians)
+    }
+}
+impl Terms for ControlTerms {
+    fn terms(&self) -> (&nalgebra::SVector<f64, 18>, &[quadgait_control::Jac; 4]) {
+        (&self.coriolis_gravity, &self.foot_jacobians)
+    }
+}
+fn contact_forces(d: &impl Terms, stance: &[bool; 4]) -> [[f64; 3]; 4] {
+    let (h, j) = d.terms();
+    quadgait_control::contact_forces(h, j, stance)
+}
+fn balance_feedforward(d: &impl Terms, stance: &[bool; 4]) -> [f64; 12] {
+    let (h, j) = d.terms();
+    quadgait_control::balance_feedforward(h, j, stance)
+}
+fn accelerating_contact_forces(d: &impl Terms, stance: &[bool; 4], bf: &[f64; 6]) -> [[f64; 3]; 4] {
+    let (h, j) = d.terms();
+    quadgait_control::accelerating_contact_forces(h, j, stance, bf)
+}
+fn accelerating_feedforward(d: &impl Terms, stance: &[bool; 4], bf: &[f64; 6]) -> [f64; 12] {
+    let (h, j) = d.terms();
+    quadgait_control::accelerating_feedforward(h, j, stance, bf)
+}
+use quadgait_control::accel_base_force;
 
 fn urdf() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/anymal_b.urdf")
@@ -74,7 +104,7 @@ fn ik_reaches_a_tilted_target_posture() {
     // General IK: a rolled and yawed base over the default footprint.
     let mut s = sim();
     let mut t = stance_targets(s.robot(), 0.48, 0.88, 0.259);
-    t.base_rotation = quadgait::dart::rpy_to_rotation([0.05, 0.0, 0.1]);
+    t.base_rotation = quadgait_dart::rpy_to_rotation([0.05, 0.0, 0.1]);
     let start = RobotState {
         base: BaseState { position: [0.0, 0.0, 0.5], ..BaseState::default() },
         joint_q: STANDING_POSE,
@@ -126,7 +156,7 @@ fn accelerating_contact_forces_push_the_com_at_the_asked_acceleration() {
     let st = s.state().expect("state");
     let base = BaseState {
         position: st.base.position,
-        rotation: quadgait::dart::rpy_to_rotation([0.05, -0.04, 0.3]),
+        rotation: quadgait_dart::rpy_to_rotation([0.05, -0.04, 0.3]),
         ..BaseState::default()
     };
     s.set_state(&RobotState { base, joint_q: st.joint_q(), joint_dq: [0.0; 12] }).expect("set");
@@ -159,7 +189,7 @@ fn state_at(z: f64, rpy: [f64; 3], others: Vec<String>) -> SimState {
     s.set_state(&RobotState {
         base: BaseState {
             position: [0.0, 0.0, z],
-            rotation: quadgait::dart::rpy_to_rotation(rpy),
+            rotation: quadgait_dart::rpy_to_rotation(rpy),
             ..BaseState::default()
         },
         joint_q: STANDING_POSE,
@@ -209,8 +239,9 @@ fn push_window_and_median() {
     assert_eq!(median(&[]), 0.0);
 }
 
-fn pushed_stand(friction: f64) -> quadgait::trial::TrialOutcome {
-    use quadgait::trial::{run, Gains, StandController, TrialConfig};
+fn pushed_stand(friction: f64) -> quadgait::trial::LoopOutcome {
+    use quadgait::trial::{run, StandController, TrialConfig};
+    use quadgait_control::Gains;
     let cfg = TrialConfig {
         duration: 0.5,
         mpc_timestep: 0.01,
@@ -233,14 +264,14 @@ fn friction_coefficient_reaches_the_contacts() {
     let m = 30.475;
     let want = 0.5 * 50.0 / m * 0.25;
     let slide = pushed_stand(0.0);
-    let dy = slide.summary.com_end[1] - slide.summary.com_start[1];
+    let dy = slide.figures.com_end[1] - slide.figures.com_start[1];
     assert!((dy - want).abs() < 0.15 * want, "{dy} vs {want}");
-    assert!(slide.summary.max_foot_slip_m > 0.1);
+    assert!(slide.figures.max_foot_slip_m > 0.1);
     let hold = pushed_stand(1.0);
-    let dy = hold.summary.com_end[1] - hold.summary.com_start[1];
+    let dy = hold.figures.com_end[1] - hold.figures.com_start[1];
     assert!(dy.abs() < 0.02, "{dy}");
-    assert!(hold.summary.max_foot_slip_m < 2e-3);
-    assert!(!hold.summary.fell);
+    assert!(hold.figures.max_foot_slip_m < 2e-3);
+    assert!(!hold.figures.fell);
     // One row per 10 ms plus the last: 50 + 1; one pose frame each.
     assert_eq!(hold.rows.len(), 51);
     assert_eq!(hold.frames.len(), 51);
@@ -255,7 +286,7 @@ fn friction_coefficient_reaches_the_contacts() {
 fn ik_solution_carries_the_task_jacobian_at_its_state() {
     let mut s = sim();
     let mut t = stance_targets(s.robot(), 0.47, 0.88, 0.259);
-    t.base_rotation = quadgait::dart::rpy_to_rotation([0.0, 0.04, -0.2]);
+    t.base_rotation = quadgait_dart::rpy_to_rotation([0.0, 0.04, -0.2]);
     t.feet[0][2] += 0.05; // LF in the air
     let start = RobotState {
         base: BaseState { position: [0.0, 0.0, 0.5], ..BaseState::default() },

@@ -2,11 +2,11 @@
 //! trial and of a shove that topples it; the replay page in headless Chromium (skipped, saying so, only
 //! when Chromium is not installed).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use quadgait::robot::Robot;
+use quadgait_dart::Robot;
 use quadgait_viz::Image;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -34,7 +34,7 @@ fn trial(out: &Path, extra: &[&str]) -> Output {
 
 /// URDF links that have collision shapes: what the replay draws.
 fn drawn_links() -> usize {
-    let robot = Robot::load(&quadgait_scenario::default_urdf()).expect("URDF");
+    let robot = Robot::builtin().expect("URDF");
     robot.links.iter().filter(|l| !l.shapes.is_empty()).count()
 }
 
@@ -118,23 +118,10 @@ fn a_long_trial_replay_is_thinned_to_stay_under_5_mb() {
     assert!(size < bound, "replay.html {size} bytes above the thinning bound {bound}");
 }
 
-fn chromium() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("QUADGAIT_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists())
-}
-
 /// Loads `page` in headless Chromium (`--dump-dom`) and returns what is wrong with it (empty: nothing);
 /// `None` when Chromium is not installed. Kills the browser (by its pid) after 120 s.
 fn page_problems(page: &Path, scratch: &Path, frames: Option<usize>) -> Option<Vec<String>> {
-    let Some(chrome) = chromium() else {
-        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the replay page was not loaded");
-        return None;
-    };
+    let chrome = quadgait_viz::chromium_for_test(&format!("replay page {}", page.display()))?;
     let profile = scratch.join(format!(
         "profile-{}",
         page.parent().and_then(Path::file_name).map(|n| n.to_string_lossy().to_string()).unwrap_or_default()

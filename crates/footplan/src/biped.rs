@@ -1,10 +1,10 @@
-//! The ideal biped (seed sections 3-5): the fictitious ZMP foot of each four-feet stance and its
-//! kinematic limits.
+//! The ideal biped (seed sections 3-5): support-point geometry. The fictitious ZMP foot of each
+//! four-feet stance, the walk's ZMP point while one foot swings, and the support polygon's margin.
+//! (The biped's kinematic limits are the IS-MPC's `BipedLimits::of_foot_box`.)
 
 use nalgebra::Vector2;
 
 use crate::leg::{GaitKind, Leg};
-use crate::params::KinematicBox;
 
 /// 2-D cross product `a.x * b.y - a.y * b.x`.
 pub(crate) fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
@@ -125,20 +125,53 @@ fn convex_hull(pts: &mut [Vector2<f64>]) -> Vec<Vector2<f64>> {
     hull
 }
 
-/// Kinematic limits of the fictitious foot relative to the previous one, m (seed Figure 4).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BipedLimits {
-    /// Largest forward move: the feet's F.
-    pub forward: f64,
-    /// Largest backward move: the feet's B.
-    pub backward: f64,
-    /// Lateral range L = (I + O) / 2 (seed section 3).
-    pub lateral: f64,
+/// [`WalkZmp::Triangle`](crate::WalkZmp::Triangle)'s ZMP point while the one leg `moving` swings
+/// from the stance `feet`: the four-feet centroid pulled into the standing triangle until it is
+/// `margin` (m) from every edge ([`pull_inside`]). A margin of the ZMP square's half-diagonal, `foot_size / sqrt(2)`, just keeps
+/// the square inside; the planner adds a clearance to it (the foot opposite the swinging one
+/// carries a share of the weight growing with the point's distance from the diagonal).
+pub fn walk_swing_point(feet: &[Vector2<f64>; 4], moving: &[Leg], margin: f64) -> Vector2<f64> {
+    let tri: Vec<Vector2<f64>> = Leg::ALL.iter().filter(|l| !moving.contains(l)).map(|l| feet[l.index()]).collect();
+    let c = centroid(feet);
+    match tri.as_slice() {
+        [a, b, d] => pull_inside(&[*a, *b, *d], c, margin),
+        _ => c,
+    }
 }
 
-/// Translates a foot box to the ideal biped: forward and backward are kept, `L = (I + O) / 2`.
-pub fn biped_limits(kin: &KinematicBox) -> BipedLimits {
-    BipedLimits { forward: kin.forward, backward: kin.backward, lateral: 0.5 * (kin.inside + kin.outside) }
+/// The point nearest to `p` whose distance to every edge of the triangle `tri` is at least `margin`
+/// (m): `p` itself when it is that deep inside; else its projection on the inset triangle, the
+/// homothety of `tri` about its incentre with ratio `(r - margin) / r` (r the inradius); the
+/// incentre when `margin >= r`.
+pub fn pull_inside(tri: &[Vector2<f64>; 3], p: Vector2<f64>, margin: f64) -> Vector2<f64> {
+    let [a, b, c] = *tri;
+    let (la, lb, lc) = ((b - c).norm(), (c - a).norm(), (a - b).norm());
+    let perimeter = la + lb + lc;
+    let area2 = cross(&(b - a), &(c - a)).abs();
+    if perimeter <= 0.0 || area2 <= 0.0 {
+        return p;
+    }
+    let incentre = (a * la + b * lb + c * lc) / perimeter;
+    let r = area2 / perimeter;
+    if margin >= r {
+        return incentre;
+    }
+    let k = (r - margin) / r;
+    let v = [a, b, c].map(|v| incentre + (v - incentre) * k);
+    let orient = cross(&(v[1] - v[0]), &(v[2] - v[0])).signum();
+    let inside = (0..3).all(|i| cross(&(v[(i + 1) % 3] - v[i]), &(p - v[i])) * orient >= 0.0);
+    if inside {
+        return p;
+    }
+    (0..3)
+        .map(|i| {
+            let (s, e) = (v[i], v[(i + 1) % 3]);
+            let d = e - s;
+            let u = ((p - s).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            s + d * u
+        })
+        .min_by(|x, y| (x - p).norm().total_cmp(&(y - p).norm()))
+        .unwrap_or(incentre)
 }
 
 #[cfg(test)]
@@ -209,13 +242,5 @@ mod tests {
         // duplicated points do not break the hull
         let same = [Vector2::new(1.0, 1.0); 4];
         assert!((support_margin(&same, &[], Vector2::new(1.0, 2.0)).expect("stance") + 1.0).abs() < 1e-15);
-    }
-
-    #[test]
-    fn biped_lateral_limit_is_mean_of_inside_and_outside() {
-        let l = biped_limits(&KinematicBox { forward: 0.2, backward: 0.1, inside: 0.02, outside: 0.08 });
-        assert_eq!(l.forward, 0.2);
-        assert_eq!(l.backward, 0.1);
-        assert!((l.lateral - 0.05).abs() < 1e-15);
     }
 }

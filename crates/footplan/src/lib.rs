@@ -5,8 +5,10 @@
 //!
 //! - [`Footplan`]: nominal steps for trot or walk along a heading, shortened to the kinematic
 //!   boxes; [`Footplan::replace_landing`] after a foot replacement.
-//! - [`support_point`], [`diagonal_crossing`], [`centroid`], [`biped_limits`]: the ideal biped;
-//!   [`support_margin`]: distance of a point to the support polygon.
+//! - [`support_point`], [`diagonal_crossing`], [`centroid`]: the ideal biped's fictitious feet;
+//!   [`walk_swing_point`], [`pull_inside`]: the walk's ZMP point while one foot swings;
+//!   [`support_margin`]: distance of a point to the support polygon. The ideal biped's kinematic
+//!   limits are `quadgait_ismpc::BipedLimits::of_foot_box`.
 //! - [`Timeline`], [`fictitious_feet`]: timing, fictitious ZMP feet and their moving constraint,
 //!   phase queries, foot references.
 //! - [`swing_point`]: swing-foot trajectory.
@@ -44,7 +46,7 @@ mod replace;
 mod swing;
 mod timeline;
 
-pub use biped::{biped_limits, centroid, diagonal_crossing, support_margin, support_point, BipedLimits};
+pub use biped::{centroid, diagonal_crossing, pull_inside, support_margin, support_point, walk_swing_point};
 pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
@@ -52,8 +54,8 @@ pub use plan::{Footplan, Step};
 pub use replace::{needs_replacement, replace_feet, replace_for_triangle, SUPPORT_WEIGHT};
 pub use swing::swing_point;
 pub use timeline::{
-    fictitious_feet, fictitious_feet_with, pull_inside, walk_swing_point, FictitiousFoot, FootState, Phase, PhaseKind,
-    Replacement, Timeline, Timing, WalkZmp, TIME_EPS,
+    fictitious_feet, fictitious_feet_with, FictitiousFoot, FootState, Phase, PhaseKind, Replacement, Timeline, Timing,
+    WalkZmp, TIME_EPS,
 };
 
 /// Planar point or vector, m.

@@ -92,11 +92,8 @@ impl Footplan {
     /// kinematic box (keeping its direction; what is left is made up by the leg's next steps). The
     /// standing feet of step `k` thus follow, and a re-placed foot gives back its move beyond `m`.
     ///
-    /// Keeping each later step's displacement instead left the two diagonals offset for good:
-    /// after 100 N for 0.3 s sideways, 75 re-placements had pulled the trot's right front foot
-    /// 0.10 m inward, the ZMP left the support and the robot fell at 12 s. With `m` the re-placed
-    /// feet's own mean move (twice the support point's in trot) the pushes sweep fell 8 of 15
-    /// times against 7.
+    /// Why the centroid shift: keeping each later step's displacement instead leaves the two
+    /// diagonals offset for good after repeated re-placements (docs/measurements.md, Pushes).
     ///
     /// Errors if `k` is past the end, a point is not finite, or a leg that stands during step `k`
     /// would move (more than 1e-12 m).

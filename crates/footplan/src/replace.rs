@@ -4,7 +4,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use nalgebra::{Matrix2, Vector2};
 
-use crate::biped::{centroid, cross, diagonal_crossing, support_point};
+use crate::biped::{centroid, cross, diagonal_crossing, support_point, walk_swing_point};
 use crate::error::{finite, finite_point, FootplanError};
 use crate::leg::{GaitKind, Leg};
 use crate::params::KinematicBox;
@@ -93,7 +93,7 @@ pub fn replace_feet(
 }
 
 /// Re-places the one foot `moving` of a walk step so that the [`WalkZmp::Triangle`] point of the
-/// next step's swing ([`crate::walk_swing_point`]: the four feet after this step, the triangle
+/// next step's swing ([`walk_swing_point`]: the four feet after this step, the triangle
 /// without `next_moving`) comes to `target`. The QP is [`replace_feet`]'s with the four-feet
 /// centroid's sensitivity `M = I / 4` about the current point (exact while that point is the
 /// centroid itself, first order when it is pulled onto the inset triangle).
@@ -124,7 +124,7 @@ pub fn replace_for_triangle(
     }
     let mut base = *feet_before;
     base[moving[0].index()] = planned_after[moving[0].index()];
-    let s0 = crate::timeline::walk_swing_point(&base, next_moving, margin);
+    let s0 = walk_swing_point(&base, next_moving, margin);
     shift_moving_feet(feet_before, base, moving, kin, s0, Matrix2::identity() * 0.25, target)
 }
 

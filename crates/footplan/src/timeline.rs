@@ -3,7 +3,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::biped::support_point;
+use crate::biped::{cross, support_point, walk_swing_point};
 use crate::error::{finite, positive, FootplanError};
 use crate::leg::{GaitKind, Leg};
 use crate::plan::Footplan;
@@ -75,7 +75,7 @@ pub enum WalkZmp {
     #[default]
     Seed,
     /// At the seed's four-feet centroid pulled into the triangle of the three standing feet, by
-    /// the least distance that puts the whole square inside it ([`pull_inside`] with the square's
+    /// the least distance that puts the whole square inside it ([`crate::pull_inside`] with the square's
     /// half-diagonal as margin); the square moves there during the quad support before the swing.
     Triangle,
 }
@@ -172,55 +172,6 @@ pub fn fictitious_feet_with(
 /// A step index and the new `feet_after` of that step ([`Timeline::replacement_for`]).
 pub type Replacement = (usize, [Vector2<f64>; 4]);
 
-/// [`WalkZmp::Triangle`]'s ZMP point while the one leg `moving` swings from the stance `feet`: the
-/// four-feet centroid pulled into the standing triangle until it is `margin` (m) from every edge
-/// ([`pull_inside`]). A margin of the ZMP square's half-diagonal, `foot_size / sqrt(2)`, just keeps
-/// the square inside; the planner adds a clearance to it (the foot opposite the swinging one
-/// carries a share of the weight growing with the point's distance from the diagonal).
-pub fn walk_swing_point(feet: &[Vector2<f64>; 4], moving: &[Leg], margin: f64) -> Vector2<f64> {
-    let tri: Vec<Vector2<f64>> = Leg::ALL.iter().filter(|l| !moving.contains(l)).map(|l| feet[l.index()]).collect();
-    let c = crate::centroid(feet);
-    match tri.as_slice() {
-        [a, b, d] => pull_inside(&[*a, *b, *d], c, margin),
-        _ => c,
-    }
-}
-
-/// The point nearest to `p` whose distance to every edge of the triangle `tri` is at least `margin`
-/// (m): `p` itself when it is that deep inside; else its projection on the inset triangle, the
-/// homothety of `tri` about its incentre with ratio `(r - margin) / r` (r the inradius); the
-/// incentre when `margin >= r`.
-pub fn pull_inside(tri: &[Vector2<f64>; 3], p: Vector2<f64>, margin: f64) -> Vector2<f64> {
-    let [a, b, c] = *tri;
-    let (la, lb, lc) = ((b - c).norm(), (c - a).norm(), (a - b).norm());
-    let perimeter = la + lb + lc;
-    let area2 = crate::biped::cross(&(b - a), &(c - a)).abs();
-    if perimeter <= 0.0 || area2 <= 0.0 {
-        return p;
-    }
-    let incentre = (a * la + b * lb + c * lc) / perimeter;
-    let r = area2 / perimeter;
-    if margin >= r {
-        return incentre;
-    }
-    let k = (r - margin) / r;
-    let v = [a, b, c].map(|v| incentre + (v - incentre) * k);
-    let orient = crate::biped::cross(&(v[1] - v[0]), &(v[2] - v[0])).signum();
-    let inside = (0..3).all(|i| crate::biped::cross(&(v[(i + 1) % 3] - v[i]), &(p - v[i])) * orient >= 0.0);
-    if inside {
-        return p;
-    }
-    (0..3)
-        .map(|i| {
-            let (s, e) = (v[i], v[(i + 1) % 3]);
-            let d = e - s;
-            let u = ((p - s).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
-            s + d * u
-        })
-        .min_by(|x, y| (x - p).norm().total_cmp(&(y - p).norm()))
-        .unwrap_or(incentre)
-}
-
 /// Where a trot step can put its support point for a wanted `target`: the crossing always lies on
 /// the diagonal of the two feet that stand during the step, so the target is slid along the gait
 /// heading `phi` onto that line (seed section 7: the feet move "just along the gait direction", the
@@ -232,12 +183,12 @@ fn along_heading_onto_diagonal(step: &crate::Step, phi: f64, target: Vector2<f64
     let [p, q] = standing[..] else { return target };
     let b = q - p;
     let u = Vector2::new(phi.cos(), phi.sin());
-    let den = crate::biped::cross(&u, &b);
+    let den = cross(&u, &b);
     if b.norm() <= 0.0 || den.abs() < 0.2 * b.norm() {
         return p + b * ((target - p).dot(&b) / b.norm_squared().max(f64::MIN_POSITIVE));
     }
     // target + lambda u on the line p + mu b: cross(u, b) lambda = cross(p - target, b).
-    target + u * (crate::biped::cross(&(p - target), &b) / den)
+    target + u * (cross(&(p - target), &b) / den)
 }
 
 /// Which part of the gait a time falls in.

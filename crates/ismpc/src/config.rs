@@ -17,6 +17,16 @@ pub struct BipedLimits {
     pub lateral: f64,
 }
 
+impl BipedLimits {
+    /// Translates a quadruped foot's kinematic box (seed Figure 3: each foot's next foothold
+    /// within `forward` ahead, `backward` behind, `inside` towards the body's midline and
+    /// `outside` away from it, m) to the ideal biped (seed section 3): `forward` and `backward`
+    /// are kept, `lateral = L = (I + O) / 2`.
+    pub fn of_foot_box(forward: f64, backward: f64, inside: f64, outside: f64) -> Self {
+        Self { forward, backward, lateral: 0.5 * (inside + outside) }
+    }
+}
+
 impl Default for BipedLimits {
     /// `forward = backward = 0.15` m (our choice: twice the 0.075 m fictitious step of the trot),
     /// `lateral = 0.4` m.
@@ -48,9 +58,8 @@ pub enum QpLayout {
 /// clarabel settings exposed for tuning (the rest are clarabel's defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
-    /// Absolute and relative duality-gap tolerance. Default 1e-5: 16.3 clarabel iterations per
-    /// trot tick (both axes) against 18.0 at 1e-6, ZMP velocities within 1.3e-5 m/s of those;
-    /// headings sweeps (36 trials each): trot 36 passed at both, walk 35 (34 at 1e-6).
+    /// Absolute and relative duality-gap tolerance. Default 1e-5: fewer clarabel iterations than
+    /// 1e-6 for ZMP velocities within about 1e-5 m/s of its (docs/measurements.md, Speed).
     pub tol_gap: f64,
     /// Primal/dual feasibility tolerance (default 1e-5).
     pub tol_feas: f64,
@@ -216,6 +225,14 @@ mod tests {
         let w = MpcConfig::walk();
         w.validate().unwrap();
         assert_eq!((w.control_horizon, w.prediction_horizon, w.beta), (100, 200, 1e9));
+    }
+
+    #[test]
+    fn biped_lateral_limit_is_mean_of_inside_and_outside() {
+        let l = BipedLimits::of_foot_box(0.2, 0.1, 0.02, 0.08);
+        assert_eq!(l.forward, 0.2);
+        assert_eq!(l.backward, 0.1);
+        assert!((l.lateral - 0.05).abs() < 1e-15);
     }
 
     #[test]

@@ -15,8 +15,8 @@
 //!    moving feet of that step (two in trot, one in walk) are re-placed by
 //!    [`quadgait_footplan::replace_feet`] so that the support point follows the MPC; later footholds
 //!    of those legs shift with them and the fictitious plan is updated;
-//! 4. the LIP is advanced by `dt` with the first ZMP velocity (plus the scenario's CoM acceleration
-//!    disturbance, seed section 8.4, when configured).
+//! 4. the LIP is advanced by `dt` with the first ZMP velocity, plus the external CoM acceleration
+//!    set by [`Planner::set_external_accel`] (the disturbance of seed section 8.4; 0 by default).
 //!
 //! Between ticks, [`Planner::sample`] interpolates the references exactly (LIP closed form, swing profile).
 
@@ -40,11 +40,9 @@ pub enum PlannerError {
     NonFiniteMeasurement { t: f64 },
 }
 
-/// Default [`PlannerConfig::walk_zmp_clearance`], m. Measured on the walk headings sweep in DART
-/// (36 trials of 20 s; median count of the 2000 ticks with a foot besides the swinging one off the
-/// ground, the robot then standing on a diagonal): 0 m: 430, 36 passed; 0.005 m: 196, 36 passed;
-/// 0.01 m: 24, 35 passed; 0.02 m: 3, 33 passed (the larger sway brings oblique 0.15 m steps to the
-/// legs' reach: 80 N m touchdowns).
+/// Default [`PlannerConfig::walk_zmp_clearance`], m: a larger clearance keeps the foot opposite the
+/// swinging one loaded (no three-feet phase on a diagonal), a smaller one less sway toward the
+/// legs' reach (docs/measurements.md, Walk ZMP clearance).
 pub const WALK_ZMP_CLEARANCE: f64 = 0.01;
 
 /// Which gait to plan.
@@ -56,16 +54,20 @@ pub enum Gait {
     Walk,
 }
 
-/// A CoM acceleration added to the planner's LIP on `[start, start + duration)` (seed section 8.4).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Disturbance {
-    /// s.
-    pub start: f64,
-    /// s.
-    pub duration: f64,
-    /// m/s², [x, y].
-    pub accel: [f64; 2],
-}
+/// Walk step time of [`PlannerConfig::seed`], s (the seed's walk, section 8).
+pub const WALK_STEP_TIME: f64 = 0.5;
+
+/// Walk swing time of [`PlannerConfig::seed`], s; also the scenario's default `gait.swing_time`
+/// for a walk. The seed's walk swings 0.3 s; the 0.35 s swing leaves the feet slower touchdowns
+/// while keeping a four-feet phase for the CoM feedback's gate (docs/measurements.md, Walk swing
+/// time).
+pub const WALK_SWING_TIME: f64 = 0.35;
+
+/// Trot step time of [`PlannerConfig::seed`], s (the seed's trot).
+pub const TROT_STEP_TIME: f64 = 0.8;
+
+/// Trot swing time of [`PlannerConfig::seed`], s (the seed's trot).
+pub const TROT_SWING_TIME: f64 = 0.5;
 
 /// Planner settings (the root package fills them from a scenario).
 #[derive(Debug, Clone)]
@@ -89,11 +91,11 @@ pub struct PlannerConfig {
     /// [`WalkZmp::Triangle`]: the ZMP square's clearance from the edges of the three standing
     /// feet's triangle, m (its centre is `foot_size / sqrt(2) + clearance` from every edge).
     pub walk_zmp_clearance: f64,
-    /// IS-MPC settings; its `limits` are replaced by the ideal biped's ([`fp::biped_limits`]).
+    /// IS-MPC settings; its `limits` are replaced by the ideal biped's of `kin`
+    /// ([`ismpc::BipedLimits::of_foot_box`]).
     pub mpc: MpcConfig,
     /// Time the plan must cover, s (the trial's duration; steps are added for the prediction horizon).
     pub duration: f64,
-    pub disturbance: Option<Disturbance>,
     /// Footstep deviation (m) of the MPC that raises `changed`. Default: half the foot square,
     /// i.e. the ZMP would leave the planned square.
     pub replace_tolerance: f64,
@@ -106,14 +108,15 @@ pub struct PlannerConfig {
 
 impl PlannerConfig {
     /// The seed's settings (Table 1, sections 4, 5 and 8) for `gait` along `heading_deg` with
-    /// `step_length`: trot 0.8 s steps with 0.5 s swings, C = 160, P = 320, beta = 1e7; walk 0.5 s
-    /// steps with 0.3 s swings, C = 100, P = 200, beta = 1e9; F = B = 0.5 m, I = O = 0.4 m; 0.02 m
-    /// feet; disp_C = 0.88 m, disp_B = 0.259 m, h_c = 0.50 m (reachable by ANYmal B); 0.5 s of
-    /// initial stance; 20 s; a 0.03 m swing apex.
+    /// `step_length`: trot 0.8 s steps with 0.5 s swings ([`TROT_STEP_TIME`], [`TROT_SWING_TIME`]),
+    /// C = 160, P = 320, beta = 1e7; walk 0.5 s steps ([`WALK_STEP_TIME`]) with 0.35 s swings
+    /// ([`WALK_SWING_TIME`]; the seed's are 0.3 s), C = 100, P = 200, beta = 1e9; F = B = 0.5 m,
+    /// I = O = 0.4 m; 0.02 m feet; disp_C = 0.88 m, disp_B = 0.259 m, h_c = 0.50 m (reachable by
+    /// ANYmal B); 0.5 s of initial stance; 20 s; a 0.03 m swing apex.
     pub fn seed(gait: Gait, heading_deg: f64, step_length: f64) -> PlannerConfig {
         let (mpc, step_time, swing_time) = match gait {
-            Gait::Walk => (MpcConfig::walk(), 0.5, 0.3),
-            _ => (MpcConfig::trot(), 0.8, 0.5),
+            Gait::Walk => (MpcConfig::walk(), WALK_STEP_TIME, WALK_SWING_TIME),
+            _ => (MpcConfig::trot(), TROT_STEP_TIME, TROT_SWING_TIME),
         };
         let foot_size = 0.02;
         PlannerConfig {
@@ -129,7 +132,6 @@ impl PlannerConfig {
             walk_zmp_clearance: WALK_ZMP_CLEARANCE,
             mpc: MpcConfig { com_height: 0.50, foot_size, ..mpc },
             duration: 20.0,
-            disturbance: None,
             replace_tolerance: foot_size / 2.0,
             max_failed_ticks: 20,
         }
@@ -234,6 +236,8 @@ pub struct Planner {
     last: Option<LastSolution>,
     failed_in_a_row: usize,
     qp_failures: usize,
+    /// Extra CoM acceleration of the LIP, m/s² ([`Planner::set_external_accel`]).
+    external_accel: [f64; 2],
 }
 
 impl Planner {
@@ -301,10 +305,9 @@ impl Planner {
                 move_end: f.move_end,
             })
             .collect::<Vec<_>>();
-        let limits = fp::biped_limits(&cfg.kin);
         let mut mpc_cfg = cfg.mpc;
         mpc_cfg.limits =
-            ismpc::BipedLimits { forward: limits.forward, backward: limits.backward, lateral: limits.lateral };
+            ismpc::BipedLimits::of_foot_box(cfg.kin.forward, cfg.kin.backward, cfg.kin.inside, cfg.kin.outside);
         let mpc = ismpc::Mpc::new(mpc_cfg)?;
         let eta = mpc.eta();
         let com0 = params.initial_com();
@@ -324,7 +327,29 @@ impl Planner {
             last: None,
             failed_in_a_row: 0,
             qp_failures: 0,
+            external_accel: [0.0; 2],
         })
+    }
+
+    /// Sets the extra CoM acceleration of the planner's LIP, m/s² (world x, y; the disturbance
+    /// `d` of `x'' = eta^2 (x - z) + d`, seed section 8.4). Every following [`Planner::tick`]
+    /// advances its LIP over its `dt` with this constant acceleration, until it is set again;
+    /// the default is `[0.0, 0.0]`. The MPC does not see it (it plans with `d = 0` and learns of
+    /// it through the state), nor does [`Planner::sample`] between ticks.
+    ///
+    /// A disturbance window `[start, start + duration)` with acceleration `a` is applied as the
+    /// former `PlannerConfig::disturbance` did when, before each tick, the caller sets `a` if
+    /// `t >= start && t < start + duration` and `[0.0, 0.0]` otherwise, with `t` =
+    /// [`Planner::time`] (the tick's time `tick_index as f64 * dt`) and `start + duration`
+    /// computed in `f64` as written. A tick whose acceleration is not finite fails with
+    /// [`PlannerError::InvalidConfig`] (`external_accel`) before changing anything.
+    pub fn set_external_accel(&mut self, accel: [f64; 2]) {
+        self.external_accel = accel;
+    }
+
+    /// The extra CoM acceleration the next ticks apply, m/s² ([`Planner::set_external_accel`]).
+    pub fn external_accel(&self) -> [f64; 2] {
+        self.external_accel
     }
 
     /// The settings in force (with the ideal biped's limits filled in).
@@ -399,6 +424,9 @@ impl Planner {
     /// One MPC tick at [`Planner::time`]: feedback, solve, disturbance check, LIP advance.
     pub fn tick(&mut self, measured: Option<&ComState>) -> Result<TickReport, PlannerError> {
         let t = self.time();
+        if let Some(&value) = self.external_accel.iter().find(|a| !a.is_finite()) {
+            return Err(PlannerError::InvalidConfig { name: "external_accel", value, reason: "must be finite" });
+        }
         if let Some(m) = measured {
             if m.pos.iter().chain(m.vel.iter()).any(|v| !v.is_finite()) {
                 return Err(PlannerError::NonFiniteMeasurement { t });
@@ -443,8 +471,7 @@ impl Planner {
         let zmp_violation = self.zmp_violation(t, self.zmp);
         // Advance the planner's LIP to the next tick.
         let dt = self.cfg.mpc.dt;
-        let d = self.disturbance_at(t);
-        for (axis, d) in d.into_iter().enumerate() {
+        for (axis, d) in self.external_accel.into_iter().enumerate() {
             let [x, xd] = self.com[axis];
             let (x1, xd1) = ismpc::integrate(self.eta, x, xd, self.zmp[axis], self.zmp_vel[axis], d, dt);
             self.com[axis] = [x1, xd1];
@@ -552,14 +579,6 @@ impl Planner {
             if self.fict[j].move_start < next - 1e-9 {
                 self.fict[j].center = f;
             }
-        }
-    }
-
-    /// The configured CoM acceleration disturbance at `t`, m/s².
-    fn disturbance_at(&self, t: f64) -> [f64; 2] {
-        match self.cfg.disturbance {
-            Some(d) if t >= d.start && t < d.start + d.duration => d.accel,
-            _ => [0.0; 2],
         }
     }
 

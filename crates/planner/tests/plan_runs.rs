@@ -1,5 +1,33 @@
 //! Whole planner runs on the LIP alone (the seed's MATLAB simulations, section 8).
-use quadgait_planner::{Disturbance, Gait, Planner, PlannerConfig};
+use quadgait_planner::{Gait, Planner, PlannerConfig};
+
+/// A CoM acceleration on the planner's LIP during `[start, start + duration)`, s (seed section 8.4),
+/// as the `plan` command applies a scenario's `[disturbance]`.
+#[derive(Debug, Clone, Copy)]
+struct Disturbance {
+    start: f64,
+    duration: f64,
+    /// m/s², [x, y].
+    accel: [f64; 2],
+}
+
+impl Disturbance {
+    /// The acceleration at the tick time `t`, s.
+    fn at(&self, t: f64) -> [f64; 2] {
+        if t >= self.start && t < self.start + self.duration {
+            self.accel
+        } else {
+            [0.0; 2]
+        }
+    }
+}
+
+/// Sets the disturbance's acceleration for the planner's next tick ([`Planner::set_external_accel`]).
+fn disturb(p: &mut Planner, d: Option<Disturbance>) {
+    if let Some(d) = d {
+        p.set_external_accel(d.at(p.time()));
+    }
+}
 
 struct Run {
     com_start: [f64; 3],
@@ -10,6 +38,10 @@ struct Run {
 }
 
 fn run(cfg: PlannerConfig) -> Run {
+    run_disturbed(cfg, None)
+}
+
+fn run_disturbed(cfg: PlannerConfig, disturbance: Option<Disturbance>) -> Run {
     let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
     let mut p = Planner::new(cfg).unwrap();
     let first = p.sample(0.0).unwrap();
@@ -17,6 +49,7 @@ fn run(cfg: PlannerConfig) -> Run {
     let mut max_violation: f64 = 0.0;
     let mut max_com_zmp: f64 = 0.0;
     for _ in 0..ticks {
+        disturb(&mut p, disturbance);
         let r = p.tick(None).unwrap();
         max_violation = max_violation.max(r.zmp_violation);
         let d = (r.reference.com[0] - r.reference.zmp[0]).hypot(r.reference.com[1] - r.reference.zmp[1]);
@@ -66,8 +99,7 @@ fn disturbed(accel_y: f64) -> Run {
     cfg.length = 0.9303;
     cfg.half_width = 0.259394;
     // The fifth step starts at 0.5 + 4 * 0.8 = 3.7 s.
-    cfg.disturbance = Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
-    run(cfg)
+    run_disturbed(cfg, Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] }))
 }
 
 #[test]
@@ -186,9 +218,7 @@ fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
     for accel_y in [0.0, 0.5] {
         let mut cfg = PlannerConfig::seed(Gait::Trot, 0.0, 0.15);
         cfg.duration = 6.0;
-        if accel_y > 0.0 {
-            cfg.disturbance = Some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
-        }
+        let disturbance = (accel_y > 0.0).then_some(Disturbance { start: 3.8, duration: 0.14, accel: [0.0, accel_y] });
         cfg.mpc.layout = quadgait_planner::QpLayout::PerAxis;
         // clarabel tight: the ticks it solves (the first, after the disturbance) agree too.
         (cfg.mpc.solver.tol_gap, cfg.mpc.solver.tol_feas) = (1e-11, 1e-11);
@@ -196,6 +226,8 @@ fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
         let (mut plain, mut ahead) = (Planner::new(cfg.clone()).unwrap(), Planner::new(cfg).unwrap());
         let mut used = 0;
         for k in 0..ticks {
+            disturb(&mut plain, disturbance);
+            disturb(&mut ahead, disturbance);
             let a = plain.tick(None).unwrap();
             let b = ahead.tick(None).unwrap();
             assert!(!a.speculative);
@@ -215,4 +247,32 @@ fn solving_ahead_for_the_own_state_reproduces_the_open_loop_run() {
         assert_eq!(plain.changed_count(), ahead.changed_count());
         assert!(accel_y == 0.0 || ahead.changed_count() > 0, "the disturbance re-placed no feet");
     }
+}
+
+#[test]
+fn seed_timing_is_the_published_constants() {
+    use quadgait_planner::{TROT_STEP_TIME, TROT_SWING_TIME, WALK_STEP_TIME, WALK_SWING_TIME};
+    let walk = PlannerConfig::seed(Gait::Walk, 0.0, 0.10).timing;
+    assert_eq!((walk.step_time, walk.swing_time), (WALK_STEP_TIME, WALK_SWING_TIME));
+    let trot = PlannerConfig::seed(Gait::Trot, 0.0, 0.15).timing;
+    assert_eq!((trot.step_time, trot.swing_time), (TROT_STEP_TIME, TROT_SWING_TIME));
+}
+
+#[test]
+fn external_accel_holds_until_changed_and_must_be_finite() {
+    let cfg = PlannerConfig { duration: 1.0, ..PlannerConfig::seed(Gait::Stand, 0.0, 0.15) };
+    let mut p = Planner::new(cfg).unwrap();
+    assert_eq!(p.external_accel(), [0.0; 2]);
+    p.set_external_accel([0.0, 0.5]);
+    for _ in 0..3 {
+        p.tick(None).unwrap();
+    }
+    assert_eq!(p.external_accel(), [0.0, 0.5], "kept by the ticks");
+    let pushed = p.sample(p.time()).unwrap();
+    assert!(pushed.com_vel[1] > 0.0, "the LIP felt the acceleration: {:?}", pushed.com_vel);
+    p.set_external_accel([f64::NAN, 0.0]);
+    let t = p.time();
+    let e = p.tick(None).expect_err("a non-finite acceleration is refused").to_string();
+    assert!(e.contains("external_accel"), "{e}");
+    assert_eq!(p.time(), t, "nothing advanced");
 }

@@ -1,7 +1,7 @@
 //! Scenario files of quadgait: the TOML schema, its defaults, validation, and `--set KEY=VALUE` overrides.
 //!
 //! A scenario is one TOML file with the sections `[robot]`, `[gait]`, `[kinematics]`, `[mpc]`, `[trial]`,
-//! `[push]`, `[disturbance]`, `[fall]` and `[control]`. Every key has a default, so an empty file is a valid
+//! `[push]`, `[disturbance]`, `[fall]`, `[control]`, `[runtime]` and `[verdict]`. Every key has a default, so an empty file is a valid
 //! (standing) scenario; unknown keys are refused. Gait-dependent defaults (step time, horizons, footstep
 //! weight) follow the seed report: trot 0.8 s steps with C = 160, P = 320; walk 0.5 s steps with C = 100, P = 200.
 //!
@@ -81,8 +81,9 @@ pub enum Tail {
 #[serde(deny_unknown_fields, default)]
 pub struct Robot {
     /// URDF file; relative paths are taken from the scenario file's folder (from the working
-    /// folder when given by `--set`). Default: the project's `urdf/anymal_b.urdf`.
-    pub urdf: PathBuf,
+    /// folder when given by `--set`). Default (unset): the ANYmal B model built into the binary
+    /// (the project's `urdf/anymal_b.urdf`).
+    pub urdf: Option<PathBuf>,
     /// h_c: CoM height above the ground, m.
     pub com_height: f64,
     /// disp_C: distance between front and hind feet of one side, m.
@@ -96,7 +97,7 @@ pub struct Robot {
 impl Default for Robot {
     fn default() -> Self {
         Robot {
-            urdf: default_urdf(),
+            urdf: None,
             // The seed's Table 1 has h_c = 0.56 m, which ANYmal B cannot reach with a level base and this
             // footprint; 0.50 m is reachable (knees about 0.56 rad).
             com_height: 0.50,
@@ -105,11 +106,6 @@ impl Default for Robot {
             foot_size: 0.02,
         }
     }
-}
-
-/// The project's own ANYmal B URDF.
-pub fn default_urdf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/anymal_b.urdf")
 }
 
 /// `[gait]`: what to walk.
@@ -124,19 +120,17 @@ pub struct Gait {
     pub step_length: f64,
     /// Longest step the plan takes, m: a longer `step_length` is cut to this, keeping phi (as
     /// the seed cuts steps to the kinematic box). Default: trot 0.20, walk 0.15, the longest
-    /// steps every one of 12 headings realized (`scenarios/sweeps/long_steps.toml`,
-    /// `walk_long_steps.toml`: trot 12 of 12 at 0.20 m, 6 at 0.25 m; walk 12 of 12 at 0.15 m, 8 at
-    /// 0.20 m). The kinematic box is wider: it also bounds the MPC's footstep corrections.
+    /// steps the closed loop realizes at every heading (docs/measurements.md). The kinematic box
+    /// is wider: it also bounds the MPC's footstep corrections.
     pub max_step_length: Option<f64>,
     /// Duration of one step, s. Default: trot 0.8, walk 0.5.
     pub step_time: Option<f64>,
-    /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk 0.35
-    /// (walk headings sweep: 0.30 s passed 32 of 36 with 80 N m peaks, 0.35 s 35 of 36 with at most
-    /// 74 N m, 0.40 s 35 of 36 but the four-feet phase too short for the CoM feedback's gate).
+    /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk
+    /// 0.35. Longer swings slow the feet but shorten the four-feet phase in which the CoM
+    /// feedback's gate opens.
     pub swing_time: Option<f64>,
-    /// Apex height of the quadratic swing profile, m. Default 0.03; the seed's 0.02 passes the
-    /// headings sweeps too, but with 0.20 m trot steps only 6 of 12 headings against 12
-    /// (`scenarios/sweeps/apex.toml`), and 1 of the 15 pushes against 4.
+    /// Apex height of the quadratic swing profile, m. Default 0.03 (the seed's 0.02 leaves less
+    /// clearance for long steps and pushes; docs/measurements.md).
     pub swing_height: f64,
     /// Quad support before the first step, s.
     pub initial_stance: f64,
@@ -256,10 +250,6 @@ pub struct Mpc {
     pub project_dcm: bool,
     /// m: margin of `mpc.project_dcm` inside each end of the feasible DCM interval.
     pub dcm_margin: f64,
-    /// Solve the x and y QPs of a tick at the same time on two threads (same figures as one
-    /// after the other). Used by `quadgait plan` and a trial's open-loop reference run; a trial's
-    /// own planner already runs on a second thread and solves the two one after the other.
-    pub parallel_axes: bool,
     /// Consecutive ticks whose QP may fail (the previous solution is applied meanwhile, and each
     /// failure is counted) before the run stops; 0: the first failure stops it.
     pub max_failed_ticks: usize,
@@ -278,7 +268,6 @@ impl Default for Mpc {
             feedback: true,
             project_dcm: true,
             dcm_margin: 0.005,
-            parallel_axes: true,
             max_failed_ticks: 20,
         }
     }
@@ -351,28 +340,56 @@ pub struct Control {
     pub kp: f64,
     /// Joint damping, N m s/rad.
     pub kd: f64,
-    /// Damping lambda of the damped least-squares IK, m^2. Default 3e-4: the walk at 300 deg with
-    /// 0.15 m steps straightens its front right leg sideways, and at 1e-4 the knee hit the 80 N m
-    /// limit at a late touchdown (headings sweeps: walk 36 of 36 at 3e-4 against 35, peak torque
-    /// max 65 against 80 N m; trot 36 of 36 at both, figures unchanged; 1e-3 also passed both but a
-    /// foot besides the swinging one left the ground on a median 62 walk ticks against 31).
+    /// Damping lambda of the damped least-squares IK, m^2. Default 3e-4: larger keeps a straight
+    /// leg away from its singularity (a knee at its torque limit), smaller tracks more exactly.
     pub ik_damping: f64,
+    /// Newton iterations of the IK per MPC tick, warm-started from the last tick. Default 3.
+    pub ik_iterations: usize,
     /// The stance feet also push the base for the planner's CoM acceleration eta^2 (c - z)
-    /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off
-    /// (headings sweeps, 36 trials each: walk 36 pass with it, 35 without; trot 35 with it, 36
-    /// without; walk CoM tracking RMSE 0.6-1.0 mm with it, 1.0-1.3 mm without).
+    /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off.
     pub accel_feedforward: Option<bool>,
     /// Each swing starts where the foot stands, not at its planned foothold (the offset fades out
-    /// over the swing). Default off. On, a foot that landed early no longer jumps to its foothold
-    /// when it lifts off, and the trot with 0.25 m steps passes 10 of 12 headings against 6
-    /// (`long_steps.toml`), but the pushes sweep passes 1 of 15 against 4, and the push that
-    /// raises `changed` in the regression tests is no longer walked through (README).
+    /// over the swing). Default off: on, long steps fare better but pushes worse
+    /// (docs/measurements.md).
     pub swing_from_measured: bool,
+    /// A swing foot found on the ground in the second half of its swing stops where it landed
+    /// and stands there. Default on; off, it is dragged along the rest of its swing path.
+    pub early_touchdown: bool,
+    /// alpha: weight of the measured CoM position error fed back to the planner,
+    /// `c_fb = c_own + alpha dz(c_measured - c_own)`, in [0, 1]. Default 1.
+    pub feedback_gain: f64,
+    /// The same weight for the CoM velocity error (the tick's mean velocity), in [0, 1]. Default 0.
+    pub feedback_velocity_gain: f64,
+    /// Half width d of the position error's deadband dz(e) = sign(e) max(|e| - d, 0), m.
+    /// Default 0.002: errors within it are left to the whole-body tracking.
+    pub feedback_deadband: f64,
+    /// Deadband of the velocity error, m/s. Default 0.
+    pub feedback_velocity_deadband: f64,
+    /// Feed back only while the plan and the robot have the four feet down, after
+    /// `control.feedback_settle`. Default on; off, every tick is fed back.
+    pub feedback_gate: bool,
+    /// Time after the plan's four feet come down before the gate opens, s. Default
+    /// max(step_time - swing_time - 0.2, 0): the gate is open for the last 0.2 s of the phase.
+    pub feedback_settle: Option<f64>,
 }
 
 impl Default for Control {
     fn default() -> Self {
-        Control { kp: 300.0, kd: 10.0, ik_damping: 3e-4, accel_feedforward: None, swing_from_measured: false }
+        Control {
+            kp: 300.0,
+            kd: 10.0,
+            ik_damping: 3e-4,
+            ik_iterations: 3,
+            accel_feedforward: None,
+            swing_from_measured: false,
+            early_touchdown: true,
+            feedback_gain: 1.0,
+            feedback_velocity_gain: 0.0,
+            feedback_deadband: 0.002,
+            feedback_velocity_deadband: 0.0,
+            feedback_gate: true,
+            feedback_settle: None,
+        }
     }
 }
 
@@ -380,6 +397,46 @@ impl Control {
     /// [`Control::accel_feedforward`] with the gait's default when unset.
     pub fn accel_feedforward(&self, kind: GaitKind) -> bool {
         self.accel_feedforward.unwrap_or(kind == GaitKind::Walk)
+    }
+}
+
+/// `[runtime]`: where a trial's planner runs. Thread layout only: wall times change, figures do not.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Runtime {
+    /// Run the planner on a second thread that solves the next tick's QP while the loop runs the
+    /// IK and the physics. Default on; off, the planner runs on the loop's thread.
+    pub solve_ahead: bool,
+    /// With `solve_ahead`, the two threads poll for their hand-over up to 2 ms before they block.
+    /// Default on: faster alone, but it takes a core from other trials when more threads than
+    /// cores run (`quadgait sweep --jobs` > 1 turns it off in its trials' command lines).
+    pub spin_wait: bool,
+    /// Solve the x and y QPs of a tick on two threads in the open-loop planner runs (`quadgait
+    /// plan`, a trial's reference run). Default on.
+    pub parallel_axes: bool,
+}
+
+impl Default for Runtime {
+    fn default() -> Self {
+        Runtime { solve_ahead: true, spin_wait: true, parallel_axes: true }
+    }
+}
+
+/// `[verdict]`: the limits a gait trial must meet to pass (the torque limit is the URDF's).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Verdict {
+    /// Largest |distance / plan distance - 1| of the CoM's travel, fraction. Default 0.20.
+    pub max_distance_error: f64,
+    /// Largest difference between the CoM's heading and the plan's, degrees. Default 5.
+    pub max_heading_error_deg: f64,
+    /// Slide of a stance foot's contact point must stay below this, m. Default 0.02.
+    pub max_foot_slip: f64,
+}
+
+impl Default for Verdict {
+    fn default() -> Self {
+        Verdict { max_distance_error: 0.20, max_heading_error_deg: 5.0, max_foot_slip: 0.02 }
     }
 }
 
@@ -396,6 +453,8 @@ pub struct Scenario {
     pub disturbance: Disturbance,
     pub fall: Fall,
     pub control: Control,
+    pub runtime: Runtime,
+    pub verdict: Verdict,
     /// The file it came from (for messages).
     #[serde(skip)]
     pub source: PathBuf,
@@ -420,9 +479,8 @@ impl Scenario {
         // Parse the file alone first so that its own errors carry a line number.
         let mut scenario: Scenario = toml::from_str(text).map_err(parse_err)?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let file_urdf_set = scenario.robot.urdf != default_urdf();
-        if file_urdf_set && scenario.robot.urdf.is_relative() {
-            scenario.robot.urdf = base_dir.join(&scenario.robot.urdf);
+        if let Some(u) = scenario.robot.urdf.as_mut().filter(|u| u.is_relative()) {
+            *u = base_dir.join(&*u);
         }
         if !overrides.is_empty() {
             let mut table: toml::Table = toml::from_str(text).map_err(parse_err)?;
@@ -508,7 +566,7 @@ impl Scenario {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
         }
-        let non_negative: [(&str, f64); 13] = [
+        let non_negative: [(&str, f64); 18] = [
             ("mpc.dcm_margin", self.mpc.dcm_margin),
             ("gait.walk_zmp_clearance", self.gait.walk_zmp_clearance),
             ("gait.step_length", self.gait.step_length),
@@ -522,11 +580,33 @@ impl Scenario {
             ("control.kp", self.control.kp),
             ("control.kd", self.control.kd),
             ("control.ik_damping", self.control.ik_damping),
+            ("control.feedback_deadband", self.control.feedback_deadband),
+            ("control.feedback_velocity_deadband", self.control.feedback_velocity_deadband),
+            ("control.feedback_settle", self.control.feedback_settle.unwrap_or(0.0)),
+            ("verdict.max_distance_error", self.verdict.max_distance_error),
+            ("verdict.max_heading_error_deg", self.verdict.max_heading_error_deg),
         ];
         for (key, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(key, format!("must be a finite number >= 0, got {v}"));
             }
+        }
+        for (key, v) in [
+            ("control.feedback_gain", self.control.feedback_gain),
+            ("control.feedback_velocity_gain", self.control.feedback_velocity_gain),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return bad(key, format!("must be a number in [0, 1], got {v}"));
+            }
+        }
+        if !(self.verdict.max_foot_slip.is_finite() && self.verdict.max_foot_slip > 0.0) {
+            return bad(
+                "verdict.max_foot_slip",
+                format!("must be a finite number > 0, got {}", self.verdict.max_foot_slip),
+            );
+        }
+        if self.control.ik_iterations == 0 {
+            return bad("control.ik_iterations", "must be at least 1".into());
         }
         if !self.gait.heading_deg.is_finite() {
             return bad("gait.heading_deg", "must be finite".into());

@@ -11,7 +11,7 @@ fn empty_file_is_a_standing_scenario_with_defaults() {
     assert_eq!(s.gait.kind, GaitKind::Stand);
     assert_eq!(s.trial.duration, 20.0);
     assert_eq!(s.physics_per_tick(), 10);
-    assert_eq!(s.robot.urdf, default_urdf());
+    assert_eq!(s.robot.urdf, None);
 }
 
 #[test]
@@ -111,11 +111,11 @@ fn non_physical_values_are_refused_with_their_key() {
 #[test]
 fn relative_urdf_is_taken_from_the_scenario_folder() {
     let s = parse("[robot]\nurdf = \"../urdf/x.urdf\"", &[]).unwrap();
-    assert_eq!(s.robot.urdf, Path::new("dir/../urdf/x.urdf"));
+    assert_eq!(s.robot.urdf.as_deref(), Some(Path::new("dir/../urdf/x.urdf")));
     let s = parse("[robot]\nurdf = \"../urdf/x.urdf\"", &["gait.kind=trot"]).unwrap();
-    assert_eq!(s.robot.urdf, Path::new("dir/../urdf/x.urdf"));
+    assert_eq!(s.robot.urdf.as_deref(), Some(Path::new("dir/../urdf/x.urdf")));
     let s = parse("", &["robot.urdf=other.urdf"]).unwrap();
-    assert_eq!(s.robot.urdf, Path::new("other.urdf"));
+    assert_eq!(s.robot.urdf.as_deref(), Some(Path::new("other.urdf")));
 }
 
 #[test]

@@ -23,6 +23,8 @@ fn every_shipped_scenario_loads() {
     assert!(files.len() >= 9, "expected the stand and the eight gait scenarios, found {files:?}");
     for f in &files {
         let s = quadgait_scenario::Scenario::load(f, &[]).unwrap_or_else(|e| panic!("{e}"));
-        assert!(s.robot.urdf.exists(), "{}: robot.urdf {} does not exist", f.display(), s.robot.urdf.display());
+        if let Some(u) = &s.robot.urdf {
+            assert!(u.exists(), "{}: robot.urdf {} does not exist", f.display(), u.display());
+        }
     }
 }

@@ -17,12 +17,38 @@
 //!
 //! System packages (Debian): to build, `libfontconfig1-dev libfreetype-dev` (plotters' `ttf` text);
 //! to draw plot text, a sans-serif font known to fontconfig (`fonts-dejavu-core`); for the browser tests,
-//! `chromium` (they print `SKIPPED` and pass when it is missing).
+//! `chromium` ([`find_chromium`]; with `CI` set a missing browser fails them, else they print
+//! `SKIPPED`).
 //!
 //! The replay page reads `#t=SECONDS` (open paused at that time) and `#nowebgl` (force the 2D top view)
 //! from its address.
 
 pub mod demo;
+
+/// Where Debian (or another distribution) installs a headless-capable Chromium: the first of
+/// `/usr/bin/chromium`, `/usr/bin/chromium-browser`, `/usr/bin/google-chrome` that exists.
+pub fn find_chromium() -> Option<std::path::PathBuf> {
+    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
+        .iter()
+        .map(std::path::PathBuf::from)
+        .find(|p| p.exists())
+}
+
+/// [`find_chromium`] for a browser test: a test without a browser says `SKIPPED` on stderr, but
+/// when the `CI` variable is set (CI installs the browser) a missing one panics: the test fails
+/// instead of passing without having run.
+pub fn chromium_for_test(test: &str) -> Option<std::path::PathBuf> {
+    let found = find_chromium();
+    if found.is_none() {
+        if std::env::var_os("CI").is_some() {
+            panic!("{test}: CI is set but chromium is not installed (apt-get install -y chromium)");
+        }
+        eprintln!(
+            "SKIPPED: {test}: chromium is not installed (apt-get install -y chromium); the browser test did not run"
+        );
+    }
+    found
+}
 mod font;
 mod geom;
 mod plots;
@@ -77,40 +103,9 @@ pub(crate) fn invalid(what: impl Into<String>) -> VizError {
     VizError::Invalid { what: what.into() }
 }
 
-/// A collision primitive in its own frame (URDF conventions).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "shape", rename_all = "lowercase")]
-pub enum Shape {
-    /// Axis-aligned box centred at the origin; full edge lengths `size` = (x, y, z) in m.
-    Box {
-        /// Edge lengths (m).
-        size: [f64; 3],
-    },
-    /// Cylinder centred at the origin, axis along local z; `radius` and full `length` in m.
-    Cylinder {
-        /// Radius (m).
-        radius: f64,
-        /// Full length along local z (m).
-        length: f64,
-    },
-    /// Sphere centred at the origin, `radius` in m.
-    Sphere {
-        /// Radius (m).
-        radius: f64,
-    },
-}
-
-/// One collision primitive fixed to a link: `T_link_shape = (xyz, R(rpy))`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Collision {
-    /// The primitive.
-    #[serde(flatten)]
-    pub shape: Shape,
-    /// Origin of the primitive in the link frame (m).
-    pub xyz: [f64; 3],
-    /// Orientation of the primitive in the link frame, URDF roll-pitch-yaw (rad).
-    pub rpy: [f64; 3],
-}
+/// A collision primitive and its placement in a link: the robot model's own types
+/// (`quadgait-robot`), drawn as they are read from the URDF.
+pub use quadgait_robot::{Collision, Shape};
 
 /// A link and its collision primitives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,23 +1,13 @@
 //! The replay page in a real headless Chromium: loads without errors, draws with WebGL (SwiftShader), and
-//! falls back to a 2D top view when WebGL is refused. Skips, saying so, only if Chromium is not installed.
+//! falls back to a 2D top view when WebGL is refused. Skips, saying so, only if Chromium is not installed and `CI` is not set.
 
 mod common;
 
 use common::{distinct_colours, luma_variance, read_png, tmp_dir};
 use quadgait_viz::{demo, write_replay_html};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn chromium() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("QUADGAIT_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.exists())
-}
 
 /// Runs Chromium headless on `url` with `extra` arguments; returns (stdout, stderr). Kills it after 120 s.
 fn run(chrome: &Path, profile: &Path, url: &str, extra: &[&str]) -> (String, String) {
@@ -83,8 +73,7 @@ fn status(dom: &str) -> String {
 
 #[test]
 fn replay_page_loads_in_headless_chromium_without_errors_and_draws() {
-    let Some(chrome) = chromium() else {
-        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
         return;
     };
     let dir = tmp_dir("browser");
@@ -132,8 +121,7 @@ fn element_text<'a>(dom: &'a str, open: &str) -> &'a str {
 
 #[test]
 fn replay_page_opens_at_the_time_in_the_address_and_shows_the_fall() {
-    let Some(chrome) = chromium() else {
-        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
         return;
     };
     let dir = tmp_dir("browser-time");
@@ -164,8 +152,7 @@ fn replay_page_opens_at_the_time_in_the_address_and_shows_the_fall() {
 
 #[test]
 fn replay_page_with_one_frame_no_footholds_no_zmp_loads_without_errors() {
-    let Some(chrome) = chromium() else {
-        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
         return;
     };
     let dir = tmp_dir("browser-min");
@@ -185,8 +172,7 @@ fn replay_page_with_one_frame_no_footholds_no_zmp_loads_without_errors() {
 
 #[test]
 fn replay_script_uses_the_same_pose_and_rpy_conventions_as_rust() {
-    let Some(chrome) = chromium() else {
-        eprintln!("SKIPPED: chromium is not installed (apt-get install -y chromium); the browser test did not run");
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
         return;
     };
     use quadgait_viz::{quat_to_matrix, rpy_to_matrix};

@@ -1,7 +1,7 @@
 // quadgait's DART shim: owns a World (gravity -9.81 m/s^2 along z, a static
 // ground box with its top face at z = 0) and the robot Skeleton parsed from
 // URDF text. Everything fallible throws std::runtime_error with a message.
-#include "quadgait/cpp/dart_shim.h"
+#include "quadgait-dart/cpp/dart_shim.h"
 
 #include <array>
 #include <chrono>
@@ -28,7 +28,7 @@
 #include <dart/simulation/World.hpp>
 #include <dart/utils/urdf/DartLoader.hpp>
 
-#include "quadgait/src/dart.rs.h"
+#include "quadgait-dart/src/lib.rs.h"
 
 namespace quadgait {
 

@@ -10,7 +10,7 @@ fn main() {
              libdart-collision-ode-dev libdart-collision-bullet-dev pkg-config (./dev.sh setup does it)"
         );
     }
-    let mut build = cxx_build::bridge("src/dart.rs");
+    let mut build = cxx_build::bridge("src/lib.rs");
     build.file("cpp/dart_shim.cc");
     // pkg-config's flags for dart inject -std=c++11; add ours after them.
     if let Ok(out) = std::process::Command::new("pkg-config").args(["--cflags", "dart"]).output() {
@@ -29,7 +29,7 @@ fn main() {
     build.opt_level(2);
     build.compile("quadgait_dart_shim");
 
-    println!("cargo:rerun-if-changed=src/dart.rs");
+    println!("cargo:rerun-if-changed=src/lib.rs");
     println!("cargo:rerun-if-changed=cpp/dart_shim.h");
     println!("cargo:rerun-if-changed=cpp/dart_shim.cc");
     for lib in [

@@ -7,12 +7,12 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Rotation3, Vector3};
-use quadgait::dart::{rpy_to_rotation, BaseState, SimState, NDOF};
-use quadgait::robot::{joint_names, Robot};
-use quadgait::{AppError, Collision, RobotState, Sim, SimConfig};
+use quadgait_dart::{joint_names, Robot};
+use quadgait_dart::{rpy_to_rotation, BaseState, SimState, NDOF};
+use quadgait_dart::{Collision, DartError, RobotState, Sim, SimConfig};
 
 fn urdf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/anymal_b.urdf")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/anymal_b.urdf")
 }
 
 /// Upstream standing pose from anymal_b_figures.toml, quadgait order.
@@ -259,12 +259,15 @@ fn missing_urdf_is_an_error_naming_the_file() {
 #[test]
 fn bad_urdf_text_is_an_error_not_a_crash() {
     let p = Path::new("bad.urdf");
-    assert!(matches!(Robot::from_text(p, "<robot name='x'><link".to_string()), Err(AppError::Urdf { .. })));
+    assert!(matches!(
+        Robot::from_text(p, "<robot name='x'><link".to_string()),
+        Err(quadgait_robot::RobotError::Urdf { .. })
+    ));
     // Hand DART text that it cannot parse, bypassing urdf-rs.
     let mut r = Robot::load(&urdf()).expect("urdf");
     r.urdf_text = "this is not xml".to_string();
     match Sim::from_robot(r, &SimConfig::default()) {
-        Err(AppError::Dart { .. }) => {}
+        Err(DartError::Dart { .. }) => {}
         Err(e) => panic!("unexpected error {e}"),
         Ok(_) => panic!("DART accepted garbage"),
     }
@@ -277,7 +280,7 @@ fn bad_config_and_state_are_errors() {
     let mut s = sim(&SimConfig::default());
     let mut st = standing_state(0.5);
     st.base.rotation[0][0] = 2.0;
-    assert!(matches!(s.set_state(&st), Err(AppError::Dart { .. })));
+    assert!(matches!(s.set_state(&st), Err(DartError::Dart { .. })));
     st = standing_state(0.5);
     st.joint_q[3] = f64::NAN;
     assert!(s.set_state(&st).is_err());
@@ -350,99 +353,6 @@ fn control_terms_equal_the_full_dynamics_read() {
     }
 }
 
-/// The feedforward gives the same torques from the per-step read as from the full read.
-#[test]
-fn balance_feedforward_is_the_same_from_control_terms() {
-    let mut s = sim(&SimConfig::default());
-    s.set_state(&standing_state(0.4792)).expect("set");
-    let full = s.dynamics().expect("dyn");
-    let c = s.control_terms().expect("control");
-    for stance in [[true; 4], [true, false, false, true], [false; 4]] {
-        let a = quadgait::trial::balance_feedforward(&full, &stance);
-        let b = quadgait::trial::balance_feedforward(&c, &stance);
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-9, "{stance:?}: {a:?} vs {b:?}");
-        }
-    }
-}
-
-/// Summary of a 1.5 s trot with a shove (wall-clock figures removed) and its expected tick count.
-/// `pipeline`, `solve_ahead`: [`quadgait::walk::WalkOptions`].
-fn short_trot(pipeline: bool, solve_ahead: bool) -> (serde_json::Value, u64) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
-    // A 100 N sideways shove early on makes the gated CoM feedback act within 1.5 s (without it
-    // the first 3 s of trotting stay inside the 5 mm deadband and both schemes plan alike).
-    let sets: Vec<String> =
-        ["trial.duration=1.5", "push.start=0.2", "push.duration=0.2", "push.force=[0.0, 100.0, 0.0]"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-    let sc = quadgait_scenario::Scenario::load(&path, &sets).expect("scenario");
-    let cfg = quadgait::trial::config_of(&sc);
-    let ticks = (cfg.duration / cfg.mpc_timestep).round() as u64;
-    let opts = quadgait::walk::WalkOptions { pipeline, solve_ahead, ..quadgait::walk::WalkOptions::of_scenario(&sc) };
-    let (o, _) = quadgait::walk::run_gait(&sc, cfg, &opts).expect("trial");
-    let mut v = serde_json::to_value(&o.summary).expect("json");
-    // Wall-clock figures are the only ones allowed to differ between runs.
-    let obj = v.as_object_mut().expect("object");
-    for k in [
-        "wall_s",
-        "physics_wall_s",
-        "realtime_factor",
-        "planner_wall_s",
-        "planner_wait_s",
-        "planner_ahead_wall_s",
-        "ik_wall_s",
-        "reference_run_wall_s",
-        "mpc_solve_us",
-    ] {
-        assert!(obj.remove(k).is_some(), "summary has no {k}");
-    }
-    (v, ticks)
-}
-
-/// The planner thread (one-tick pipeline) must not make a trial depend on thread timing:
-/// two runs of the same scenario give the same summary figures, bit for bit (JSON prints f64
-/// round-trip exact), and the pipeline's figures differ from the same-tick planner's (it is
-/// really the lagged scheme that ran).
-#[test]
-fn planner_pipeline_reruns_are_bit_identical() {
-    let (a, ticks) = short_trot(true, false);
-    let (b, _) = short_trot(true, false);
-    assert_eq!(a, b);
-    assert_eq!(a["planner_pipeline"], serde_json::Value::Bool(true));
-    assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
-    assert_eq!(a["fell"], serde_json::Value::Bool(false));
-    let (local, _) = short_trot(false, false);
-    assert_eq!(local["planner_pipeline"], serde_json::Value::Bool(false));
-    assert_ne!(a["com_end"], local["com_end"]);
-}
-
-/// Solving ahead on the planner thread: re-runs are bit-identical, most ticks use the QP solved
-/// ahead, most QPs are solved from the last tick's active set without clarabel, and the trial is the same-tick planner's to the QP solver's accuracy (no latency).
-#[test]
-fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
-    let (a, ticks) = short_trot(false, true);
-    let (b, _) = short_trot(false, true);
-    assert_eq!(a, b);
-    assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
-    let spec = a["mpc_speculative_ticks"].as_u64().expect("mpc_speculative_ticks");
-    assert!(spec * 10 >= ticks * 7, "{spec} of {ticks} ticks used the QP solved ahead");
-    let qps = |k: &str| a[k].as_u64().unwrap_or_else(|| panic!("{k}"));
-    let (act, clar) = (qps("mpc_active_set_qps"), qps("mpc_clarabel_qps"));
-    assert!(act >= 9 * clar, "{act} axis QPs from the last active set, {clar} by clarabel");
-    let (local, _) = short_trot(false, false);
-    assert_eq!(local["mpc_speculative_ticks"].as_u64(), Some(0));
-    let end = |v: &serde_json::Value| -> Vec<f64> {
-        v["com_end"].as_array().expect("com_end").iter().map(|x| x.as_f64().expect("number")).collect()
-    };
-    let d = end(&a).iter().zip(end(&local)).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-    eprintln!("solve ahead vs local: {spec}/{ticks} speculative ticks, CoM end differs by {d:.2e} m");
-    assert!(d < 1e-6, "CoM end differs by {d} m");
-}
-
-/// A reproducible "random" configuration: a 64-bit LCG (Knuth's MMIX constants) mapped to
-/// [-1, 1), for the base rotation, position, twist and the 12 joints.
 fn random_state(seed: u64) -> RobotState {
     let mut x = seed;
     let mut next = move || {

@@ -1,5 +1,5 @@
-//! The DART bridge (the only `#[cxx::bridge]` of quadgait) and its safe
-//! wrapper [`Sim`].
+//! The DART bridge (the only `#[cxx::bridge]` of quadgait, and the only crate that knows C++) and
+//! its safe wrapper [`Sim`], plus the whole-body IK ([`ik`]), which iterates on DART's kinematics.
 //!
 //! # DOF layout (one layout, used everywhere on the Rust side)
 //! Generalized positions `q` (18): `[r(3), p(3), LF_HAA, LF_HFE, LF_KFE,
@@ -16,8 +16,11 @@ use std::path::Path;
 use cxx::UniquePtr;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-use crate::error::AppError;
-use crate::robot::{foot_link, joint_names, Robot};
+pub mod error;
+pub mod ik;
+
+pub use error::DartError;
+pub use quadgait_robot::{foot_link, joint_names, Robot, LEGS, NDOF};
 
 #[cxx::bridge(namespace = "quadgait")]
 mod ffi {
@@ -71,7 +74,7 @@ mod ffi {
     }
 
     unsafe extern "C++" {
-        include!("quadgait/cpp/dart_shim.h");
+        include!("quadgait-dart/cpp/dart_shim.h");
 
         type DartSim;
 
@@ -111,11 +114,6 @@ mod ffi {
     }
 }
 
-/// Errors of [`Sim`] are the root package's one error type.
-pub type SimError = AppError;
-
-/// Number of generalized coordinates: 6 (free base) + 12 joints.
-pub const NDOF: usize = 18;
 /// Name of the body the base force acts on (it carries the base's mass).
 pub const BASE_MASS_BODY: &str = "base_inertia";
 
@@ -212,7 +210,7 @@ pub struct SimState {
     pub com: [f64; 3],
     /// CoM velocity, m/s, world.
     pub com_vel: [f64; 3],
-    /// Foot sphere centres, m, world, [`crate::robot::LEGS`] order.
+    /// Foot sphere centres, m, world, [`LEGS`] order.
     pub feet: [[f64; 3]; 4],
     /// Foot sphere centre velocities, m/s, world.
     pub feet_vel: [[f64; 3]; 4],
@@ -263,36 +261,9 @@ pub struct ControlTerms {
     pub foot_jacobians: [Jac; 4],
 }
 
-/// Read access to h and the foot Jacobians, for the feedforward: implemented by both
-/// [`Dynamics`] (full read) and [`ControlTerms`] (per-step read).
-pub trait FeedforwardTerms {
-    /// h(q, v) (see [`ControlTerms::coriolis_gravity`]).
-    fn coriolis_gravity(&self) -> &SVector<f64, NDOF>;
-    /// Foot linear Jacobians, world frame, LEGS order.
-    fn foot_jacobians(&self) -> &[Jac; 4];
-}
-
-impl FeedforwardTerms for Dynamics {
-    fn coriolis_gravity(&self) -> &SVector<f64, NDOF> {
-        &self.coriolis_gravity
-    }
-    fn foot_jacobians(&self) -> &[Jac; 4] {
-        &self.foot_jacobians
-    }
-}
-
-impl FeedforwardTerms for ControlTerms {
-    fn coriolis_gravity(&self) -> &SVector<f64, NDOF> {
-        &self.coriolis_gravity
-    }
-    fn foot_jacobians(&self) -> &[Jac; 4] {
-        &self.foot_jacobians
-    }
-}
-
 /// 18 x 18 task Jacobian of the IK, world frame, quadgait's velocity columns: rows 0-2 the CoM
 /// linear Jacobian (ċ = J v), rows 3-5 the base angular Jacobian (ω = J v), rows 6 + 3 i .. 8 + 3 i
-/// foot i's linear Jacobian (ṗ_i = J v), [`crate::robot::LEGS`] order.
+/// foot i's linear Jacobian (ṗ_i = J v), [`LEGS`] order.
 pub type TaskJacobian = SMatrix<f64, NDOF, NDOF>;
 
 /// Kinematics at the current configuration ([`Sim::kinematics`]): what the IK needs, no dynamics.
@@ -307,7 +278,7 @@ pub struct Kinematics {
     pub base_rotation: [[f64; 3]; 3],
     /// Whole-body centre of mass, m, world.
     pub com: [f64; 3],
-    /// Foot sphere centres, m, world, [`crate::robot::LEGS`] order.
+    /// Foot sphere centres, m, world, [`LEGS`] order.
     pub feet: [[f64; 3]; 4],
     /// `[J_com; J_ω; J_LF; J_LH; J_RF; J_RH]` (see [`TaskJacobian`]).
     pub task_jacobian: TaskJacobian,
@@ -335,32 +306,32 @@ pub struct Sim {
     foot_body: [usize; 4],
 }
 
-fn check_finite(key: &str, v: &[f64]) -> Result<(), AppError> {
+fn check_finite(key: &str, v: &[f64]) -> Result<(), DartError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(AppError::Input { key: key.to_string(), reason: "non-finite value".to_string() })
+        Err(DartError::Input { key: key.to_string(), reason: "non-finite value".to_string() })
     }
 }
 
 impl Sim {
     /// Read the URDF at `urdf` and build the world. A missing or invalid file
-    /// is an error naming it; DART failures come back as [`AppError::Dart`].
-    pub fn load(urdf: &Path, cfg: &SimConfig) -> Result<Sim, AppError> {
-        let robot = Robot::load(urdf)?;
+    /// is an error naming it; DART failures come back as [`DartError::Dart`].
+    pub fn load(urdf: &Path, cfg: &SimConfig) -> Result<Sim, DartError> {
+        let robot = Robot::load(urdf).map_err(DartError::from)?;
         Sim::from_robot(robot, cfg)
     }
 
     /// Build the world from an already parsed robot model.
-    pub fn from_robot(robot: Robot, cfg: &SimConfig) -> Result<Sim, AppError> {
+    pub fn from_robot(robot: Robot, cfg: &SimConfig) -> Result<Sim, DartError> {
         if !(cfg.timestep.is_finite() && cfg.timestep > 0.0) {
-            return Err(AppError::Input {
+            return Err(DartError::Input {
                 key: "timestep".into(),
                 reason: format!("{} s is not a positive time step", cfg.timestep),
             });
         }
         if !(cfg.friction.is_finite() && cfg.friction >= 0.0) {
-            return Err(AppError::Input {
+            return Err(DartError::Input {
                 key: "friction".into(),
                 reason: format!("{} is not a friction coefficient", cfg.friction),
             });
@@ -368,10 +339,10 @@ impl Sim {
         let base_uri = format!("file://{}", robot.path.parent().map(|p| p.display().to_string()).unwrap_or_default());
         let mut inner =
             ffi::new_dart_sim(&robot.urdf_text, &base_uri, cfg.timestep, collision_code(cfg.collision), cfg.friction)
-                .map_err(|e| AppError::dart("load", e))?;
+                .map_err(|e| DartError::dart("load", e))?;
         let dofs = inner.dof_names();
         if dofs.len() != NDOF {
-            return Err(AppError::Urdf {
+            return Err(DartError::Urdf {
                 path: robot.path.clone(),
                 reason: format!("DART sees {} DOFs, expected {NDOF}", dofs.len()),
             });
@@ -381,7 +352,7 @@ impl Sim {
             *p = i;
         }
         for (i, name) in joint_names().iter().enumerate() {
-            perm[6 + i] = dofs.iter().position(|d| d == name).ok_or_else(|| AppError::Urdf {
+            perm[6 + i] = dofs.iter().position(|d| d == name).ok_or_else(|| DartError::Urdf {
                 path: robot.path.clone(),
                 reason: format!("DART has no DOF named {name}"),
             })?;
@@ -390,14 +361,14 @@ impl Sim {
             inner
                 .pin_mut()
                 .add_point(&foot_link(leg), &robot.foot_offsets[leg])
-                .map_err(|e| AppError::dart("add_point", e))?;
+                .map_err(|e| DartError::dart("add_point", e))?;
         }
         let effort = robot.effort_limits();
         let body_names = inner.body_names();
         let mut foot_body = [0usize; 4];
         for (leg, b) in foot_body.iter_mut().enumerate() {
             let name = foot_link(leg);
-            *b = body_names.iter().position(|n| *n == name).ok_or_else(|| AppError::Urdf {
+            *b = body_names.iter().position(|n| *n == name).ok_or_else(|| DartError::Urdf {
                 path: robot.path.clone(),
                 reason: format!("DART has no body named {name}"),
             })?;
@@ -433,54 +404,55 @@ impl Sim {
     }
 
     /// Put the robot in `state` (base pose and world-frame twist, joints).
-    pub fn set_state(&mut self, state: &RobotState) -> Result<(), AppError> {
+    pub fn set_state(&mut self, state: &RobotState) -> Result<(), DartError> {
         check_finite("joint_q", &state.joint_q)?;
         check_finite("joint_dq", &state.joint_dq)?;
         // Only the base's q is kept here (set_base then sets it): a positions read, not a state read.
-        let mut q = self.dart_to_ours(&self.inner.read_positions().map_err(|e| AppError::dart("read_positions", e))?.q);
+        let mut q =
+            self.dart_to_ours(&self.inner.read_positions().map_err(|e| DartError::dart("read_positions", e))?.q);
         let mut v = [0.0; NDOF];
         q[6..].copy_from_slice(&state.joint_q);
         v[6..].copy_from_slice(&state.joint_dq);
         let (qd, vd) = (self.to_dart(&q), self.to_dart(&v));
         let mut pin = self.inner.pin_mut();
-        pin.as_mut().set_positions(&qd).map_err(|e| AppError::dart("set_positions", e))?;
-        pin.as_mut().set_velocities(&vd).map_err(|e| AppError::dart("set_velocities", e))?;
+        pin.as_mut().set_positions(&qd).map_err(|e| DartError::dart("set_positions", e))?;
+        pin.as_mut().set_velocities(&vd).map_err(|e| DartError::dart("set_velocities", e))?;
         let rot: Vec<f64> = state.base.rotation.iter().flatten().copied().collect();
         pin.set_base(&rot, &state.base.position, &state.base.lin_vel, &state.base.ang_vel)
-            .map_err(|e| AppError::dart("set_base", e))
+            .map_err(|e| DartError::dart("set_base", e))
     }
 
     /// Set the generalized positions and velocities directly (module layout).
-    pub fn set_qv(&mut self, q: &[f64; NDOF], v: &[f64; NDOF]) -> Result<(), AppError> {
+    pub fn set_qv(&mut self, q: &[f64; NDOF], v: &[f64; NDOF]) -> Result<(), DartError> {
         let (qd, vd) = (self.to_dart(q), self.to_dart(v));
         let mut pin = self.inner.pin_mut();
-        pin.as_mut().set_positions(&qd).map_err(|e| AppError::dart("set_positions", e))?;
-        pin.set_velocities(&vd).map_err(|e| AppError::dart("set_velocities", e))
+        pin.as_mut().set_positions(&qd).map_err(|e| DartError::dart("set_positions", e))?;
+        pin.set_velocities(&vd).map_err(|e| DartError::dart("set_velocities", e))
     }
 
     /// q ← q ⊕ dq: integrate the generalized velocity `dq` (module layout)
     /// over 1 s with DART's joint integrators (exact on the free joint's
     /// rotation). Velocities are left unchanged. Used by the IK.
-    pub fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), AppError> {
+    pub fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), DartError> {
         let d = self.to_dart(dq);
-        self.inner.pin_mut().integrate_positions(&d).map_err(|e| AppError::dart("integrate_positions", e))
+        self.inner.pin_mut().integrate_positions(&d).map_err(|e| DartError::dart("integrate_positions", e))
     }
 
     /// Read the snapshot of the robot (one call into DART, no heap allocation unless a
     /// non-foot body touches the ground).
-    pub fn state(&self) -> Result<SimState, AppError> {
+    pub fn state(&self) -> Result<SimState, DartError> {
         self.read_state(true)
     }
 
     /// [`Sim::state`] without the whole-body CoM and its velocity (`com` and `com_vel` are NaN):
     /// for the physics steps between controller ticks, where only the base, joints, feet and
     /// contacts are read (DART's CoM and CoM velocity cost about 4 % of a step, callgrind).
-    pub fn state_without_com(&self) -> Result<SimState, AppError> {
+    pub fn state_without_com(&self) -> Result<SimState, DartError> {
         self.read_state(false)
     }
 
-    fn read_state(&self, with_com: bool) -> Result<SimState, AppError> {
-        let raw = self.inner.read_state(with_com).map_err(|e| AppError::dart("read_state", e))?;
+    fn read_state(&self, with_com: bool) -> Result<SimState, DartError> {
+        let raw = self.inner.read_state(with_com).map_err(|e| DartError::dart("read_state", e))?;
         let tf = &raw.base_tf;
         let base = BaseState {
             position: [tf[3], tf[7], tf[11]],
@@ -521,15 +493,15 @@ impl Sim {
     /// mass matrix, no Coriolis + gravity): q, base pose, CoM, feet and the task Jacobian
     /// `[J_com; J_ω; J_feet]` (18 x 18, see [`TaskJacobian`]). Any DART failure or a non-finite
     /// answer is an error.
-    pub fn kinematics(&self) -> Result<Kinematics, AppError> {
-        let raw = self.inner.read_kinematics().map_err(|e| AppError::dart("read_kinematics", e))?;
+    pub fn kinematics(&self) -> Result<Kinematics, DartError> {
+        let raw = self.inner.read_kinematics().map_err(|e| DartError::dart("read_kinematics", e))?;
         let finite = raw.q.iter().all(|x| x.is_finite())
             && raw.base_tf.iter().all(|x| x.is_finite())
             && raw.com.iter().all(|x| x.is_finite())
             && raw.points_pos.iter().all(|x| x.is_finite())
             && raw.task_jacobian.iter().all(|x| x.is_finite());
         if !finite {
-            return Err(AppError::Dart { op: "read_kinematics", message: "non-finite value".into() });
+            return Err(DartError::Dart { op: "read_kinematics", message: "non-finite value".into() });
         }
         let tf = &raw.base_tf;
         let p = self.perm;
@@ -553,8 +525,8 @@ impl Sim {
     }
 
     /// Mass matrix, Coriolis+gravity and Jacobians at the current state.
-    pub fn dynamics(&self) -> Result<Dynamics, AppError> {
-        let raw = self.inner.read_dynamics().map_err(|e| AppError::dart("read_dynamics", e))?;
+    pub fn dynamics(&self) -> Result<Dynamics, DartError> {
+        let raw = self.inner.read_dynamics().map_err(|e| DartError::dart("read_dynamics", e))?;
         let n = NDOF;
         let p = self.perm;
         let m = &raw.mass_matrix;
@@ -570,11 +542,11 @@ impl Sim {
     /// h and the four foot Jacobians only (one call into DART; no mass matrix, no CoM
     /// Jacobian): the per-step read of the feedforward. Any DART failure or a non-finite or
     /// short answer is an error.
-    pub fn control_terms(&self) -> Result<ControlTerms, AppError> {
-        let raw = self.inner.read_control().map_err(|e| AppError::dart("read_control", e))?;
+    pub fn control_terms(&self) -> Result<ControlTerms, DartError> {
+        let raw = self.inner.read_control().map_err(|e| DartError::dart("read_control", e))?;
         // Sizes are fixed by the bridge; finiteness is checked by the shim, and here again.
         if !(raw.coriolis_gravity.iter().all(|x| x.is_finite()) && raw.point_jacobians.iter().all(|x| x.is_finite())) {
-            return Err(AppError::Dart { op: "read_control", message: "non-finite value".into() });
+            return Err(DartError::Dart { op: "read_control", message: "non-finite value".into() });
         }
         let p = self.perm;
         Ok(ControlTerms {
@@ -586,26 +558,26 @@ impl Sim {
     /// Joint torques, N m, quadgait order, held until changed. Each is clamped
     /// to ±(URDF effort limit) = ±80 N m (ANYmal B's peak limit). Non-finite
     /// values are an error. Returns the torques actually applied.
-    pub fn set_joint_torques(&mut self, tau: &[f64; 12]) -> Result<[f64; 12], AppError> {
+    pub fn set_joint_torques(&mut self, tau: &[f64; 12]) -> Result<[f64; 12], DartError> {
         check_finite("joint torques", tau)?;
         let clamped: [f64; 12] = std::array::from_fn(|i| tau[i].clamp(-self.effort[i], self.effort[i]));
         let mut full = [0.0; NDOF];
         full[6..].copy_from_slice(&clamped);
         let d = self.to_dart(&full);
-        self.inner.pin_mut().set_joint_forces(&d).map_err(|e| AppError::dart("set_joint_forces", e))?;
+        self.inner.pin_mut().set_joint_forces(&d).map_err(|e| DartError::dart("set_joint_forces", e))?;
         Ok(clamped)
     }
 
     /// Force on the base, N, world frame, applied at the base body's CoM
     /// (body [`BASE_MASS_BODY`]), held until changed.
-    pub fn set_base_force(&mut self, force: [f64; 3]) -> Result<(), AppError> {
+    pub fn set_base_force(&mut self, force: [f64; 3]) -> Result<(), DartError> {
         check_finite("base force", &force)?;
-        self.inner.pin_mut().set_ext_force(BASE_MASS_BODY, &force).map_err(|e| AppError::dart("set_ext_force", e))
+        self.inner.pin_mut().set_ext_force(BASE_MASS_BODY, &force).map_err(|e| DartError::dart("set_ext_force", e))
     }
 
     /// Advance `n` physics steps. A non-finite DART state is an error.
-    pub fn step(&mut self, n: u32) -> Result<(), AppError> {
-        self.inner.pin_mut().step(n).map_err(|e| AppError::dart("step", e))
+    pub fn step(&mut self, n: u32) -> Result<(), DartError> {
+        self.inner.pin_mut().step(n).map_err(|e| DartError::dart("step", e))
     }
 
     /// Simulated time, s.

@@ -10,9 +10,9 @@
 
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector};
 
-use crate::dart::{v3, BaseState, RobotState, Sim, TaskJacobian, NDOF};
-use crate::error::AppError;
-use crate::robot::LEGS;
+use crate::error::DartError;
+use crate::LEGS;
+use crate::{v3, BaseState, RobotState, Sim, TaskJacobian, NDOF};
 
 /// Targets of the whole-body IK, world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,15 +70,15 @@ fn rotation(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
 /// Solve the IK starting from `start`. Leaves `sim` in the solution with
 /// zero velocities. Fails only on DART errors or non-finite input; a target
 /// out of reach is a solution with `converged == false` and its miss.
-pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOptions) -> Result<IkSolution, AppError> {
+pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOptions) -> Result<IkSolution, DartError> {
     let finite = targets.com.iter().all(|x| x.is_finite())
         && targets.feet.iter().flatten().all(|x| x.is_finite())
         && targets.base_rotation.iter().flatten().all(|x| x.is_finite());
     if !finite {
-        return Err(AppError::Input { key: "ik targets".into(), reason: "non-finite value".into() });
+        return Err(DartError::Input { key: "ik targets".into(), reason: "non-finite value".into() });
     }
     if !(opt.damping.is_finite() && opt.damping >= 0.0) {
-        return Err(AppError::Input { key: "ik damping".into(), reason: format!("{} is not >= 0", opt.damping) });
+        return Err(DartError::Input { key: "ik damping".into(), reason: format!("{} is not >= 0", opt.damping) });
     }
     let mut rest = *start;
     rest.base.lin_vel = [0.0; 3];
@@ -128,7 +128,7 @@ pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOpt
         let j = &k.task_jacobian;
         let a = j * j.transpose() + SMatrix::<f64, NDOF, NDOF>::identity() * opt.damping;
         let Some(y) = a.lu().solve(&e) else {
-            return Err(AppError::Input {
+            return Err(DartError::Input {
                 key: "ik".into(),
                 reason: "singular task matrix (set a positive damping)".into(),
             });
