@@ -148,6 +148,9 @@ impl Controller for WalkController {
         self.stats = out.stats;
         let rep = match out.report {
             Ok(rep) => rep,
+            Err(halt) if halt.error.is_internal() => {
+                return Err(AppError::Internal { what: halt.to_string() });
+            }
             Err(halt) => {
                 // The loop stops at this tick (Controller::halted); the last reference is held for
                 // the step it still takes.

@@ -765,7 +765,7 @@ pub fn cli(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("quadgait: {e}");
-            ExitCode::from(2)
+            ExitCode::from(e.exit_code())
         }
     }
 }

@@ -40,6 +40,18 @@ pub enum PlannerError {
     NonFiniteMeasurement { t: f64 },
 }
 
+impl PlannerError {
+    /// A solver that refused data the validated configuration produced: a bug, not an infeasible
+    /// plan or a bad setting (the application reports it as an internal error).
+    pub fn is_internal(&self) -> bool {
+        matches!(
+            self,
+            PlannerError::Mpc(ismpc::MpcError::Setup { .. })
+                | PlannerError::Footplan(fp::FootplanError::QpSetup { .. })
+        )
+    }
+}
+
 /// Default [`PlannerConfig::walk_zmp_clearance`], m: a larger clearance keeps the foot opposite the
 /// swinging one loaded (no three-feet phase on a diagonal), a smaller one less sway toward the
 /// legs' reach (docs/measurements.md, Walk ZMP clearance).

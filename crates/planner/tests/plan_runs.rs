@@ -276,3 +276,18 @@ fn external_accel_holds_until_changed_and_must_be_finite() {
     assert!(e.contains("external_accel"), "{e}");
     assert_eq!(p.time(), t, "nothing advanced");
 }
+
+/// A solver that refuses validated data is a bug (the application exits 3); an infeasible QP is
+/// the plan's own failure (a trial halts, exit 1).
+#[test]
+fn only_solver_setup_failures_are_internal() {
+    use quadgait_planner::PlannerError;
+    let setup = PlannerError::Mpc(quadgait_ismpc::MpcError::Setup { reason: "bad data".into(), t: 1.0 });
+    assert!(setup.is_internal());
+    let infeasible = PlannerError::Mpc(quadgait_ismpc::MpcError::Solver {
+        status: clarabel::solver::SolverStatus::PrimalInfeasible,
+        t: 1.0,
+    });
+    assert!(!infeasible.is_internal());
+    assert!(!PlannerError::NonFiniteMeasurement { t: 0.5 }.is_internal());
+}
