@@ -6,8 +6,9 @@
 //! 1. the planner stage ticks from the measured CoM ([`quadgait_control::feedback`]);
 //! 2. the leg tracker turns its references into foot targets ([`quadgait_control::legs`]);
 //! 3. the IK ([`ik::solve`]) runs `control.ik_iterations` Newton iterations toward the CoM, a level
-//!    base with yaw 0 and the feet, warm-started from the previous tick's solution;
-//! 4. joint rates: `v* = Jᵀ (J Jᵀ + λ I)⁻¹ ẋ*` (damped J⁺ ẋ*) with `ẋ* = [ċ*, ω* = 0, ṗ*_feet]`
+//!    base with the planned yaw (0 without a command schedule) and the feet, warm-started from the
+//!    previous tick's solution;
+//! 4. joint rates: `v* = Jᵀ (J Jᵀ + λ I)⁻¹ ẋ*` (damped J⁺ ẋ*) with `ẋ* = [ċ*, ω* = (0, 0, ψ̇*), ṗ*_feet]`
 //!    and J the IK's 18 × 18 task Jacobian at the solution; angles clamped to the URDF limits.
 //!    With `control.accel_feedforward` the contacts also carry `J_com,baseᵀ m c̈*`.
 //!
@@ -51,6 +52,9 @@ pub struct GaitRun {
     pub footholds: Vec<TrialFoothold>,
     /// s.
     pub mpc_timestep: f64,
+    /// The command schedule as commanded, and as the gait realizes it (None without one).
+    pub commands: Vec<quadgait_planner::CommandSegment>,
+    pub steering: Option<quadgait_planner::Steering>,
 }
 
 fn measurement(st: &SimState) -> Measurement {
@@ -96,7 +100,6 @@ impl WalkController {
         sim_cfg: &SimConfig,
         start: RobotState,
         map: FrameMap,
-        swing_time: f64,
         opts: ControlOptions,
     ) -> Result<WalkController, AppError> {
         let ik_sim = Sim::from_robot(robot.clone(), sim_cfg)?;
@@ -105,7 +108,7 @@ impl WalkController {
             planner,
             opts,
             map,
-            legs: LegTracker::new(swing_time),
+            legs: LegTracker::new(),
             ik_sim,
             last: start,
             limits,
@@ -162,7 +165,7 @@ impl Controller for WalkController {
         let w1 = Instant::now();
         let feet = self.legs.update(&r, &m, &self.map, &self.opts);
         let targets =
-            IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0; 3]), feet: feet.pos };
+            IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0, 0.0, r.yaw]), feet: feet.pos };
         let opt = IkOptions {
             damping: self.opts.ik_damping,
             max_iterations: self.opts.ik_iterations,
@@ -175,6 +178,7 @@ impl Controller for WalkController {
         let mut xd = SVector::<f64, NDOF>::zeros();
         xd[0] = r.com_vel[0];
         xd[1] = r.com_vel[1];
+        xd[5] = r.yaw_rate;
         for leg in 0..4 {
             for k in 0..3 {
                 xd[6 + 3 * leg + k] = feet.vel[leg][k];
@@ -208,8 +212,11 @@ impl Controller for WalkController {
             support_lost: support_lost(&r.contact, &st.foot_contact),
         };
         self.log.push(log);
-        let base_force =
-            if self.opts.accel_feedforward { accel_base_force(&j, self.total_mass, r.com_acc) } else { [0.0; 6] };
+        let base_force = if self.opts.accel_feedforward.of(r.gait) {
+            accel_base_force(&j, self.total_mass, r.com_acc)
+        } else {
+            [0.0; 6]
+        };
         self.last_reference = Reference { joint_q, joint_dq, stance: r.contact, base_force };
         let record = RowReference {
             com_vel: [log.com_vel_measured[0], log.com_vel_measured[1]],
@@ -274,20 +281,12 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
     let file = || inp.robot.path.clone();
     let planner = Planner::new(pcfg).map_err(|source| AppError::Planner { file: file(), source })?;
     let map = FrameMap { x0: inp.length / 2.0, foot_radius: inp.robot.foot_radius };
-    let swing_time = inp.planner.timing.swing_time;
     let stage = PlanStage::new(planner, *inp.control, map);
     let (outcome, ctrl, stage) = if inp.runtime.solve_ahead {
-        run_threaded(sim, stage, inp, start, map, swing_time)?
+        run_threaded(sim, stage, inp, start, map)?
     } else {
-        let mut ctrl = WalkController::new(
-            PlanSlot::Local(Box::new(stage)),
-            inp.robot,
-            &inp.trial.sim,
-            start,
-            map,
-            swing_time,
-            *inp.control,
-        )?;
+        let mut ctrl =
+            WalkController::new(PlanSlot::Local(Box::new(stage)), inp.robot, &inp.trial.sim, start, map, *inp.control)?;
         let outcome = trial::run(sim, &mut ctrl, inp.trial)?;
         let PlanSlot::Local(stage) = std::mem::replace(
             &mut ctrl.planner,
@@ -302,18 +301,13 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
     let mut plan_com = open_loop_com(inp.planner, map, ticks + 1)?;
     plan_com.truncate(ticks + 1);
     let reference_run_wall_s = w0.elapsed().as_secs_f64();
-    let timing = stage.planner().config().timing;
     let footholds = stage
         .planner()
         .footholds(outcome.figures.duration_s)
         .iter()
         .map(|f| {
             let p = map.point([f.pos[0], f.pos[1], 0.0]);
-            TrialFoothold {
-                leg: f.leg.index(),
-                xy: [p[0], p[1]],
-                t_touchdown: f.step.map(|k| timing.step_start(k) + timing.swing_time),
-            }
+            TrialFoothold { leg: f.leg.index(), xy: [p[0], p[1]], t_touchdown: f.t_touchdown, yaw: f.yaw }
         })
         .collect();
     // The counters of the last tick used; the wall times with the last solve ahead.
@@ -330,6 +324,8 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
         reference_run_wall_s,
         footholds,
         mpc_timestep: inp.trial.mpc_timestep,
+        commands: inp.planner.commands.clone(),
+        steering: stage.planner().steering().cloned(),
     })
 }
 
@@ -340,7 +336,6 @@ fn run_threaded(
     inp: &GaitInputs<'_>,
     start: RobotState,
     map: FrameMap,
-    swing_time: f64,
 ) -> Result<(LoopOutcome, WalkController, PlanStage), AppError> {
     let spin = inp.runtime.spin_wait;
     let (tx_in, rx_in) = std::sync::mpsc::channel::<Measurement>();
@@ -358,13 +353,12 @@ fn run_threaded(
         });
         let slot = PlanSlot::Ahead { tx: Some(tx_in), rx: rx_out, spin };
         // On an error the controller (and with it the sender) is dropped: the worker then ends.
-        let run = WalkController::new(slot, inp.robot, &inp.trial.sim, start, map, swing_time, *inp.control).and_then(
-            |mut ctrl| {
+        let run =
+            WalkController::new(slot, inp.robot, &inp.trial.sim, start, map, *inp.control).and_then(|mut ctrl| {
                 let outcome = trial::run(sim, &mut ctrl, inp.trial);
                 ctrl.close();
                 outcome.map(|o| (o, ctrl))
-            },
-        );
+            });
         let stage = worker.join().map_err(|_| AppError::Internal { what: "the planner thread panicked".into() });
         let (outcome, ctrl) = run?;
         Ok((outcome, ctrl, stage?))

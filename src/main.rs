@@ -111,6 +111,11 @@ fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>, tick_log: Op
         out.display()
     );
     if let Some(g) = &outcome.summary.gait {
+        for (i, seg) in g.steer.iter().flat_map(|st| st.segments.iter()).enumerate() {
+            if let Some(why) = &seg.cut {
+                eprintln!("{}", quadgait::metrics::cut_note(scenario, i, seg, why));
+            }
+        }
         let c = &g.criteria;
         if let Some(note) = quadgait::setup::step_cut_note(g.step_length_m, g.requested_step_length_m) {
             println!("{note}");

@@ -2,6 +2,7 @@
 //! tick log, and the criteria against the limits of `[verdict]`. The one definition of the solve
 //! time statistics (trials and plans) and of the median.
 
+use quadgait_planner::{CommandSegment, Steering};
 use quadgait_scenario::Verdict;
 use serde::Serialize;
 
@@ -75,14 +76,174 @@ pub struct Criteria {
     pub foot_slip_m: Criterion,
     /// Largest applied |τ|, N m, must stay below the URDF effort limit (saturation fails).
     pub peak_joint_torque_nm: Criterion,
+    /// With a command schedule: |yaw − plan_yaw|, degrees, limit `verdict.max_yaw_error_deg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yaw_error_deg: Option<Criterion>,
+    /// With a command schedule: segments whose means miss their command, limit 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segments_off: Option<Criterion>,
 }
 
 impl Criteria {
     pub fn all_ok(&self) -> bool {
         [self.fell_s, self.distance_error, self.heading_error_deg, self.foot_slip_m, self.peak_joint_torque_nm]
             .iter()
+            .chain(self.yaw_error_deg.iter())
+            .chain(self.segments_off.iter())
             .all(|c| c.ok)
     }
+}
+
+/// One command segment against what the robot did in it (summary.json `segments`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentMetrics {
+    /// s.
+    pub at: f64,
+    /// s, the next segment's start or the end of the run.
+    pub until: f64,
+    pub gait: String,
+    /// As commanded: m/s, m/s, deg/s (body frame).
+    pub vx: f64,
+    pub vy: f64,
+    pub yaw_rate_deg: f64,
+    /// As the gait realizes it (after any cut).
+    pub realized_vx: f64,
+    pub realized_vy: f64,
+    pub realized_yaw_rate_deg: f64,
+    /// Why the command was cut, if it was.
+    pub cut: Option<String>,
+    /// s left out at the segment's start.
+    pub settle_s: f64,
+    /// Measured means over `[at + settle_s, until)`: body-frame CoM velocity (m/s), yaw rate (deg/s).
+    pub mean_vx: f64,
+    pub mean_vy: f64,
+    pub mean_yaw_rate_deg: f64,
+    /// The means are within the verdict's tolerances of the realized command.
+    pub ok: bool,
+}
+
+/// The steering figures of a run (summary.json, flattened).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SteerMetrics {
+    pub segments: Vec<SegmentMetrics>,
+    /// Distance between the final CoM and where the commanded twist (after any cut), integrated from
+    /// the start as a unicycle with lateral speed, puts it, m.
+    pub path_error_m: f64,
+}
+
+/// The one line that says a command segment was cut (stderr of `trial` and `plan`).
+pub fn cut_note(scenario: &std::path::Path, i: usize, s: &SegmentMetrics, why: &str) -> String {
+    format!(
+        "quadgait: {}: command[{i}] (vx {} m/s, vy {} m/s, yaw_rate_deg {}) cut to vx {:.3}, vy {:.3}, {:.2} deg/s: {why}",
+        scenario.display(),
+        s.vx,
+        s.vy,
+        s.yaw_rate_deg,
+        s.realized_vx,
+        s.realized_vy,
+        s.realized_yaw_rate_deg
+    )
+}
+
+/// Angles (rad) made continuous: each step of more than π is taken the short way.
+pub fn unwrap_angles(a: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for x in a {
+        let y = match out.last() {
+            Some(&p) => p + (x - p + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI,
+            None => x,
+        };
+        out.push(y);
+    }
+    out
+}
+
+/// A run's CoM ground track and body yaw, sampled: times (s), positions (m), unwrapped yaw (rad).
+#[derive(Debug, Clone, Copy)]
+pub struct Track<'a> {
+    pub t: &'a [f64],
+    pub xy: &'a [[f64; 2]],
+    pub yaw: &'a [f64],
+}
+
+/// The commanded pose `(x, y, yaw)` from `start` (m) every `step` s until `end`: the realized
+/// twist of each segment integrated from t = 0 (yaw from 0), exact per step for a constant twist.
+pub fn command_path(steering: &Steering, start: [f64; 2], end: f64, step: f64) -> Vec<[f64; 3]> {
+    let (mut x, mut y, mut th) = (start[0], start[1], 0.0_f64);
+    let mut out = vec![[x, y, th]];
+    let n = (end / step).ceil().max(0.0) as usize;
+    for k in 0..n {
+        let t = k as f64 * step;
+        let h = step.min(end - t);
+        let s = steering.segment_at(t + 0.5 * h);
+        // Midpoint heading of the step: exact for a constant twist to O(h^3).
+        let mid = th + 0.5 * s.yaw_rate * h;
+        let (sn, cs) = mid.sin_cos();
+        x += (cs * s.vx - sn * s.vy) * h;
+        y += (sn * s.vx + cs * s.vy) * h;
+        th += s.yaw_rate * h;
+        out.push([x, y, th]);
+    }
+    out
+}
+
+/// Segment means and the path error of a steered run against its schedule.
+pub fn steer_metrics(
+    track: &Track<'_>,
+    steering: &Steering,
+    commanded: &[CommandSegment],
+    verdict: &Verdict,
+) -> SteerMetrics {
+    let end = track.t.last().copied().unwrap_or(0.0);
+    let mut segments = Vec::new();
+    for (i, (c, r)) in commanded.iter().zip(&steering.segments).enumerate() {
+        let until = commanded.get(i + 1).map_or(end, |n| n.at).min(end);
+        let from = c.at + verdict.settle_s;
+        let idx: Vec<usize> =
+            (0..track.t.len()).filter(|&k| track.t[k] >= from - 1e-9 && track.t[k] <= until + 1e-9).collect();
+        let (mut bx, mut by, mut span) = (0.0, 0.0, 0.0);
+        for w in idx.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (dx, dy) = (track.xy[b][0] - track.xy[a][0], track.xy[b][1] - track.xy[a][1]);
+            let (sn, cs) = (0.5 * (track.yaw[a] + track.yaw[b])).sin_cos();
+            bx += cs * dx + sn * dy;
+            by += -sn * dx + cs * dy;
+            span += track.t[b] - track.t[a];
+        }
+        let yaw_rate = match (idx.first(), idx.last()) {
+            (Some(&a), Some(&b)) if span > 0.0 => (track.yaw[b] - track.yaw[a]) / span,
+            _ => f64::NAN,
+        };
+        let (mean_vx, mean_vy) = if span > 0.0 { (bx / span, by / span) } else { (f64::NAN, f64::NAN) };
+        let tol = |want: f64, floor: f64| (verdict.speed_tolerance * want.abs()).max(floor);
+        let ok = (mean_vx - r.vx).abs() <= tol(r.vx, verdict.min_speed_tolerance)
+            && (mean_vy - r.vy).abs() <= tol(r.vy, verdict.min_speed_tolerance)
+            && (yaw_rate - r.yaw_rate).abs().to_degrees()
+                <= tol(r.yaw_rate.to_degrees(), verdict.min_yaw_rate_tolerance_deg);
+        let cut =
+            steering.cuts.iter().find(|x| x.segment == i).map(|x| format!("scaled by {:.3}: {}", x.scale, x.reason));
+        segments.push(SegmentMetrics {
+            at: c.at,
+            until,
+            gait: format!("{:?}", c.gait).to_lowercase(),
+            vx: c.vx,
+            vy: c.vy,
+            yaw_rate_deg: c.yaw_rate.to_degrees(),
+            realized_vx: r.vx,
+            realized_vy: r.vy,
+            realized_yaw_rate_deg: r.yaw_rate.to_degrees(),
+            cut,
+            settle_s: verdict.settle_s,
+            mean_vx,
+            mean_vy,
+            mean_yaw_rate_deg: yaw_rate.to_degrees(),
+            ok,
+        });
+    }
+    let start = track.xy.first().copied().unwrap_or([0.0; 2]);
+    let goal = command_path(steering, start, end, 0.01).last().copied().unwrap_or([start[0], start[1], 0.0]);
+    let fin = track.xy.last().copied().unwrap_or(start);
+    SteerMetrics { segments, path_error_m: (fin[0] - goal[0]).hypot(fin[1] - goal[1]) }
 }
 
 /// Gait figures added to summary.json (flattened into it).
@@ -141,9 +302,20 @@ pub struct GaitMetrics {
     pub step_length_m: f64,
     /// `gait.step_length` as given, m.
     pub requested_step_length_m: f64,
+    /// The base's final yaw, unwrapped (a full counter-clockwise turn is 360), degrees.
+    pub yaw_deg: f64,
+    /// The same of the planner's own run (0 without a command schedule), degrees.
+    pub plan_yaw_deg: f64,
+    /// Segments and path error of a command schedule (flattened; absent without one).
+    #[serde(flatten)]
+    pub steer: Option<SteerMetrics>,
     pub passed: bool,
     pub criteria: Criteria,
 }
+
+/// Shortest plan displacement whose heading the verdict checks, m: below it the heading of the
+/// plan (a turn in place, a stand) is not defined.
+pub const MIN_HEADING_DISTANCE: f64 = 0.05;
 
 /// Planar displacement `b − a`: (distance m, heading degrees).
 pub fn displacement(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
@@ -168,6 +340,14 @@ pub fn gait_metrics(
     duration: f64,
     steps: (f64, f64),
 ) -> GaitMetrics {
+    let rows = &g.outcome.rows;
+    let t: Vec<f64> = rows.iter().map(|r| r.time).collect();
+    let xy: Vec<[f64; 2]> = rows.iter().map(|r| [r.com[0], r.com[1]]).collect();
+    let yaw = unwrap_angles(rows.iter().map(|r| r.base_rpy[2]));
+    let yaw_deg = yaw.last().copied().unwrap_or(0.0).to_degrees();
+    let plan_yaw_deg = g.steering.as_ref().map_or(0.0, |s| s.yaw_at(summary.duration_s)).to_degrees();
+    let steer =
+        g.steering.as_ref().map(|s| steer_metrics(&Track { t: &t, xy: &xy, yaw: &yaw }, s, &g.commands, verdict));
     let plan_com = &g.plan_com;
     // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop
     // ends on a tick boundary when it runs to the end).
@@ -200,10 +380,18 @@ pub fn gait_metrics(
             if plan_distance_m > 1e-9 { (distance_m / plan_distance_m - 1.0).abs() } else { distance_m },
             verdict.max_distance_error,
         ),
+        // A plan that goes nowhere (a turn in place) has no heading to keep.
         heading_error_deg: Criterion::at_most(
-            heading_error_deg(heading_deg, plan_heading_deg),
+            if plan_distance_m < MIN_HEADING_DISTANCE { 0.0 } else { heading_error_deg(heading_deg, plan_heading_deg) },
             verdict.max_heading_error_deg,
         ),
+        yaw_error_deg: g
+            .steering
+            .as_ref()
+            .map(|_| Criterion::at_most((yaw_deg - plan_yaw_deg).abs(), verdict.max_yaw_error_deg)),
+        segments_off: steer
+            .as_ref()
+            .map(|s| Criterion::at_most(s.segments.iter().filter(|x| !x.ok).count() as f64, 0.0)),
         foot_slip_m: Criterion::below(summary.max_foot_slip_m, verdict.max_foot_slip),
         peak_joint_torque_nm: Criterion::below(summary.peak_joint_torque_nm, effort_limit),
     };
@@ -240,6 +428,9 @@ pub fn gait_metrics(
         reference_run_wall_s: g.reference_run_wall_s,
         step_length_m: steps.0,
         requested_step_length_m: steps.1,
+        yaw_deg,
+        plan_yaw_deg,
+        steer,
         passed: criteria.all_ok(),
         criteria,
     }

@@ -62,6 +62,13 @@ pub struct PlanSummary {
     pub wall_s: f64,
     /// Why the run stopped early.
     pub error: Option<String>,
+    /// The body's yaw at the end of the plan, unwrapped, degrees (0 without a command schedule);
+    /// `plan_yaw_deg` is the same figure (the planner's own run is the plan).
+    pub yaw_deg: f64,
+    pub plan_yaw_deg: f64,
+    /// Segments and path error of a command schedule (flattened; absent without one).
+    #[serde(flatten)]
+    pub steer: Option<crate::metrics::SteerMetrics>,
 }
 
 /// One tick of the run.
@@ -79,7 +86,10 @@ pub struct PlanOutcome {
     /// Footholds of the final plan touched before the end.
     pub footholds: Vec<quadgait_planner::Foothold>,
     /// Fictitious feet reached before the end: centre (m).
-    pub squares: Vec<[f64; 2]>,
+    /// Fictitious ZMP squares: centre (m) and yaw (rad).
+    pub squares: Vec<([f64; 2], f64)>,
+    /// The commanded path (x, y; m) of a command schedule, empty without one.
+    pub command_path: Vec<[f64; 2]>,
     /// ZMP square side, m.
     pub foot_size: f64,
     /// CoM, ZMP and the admissible square (min, max) sampled every half tick, for the plots.
@@ -178,8 +188,24 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     }
     let end_t = ticks.len() as f64 * dt;
     let footholds = planner.footholds(end_t);
-    let squares = planner.fictitious_feet().iter().filter(|f| f.move_end <= end_t + 1e-9).map(|f| f.center).collect();
+    let squares = planner
+        .fictitious_feet()
+        .iter()
+        .filter(|f| f.move_end <= end_t + 1e-9)
+        .map(|f| (f.center, planner.yaw_at(f.move_end)))
+        .collect();
     let (dx, dy) = (last.com[0] - first.com[0], last.com[1] - first.com[1]);
+    let yaw_deg = last.yaw.to_degrees();
+    let steer = planner.steering().map(|st| {
+        let mut t: Vec<f64> = ticks.iter().map(|k| k.reference.t).collect();
+        let mut xy: Vec<[f64; 2]> = ticks.iter().map(|k| [k.reference.com[0], k.reference.com[1]]).collect();
+        let mut yaw: Vec<f64> = ticks.iter().map(|k| k.reference.yaw).collect();
+        t.push(last.t);
+        xy.push([last.com[0], last.com[1]]);
+        yaw.push(last.yaw);
+        let track = crate::metrics::Track { t: &t, xy: &xy, yaw: &yaw };
+        crate::metrics::steer_metrics(&track, st, &planner.config().commands, &s.verdict)
+    });
     let summary = PlanSummary {
         scenario: s.source.display().to_string(),
         gait: gait_name(s),
@@ -198,8 +224,20 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         footholds: footholds.len(),
         wall_s,
         error,
+        yaw_deg,
+        plan_yaw_deg: yaw_deg,
+        steer,
     };
-    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, samples })
+    let command_path = planner
+        .steering()
+        .map(|st| {
+            crate::metrics::command_path(st, [first.com[0], first.com[1]], end_t, 0.05)
+                .iter()
+                .map(|p| [p[0], p[1]])
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, samples, command_path })
 }
 
 fn planner_input(s: &Scenario) -> impl Fn(PlannerError) -> AppError + '_ {
@@ -253,12 +291,17 @@ pub fn plan_plot(o: &PlanOutcome, title: &str) -> viz::PlanPlot {
     let footholds: Vec<viz::Foothold> = o
         .footholds
         .iter()
-        .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None })
+        .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None, yaw: f.yaw })
         .collect();
     viz::PlanPlot {
         title: title.to_string(),
         footholds: footholds.clone(),
-        zmp_squares: o.squares.iter().map(|&c| viz::ZmpBox { center: c, side: o.foot_size, theta: 0.0 }).collect(),
+        zmp_squares: o
+            .squares
+            .iter()
+            .map(|&(c, yaw)| viz::ZmpBox { center: c, side: o.foot_size, theta: yaw })
+            .collect(),
+        command_path: o.command_path.clone(),
         samples: o.samples.clone(),
         replaced: footholds.iter().zip(&o.footholds).filter(|(_, f)| f.replaced).map(|(v, _)| v.clone()).collect(),
     }
@@ -311,6 +354,11 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
             let _ = writeln!(std::io::stdout().lock(), "{note}");
         }
         let o = run_plan(&s)?;
+        for (i, seg) in o.summary.steer.iter().flat_map(|st| st.segments.iter()).enumerate() {
+            if let Some(why) = &seg.cut {
+                eprintln!("{}", crate::metrics::cut_note(scenario, i, seg, why));
+            }
+        }
         write_plan_outputs(&o, &out, &title_of(&s, scenario))?;
         Ok(o.summary)
     };

@@ -64,6 +64,7 @@ pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result
         zmp: &zmp,
         footholds: &outcome.footholds,
         fell_at: outcome.summary.trial.fall_time_s,
+        command_path: &outcome.command_path,
     };
     replay_data_of(&log, robot, title)
 }
@@ -77,6 +78,8 @@ pub struct TrialLog<'a> {
     pub footholds: &'a [TrialFoothold],
     /// s.
     pub fell_at: Option<f64>,
+    /// The commanded pose (x, y m; yaw rad) along the run, empty without a command schedule.
+    pub command_path: &'a [[f64; 3]],
 }
 
 /// [`replay_data`] from the log's parts: poses are matched to the URDF's links by body name.
@@ -108,9 +111,18 @@ pub fn replay_data_of(log: &TrialLog<'_>, robot: &Robot, title: &str) -> Result<
     let footholds = log
         .footholds
         .iter()
-        .map(|f| viz::Foothold { leg: f.leg, xy: f.xy, side: FOOTHOLD_SIDE, t_touchdown: f.t_touchdown })
+        .map(|f| viz::Foothold { leg: f.leg, xy: f.xy, side: FOOTHOLD_SIDE, t_touchdown: f.t_touchdown, yaw: f.yaw })
         .collect();
-    let data = viz::ReplayData { title: title.to_string(), dt, robot: geom, frames, footholds, fell_at: log.fell_at };
+    let command_path = log.command_path.to_vec();
+    let data = viz::ReplayData {
+        title: title.to_string(),
+        dt,
+        robot: geom,
+        frames,
+        footholds,
+        fell_at: log.fell_at,
+        command_path,
+    };
     data.validate().map_err(|e| invalid(e.to_string()))?;
     Ok(data)
 }
@@ -174,8 +186,14 @@ mod tests {
             (0..3).map(|k| Frame { time: 0.01 * k as f64, com: [0.0, 0.0, 0.5], poses: bodies.clone() }).collect();
         // ZMP known for the first frame only; the footholds of a stand
         let feet: Vec<TrialFoothold> =
-            (0..4).map(|leg| TrialFoothold { leg, xy: [leg as f64, 0.0], t_touchdown: None }).collect();
-        let log = TrialLog { frames: &frames, zmp: &[Some([0.1, 0.2])], footholds: &feet, fell_at: Some(0.02) };
+            (0..4).map(|leg| TrialFoothold { leg, xy: [leg as f64, 0.0], t_touchdown: None, yaw: 0.0 }).collect();
+        let log = TrialLog {
+            frames: &frames,
+            zmp: &[Some([0.1, 0.2])],
+            footholds: &feet,
+            fell_at: Some(0.02),
+            command_path: &[],
+        };
         let d = replay_data_of(&log, &robot, "t").expect("replay data");
         let drawn: Vec<&str> = robot.links.iter().filter(|l| !l.shapes.is_empty()).map(|l| l.link.as_str()).collect();
         let names: Vec<&str> = d.robot.links.iter().map(|l| l.name.as_str()).collect();

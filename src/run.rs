@@ -46,6 +46,8 @@ pub struct TrialOutcome {
     pub footholds: Vec<TrialFoothold>,
     /// The gait controller's log, one entry per tick (empty for a stand).
     pub tick_log: Vec<TickLog>,
+    /// The commanded pose (x, y m; yaw rad) every 0.1 s, world frame; empty without a command schedule.
+    pub command_path: Vec<[f64; 3]>,
 }
 
 impl TrialOutcome {
@@ -98,10 +100,19 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         let mut controller = StandController::new(stance.state.joint_q);
         let lo = trial::run(&mut sim, &mut controller, &su.trial)?;
         let footholds = lo.rows.first().map_or_else(Vec::new, |r0| {
-            (0..4).map(|leg| TrialFoothold { leg, xy: [r0.feet[leg][0], r0.feet[leg][1]], t_touchdown: None }).collect()
+            (0..4)
+                .map(|leg| TrialFoothold { leg, xy: [r0.feet[leg][0], r0.feet[leg][1]], t_touchdown: None, yaw: 0.0 })
+                .collect()
         });
         let summary = Summary { trial: lo.figures, gait: None, options };
-        let outcome = TrialOutcome { summary, rows: lo.rows, frames: lo.frames, footholds, tick_log: Vec::new() };
+        let outcome = TrialOutcome {
+            summary,
+            rows: lo.rows,
+            frames: lo.frames,
+            footholds,
+            tick_log: Vec::new(),
+            command_path: Vec::new(),
+        };
         return Ok((outcome, su.robot));
     }
     let inputs = GaitInputs {
@@ -116,6 +127,10 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     let effort = su.robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
     let steps = (scenario.gait.planned_step_length(), scenario.gait.step_length);
     let metrics = gait_metrics(&run.outcome.figures, &run, &su.verdict, effort, su.trial.duration, steps);
+    let command_path = run.steering.as_ref().map_or_else(Vec::new, |st| {
+        let c = run.outcome.figures.com_start;
+        crate::metrics::command_path(st, [c[0], c[1]], run.outcome.figures.duration_s, 0.1)
+    });
     let summary = Summary { trial: run.outcome.figures, gait: Some(metrics), options };
     let outcome = TrialOutcome {
         summary,
@@ -123,6 +138,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         frames: run.outcome.frames,
         footholds: run.footholds,
         tick_log: run.log,
+        command_path,
     };
     Ok((outcome, su.robot))
 }

@@ -2,9 +2,12 @@
 //! planner, the controller, the thread layout, the loop and the verdict (shared by `quadgait plan`,
 //! `quadgait trial`, `sweep` and `bench`).
 
-use quadgait_control::{settle_time, ControlOptions};
+use quadgait_control::{settle_time, ControlOptions, PerGait};
 use quadgait_dart::{Robot, SimConfig};
-use quadgait_planner::{Gait, KinematicBox, MpcConfig, PlannerConfig, QpLayout, Tail, Timing, WalkZmp};
+use quadgait_planner::{
+    CommandSegment, Gait, GaitTiming, KinematicBox, MpcConfig, PlannerConfig, QpLayout, Tail, Timing, WalkZmp,
+    TROT_STEP_TIME, TROT_SWING_TIME, WALK_STEP_TIME, WALK_SWING_TIME,
+};
 use quadgait_scenario::{GaitKind, Runtime, Scenario, Verdict};
 
 use crate::error::AppError;
@@ -54,6 +57,7 @@ pub fn setup(s: &Scenario) -> Result<Setup, AppError> {
 /// The controller's options: `[control]` and `mpc.feedback`, the gait-dependent defaults resolved.
 pub fn control_options(s: &Scenario) -> ControlOptions {
     let c = &s.control;
+    let (trot, walk) = (gait_timing(s).trot, gait_timing(s).walk);
     ControlOptions {
         feedback: s.mpc.feedback,
         feedback_gain: c.feedback_gain,
@@ -61,10 +65,16 @@ pub fn control_options(s: &Scenario) -> ControlOptions {
         feedback_deadband: c.feedback_deadband,
         feedback_velocity_deadband: c.feedback_velocity_deadband,
         feedback_gate: c.feedback_gate,
-        feedback_settle: c.feedback_settle.unwrap_or_else(|| settle_time(s.gait.step_time() - s.gait.swing_time())),
+        feedback_settle: match c.feedback_settle {
+            Some(v) => PerGait::both(v),
+            None => PerGait { trot: settle_time(trot.0 - trot.1), walk: settle_time(walk.0 - walk.1) },
+        },
         ik_iterations: c.ik_iterations,
         ik_damping: c.ik_damping,
-        accel_feedforward: c.accel_feedforward(s.gait.kind),
+        accel_feedforward: match c.accel_feedforward {
+            Some(v) => PerGait::both(v),
+            None => PerGait { trot: c.accel_feedforward(GaitKind::Trot), walk: c.accel_feedforward(GaitKind::Walk) },
+        },
         swing_from_measured: c.swing_from_measured,
         early_touchdown: c.early_touchdown,
         kp: c.kp,
@@ -103,16 +113,34 @@ pub fn trial_config(s: &Scenario, total_mass: f64) -> Result<TrialConfig, AppErr
     })
 }
 
+/// Each gait's step period, swing and longest step: its own defaults unless `gait.step_time`,
+/// `gait.swing_time` or `gait.max_step_length` say (then for every gait of a schedule).
+pub fn gait_timing(s: &Scenario) -> GaitTiming {
+    let g = &s.gait;
+    GaitTiming {
+        trot: (g.step_time.unwrap_or(TROT_STEP_TIME), g.swing_time.unwrap_or(TROT_SWING_TIME)),
+        walk: (g.step_time.unwrap_or(WALK_STEP_TIME), g.swing_time.unwrap_or(WALK_SWING_TIME)),
+        max_step: (
+            g.max_step_length.unwrap_or(quadgait_scenario::TROT_MAX_STEP_LENGTH),
+            g.max_step_length.unwrap_or(quadgait_scenario::WALK_MAX_STEP_LENGTH),
+        ),
+    }
+}
+
+fn gait_of(kind: GaitKind) -> Gait {
+    match kind {
+        GaitKind::Stand => Gait::Stand,
+        GaitKind::Trot => Gait::Trot,
+        GaitKind::Walk => Gait::Walk,
+    }
+}
+
 /// Planner settings of a scenario: stance (robot.*), gait (gait.*), kinematic box (kinematics.*),
 /// IS-MPC (mpc.*), the QP layout of the open-loop runs (runtime.parallel_axes) and the plan's
 /// length (trial.duration). The LIP disturbance of `quadgait plan` is an input of each tick, not a
 /// setting (`Planner::set_external_accel`).
 pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
-    let gait = match s.gait.kind {
-        GaitKind::Stand => Gait::Stand,
-        GaitKind::Trot => Gait::Trot,
-        GaitKind::Walk => Gait::Walk,
-    };
+    let gait = gait_of(s.gait.kind);
     let base = match gait {
         Gait::Walk => MpcConfig::walk(),
         _ => MpcConfig::trot(),
@@ -162,6 +190,18 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         duration: s.trial.duration,
         replace_tolerance: s.robot.foot_size / 2.0,
         max_failed_ticks: s.mpc.max_failed_ticks,
+        commands: s
+            .commands
+            .iter()
+            .map(|c| CommandSegment {
+                at: c.at,
+                gait: gait_of(c.gait),
+                vx: c.vx,
+                vy: c.vy,
+                yaw_rate: c.yaw_rate_deg.to_radians(),
+            })
+            .collect(),
+        gait_timing: gait_timing(s),
     })
 }
 
@@ -196,8 +236,8 @@ mod tests {
     fn control_options_take_the_keys_and_the_settle_rule() {
         let s = walk();
         let o = super::control_options(&s);
-        assert!(o.accel_feedforward);
-        assert!((o.feedback_settle - 0.0).abs() < 1e-12, "walk: 0.15 s phase -> {}", o.feedback_settle);
+        assert!(o.accel_feedforward.walk && !o.accel_feedforward.trot);
+        assert_eq!(o.feedback_settle.walk, 0.0, "walk: 0.15 s phase");
         let t = quadgait_scenario::Scenario::from_str_with(
             "[gait]\nkind = \"trot\"\n[control]\nfeedback_deadband = 0.004\nik_iterations = 5",
             Path::new("t.toml"),
@@ -205,8 +245,8 @@ mod tests {
         )
         .expect("trot");
         let o = super::control_options(&t);
-        assert!((o.feedback_settle - 0.1).abs() < 1e-12);
-        assert_eq!((o.feedback_deadband, o.ik_iterations, o.accel_feedforward), (0.004, 5, false));
+        assert!((o.feedback_settle.trot - 0.1).abs() < 1e-12);
+        assert_eq!((o.feedback_deadband, o.ik_iterations, o.accel_feedforward.trot), (0.004, 5, false));
         assert_eq!(o.validate(), Ok(()));
     }
 }

@@ -312,6 +312,8 @@ pub struct TrialFoothold {
     pub xy: [f64; 2],
     /// Planned touchdown time, s; `None` for a foot already down at the start.
     pub t_touchdown: Option<f64>,
+    /// The body's planned yaw when the foot lands, rad.
+    pub yaw: f64,
 }
 
 /// What the loop produced.

@@ -169,7 +169,7 @@ impl PlanStage {
     /// dead-banded error (module docs). Returns it and whether the gate was open.
     pub fn fed_state(&mut self, own: &quadgait_planner::Reference, m: &Measurement) -> (ComState, bool) {
         let o = &self.opts;
-        let gate = self.gate.update(own.contact, m, o.feedback_gate, o.feedback_settle);
+        let gate = self.gate.update(own.contact, m, o.feedback_gate, o.feedback_settle.of(own.gait));
         let (a, b) = if gate { (o.feedback_gain, o.feedback_velocity_gain) } else { (0.0, 0.0) };
         let mp = self.map.to_planner(m.com);
         let vel = match self.prev_meas {

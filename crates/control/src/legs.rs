@@ -35,9 +35,8 @@ pub struct FootTargets {
 }
 
 /// Per-leg state between ticks.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegTracker {
-    swing_time: f64,
     prev_contact: [bool; 4],
     /// Per leg: lift-off time (s) and offset measured − planned foot (m).
     liftoff: [(f64, [f64; 3]); 4],
@@ -48,15 +47,9 @@ pub struct LegTracker {
 }
 
 impl LegTracker {
-    /// All four feet down at the start; swings last `swing_time` s.
-    pub fn new(swing_time: f64) -> LegTracker {
-        LegTracker {
-            swing_time,
-            prev_contact: [true; 4],
-            liftoff: [(0.0, [0.0; 3]); 4],
-            stood: [None; 4],
-            early: [None; 4],
-        }
+    /// All four feet down at the start (each swing's duration comes with the planner's references).
+    pub fn new() -> LegTracker {
+        LegTracker { prev_contact: [true; 4], liftoff: [(0.0, [0.0; 3]); 4], stood: [None; 4], early: [None; 4] }
     }
 
     /// Updates with the planner's references `r` (planner frame) and the measurement `m`;
@@ -86,14 +79,14 @@ impl LegTracker {
                 self.early[leg] = None;
             } else {
                 self.stood[leg] = None;
-                let s = (m.time - self.liftoff[leg].0) / self.swing_time;
+                let s = (m.time - self.liftoff[leg].0) / r.swing_time;
                 if opts.early_touchdown && self.early[leg].is_none() && m.foot_contact[leg] && s >= 0.5 {
                     self.early[leg] = Some(m.feet[leg]);
                 }
             }
         }
         let blend: [(f64, f64); 4] = std::array::from_fn(|leg| {
-            liftoff_weight(opts.swing_from_measured, m.time - self.liftoff[leg].0, self.swing_time)
+            liftoff_weight(opts.swing_from_measured, m.time - self.liftoff[leg].0, r.swing_time)
         });
         let pos = std::array::from_fn(|leg| {
             let p = map.foot(r.feet[leg]);
@@ -150,6 +143,10 @@ mod tests {
             feet,
             feet_vel: [[0.1, 0.0, 0.2]; 4],
             contact,
+            swing_time: 0.5,
+            gait: quadgait_planner::Gait::Trot,
+            yaw: 0.0,
+            yaw_rate: 0.0,
         }
     }
 
@@ -163,7 +160,7 @@ mod tests {
     /// A stance foot is held where it stood, not at its planned foothold, even while it bounces.
     #[test]
     fn a_stance_foot_stays_where_it_stood() {
-        let mut legs = LegTracker::new(0.5);
+        let mut legs = LegTracker::new();
         let opts = ControlOptions::default();
         let r = reference([true; 4], FEET);
         let mut feet = FEET.map(|p| MAP.foot(p));
@@ -184,7 +181,7 @@ mod tests {
     fn an_early_touchdown_stops_the_swing_foot_where_it_landed() {
         for early_on in [true, false] {
             let opts = ControlOptions { early_touchdown: early_on, ..Default::default() };
-            let mut legs = LegTracker::new(0.5);
+            let mut legs = LegTracker::new();
             let feet = FEET.map(|p| MAP.foot(p));
             let _ = legs.update(&reference([true; 4], FEET), &meas(0.0, feet, [true; 4]), &MAP, &opts);
             let swing = [false, true, true, false];
@@ -215,7 +212,7 @@ mod tests {
     #[test]
     fn swing_from_measured_starts_where_the_foot_stood() {
         let opts = ControlOptions { swing_from_measured: true, ..Default::default() };
-        let mut legs = LegTracker::new(0.5);
+        let mut legs = LegTracker::new();
         let mut feet = FEET.map(|p| MAP.foot(p));
         feet[0][0] -= 0.04;
         let _ = legs.update(&reference([true; 4], FEET), &meas(0.0, feet, [true; 4]), &MAP, &opts);

@@ -24,7 +24,7 @@ pub use feedback::{deadband, settle_time, Gate, Halt, Measurement, PlanOutput, P
 pub use frame::FrameMap;
 pub use legs::{liftoff_weight, FootTargets, LegTracker};
 pub use log::{support_lost, tick_log_csv, zmp_support_margin, TickLog};
-pub use options::{ControlError, ControlOptions};
+pub use options::{ControlError, ControlOptions, PerGait};
 pub use torque::{
     accel_base_force, accelerating_contact_forces, accelerating_feedforward, balance_feedforward, contact_forces,
     joint_torques, Gains, Jac, Reference,

@@ -1,6 +1,29 @@
 //! The controller's options (validated once), kept apart from its state.
 
+use quadgait_planner::Gait;
 use serde::Serialize;
+
+/// A setting with one value per stepping gait (a schedule may change gait).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PerGait<T> {
+    pub trot: T,
+    pub walk: T,
+}
+
+impl<T: Copy> PerGait<T> {
+    /// The same value for both gaits.
+    pub fn both(v: T) -> PerGait<T> {
+        PerGait { trot: v, walk: v }
+    }
+
+    /// The value of `gait` (a stand takes the trot's).
+    pub fn of(&self, gait: Gait) -> T {
+        match gait {
+            Gait::Walk => self.walk,
+            _ => self.trot,
+        }
+    }
+}
 
 /// An option out of its domain.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -33,18 +56,18 @@ pub struct ControlOptions {
     /// contact change is [`ControlOptions::feedback_settle`] old (`control.feedback_gate`, default
     /// true); the state of a two-feet phase carries the roll about the support diagonal.
     pub feedback_gate: bool,
-    /// s, the settle time of the gate (`control.feedback_settle`; default
-    /// [`crate::settle_time`] of the gait's four-feet phase).
-    pub feedback_settle: f64,
+    /// s, the settle time of the gate per gait (`control.feedback_settle` for both; default
+    /// [`crate::settle_time`] of each gait's four-feet phase).
+    pub feedback_settle: PerGait<f64>,
     /// Damped least-squares IK: Newton iterations per MPC tick, warm-started from the last tick's
     /// solution (`control.ik_iterations`, default 3). More cost IK time, fewer leave a miss.
     pub ik_iterations: usize,
     /// IK damping λ, m² (`control.ik_damping`, default 3e-4): larger keeps straight legs away
     /// from their singularity, smaller tracks more exactly.
     pub ik_damping: f64,
-    /// The stance contacts also push the base for the planner's CoM acceleration
-    /// (`control.accel_feedforward`; default walk on, trot off).
-    pub accel_feedforward: bool,
+    /// The stance contacts also push the base for the planner's CoM acceleration, per gait
+    /// (`control.accel_feedforward` for both; default walk on, trot off).
+    pub accel_feedforward: PerGait<bool>,
     /// Each swing starts where the foot stood at lift-off, the offset fading with the profile's
     /// blend (`control.swing_from_measured`, default false).
     pub swing_from_measured: bool,
@@ -67,10 +90,10 @@ impl Default for ControlOptions {
             feedback_deadband: 0.002,
             feedback_velocity_deadband: 0.0,
             feedback_gate: true,
-            feedback_settle: 0.1,
+            feedback_settle: PerGait { trot: 0.1, walk: 0.0 },
             ik_iterations: 3,
             ik_damping: 3e-4,
-            accel_feedforward: false,
+            accel_feedforward: PerGait { trot: false, walk: true },
             swing_from_measured: false,
             early_touchdown: true,
             kp: 300.0,
@@ -93,7 +116,8 @@ impl ControlOptions {
         for (name, v) in [
             ("feedback_deadband", self.feedback_deadband),
             ("feedback_velocity_deadband", self.feedback_velocity_deadband),
-            ("feedback_settle", self.feedback_settle),
+            ("feedback_settle", self.feedback_settle.trot),
+            ("feedback_settle", self.feedback_settle.walk),
             ("ik_damping", self.ik_damping),
             ("kp", self.kp),
             ("kd", self.kd),

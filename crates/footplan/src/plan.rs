@@ -29,9 +29,23 @@ pub struct Step {
     pub dummy: bool,
     /// True when the landing was changed by [`Footplan::replace_landing`].
     pub replaced: bool,
+    /// Direction the step travels, rad: the foot replacement slides its support point along it
+    /// (phi for the seed's plans; the body's direction of travel for a steered plan).
+    pub heading: f64,
+    /// The step's gait: which feet move (two in a trot, one in a walk) and which rule gives its
+    /// fictitious ZMP foot.
+    pub kind: GaitKind,
+    /// Start of the swing, s.
+    pub start: f64,
+    /// Swing duration, s (> 0).
+    pub swing: f64,
+    /// The gait's step period, s (>= `swing`): four feet stand on `[start + swing, start + period)`;
+    /// a later step may start after that (a stand between steps), never before.
+    pub period: f64,
 }
 
-/// A nominal quadruped footplan.
+/// A nominal quadruped footplan. Its steps carry their own times (uniform for the seed's plans,
+/// [`Footplan::with_timing`]; per step for a steered plan, [`Footplan::from_steps`]).
 ///
 /// Rules (seed sections 3-5, table of section 4):
 /// - feet start at [`FootplanParams::initial_feet`];
@@ -49,6 +63,8 @@ pub struct Footplan {
     initial: [Vector2<f64>; 4],
     scale: f64,
     steps: Vec<Step>,
+    /// The steps carry their times (else a [`crate::Timeline`] gives them its uniform timing).
+    timed: bool,
 }
 
 impl Footplan {
@@ -79,9 +95,78 @@ impl Footplan {
                 scale,
                 dummy,
                 replaced: false,
+                heading: params.heading_rad,
+                kind: params.kind,
+                start: k as f64,
+                swing: 0.0,
+                period: 1.0,
             });
         }
-        Ok(Footplan { params: *params, initial, scale, steps })
+        Ok(Footplan { params: *params, initial, scale, steps, timed: false })
+    }
+
+    /// Whether the steps carry their own times ([`Footplan::from_steps`], [`Footplan::with_timing`]).
+    pub fn timed(&self) -> bool {
+        self.timed
+    }
+
+    /// The plan with uniform step times: step `k` starts at `timing.step_start(k)`, swings
+    /// `timing.swing_time` and lasts `timing.step_time`.
+    pub fn with_timing(mut self, timing: &crate::Timing) -> Footplan {
+        for s in &mut self.steps {
+            s.start = timing.step_start(s.index);
+            s.swing = timing.swing_time;
+            s.period = timing.step_time;
+        }
+        self.timed = true;
+        self
+    }
+
+    /// A plan of given steps (a steered plan, its footholds and times planned step by step
+    /// elsewhere): step `k` has index `k`, moves the number of legs of its gait from the previous
+    /// step's `feet_after` (the first from `initial`), standing legs unmoved, and starts no earlier
+    /// than the previous step's period ends. `params.steps` and `params.heading_rad` are not used;
+    /// `params.kind` is the plan's first gait.
+    pub fn from_steps(
+        params: &FootplanParams,
+        initial: [Vector2<f64>; 4],
+        steps: Vec<Step>,
+    ) -> Result<Footplan, FootplanError> {
+        let mut feet = initial;
+        let mut free = f64::NEG_INFINITY;
+        for (k, s) in steps.iter().enumerate() {
+            if s.index != k || s.moving.len() != s.kind.legs_per_step() {
+                return Err(FootplanError::InvalidMovingLegs {
+                    kind: s.kind,
+                    legs: s.moving.clone(),
+                    reason: "a step must move its gait's number of legs",
+                });
+            }
+            let timed = s.start.is_finite() && s.swing > 0.0 && s.period >= s.swing && s.start >= free - 1e-9;
+            if !timed {
+                return Err(FootplanError::InvalidParam {
+                    name: "start",
+                    value: s.start,
+                    reason: "a step needs a finite start after the previous period, swing > 0 and period >= swing",
+                });
+            }
+            free = s.start + s.period;
+            for leg in Leg::ALL {
+                let i = leg.index();
+                crate::error::finite_point("feet_after", &s.feet_after[i])?;
+                let moved = (s.feet_before[i] - feet[i]).norm() > 1e-12
+                    || (!s.moving.contains(&leg) && (s.feet_after[i] - feet[i]).norm() > 1e-12);
+                if moved {
+                    return Err(FootplanError::InvalidMovingLegs {
+                        kind: params.kind,
+                        legs: vec![leg],
+                        reason: "a step must start where the previous one ended and move only its legs",
+                    });
+                }
+            }
+            feet = s.feet_after;
+        }
+        Ok(Footplan { params: *params, initial, scale: 1.0, steps, timed: true })
     }
 
     /// Changes the landing of step `k` to `feet_after` (e.g. from [`crate::replace_feet`]) and

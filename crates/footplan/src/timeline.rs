@@ -102,6 +102,11 @@ pub fn fictitious_feet(plan: &Footplan, kind: GaitKind, timing: &Timing) -> Resu
 /// (`[t_k - (step_time - swing_time), t_k]`, inside the initial stance for `k = 0`, which must be at
 /// least that long); the last the final four-feet centroid, reached in the quad support after the
 /// last swing. Trot ignores `walk`.
+///
+/// Each step follows the rule of its own gait ([`crate::Step::kind`]) and times, so a plan may change
+/// gait: a triangle walk's run of steps ends on its four-feet centroid, reached in the quad support
+/// after its last swing, before a trot step (or the end) moves on from there. Without step times
+/// of its own (`plan.timed()` false) the plan takes `timing`'s uniform ones.
 pub fn fictitious_feet_with(
     plan: &Footplan,
     kind: GaitKind,
@@ -113,55 +118,72 @@ pub fn fictitious_feet_with(
         return Err(FootplanError::KindMismatch { plan: plan.kind(), requested: kind });
     }
     timing.validate()?;
-    if kind == GaitKind::Walk && timing.swing_time >= timing.step_time {
+    let timed;
+    let plan = if plan.timed() {
+        plan
+    } else {
+        timed = plan.clone().with_timing(timing);
+        &timed
+    };
+    let steps = plan.steps();
+    if let Some(s) = steps.iter().find(|s| s.kind == GaitKind::Walk && s.swing >= s.period) {
         return Err(FootplanError::InvalidParam {
             name: "swing_time",
-            value: timing.swing_time,
+            value: s.swing,
             reason: "walk needs swing_time < step_time: the ZMP moves in the quad support after a swing",
         });
     }
     let degenerate = || FootplanError::DegenerateSupport { context: "fictitious_feet" };
-    let mut out = Vec::with_capacity(plan.steps().len() + 1);
+    let mut out = Vec::with_capacity(steps.len() + 2);
     out.push(FictitiousFoot {
         center: support_point(kind, &plan.initial_feet()).ok_or_else(degenerate)?,
         move_start: 0.0,
         move_end: 0.0,
     });
-    if kind == GaitKind::Walk && walk == WalkZmp::Triangle {
-        let quad = timing.step_time - timing.swing_time;
-        if !plan.steps().is_empty() && timing.initial_stance < quad {
+    let triangle = |s: &crate::Step| s.kind == GaitKind::Walk && walk == WalkZmp::Triangle;
+    if let Some(first) = steps.first().filter(|s| triangle(s)) {
+        if first.start < first.period - first.swing {
             return Err(FootplanError::InvalidParam {
                 name: "initial_stance",
-                value: timing.initial_stance,
+                value: first.start,
                 reason: "the triangle walk needs an initial stance of at least step_time - swing_time",
             });
         }
-        for step in plan.steps() {
-            let t = timing.step_start(step.index);
+    }
+    for (k, step) in steps.iter().enumerate() {
+        let t = step.start;
+        if triangle(step) {
+            // The point of this swing, reached in the quad support before it (the previous
+            // step's, or the last `period - swing` of a stand before it).
+            let mut move_start = t - (step.period - step.swing);
+            if let Some(prev) = k.checked_sub(1).map(|p| &steps[p]) {
+                // After a step of another gait the quad support before this swing may be shorter.
+                if prev.start + prev.swing > move_start + 1e-9 {
+                    move_start = prev.start + prev.swing;
+                }
+            }
             out.push(FictitiousFoot {
                 center: walk_swing_point(&step.feet_before, &step.moving, margin),
-                move_start: t - quad,
+                move_start,
                 move_end: t,
             });
+            // The run of walk steps ends (a trot step or the plan's end follows): the four-feet
+            // centroid after it, reached in the quad support after its swing.
+            if steps.get(k + 1).is_none_or(|n| !triangle(n)) {
+                out.push(FictitiousFoot {
+                    center: support_point(GaitKind::Walk, &step.feet_after).ok_or_else(degenerate)?,
+                    move_start: t + step.swing,
+                    move_end: t + step.period,
+                });
+            }
+            continue;
         }
-        if let Some(last) = plan.steps().last() {
-            let t = timing.step_start(last.index);
-            out.push(FictitiousFoot {
-                center: support_point(kind, &last.feet_after).ok_or_else(degenerate)?,
-                move_start: t + timing.swing_time,
-                move_end: t + timing.step_time,
-            });
-        }
-        return Ok(out);
-    }
-    for step in plan.steps() {
-        let t = timing.step_start(step.index);
-        let (move_start, move_end) = match kind {
-            GaitKind::Trot => (t, t + timing.swing_time),
-            GaitKind::Walk => (t + timing.swing_time, t + timing.step_time),
+        let (move_start, move_end) = match step.kind {
+            GaitKind::Trot => (t, t + step.swing),
+            GaitKind::Walk => (t + step.swing, t + step.period),
         };
         out.push(FictitiousFoot {
-            center: support_point(kind, &step.feet_after).ok_or_else(degenerate)?,
+            center: support_point(step.kind, &step.feet_after).ok_or_else(degenerate)?,
             move_start,
             move_end,
         });
@@ -264,6 +286,7 @@ impl Timeline {
     ) -> Result<Timeline, FootplanError> {
         finite("margin", margin)?;
         let feet = fictitious_feet_with(&plan, plan.kind(), &timing, walk, margin)?;
+        let plan = if plan.timed() { plan } else { plan.with_timing(&timing) };
         Ok(Timeline { plan, timing, walk, margin, feet })
     }
 
@@ -290,6 +313,11 @@ impl Timeline {
         target: Vector2<f64>,
     ) -> Result<Option<Replacement>, FootplanError> {
         let kind = self.plan.kind();
+        // Which step shapes foot j depends on the triangle walk's extra feet: only plans of one
+        // gait are re-placed (a steered plan that changes gait keeps its footholds).
+        if self.plan.steps().iter().any(|s| s.kind != kind) {
+            return Ok(None);
+        }
         let triangle = kind == GaitKind::Walk && self.walk == WalkZmp::Triangle;
         // Trot and the seed's walk: foot j is the stance after step j - 1. Triangle walk: foot j
         // is the triangle of step j - 1, whose newest foot is the one step j - 2 puts down.
@@ -297,7 +325,7 @@ impl Timeline {
         let Some(k) = shaping else { return Ok(None) };
         let steps = self.plan.steps();
         let Some(step) = steps.get(k) else { return Ok(None) };
-        if t >= self.timing.step_start(k) {
+        if t >= step.start {
             return Ok(None);
         }
         let after = if triangle {
@@ -312,7 +340,7 @@ impl Timeline {
                 target,
             )?
         } else if kind == GaitKind::Trot {
-            let target = along_heading_onto_diagonal(step, self.plan.params().heading_rad, target);
+            let target = along_heading_onto_diagonal(step, step.heading, target);
             crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
         } else {
             crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
@@ -325,7 +353,7 @@ impl Timeline {
         &self.plan
     }
 
-    /// The timing.
+    /// The uniform timing the timeline was built with (a steered plan's steps carry their own).
     pub fn timing(&self) -> &Timing {
         &self.timing
     }
@@ -335,9 +363,24 @@ impl Timeline {
         &self.feet
     }
 
-    /// End of the last step's period, s: `initial_stance + steps * step_time`.
+    /// End of the last step's period, s (`initial_stance + steps * step_time` for uniform steps;
+    /// the initial stance when there is none).
     pub fn end_time(&self) -> f64 {
-        self.timing.step_start(self.plan.steps().len())
+        match self.plan.steps().last() {
+            None => self.timing.initial_stance,
+            // The uniform plan's end as the seed computes it, bit for bit.
+            Some(_) if self.uniform() => self.timing.step_start(self.plan.steps().len()),
+            Some(s) => s.start + s.period,
+        }
+    }
+
+    /// Whether the steps are the timing's uniform ones (the seed's plans).
+    fn uniform(&self) -> bool {
+        let tm = &self.timing;
+        self.plan
+            .steps()
+            .iter()
+            .all(|s| s.start == tm.step_start(s.index) && s.swing == tm.swing_time && s.period == tm.step_time)
     }
 
     /// Phase at time `t` (s). Intervals are half-open: step `k` swings on
@@ -346,25 +389,26 @@ impl Timeline {
     /// to rounding falls in the phase that starts there. Errors on a non-finite `t`.
     pub fn phase_at(&self, t: f64) -> Result<Phase, FootplanError> {
         finite("t", t)?;
-        let n = self.plan.steps().len();
-        let tm = &self.timing;
+        let steps = self.plan.steps();
+        let n = steps.len();
         let still = |kind, completed| Phase { kind, step: None, airborne: Vec::new(), swing_fraction: 0.0, completed };
-        if t < tm.initial_stance - TIME_EPS {
+        let first = steps.first().map_or(self.timing.initial_stance, |s| s.start);
+        if t < first - TIME_EPS {
             return Ok(still(PhaseKind::InitialStance, 0));
         }
         if n == 0 || t >= self.end_time() - TIME_EPS {
             return Ok(still(PhaseKind::Finished, n));
         }
-        // floor of a finite ratio in [0, n); the clamps guard rounding at both ends
-        let k = (((t - tm.initial_stance + TIME_EPS) / tm.step_time).floor().max(0.0) as usize).min(n - 1);
-        let local = (t - tm.step_start(k)).max(0.0);
-        let step = &self.plan.steps()[k];
-        if local < tm.swing_time - TIME_EPS {
+        // The last step started by t (snapped within TIME_EPS).
+        let k = steps.partition_point(|s| s.start <= t + TIME_EPS).saturating_sub(1).min(n - 1);
+        let step = &steps[k];
+        let local = (t - step.start).max(0.0);
+        if local < step.swing - TIME_EPS {
             Ok(Phase {
                 kind: PhaseKind::Swing,
                 step: Some(k),
                 airborne: step.moving.clone(),
-                swing_fraction: (local / tm.swing_time).clamp(0.0, 1.0),
+                swing_fraction: (local / step.swing).clamp(0.0, 1.0),
                 completed: k,
             })
         } else {
@@ -418,7 +462,7 @@ impl Timeline {
                     lift(&step.feet_after[i]),
                     phase.swing_fraction,
                     apex,
-                    self.timing.swing_time,
+                    step.swing,
                 )?;
                 out[i] = FootState { pos, vel };
             }

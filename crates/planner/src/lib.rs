@@ -24,6 +24,9 @@ use nalgebra::Vector2;
 use quadgait_footplan as fp;
 use quadgait_ismpc as ismpc;
 
+pub mod steer;
+pub use steer::{CommandCut, CommandSegment, GaitTiming, Steering};
+
 pub use fp::{KinematicBox, Leg, Timing, WalkZmp};
 pub use ismpc::{MpcConfig, QpCounts, QpLayout, Tail};
 
@@ -116,6 +119,13 @@ pub struct PlannerConfig {
     /// ticks elapsed, and every failure is reported ([`TickReport::qp_failure`]). 0: the first
     /// failure is an error.
     pub max_failed_ticks: usize,
+    /// The velocity command schedule ([`steer`]). Empty: the seed's plan along `heading_rad` with
+    /// `step_length`, the body's yaw held at 0. Given, it replaces `gait`, `heading_rad` and
+    /// `step_length`, and `timing.initial_stance` counts from the first moving segment.
+    pub commands: Vec<CommandSegment>,
+    /// Step period, swing (s) and longest step (m) of each gait of a command schedule (`timing`
+    /// keeps the initial stance).
+    pub gait_timing: GaitTiming,
 }
 
 impl PlannerConfig {
@@ -146,6 +156,12 @@ impl PlannerConfig {
             duration: 20.0,
             replace_tolerance: foot_size / 2.0,
             max_failed_ticks: 20,
+            commands: Vec::new(),
+            gait_timing: GaitTiming {
+                trot: (TROT_STEP_TIME, TROT_SWING_TIME),
+                walk: (WALK_STEP_TIME, WALK_SWING_TIME),
+                max_step: (0.20, 0.15),
+            },
         }
     }
 }
@@ -178,6 +194,14 @@ pub struct Reference {
     pub feet_vel: [[f64; 3]; 4],
     /// True for a foot on the ground.
     pub contact: [bool; 4],
+    /// Duration of the current (or last) step's swing, s.
+    pub swing_time: f64,
+    /// The gait of the current (or last, before the first: the first) step.
+    pub gait: Gait,
+    /// Body yaw, rad (0 without a command schedule).
+    pub yaw: f64,
+    /// rad/s.
+    pub yaw_rate: f64,
 }
 
 /// What one tick did.
@@ -219,6 +243,10 @@ pub struct Foothold {
     pub pos: [f64; 2],
     /// True when foot replacement moved it from the nominal plan.
     pub replaced: bool,
+    /// The body's yaw when the foot lands, rad (0 without a command schedule).
+    pub yaw: f64,
+    /// When the foot lands, s (None for the initial stance).
+    pub t_touchdown: Option<f64>,
 }
 
 /// Feet at one time, [`Leg::index`] order: ground points (m), velocities (m/s), contact flags.
@@ -226,6 +254,8 @@ struct FeetAt {
     pos: [[f64; 3]; 4],
     vel: [[f64; 3]; 4],
     contact: [bool; 4],
+    swing_time: f64,
+    gait: Gait,
 }
 
 /// The tick-by-tick planner.
@@ -250,6 +280,8 @@ pub struct Planner {
     qp_failures: usize,
     /// Extra CoM acceleration of the LIP, m/s² ([`Planner::set_external_accel`]).
     external_accel: [f64; 2],
+    /// The realized command schedule of a steered plan.
+    steering: Option<Steering>,
 }
 
 impl Planner {
@@ -286,6 +318,18 @@ impl Planner {
             });
         }
         cfg.timing.validate()?;
+        let steering = if cfg.commands.is_empty() {
+            None
+        } else {
+            Some(Steering::new(&cfg.commands, cfg.timing.initial_stance, cfg.gait_timing, cfg.length, cfg.half_width)?)
+        };
+        let mut cfg = cfg;
+        if let Some(s) = &steering {
+            // The gait steps from the first moving segment's start, after the initial stance.
+            cfg.gait = s.gait;
+            let (step_time, swing_time) = s.timing.of(s.gait);
+            cfg.timing = fp::Timing { initial_stance: s.start, step_time, swing_time };
+        }
         let kind = match cfg.gait {
             Gait::Walk => fp::GaitKind::Walk,
             _ => fp::GaitKind::Trot,
@@ -305,7 +349,15 @@ impl Planner {
             kin: cfg.kin,
             steps,
         };
-        let plan = fp::Footplan::new(&params)?;
+        let plan = match &steering {
+            None => fp::Footplan::new(&params)?,
+            Some(s) => {
+                let until = horizon + 2.0 * cfg.timing.step_time;
+                let (l, b) = (cfg.length, cfg.half_width);
+                let steps = steer::plan_steps(s, params.initial_feet(), &cfg.kin, l, b, until);
+                fp::Footplan::from_steps(&params, params.initial_feet(), steps)?
+            }
+        };
         let margin = cfg.mpc.foot_size / std::f64::consts::SQRT_2 + cfg.walk_zmp_clearance;
         let timeline = fp::Timeline::with_walk_zmp(plan, cfg.timing, cfg.walk_zmp, margin)?;
         let fict = timeline
@@ -320,6 +372,24 @@ impl Planner {
         let mut mpc_cfg = cfg.mpc;
         mpc_cfg.limits =
             ismpc::BipedLimits::of_foot_box(cfg.kin.forward, cfg.kin.backward, cfg.kin.inside, cfg.kin.outside);
+        if let Some(s) = steering.as_ref().filter(|s| s.turns()) {
+            // The per-axis QP keeps axis-aligned boxes: inside the square and the kinematic box
+            // turned by any planned yaw theta lie the axis-aligned ones shrunk by
+            // 1 / (|cos theta| + |sin theta|), the worst of the plan's step yaws taken.
+            let worst = timeline
+                .plan()
+                .steps()
+                .iter()
+                .map(|step| {
+                    let th = s.yaw_at(step.start);
+                    th.cos().abs() + th.sin().abs()
+                })
+                .fold(1.0, f64::max);
+            mpc_cfg.foot_size /= worst;
+            let l = &mpc_cfg.limits;
+            let h = l.forward.min(l.backward).min(0.5 * l.lateral) / worst;
+            mpc_cfg.limits = ismpc::BipedLimits { forward: h, backward: h, lateral: 2.0 * h };
+        }
         let mpc = ismpc::Mpc::new(mpc_cfg)?;
         let eta = mpc.eta();
         let com0 = params.initial_com();
@@ -338,6 +408,7 @@ impl Planner {
             changed_count: 0,
             last: None,
             failed_in_a_row: 0,
+            steering,
             qp_failures: 0,
             external_accel: [0.0; 2],
         })
@@ -400,6 +471,16 @@ impl Planner {
         self.mpc.qp_counts()
     }
 
+    /// The body's planned yaw at `t`, rad (0 without a command schedule).
+    pub fn yaw_at(&self, t: f64) -> f64 {
+        self.steering.as_ref().map_or(0.0, |s| s.yaw_at(t))
+    }
+
+    /// The realized command schedule of a steered plan (None for the seed's plans).
+    pub fn steering(&self) -> Option<&Steering> {
+        self.steering.as_ref()
+    }
+
     /// The current fictitious plan (index 0: the initial support).
     pub fn fictitious_feet(&self) -> &[ismpc::FictitiousFoot] {
         &self.fict
@@ -413,16 +494,18 @@ impl Planner {
             .iter()
             .map(|&leg| {
                 let p = initial[leg.index()];
-                Foothold { step: None, leg, pos: [p.x, p.y], replaced: false }
+                Foothold { step: None, leg, pos: [p.x, p.y], replaced: false, yaw: 0.0, t_touchdown: None }
             })
             .collect();
         for (k, step) in plan.steps().iter().enumerate() {
-            if self.cfg.timing.step_start(k) >= until {
+            if step.start >= until {
                 break;
             }
+            let yaw = self.yaw_at(step.start + step.swing);
             for &leg in &step.moving {
                 let p = step.feet_after[leg.index()];
-                out.push(Foothold { step: Some(k), leg, pos: [p.x, p.y], replaced: step.replaced });
+                let t_touchdown = Some(step.start + step.swing);
+                out.push(Foothold { step: Some(k), leg, pos: [p.x, p.y], replaced: step.replaced, yaw, t_touchdown });
             }
         }
         out
@@ -535,6 +618,10 @@ impl Planner {
             feet: feet.pos,
             feet_vel: feet.vel,
             contact: feet.contact,
+            swing_time: feet.swing_time,
+            gait: feet.gait,
+            yaw: self.yaw_at(t),
+            yaw_rate: self.steering.as_ref().map_or(0.0, |s| s.yaw_rate_at(t)),
         })
     }
 
@@ -542,10 +629,24 @@ impl Planner {
     fn feet_at(&self, t: f64) -> Result<FeetAt, PlannerError> {
         let states = self.timeline.feet_at(t, self.cfg.swing_height, 0.0)?;
         let phase = self.timeline.phase_at(t)?;
+        let steps = self.timeline.plan().steps();
+        // The current step, the last one after the end, the first one before the start.
+        let step = match phase.step {
+            Some(k) => steps.get(k),
+            None if phase.completed > 0 => steps.get(phase.completed - 1),
+            None => steps.first(),
+        };
         Ok(FeetAt {
             pos: states.map(|f| [f.pos.x, f.pos.y, f.pos.z]),
             vel: states.map(|f| [f.vel.x, f.vel.y, f.vel.z]),
             contact: Leg::ALL.map(|leg| !phase.in_air(leg)),
+            swing_time: step.map_or(self.cfg.timing.swing_time, |s| s.swing),
+            gait: match (self.cfg.gait, step.map(|s| s.kind)) {
+                (Gait::Stand, _) => Gait::Stand,
+                (_, Some(fp::GaitKind::Walk)) => Gait::Walk,
+                (_, Some(fp::GaitKind::Trot)) => Gait::Trot,
+                (g, None) => g,
+            },
         })
     }
 

@@ -108,6 +108,11 @@ impl Default for Robot {
     }
 }
 
+/// Default `gait.max_step_length` of a trot, m.
+pub const TROT_MAX_STEP_LENGTH: f64 = 0.20;
+/// Default `gait.max_step_length` of a walk, m.
+pub const WALK_MAX_STEP_LENGTH: f64 = 0.15;
+
 /// `[gait]`: what to walk.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -175,8 +180,8 @@ impl Gait {
     /// [`Gait::max_step_length`] with the gait's default when unset, m.
     pub fn max_step_length(&self) -> f64 {
         self.max_step_length.unwrap_or(match self.kind {
-            GaitKind::Walk => 0.15,
-            _ => 0.20,
+            GaitKind::Walk => WALK_MAX_STEP_LENGTH,
+            _ => TROT_MAX_STEP_LENGTH,
         })
     }
 
@@ -422,6 +427,26 @@ impl Default for Runtime {
     }
 }
 
+/// One `[[command]]` segment: a velocity command in the body frame, piecewise constant from `at`
+/// until the next segment's `at` (the last until the end of the run).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Command {
+    /// s, when this segment starts (strictly increasing; the first is 0).
+    pub at: f64,
+    /// `stand`, `walk` or `trot`.
+    pub gait: GaitKind,
+    /// m/s, forward (body x). Default 0.
+    #[serde(default)]
+    pub vx: f64,
+    /// m/s, to the left (body y). Default 0.
+    #[serde(default)]
+    pub vy: f64,
+    /// deg/s, counter-clockwise about z. Default 0.
+    #[serde(default)]
+    pub yaw_rate_deg: f64,
+}
+
 /// `[verdict]`: the limits a gait trial must meet to pass (the torque limit is the URDF's).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -432,11 +457,34 @@ pub struct Verdict {
     pub max_heading_error_deg: f64,
     /// Slide of a stance foot's contact point must stay below this, m. Default 0.02.
     pub max_foot_slip: f64,
+    /// With `[[command]]`: largest difference between the base's final yaw and the command's
+    /// integrated yaw (as the gait realizes it), degrees. Default 5.
+    pub max_yaw_error_deg: f64,
+    /// With `[[command]]`: a segment's mean velocities may differ from the command (after any
+    /// cut) by this fraction of it, or by `verdict.min_speed_tolerance`, whichever is larger.
+    /// Default 0.15.
+    pub speed_tolerance: f64,
+    /// m/s. Default 0.02.
+    pub min_speed_tolerance: f64,
+    /// deg/s, the floor of the yaw-rate tolerance (the fraction is `verdict.speed_tolerance`).
+    /// Default 2.
+    pub min_yaw_rate_tolerance_deg: f64,
+    /// s, the start of each segment left out of its means (the gait's transition). Default 1.
+    pub settle_s: f64,
 }
 
 impl Default for Verdict {
     fn default() -> Self {
-        Verdict { max_distance_error: 0.20, max_heading_error_deg: 5.0, max_foot_slip: 0.02 }
+        Verdict {
+            max_distance_error: 0.20,
+            max_heading_error_deg: 5.0,
+            max_foot_slip: 0.02,
+            max_yaw_error_deg: 5.0,
+            speed_tolerance: 0.15,
+            min_speed_tolerance: 0.02,
+            min_yaw_rate_tolerance_deg: 2.0,
+            settle_s: 1.0,
+        }
     }
 }
 
@@ -455,6 +503,12 @@ pub struct Scenario {
     pub control: Control,
     pub runtime: Runtime,
     pub verdict: Verdict,
+    /// `[[command]]`: the velocity command schedule. Empty: one constant segment from `[gait]`
+    /// (`kind`, `heading_deg`, `step_length`) with the body's yaw held at 0. Given, its moving gait
+    /// becomes `gait.kind` (and so chooses the gait-dependent defaults), and `gait.heading_deg` and
+    /// `gait.step_length` are not used.
+    #[serde(rename = "command")]
+    pub commands: Vec<Command>,
     /// The file it came from (for messages).
     #[serde(skip)]
     pub source: PathBuf,
@@ -509,6 +563,10 @@ impl Scenario {
             }
         }
         scenario.source = file;
+        // A schedule names its gait: the gait-dependent defaults (step time, horizons, ...) follow it.
+        if let Some(c) = scenario.commands.iter().find(|c| c.gait != GaitKind::Stand) {
+            scenario.gait.kind = c.gait;
+        }
         scenario.validate()?;
         Ok(scenario)
     }
@@ -566,7 +624,7 @@ impl Scenario {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
         }
-        let non_negative: [(&str, f64); 18] = [
+        let non_negative: [(&str, f64); 23] = [
             ("mpc.dcm_margin", self.mpc.dcm_margin),
             ("gait.walk_zmp_clearance", self.gait.walk_zmp_clearance),
             ("gait.step_length", self.gait.step_length),
@@ -585,6 +643,11 @@ impl Scenario {
             ("control.feedback_settle", self.control.feedback_settle.unwrap_or(0.0)),
             ("verdict.max_distance_error", self.verdict.max_distance_error),
             ("verdict.max_heading_error_deg", self.verdict.max_heading_error_deg),
+            ("verdict.max_yaw_error_deg", self.verdict.max_yaw_error_deg),
+            ("verdict.speed_tolerance", self.verdict.speed_tolerance),
+            ("verdict.min_speed_tolerance", self.verdict.min_speed_tolerance),
+            ("verdict.min_yaw_rate_tolerance_deg", self.verdict.min_yaw_rate_tolerance_deg),
+            ("verdict.settle_s", self.verdict.settle_s),
         ];
         for (key, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
@@ -604,6 +667,23 @@ impl Scenario {
                 "verdict.max_foot_slip",
                 format!("must be a finite number > 0, got {}", self.verdict.max_foot_slip),
             );
+        }
+        for (i, c) in self.commands.iter().enumerate() {
+            let key = |k: &str| format!("command[{i}].{k}");
+            for (k, v) in [("at", c.at), ("vx", c.vx), ("vy", c.vy), ("yaw_rate_deg", c.yaw_rate_deg)] {
+                if !v.is_finite() {
+                    return bad(&key(k), format!("must be a finite number, got {v}"));
+                }
+            }
+            if i == 0 && c.at != 0.0 {
+                return bad(&key("at"), format!("the first segment must start at 0 s, got {}", c.at));
+            }
+            if i > 0 && c.at <= self.commands[i - 1].at {
+                return bad(
+                    &key("at"),
+                    format!("{} s is not after the previous segment's {} s", c.at, self.commands[i - 1].at),
+                );
+            }
         }
         if self.control.ik_iterations == 0 {
             return bad("control.ik_iterations", "must be at least 1".into());
@@ -677,13 +757,37 @@ fn parse_assignment(assignment: &str) -> Result<(String, toml::Value), String> {
     Ok((key.to_string(), value))
 }
 
+/// `name[i]` → (`name`, Some(i)); `name` → (`name`, None).
+fn indexed(part: &str) -> Result<(&str, Option<usize>), String> {
+    match part.strip_suffix(']').and_then(|p| p.split_once('[')) {
+        Some((name, i)) => Ok((name.trim(), Some(i.trim().parse().map_err(|_| format!("`{part}`: not an index"))?))),
+        None => Ok((part, None)),
+    }
+}
+
+/// Sets `a.b.c` (or `list[i].c`, an entry of an array of tables such as `[[command]]`) in `table`.
 fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
     let (last, sections) = parts.split_last().ok_or("empty key")?;
     let mut current = table;
     for (i, part) in sections.iter().enumerate() {
-        let entry = current.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        current = entry.as_table_mut().ok_or_else(|| format!("`{}` is not a section", parts[..=i].join(".")))?;
+        let (name, index) = indexed(part)?;
+        let here = || parts[..=i].join(".");
+        current = match index {
+            None => current
+                .entry(name.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .ok_or_else(|| format!("`{}` is not a section", here()))?,
+            Some(k) => current
+                .get_mut(name)
+                .and_then(toml::Value::as_array_mut)
+                .ok_or_else(|| format!("`{name}` is not a list of tables in the file"))?
+                .get_mut(k)
+                .ok_or_else(|| format!("`{}`: the file has no entry {k}", here()))?
+                .as_table_mut()
+                .ok_or_else(|| format!("`{}` is not a table", here()))?,
+        };
     }
     // An integer given for a float key (`--set gait.heading_deg=30`) is meant as that float.
     let value = match (current.get(*last), value) {

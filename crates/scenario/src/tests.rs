@@ -123,3 +123,37 @@ fn missing_file_is_an_io_error_naming_it() {
     let e = Scenario::load(Path::new("/nonexistent/x.toml"), &[]).unwrap_err().to_string();
     assert!(e.starts_with("/nonexistent/x.toml: cannot read"), "{e}");
 }
+
+#[test]
+fn command_schedule_parses_and_bad_segments_name_their_key() {
+    let s = parse(
+        "[[command]]\nat = 0.0\ngait = \"trot\"\nvx = 0.1\nyaw_rate_deg = 15.0\n[[command]]\nat = 9.0\ngait = \"stand\"\n",
+        &[],
+    )
+    .unwrap();
+    assert_eq!(s.commands.len(), 2);
+    assert_eq!((s.commands[0].vx, s.commands[0].vy, s.commands[0].yaw_rate_deg), (0.1, 0.0, 15.0));
+    assert_eq!(s.commands[1].gait, GaitKind::Stand);
+    let unsorted = "[[command]]\nat = 0.0\ngait = \"trot\"\n[[command]]\nat = 0.0\ngait = \"walk\"\n";
+    let e = parse(unsorted, &[]).unwrap_err().to_string();
+    assert!(e.contains("command[1].at"), "{e}");
+    let late = parse("[[command]]\nat = 1.0\ngait = \"trot\"\n", &[]).unwrap_err().to_string();
+    assert!(late.contains("command[0].at"), "{late}");
+    let gait = parse("[[command]]\nat = 0.0\ngait = \"gallop\"\n", &[]).unwrap_err().to_string();
+    assert!(gait.contains("gallop"), "{gait}");
+    let nan = parse("[[command]]\nat = 0.0\ngait = \"trot\"\nvx = nan\n", &[]).unwrap_err().to_string();
+    assert!(nan.contains("command[0].vx"), "{nan}");
+    let unknown = parse("[[command]]\nat = 0.0\ngait = \"trot\"\nspeed = 1\n", &[]).unwrap_err().to_string();
+    assert!(unknown.contains("speed"), "{unknown}");
+}
+
+#[test]
+fn set_reaches_into_the_command_schedule() {
+    let text = "[[command]]\nat = 0.0\ngait = \"trot\"\nvx = 0.1\n[[command]]\nat = 5.0\ngait = \"stand\"\n";
+    let s = parse(text, &["command[0].vx=0.05", "command[1].at=6"]).unwrap();
+    assert_eq!((s.commands[0].vx, s.commands[1].at), (0.05, 6.0));
+    let e = parse(text, &["command[2].vx=0.1"]).unwrap_err().to_string();
+    assert!(e.contains("command[2]"), "{e}");
+    let e = parse("", &["command[0].vx=0.1"]).unwrap_err().to_string();
+    assert!(e.contains("not a list of tables"), "{e}");
+}

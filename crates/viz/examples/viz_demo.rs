@@ -16,6 +16,13 @@ fn main() -> Result<(), VizError> {
     let plan = demo::plan(8.0, 0.01);
     plot_plan_xy(out.join("plan_xy.png"), &plan)?;
     plot_plan_time(out.join("plan_time.png"), &plan)?;
+    // steering: footholds and ZMP squares turned with the body, the commanded path drawn with them
+    plot_plan_xy(out.join("plan_xy_turning.png"), &demo::turning_plan(8.0, 0.01, 0.15))?;
+    // a trial that walks straight while its command turns away: the commanded path beside the CoM trace
+    let mut steered = demo::trial(8.0, 0.01, true, false);
+    steered.command_path = (0..=800).map(|k| demo::arc_pose(0.01 * f64::from(k), 0.1)).collect();
+    write_replay_html(out.join("replay_command.html"), &steered)?;
+    render_snapshots(out.join("snapshots_command.png"), &steered, 3, 2, 1200, 600)?;
     let mut pts = Vec::new();
     for i in 0..6 {
         for j in 0..5 {

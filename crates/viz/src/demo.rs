@@ -124,6 +124,7 @@ pub fn trial(duration: f64, dt: f64, extra: bool, fall: bool) -> ReplayData {
         frames,
         footholds: footholds(duration),
         fell_at: if fall { Some(t_fall) } else { None },
+        command_path: vec![],
     }
 }
 
@@ -136,7 +137,7 @@ fn footholds(duration: f64) -> Vec<Foothold> {
         for (i, h) in HIP.iter().enumerate() {
             let moves = (s % 2 == 0) == (i == 0 || i == 3);
             if s == 0 || moves {
-                out.push(Foothold { leg: i, xy: [h[0] + SPEED * t, h[1]], side: 0.02, t_touchdown: Some(t) });
+                out.push(Foothold { leg: i, xy: [h[0] + SPEED * t, h[1]], side: 0.02, t_touchdown: Some(t), yaw: 0.0 });
             }
         }
     }
@@ -171,5 +172,67 @@ pub fn plan(duration: f64, dt: f64) -> PlanPlot {
         zmp_squares,
         samples,
         replaced: vec![],
+        command_path: vec![],
+    }
+}
+
+/// Body pose `[x, y, yaw]` (m, m, rad) at time `t` (s) on an arc at [`SPEED`] turning at `yaw_rate`
+/// (rad/s), from the origin facing +x (a straight line for a zero rate).
+pub fn arc_pose(t: f64, yaw_rate: f64) -> [f64; 3] {
+    let yaw = yaw_rate * t;
+    if yaw_rate.abs() < 1e-12 {
+        return [SPEED * t, 0.0, 0.0];
+    }
+    let r = SPEED / yaw_rate;
+    [r * yaw.sin(), r * (1.0 - yaw.cos()), yaw]
+}
+
+/// A steered plan like [`plan`] but along an arc turning at `yaw_rate` (rad/s) ([`arc_pose`]): the
+/// footholds are the hips turned with the body's yaw at each touchdown and carry that yaw, the ZMP
+/// squares are at the body's position turned by its yaw, the ZMP sways sideways in the body frame, and
+/// the command path is the arc sampled every `dt`.
+pub fn turning_plan(duration: f64, dt: f64, yaw_rate: f64) -> PlanPlot {
+    let n = (duration / dt).round().max(1.0) as usize + 1;
+    let sway = |t: f64| 0.02 * (std::f64::consts::TAU * t / PERIOD).sin();
+    let samples = (0..n)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let [x, y, yaw] = arc_pose(t, yaw_rate);
+            let (s, c) = yaw.sin_cos();
+            let zmp = [x - s * sway(t), y + c * sway(t)];
+            let com = [x - 0.6 * s * sway(t), y + 0.6 * c * sway(t)];
+            PlanSample {
+                t,
+                com,
+                zmp,
+                zmp_min: Some([zmp[0] - 0.01, zmp[1] - 0.01]),
+                zmp_max: Some([zmp[0] + 0.01, zmp[1] + 0.01]),
+            }
+        })
+        .collect();
+    let half = 0.5 * PERIOD;
+    let steps = (duration / half).floor() as usize;
+    let mut feet = Vec::new();
+    let mut zmp_squares = Vec::new();
+    for st in 0..=steps {
+        let t = st as f64 * half;
+        let [x, y, yaw] = arc_pose(t, yaw_rate);
+        let (s, c) = yaw.sin_cos();
+        zmp_squares.push(ZmpBox { center: [x, y], side: 0.02, theta: yaw });
+        for (i, h) in HIP.iter().enumerate() {
+            let moves = (st % 2 == 0) == (i == 0 || i == 3);
+            if st == 0 || moves {
+                let xy = [x + c * h[0] - s * h[1], y + s * h[0] + c * h[1]];
+                feet.push(Foothold { leg: i, xy, side: 0.02, t_touchdown: Some(t), yaw });
+            }
+        }
+    }
+    PlanPlot {
+        title: format!("synthetic turning plan, {duration} s at {yaw_rate} rad/s"),
+        footholds: feet,
+        zmp_squares,
+        samples,
+        replaced: vec![],
+        command_path: (0..n).map(|k| arc_pose(k as f64 * dt, yaw_rate)).map(|p| [p[0], p[1]]).collect(),
     }
 }

@@ -11,7 +11,8 @@
 //!
 //! Filling [`ReplayData`]: one [`LinkGeometry`] per URDF link (its `<collision>` primitives with their
 //! `<origin>`), then per logged instant one [`Pose`] per link in the same order ([`Pose::from_isometry`]
-//! takes DART's world transform), the CoM, the ZMP if known; planned [`Foothold`]s; `fell_at`.
+//! takes DART's world transform), the CoM, the ZMP if known; planned [`Foothold`]s (with the yaw of the
+//! body that places them); `fell_at`; the commanded `[x, y, yaw]` path if the trial was steered.
 //! Every entry point validates its input first and returns [`VizError::Invalid`] on non-finite numbers,
 //! zero quaternions, mismatched pose counts or decreasing times.
 //!
@@ -173,8 +174,11 @@ pub struct Frame {
     pub zmp: Option<[f64; 2]>,
 }
 
-/// A planned foothold: a square of side `side` centred at `xy` on the ground.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A planned foothold: a square of side `side` centred at `xy` on the ground, turned by `yaw` about z.
+///
+/// `Default` (leg 0 at the origin, side 0, yaw 0) is only a base for `..Default::default()`: a side of 0
+/// does not validate.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Foothold {
     /// Leg index, 0..4, in quadgait's order LF, LH, RF, RH ([`LEG_NAMES`]; used for the colour).
     pub leg: usize,
@@ -184,10 +188,31 @@ pub struct Foothold {
     pub side: f64,
     /// Planned touchdown time (s), if known; the replay highlights footholds already reached.
     pub t_touchdown: Option<f64>,
+    /// Orientation of the square about z (rad, counter-clockwise from +x), e.g. the body's yaw when the
+    /// foot is placed. 0 (the default, also when the JSON has no `yaw`) draws it axis-aligned, as before.
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+impl Foothold {
+    /// Corners `xy + R(yaw) (+-side/2, +-side/2)` (m), counter-clockwise, starting at (-, -).
+    pub fn corners(&self) -> [[f64; 2]; 4] {
+        square_corners(self.xy, self.side, self.yaw)
+    }
+}
+
+/// Corners `c + R(yaw) (+-side/2, +-side/2)` of a square of edge `side` (m) centred at `c` (m), turned by
+/// `yaw` (rad) about z, counter-clockwise from (-, -). With yaw 0 they are exactly `c +- side/2`.
+pub(crate) fn square_corners(c: [f64; 2], side: f64, yaw: f64) -> [[f64; 2]; 4] {
+    let h = 0.5 * side;
+    let (s, co) = yaw.sin_cos();
+    [[-h, -h], [h, -h], [h, h], [-h, h]].map(|[x, y]| [c[0] + co * x - s * y, c[1] + s * x + co * y])
 }
 
 /// Everything the replay page and the snapshots need.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// `Default` (no frames, dt 0) is only a base for `..Default::default()`: it does not validate.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ReplayData {
     /// Caption shown on the page.
     pub title: String,
@@ -201,6 +226,12 @@ pub struct ReplayData {
     pub footholds: Vec<Foothold>,
     /// Time the robot was judged fallen (s), `None` if it survived.
     pub fell_at: Option<f64>,
+    /// Commanded pose path: `[x, y, yaw]` (m, m, rad) of the pose the command schedule integrates to, in
+    /// order along the path, one per sample at any spacing (no times). Drawn on the ground beside the CoM
+    /// trace, with heading marks (chevrons along the yaw); empty (the default, also when the JSON has no
+    /// `command_path`) draws nothing.
+    #[serde(default)]
+    pub command_path: Vec<[f64; 3]>,
 }
 
 /// `x` is finite and > 0.
@@ -214,7 +245,8 @@ fn finite(v: &[f64]) -> bool {
 
 impl ReplayData {
     /// Checks the data: at least one frame, increasing finite times, one pose per link,
-    /// finite numbers, non-zero quaternions, positive sizes.
+    /// finite numbers (foothold yaws and command path points included), non-zero quaternions,
+    /// positive sizes.
     pub fn validate(&self) -> Result<(), VizError> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(invalid(format!("dt must be > 0, got {}", self.dt)));
@@ -261,8 +293,8 @@ impl ReplayData {
             }
         }
         for (i, fh) in self.footholds.iter().enumerate() {
-            if !(finite(&fh.xy) && positive(fh.side)) || fh.leg > 3 {
-                return Err(invalid(format!("foothold {i}: bad centre, side or leg index")));
+            if !(finite(&fh.xy) && positive(fh.side) && fh.yaw.is_finite()) || fh.leg > 3 {
+                return Err(invalid(format!("foothold {i}: bad centre, side, yaw or leg index")));
             }
             if fh.t_touchdown.is_some_and(|t| !t.is_finite()) {
                 return Err(invalid(format!("foothold {i}: non-finite touchdown time")));
@@ -270,6 +302,9 @@ impl ReplayData {
         }
         if self.fell_at.is_some_and(|t| !t.is_finite()) {
             return Err(invalid("fell_at not finite"));
+        }
+        if let Some(i) = self.command_path.iter().position(|p| !finite(p)) {
+            return Err(invalid(format!("command path point {i}: not finite")));
         }
         Ok(())
     }
@@ -280,6 +315,40 @@ pub const LEG_NAMES: [&str; 4] = ["LF", "LH", "RF", "RH"];
 
 /// Colours of the four legs LF, LH, RF, RH (sRGB): red, green, blue, orange.
 pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [44, 160, 44], [31, 119, 180], [255, 127, 14]];
+
+/// Colour of the commanded path ([`ReplayData::command_path`], [`PlanPlot::command_path`]) in every
+/// picture (sRGB): teal.
+pub const COMMAND_PATH_COLOUR: [u8; 3] = [0, 140, 140];
+
+/// Heading marks of a commanded `[x, y, yaw]` path: chevrons pointing along the commanded yaw, so they
+/// show even where the yaw follows the path. One at the first point, then one at each point at least
+/// [`MARK_EVERY`] m of path length or [`MARK_TURN`] rad of yaw past the previous mark (so turning on the
+/// spot is marked too). A mark is `[left wing, tip, right wing]` on the ground (m): the tip at the point,
+/// the wings [`MARK_DEPTH`] m behind it along the yaw and [`MARK_DEPTH`]/2 m to either side.
+pub(crate) fn heading_marks(path: &[[f64; 3]]) -> Vec<[[f64; 2]; 3]> {
+    let mut out = Vec::new();
+    let (mut walked, mut last_yaw) = (f64::INFINITY, 0.0);
+    for (i, p) in path.iter().enumerate() {
+        if i > 0 {
+            walked += (p[0] - path[i - 1][0]).hypot(p[1] - path[i - 1][1]);
+        }
+        if walked >= MARK_EVERY || (p[2] - last_yaw).abs() >= MARK_TURN {
+            (walked, last_yaw) = (0.0, p[2]);
+            let (s, c) = p[2].sin_cos();
+            let (back, side) = (MARK_DEPTH, 0.5 * MARK_DEPTH);
+            let wing = |k: f64| [p[0] - back * c - k * side * s, p[1] - back * s + k * side * c];
+            out.push([wing(1.0), [p[0], p[1]], wing(-1.0)]);
+        }
+    }
+    out
+}
+
+/// Path length between two heading marks of the commanded path (m).
+pub(crate) const MARK_EVERY: f64 = 0.25;
+/// Change of commanded yaw between two heading marks of the commanded path (rad).
+pub(crate) const MARK_TURN: f64 = 0.3;
+/// Depth of a heading mark of the commanded path, tip to wings along the yaw (m).
+pub(crate) const MARK_DEPTH: f64 = 0.04;
 
 #[cfg(test)]
 mod tests {
@@ -301,6 +370,38 @@ mod tests {
         // rotation of 0.5 rad about z: w = cos 0.25, z = sin 0.25
         assert!((q.rotation[0] - 0.25f32.cos()).abs() < 1e-6 && (q.rotation[3] - 0.25f32.sin()).abs() < 1e-6);
         assert_eq!(q.position, [1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn foothold_corners_at_yaw_zero_are_exactly_centre_plus_minus_half_side_and_turn_about_the_centre() {
+        let f = Foothold { leg: 1, xy: [0.3, -0.1], side: 0.02, t_touchdown: None, yaw: 0.0 };
+        let h = 0.5 * f.side;
+        let (x, y) = (f.xy[0], f.xy[1]);
+        assert_eq!(f.corners(), [[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]]);
+        // turned by 90 deg: the (+, -) corner goes to (+, +)
+        let t = Foothold { yaw: std::f64::consts::FRAC_PI_2, ..f }.corners();
+        assert!((t[1][0] - (x + h)).abs() < 1e-12 && (t[1][1] - (y + h)).abs() < 1e-12, "{t:?}");
+    }
+
+    #[test]
+    fn heading_marks_are_spaced_by_path_length_or_turn_and_point_along_the_yaw() {
+        // 1 m along x in steps of 1/8 m (exact in binary), yaw 90 deg: marks at x = 0, 0.25, ..., 1, along +y
+        let path: Vec<[f64; 3]> = (0..=8).map(|i| [0.125 * f64::from(i), 0.0, std::f64::consts::FRAC_PI_2]).collect();
+        let marks = heading_marks(&path);
+        assert_eq!(marks.len(), 5, "{marks:?}");
+        for (k, [l, tip, r]) in marks.iter().enumerate() {
+            assert_eq!(tip, &[0.25 * k as f64, 0.0], "mark {k}");
+            // wings behind the tip (-y), left wing to the left of +y (-x)
+            assert!((l[1] + MARK_DEPTH).abs() < 1e-12 && (r[1] + MARK_DEPTH).abs() < 1e-12, "mark {k}: {l:?} {r:?}");
+            assert!(
+                (l[0] - tip[0] + 0.5 * MARK_DEPTH).abs() < 1e-12 && (r[0] - tip[0] - 0.5 * MARK_DEPTH).abs() < 1e-12
+            );
+        }
+        assert!(heading_marks(&[]).is_empty());
+        // turning on the spot by 1 rad in 0.1 rad steps: the first point, then a point about every 0.3 rad
+        let spin: Vec<[f64; 3]> = (0..=10).map(|i| [1.0, 2.0, 0.1 * f64::from(i)]).collect();
+        let tips: Vec<[f64; 2]> = heading_marks(&spin).iter().map(|m| m[1]).collect();
+        assert_eq!(tips, vec![[1.0, 2.0]; 4]);
     }
 
     #[test]

@@ -1,29 +1,30 @@
 //! PNG plots with plotters (bitmap backend, text through the `ttf` feature: fontconfig + freetype).
 
-use crate::{invalid, Foothold, VizError, LEG_COLOURS};
+use crate::{invalid, square_corners, Foothold, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A fictitious-ZMP square: side `side` (m), centre `center` (m), rotated by `theta` (rad) about z.
+///
+/// `theta` is the square's yaw: a planner that steers sets it to the body's yaw and the xy plot draws the
+/// square turned by it ([`ZmpBox::corners`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ZmpBox {
     /// Centre on the ground (m).
     pub center: [f64; 2],
     /// Edge length (m).
     pub side: f64,
-    /// Orientation about z (rad).
+    /// Orientation about z (rad, counter-clockwise from +x): the square's yaw.
     pub theta: f64,
 }
 
 impl ZmpBox {
     /// Corners `c + R(theta) (+-s/2, +-s/2)`, counter-clockwise.
     pub fn corners(&self) -> [[f64; 2]; 4] {
-        let h = 0.5 * self.side;
-        let (s, c) = self.theta.sin_cos();
-        [[-h, -h], [h, -h], [h, h], [-h, h]]
-            .map(|[x, y]| [self.center[0] + c * x - s * y, self.center[1] + s * x + c * y])
+        square_corners(self.center, self.side, self.theta)
     }
 }
 
@@ -47,15 +48,20 @@ pub struct PlanSample {
 pub struct PlanPlot {
     /// Caption.
     pub title: String,
-    /// Planned footholds, coloured per leg.
+    /// Planned footholds, coloured per leg, each square turned by its [`Foothold::yaw`].
     pub footholds: Vec<Foothold>,
-    /// Fictitious ZMP squares.
+    /// Fictitious ZMP squares, each turned by its [`ZmpBox::theta`].
     pub zmp_squares: Vec<ZmpBox>,
     /// CoM/ZMP trajectory, increasing time.
     pub samples: Vec<PlanSample>,
     /// Footholds moved by the foot replacement (also in `footholds`), outlined in black on the xy plot.
     #[serde(default)]
     pub replaced: Vec<Foothold>,
+    /// The path the command schedule integrates to, `[x, y]` (m) in order, drawn on the xy plot as a thin
+    /// dashed teal line ([`crate::COMMAND_PATH_COLOUR`]) with the legend entry "commanded path"; empty
+    /// (the default, also when the JSON has no `command_path`) draws nothing.
+    #[serde(default)]
+    pub command_path: Vec<[f64; 2]>,
 }
 
 /// One trial of a parameter sweep.
@@ -120,9 +126,12 @@ fn range(vals: impl Iterator<Item = f64>, min_pad: f64) -> Option<(f64, f64)> {
 fn check_plan(plan: &PlanPlot) -> Result<(), VizError> {
     let fin = |v: &[f64]| v.iter().all(|x| x.is_finite());
     for f in plan.footholds.iter().chain(&plan.replaced) {
-        if !(fin(&f.xy) && crate::positive(f.side)) || f.leg > 3 {
+        if !(fin(&f.xy) && crate::positive(f.side) && f.yaw.is_finite()) || f.leg > 3 {
             return Err(invalid("plan: bad foothold"));
         }
+    }
+    if plan.command_path.iter().any(|p| !fin(p)) {
+        return Err(invalid("plan: non-finite command path point"));
     }
     for z in &plan.zmp_squares {
         if !(fin(&z.center) && crate::positive(z.side) && z.theta.is_finite()) {
@@ -135,7 +144,11 @@ fn check_plan(plan: &PlanPlot) -> Result<(), VizError> {
             return Err(invalid("plan: non-finite sample"));
         }
     }
-    if plan.footholds.is_empty() && plan.zmp_squares.is_empty() && plan.samples.is_empty() {
+    if plan.footholds.is_empty()
+        && plan.zmp_squares.is_empty()
+        && plan.samples.is_empty()
+        && plan.command_path.is_empty()
+    {
         return Err(invalid("plan: nothing to plot"));
     }
     Ok(())
@@ -151,8 +164,8 @@ pub(crate) fn equal_ranges(x: (f64, f64), y: (f64, f64), pw: f64, ph: f64) -> ((
     ((cx - hx, cx + hx), (cy - hy, cy + hy))
 }
 
-/// Plots footholds per leg, the fictitious ZMP squares, and the ZMP and CoM paths in the ground plane,
-/// equal axis scale, 1000x800 px PNG.
+/// Plots footholds per leg (turned by their yaw), the fictitious ZMP squares (turned by their theta), the
+/// commanded path if any, and the ZMP and CoM paths in the ground plane, equal axis scale, 1000x800 px PNG.
 pub fn plot_plan_xy(path: impl AsRef<Path>, plan: &PlanPlot) -> Result<(), VizError> {
     let path = path.as_ref();
     check_plan(plan)?;
@@ -163,6 +176,23 @@ pub fn plot_plan_xy(path: impl AsRef<Path>, plan: &PlanPlot) -> Result<(), VizEr
 }
 
 type DrawResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// The square of a foothold with half edge `h` (m), turned by its yaw, drawn with `style`: at yaw 0 the
+/// axis-aligned rectangle (the very element drawn before footholds had a yaw), otherwise the polygon of
+/// its four corners (filled) or their closed path (outline).
+fn foot_square<DB: DrawingBackend>(f: &Foothold, h: f64, style: ShapeStyle) -> DynElement<'static, DB, (f64, f64)> {
+    if f.yaw == 0.0 {
+        return Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], style).into_dyn();
+    }
+    let c: Vec<(f64, f64)> = square_corners(f.xy, 2.0 * h, f.yaw).iter().map(|p| (p[0], p[1])).collect();
+    if style.filled {
+        Polygon::new(c, style).into_dyn()
+    } else {
+        let mut closed = c.clone();
+        closed.push(c[0]);
+        PathElement::new(closed, style).into_dyn()
+    }
+}
 
 /// Draws the xy chart and returns its scale in px/m along x and along y (equal by construction).
 pub(crate) fn draw_plan_xy<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plan: &PlanPlot) -> DrawResult<(f64, f64)>
@@ -186,6 +216,10 @@ where
         xs.extend([s.com[0], s.zmp[0]]);
         ys.extend([s.com[1], s.zmp[1]]);
     }
+    for p in &plan.command_path {
+        xs.push(p[0]);
+        ys.push(p[1]);
+    }
     let xr = range(xs.into_iter(), 0.05).ok_or("no x data")?;
     let yr = range(ys.into_iter(), 0.05).ok_or("no y data")?;
     let area = root.titled(&plan.title, (FONT, 24))?;
@@ -208,6 +242,15 @@ where
         .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
+    if !plan.command_path.is_empty() {
+        // under everything else: a reference, not data
+        let teal = RGBColor(COMMAND_PATH_COLOUR[0], COMMAND_PATH_COLOUR[1], COMMAND_PATH_COLOUR[2]);
+        let pts = plan.command_path.iter().map(|p| (p[0], p[1]));
+        chart
+            .draw_series(DashedLineSeries::new(pts, 8, 5, teal.stroke_width(1)))?
+            .label("commanded path")
+            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 21, y)], 8, 5, teal.stroke_width(1)));
+    }
     let blue = RGBColor(40, 90, 220);
     let first = plan.zmp_squares.first().map(|_| ());
     for (k, z) in plan.zmp_squares.iter().enumerate() {
@@ -226,20 +269,14 @@ where
             continue;
         }
         chart
-            .draw_series(feet.iter().map(|f| {
-                let h = 0.5 * f.side;
-                Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], col.mix(0.8).filled())
-            }))?
+            .draw_series(feet.iter().map(|f| foot_square(f, 0.5 * f.side, col.mix(0.8).filled())))?
             .label(crate::LEG_NAMES[leg])
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], col.filled()));
     }
     if !plan.replaced.is_empty() {
         // an outline twice the foothold's side, so it shows around the filled square
         chart
-            .draw_series(plan.replaced.iter().map(|f| {
-                let h = f.side;
-                Rectangle::new([(f.xy[0] - h, f.xy[1] - h), (f.xy[0] + h, f.xy[1] + h)], BLACK.stroke_width(2))
-            }))?
+            .draw_series(plan.replaced.iter().map(|f| foot_square(f, f.side, BLACK.stroke_width(2))))?
             .label("re-placed")
             .legend(|(x, y)| Rectangle::new([(x - 1, y - 6), (x + 11, y + 6)], BLACK.stroke_width(2)));
     }
@@ -491,11 +528,13 @@ mod tests {
                     xy: [0.1 * i as f64, if i % 2 == 0 { 0.2 } else { -0.2 }],
                     side: 0.02,
                     t_touchdown: None,
+                    yaw: 0.0,
                 })
                 .collect(),
             zmp_squares: vec![],
             samples: vec![],
             replaced: vec![],
+            command_path: vec![],
         };
         let mut buf = vec![0u8; 3 * 1000 * 800];
         let root = BitMapBackend::with_buffer(&mut buf, (1000, 800)).into_drawing_area();

@@ -2,7 +2,7 @@
 
 use crate::font;
 use crate::geom::{add, cross, dot, normalize, scale, shape_mesh, sub, Vec3, Xf};
-use crate::{invalid, ReplayData, VizError, LEG_COLOURS};
+use crate::{heading_marks, invalid, square_corners, ReplayData, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS};
 use std::path::Path;
 
 /// An RGB8 image, row-major, top row first.
@@ -330,8 +330,9 @@ const BACKGROUND: [u8; 3] = [235, 240, 248];
 const MAX_SIDE: usize = 16384;
 
 /// Renders frame `index` of `data` through `cam` into a `width` x `height` image: checkered ground,
-/// footholds, robot shadow, CoM path (magenta, up to this frame), ZMP path (black, on the ground),
-/// robot links, the time `t = ... s` and `FELL` once `t >= fell_at`.
+/// footholds (turned by their yaw), robot shadow, the commanded path (teal, on the ground, whole, with
+/// heading marks), CoM path (magenta, up to this frame), ZMP path (black, on the ground), robot links,
+/// the time `t = ... s` and `FELL` once `t >= fell_at`.
 pub fn render_frame(
     data: &ReplayData,
     index: usize,
@@ -366,11 +367,10 @@ pub fn render_frame(
             cv.fill(&[q[0], q[2], q[3]], c, false);
         }
     }
-    // Footholds, slightly above the ground.
+    // Footholds, slightly above the ground, turned by their yaw (at yaw 0 the corners are exactly
+    // centre +- side/2).
     for fh in &data.footholds {
-        let h = 0.5 * fh.side.max(0.004);
-        let (x, y, z) = (fh.xy[0], fh.xy[1], 0.003);
-        let q = [[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]];
+        let q = square_corners(fh.xy, fh.side.max(0.004), fh.yaw).map(|p| [p[0], p[1], 0.003]);
         let c = LEG_COLOURS[fh.leg.min(3)];
         cv.fill(&[q[0], q[1], q[2]], c, false);
         cv.fill(&[q[0], q[2], q[3]], c, false);
@@ -395,6 +395,15 @@ pub fn render_frame(
             [p[0] - k * l[0], p[1] - k * l[1], 0.005]
         });
         cv.fill(&s, [0; 3], true);
+    }
+    // Commanded path on the ground (all of it: it has no times) with its heading marks, under the ZMP.
+    for w in data.command_path.windows(2) {
+        cv.line([w[0][0], w[0][1], 0.006], [w[1][0], w[1][1], 0.006], COMMAND_PATH_COLOUR, 1);
+    }
+    for [l, tip, r] in heading_marks(&data.command_path) {
+        for w in [l, r] {
+            cv.line([w[0], w[1], 0.006], [tip[0], tip[1], 0.006], COMMAND_PATH_COLOUR, 1);
+        }
     }
     // ZMP path on the ground, CoM path in space, up to this frame.
     let upto = &data.frames[..=index];

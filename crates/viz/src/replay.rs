@@ -1,6 +1,6 @@
 //! The self-contained 3D replay page: inline WebGL script, data as base64 of little-endian f32 arrays.
 
-use crate::{ReplayData, Shape, VizError, LEG_COLOURS};
+use crate::{heading_marks, ReplayData, Shape, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS};
 use serde_json::json;
 use std::path::Path;
 
@@ -73,8 +73,12 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
     let footholds: Vec<serde_json::Value> = data
         .footholds
         .iter()
-        .map(|f| json!({"leg": f.leg, "xy": f.xy, "side": f.side, "tTouchdown": f.t_touchdown}))
+        .map(|f| json!({"leg": f.leg, "xy": f.xy, "side": f.side, "yaw": f.yaw, "tTouchdown": f.t_touchdown}))
         .collect();
+    // heading marks of the commanded path, [[x, y] left wing, tip, right wing] (m), placed here so that
+    // both renderers of the page and the snapshots agree
+    let marks: Vec<[[f32; 2]; 3]> =
+        heading_marks(&data.command_path).iter().map(|m| m.map(|p| p.map(|x| x as f32))).collect();
     let meta = json!({
         "title": data.title,
         "dt": data.dt,
@@ -84,6 +88,9 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
         "fellAt": data.fell_at,
         "legColours": LEG_COLOURS,
         "legNames": crate::LEG_NAMES,
+        "commandPoints": data.command_path.len(),
+        "commandColour": COMMAND_PATH_COLOUR,
+        "commandMarks": marks,
     });
     // '<' occurs in JSON only inside strings; as \u003c it can neither close the script element nor
     // open a "<!--" / "<script" escape state (still the same JSON value).
@@ -104,9 +111,16 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
         [z[0] as f32, z[1] as f32]
     }));
     let zok: Vec<u8> = data.frames.iter().map(|f| u8::from(f.zmp.is_some())).collect();
-    let blobs =
-        [blob("qg-t", &t), blob("qg-pose", &pose), blob("qg-com", &com), blob("qg-zmp", &zmp), blob("qg-zok", &zok)]
-            .concat();
+    let cmd = f32_le(data.command_path.iter().flat_map(|p| p.map(|x| x as f32)));
+    let blobs = [
+        blob("qg-t", &t),
+        blob("qg-pose", &pose),
+        blob("qg-com", &com),
+        blob("qg-zmp", &zmp),
+        blob("qg-zok", &zok),
+        blob("qg-cmd", &cmd),
+    ]
+    .concat();
     let title = html_escape(&data.title);
     Ok(fill(TEMPLATE, &[("__TITLE__", &title), ("__META__", &meta), ("__BLOBS__", &blobs)]))
 }
@@ -132,10 +146,12 @@ fn fill(template: &str, subs: &[(&str, &str)]) -> String {
 }
 
 /// Writes ONE self-contained HTML file that replays the trial in 3D (WebGL, inline script, no network):
-/// links drawn from their collision primitives at the logged poses, ground with the planned footholds,
-/// CoM and ZMP traces, play/pause, time slider, orbit camera (drag) and zoom (wheel); falls back to a 2D
-/// top view where WebGL is missing. Size: about `4/3 * 4 * F * (7 L + 6)` bytes of data for F frames
-/// and L drawn links (2000 frames x 20 links: about 1.5 MB).
+/// links drawn from their collision primitives at the logged poses, ground with the planned footholds
+/// (turned by their yaw), CoM and ZMP traces, the commanded path (a thin teal line on the ground with
+/// heading marks, legend entry "commanded path") if any, play/pause, time slider, orbit camera (drag)
+/// and zoom (wheel); falls back to a 2D top view where WebGL is missing. Size: about
+/// `4/3 * (4 * F * (7 L + 6) + 12 C)` bytes of data for F frames, L drawn links and C command path
+/// points (2000 frames x 20 links: about 1.5 MB).
 pub fn write_replay_html(path: impl AsRef<Path>, data: &ReplayData) -> Result<(), VizError> {
     let html = replay_html_string(data)?;
     let p = path.as_ref();

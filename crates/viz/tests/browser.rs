@@ -171,6 +171,62 @@ fn replay_page_with_one_frame_no_footholds_no_zmp_loads_without_errors() {
 }
 
 #[test]
+fn replay_page_draws_the_command_path_and_turned_footholds_in_both_renderers() {
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
+        return;
+    };
+    let dir = tmp_dir("browser-command");
+    let plain = demo::trial(6.0, 0.01, false, false);
+    let mut steered = plain.clone();
+    // the commanded path turns away to the left of the walked line; the footholds are turned by 0.4 rad
+    steered.command_path = (0..=600).map(|k| demo::arc_pose(0.01 * f64::from(k), 0.15)).collect();
+    for f in &mut steered.footholds {
+        f.yaw = 0.4;
+    }
+    let (a, b) = (dir.join("plain.html"), dir.join("steered.html"));
+    write_replay_html(&a, &plain).expect("write page");
+    write_replay_html(&b, &steered).expect("write page");
+    for (mode, hash, expect) in
+        [("webgl", "#t=3", "rendered webgl"), ("fallback", "#t=3&nowebgl", "rendered 2d-fallback")]
+    {
+        let url = |p: &Path| format!("file://{}{hash}", p.display());
+        let profile = dir.join(format!("profile-{mode}"));
+        let (dom, err) = run(&chrome, &profile, &url(&b), &["--dump-dom"]);
+        assert!(dom.contains("<body data-status=\"ok\""), "{mode}: status {:?}\n{err}", status(&dom));
+        assert!(status(&dom).starts_with(expect), "{mode}: status {:?}", status(&dom));
+        assert!(dom.contains("commanded path</div>"), "{mode}: no legend entry for the commanded path");
+        let problems = page_console_problems(&err);
+        assert!(problems.is_empty(), "{mode}: console messages: {problems:#?}");
+        let (plain_dom, _) = run(&chrome, &profile, &url(&a), &["--dump-dom"]);
+        // (the script itself holds the words: look for them closing the legend)
+        assert!(!plain_dom.contains("commanded path</div>"), "{mode}: legend entry without a command path");
+        let mut shots = Vec::new();
+        for (name, page) in [("plain", &a), ("steered", &b)] {
+            let shot = dir.join(format!("{mode}-{name}.png"));
+            run(&chrome, &profile, &url(page), &[&format!("--screenshot={}", shot.display())]);
+            shots.push(read_png(&shot));
+        }
+        let (p, s) = (&shots[0], &shots[1]);
+        let differ =
+            (60..650).flat_map(|y| (0..1000).map(move |x| (x, y))).filter(|&(x, y)| p.px(x, y) != s.px(x, y)).count();
+        // teal-ish pixels (the path's colour, also blended into the ground by anti-aliasing): green and blue
+        // alike and well above red; no leg, body, ground or trace colour is
+        let teal = |img: &common::Rgb| {
+            img.data
+                .chunks(3)
+                .filter(|c| {
+                    let [r, g, b] = [c[0], c[1], c[2]].map(i32::from);
+                    g > r + 50 && b > r + 50 && (g - b).abs() < 25
+                })
+                .count()
+        };
+        eprintln!("{mode}: {differ} px differ, teal px {} plain, {} steered", teal(p), teal(s));
+        assert!(differ > 300, "{mode}: only {differ} px differ with the command path and turned footholds");
+        assert!(teal(s) > 100 && teal(p) < 10, "{mode}: teal px {} plain, {} steered", teal(p), teal(s));
+    }
+}
+
+#[test]
 fn replay_script_uses_the_same_pose_and_rpy_conventions_as_rust() {
     let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
         return;

@@ -1,6 +1,6 @@
 //! The replay page's content: size budget, self-containment, embedded data round trip.
 
-use quadgait_viz::{demo, replay_html_string};
+use quadgait_viz::{demo, replay_html_string, ReplayData, VizError};
 
 /// Independent base64 decoder (RFC 4648 alphabet, '=' padding).
 fn unbase64(s: &str) -> Vec<u8> {
@@ -104,4 +104,85 @@ fn title_with_markup_cannot_break_the_page() {
     let meta: serde_json::Value = serde_json::from_str(element(&html, "qg-meta")).expect("meta JSON");
     assert_eq!(meta["links"][0]["name"], "</script>__BLOBS__");
     assert_eq!(html.matches("id=\"qg-pose\"").count(), 1);
+}
+
+/// [`demo::trial`] steered: a commanded path 5 cm to the left of the CoM turning slowly, and footholds
+/// turned by 0.3 rad.
+fn steered(duration: f64) -> ReplayData {
+    let mut d = demo::trial(duration, 0.01, false, false);
+    d.command_path = d.frames.iter().step_by(3).map(|f| [f.com[0], f.com[1] + 0.05, 0.1 * f.t]).collect();
+    for f in &mut d.footholds {
+        f.yaw = 0.3;
+    }
+    d
+}
+
+#[test]
+fn command_path_and_foothold_yaw_round_trip_through_serde_and_validate() {
+    let d = steered(2.0);
+    assert_eq!(d.command_path.len(), 67);
+    d.validate().expect("steered data validate");
+    let back: ReplayData = serde_json::from_str(&serde_json::to_string(&d).expect("serialise")).expect("parse");
+    back.validate().expect("parsed data validate");
+    assert_eq!(back.command_path.len(), d.command_path.len());
+    for (a, b) in back.command_path.iter().zip(&d.command_path) {
+        assert!((0..3).all(|i| (a[i] - b[i]).abs() < 1e-12), "{a:?} vs {b:?}");
+    }
+    assert!(back.footholds.iter().all(|f| f.yaw == 0.3));
+    // JSON written before the fields existed loads: no command path, footholds at yaw 0
+    let mut v = serde_json::to_value(&d).expect("to JSON");
+    let obj = v.as_object_mut().expect("object");
+    obj.remove("command_path");
+    for f in obj["footholds"].as_array_mut().expect("footholds") {
+        f.as_object_mut().expect("foothold").remove("yaw");
+    }
+    let old: ReplayData = serde_json::from_value(v).expect("old JSON loads");
+    assert!(old.command_path.is_empty() && old.footholds.iter().all(|f| f.yaw == 0.0));
+}
+
+#[test]
+fn command_path_and_foothold_yaw_are_embedded_in_the_page() {
+    let d = steered(2.0);
+    let html = replay_html_string(&d).expect("html");
+    let meta: serde_json::Value = serde_json::from_str(element(&html, "qg-meta")).expect("meta JSON");
+    assert_eq!(meta["commandPoints"], d.command_path.len());
+    assert_eq!(meta["footholds"][0]["yaw"].as_f64(), Some(0.3));
+    // heading marks: the first at the first point, a chevron with its tip there
+    let marks = meta["commandMarks"].as_array().expect("marks");
+    assert!(!marks.is_empty());
+    let tip = &marks[0][1];
+    for a in 0..2 {
+        let g = tip[a].as_f64().expect("number");
+        assert!((g - d.command_path[0][a]).abs() < 1e-6, "tip[{a}] {g} vs {}", d.command_path[0][a]);
+    }
+    let cmd = f32s(&unbase64(element(&html, "qg-cmd")));
+    assert_eq!(cmd.len(), 3 * d.command_path.len());
+    for (i, p) in d.command_path.iter().enumerate() {
+        assert_eq!([cmd[3 * i], cmd[3 * i + 1], cmd[3 * i + 2]], p.map(|x| x as f32), "point {i}");
+    }
+    // without a command path the blob is empty and the count is 0
+    let plain = replay_html_string(&demo::trial(1.0, 0.01, false, false)).expect("html");
+    assert_eq!(element(&plain, "qg-cmd"), "");
+    let meta: serde_json::Value = serde_json::from_str(element(&plain, "qg-meta")).expect("meta JSON");
+    assert_eq!(meta["commandPoints"], 0);
+    assert_eq!(meta["commandMarks"].as_array().map(Vec::len), Some(0));
+    assert_eq!(meta["footholds"][0]["yaw"].as_f64(), Some(0.0));
+}
+
+#[test]
+fn non_finite_yaw_or_command_path_point_is_refused() {
+    let mut yaw = steered(1.0);
+    yaw.footholds[2].yaw = f64::NAN;
+    let mut inf = steered(1.0);
+    inf.footholds[0].yaw = f64::INFINITY;
+    let mut path = steered(1.0);
+    path.command_path[4][2] = f64::NAN;
+    let mut path_xy = steered(1.0);
+    path_xy.command_path[0][0] = f64::NEG_INFINITY;
+    for (what, d) in [("NaN yaw", yaw), ("infinite yaw", inf), ("NaN path yaw", path), ("infinite path x", path_xy)] {
+        assert!(matches!(d.validate(), Err(VizError::Invalid { .. })), "{what}: validate");
+        assert!(matches!(replay_html_string(&d), Err(VizError::Invalid { .. })), "{what}: page");
+        let r = quadgait_viz::snapshot_image(&d, 2, 1, 200, 100);
+        assert!(matches!(r, Err(VizError::Invalid { .. })), "{what}: snapshots");
+    }
 }

@@ -212,3 +212,33 @@ fn extreme_but_finite_values_do_not_panic() {
         let _ = render_snapshots(dir.join("x.png"), &d, 1, 1, 64, 64);
     }
 }
+
+#[test]
+fn command_path_and_turned_footholds_show_in_a_frame() {
+    use quadgait_viz::COMMAND_PATH_COLOUR;
+    let mut d = without_robot(&demo::trial(4.0, 0.01, false, false));
+    for f in &mut d.footholds {
+        f.side = 0.08;
+    }
+    let (w, h) = (400, 300);
+    let cam = Camera::fit(&d, w, h);
+    let last = d.frames.len() - 1;
+    let plain = render_frame(&d, last, &cam, w, h).expect("render");
+    // the commanded path: 0.1 m to the right of the walked line, turning slowly
+    let mut steered = d.clone();
+    steered.command_path = (0..=40).map(|k| [0.01 * f64::from(k), -0.1 - 0.001 * f64::from(k), 0.1]).collect();
+    let with = render_frame(&steered, last, &cam, w, h).expect("render");
+    let teal = |img: &Image| img.data.chunks(3).filter(|c| c == &COMMAND_PATH_COLOUR).count();
+    assert_eq!(teal(&plain), 0);
+    // 0.4 m of path (about 0.4 * px_per_m px) and two heading marks
+    let expect = 0.4 * cam.px_per_m;
+    assert!(teal(&with) as f64 > 0.7 * expect, "{} teal px, about {expect:.0} expected", teal(&with));
+    // the same camera and data but footholds turned by 45 deg: their squares change
+    let mut turned = d.clone();
+    for f in &mut turned.footholds {
+        f.yaw = std::f64::consts::FRAC_PI_4;
+    }
+    let t = render_frame(&turned, last, &cam, w, h).expect("render");
+    let differ = (0..w * h).filter(|i| plain.get(i % w, i / w) != t.get(i % w, i / w)).count();
+    assert!(differ > 100, "turned footholds changed only {differ} px");
+}
