@@ -52,8 +52,7 @@ pub struct GaitRun {
     pub footholds: Vec<TrialFoothold>,
     /// s.
     pub mpc_timestep: f64,
-    /// The command schedule as commanded, and as the gait realizes it (None without one).
-    pub commands: Vec<quadgait_planner::CommandSegment>,
+    /// The command schedule as the gait realizes it (None without one).
     pub steering: Option<quadgait_planner::Steering>,
 }
 
@@ -324,7 +323,6 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
         reference_run_wall_s,
         footholds,
         mpc_timestep: inp.trial.mpc_timestep,
-        commands: inp.planner.commands.clone(),
         steering: stage.planner().steering().cloned(),
     })
 }

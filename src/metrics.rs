@@ -2,8 +2,8 @@
 //! tick log, and the criteria against the limits of `[verdict]`. The one definition of the solve
 //! time statistics (trials and plans) and of the median.
 
-use quadgait_planner::{CommandSegment, Steering};
-use quadgait_scenario::Verdict;
+use quadgait_planner::Steering;
+use quadgait_scenario::{Command, Verdict};
 use serde::Serialize;
 
 use crate::gait::GaitRun;
@@ -188,12 +188,7 @@ pub fn command_path(steering: &Steering, start: [f64; 2], end: f64, step: f64) -
 }
 
 /// Segment means and the path error of a steered run against its schedule.
-pub fn steer_metrics(
-    track: &Track<'_>,
-    steering: &Steering,
-    commanded: &[CommandSegment],
-    verdict: &Verdict,
-) -> SteerMetrics {
+pub fn steer_metrics(track: &Track<'_>, steering: &Steering, commanded: &[Command], verdict: &Verdict) -> SteerMetrics {
     let end = track.t.last().copied().unwrap_or(0.0);
     let mut segments = Vec::new();
     for (i, (c, r)) in commanded.iter().zip(&steering.segments).enumerate() {
@@ -228,7 +223,7 @@ pub fn steer_metrics(
             gait: format!("{:?}", c.gait).to_lowercase(),
             vx: c.vx,
             vy: c.vy,
-            yaw_rate_deg: c.yaw_rate.to_degrees(),
+            yaw_rate_deg: c.yaw_rate_deg,
             realized_vx: r.vx,
             realized_vy: r.vy,
             realized_yaw_rate_deg: r.yaw_rate.to_degrees(),
@@ -339,6 +334,7 @@ pub fn gait_metrics(
     effort_limit: f64,
     duration: f64,
     steps: (f64, f64),
+    commands: &[Command],
 ) -> GaitMetrics {
     let rows = &g.outcome.rows;
     let t: Vec<f64> = rows.iter().map(|r| r.time).collect();
@@ -346,8 +342,7 @@ pub fn gait_metrics(
     let yaw = unwrap_angles(rows.iter().map(|r| r.base_rpy[2]));
     let yaw_deg = yaw.last().copied().unwrap_or(0.0).to_degrees();
     let plan_yaw_deg = g.steering.as_ref().map_or(0.0, |s| s.yaw_at(summary.duration_s)).to_degrees();
-    let steer =
-        g.steering.as_ref().map(|s| steer_metrics(&Track { t: &t, xy: &xy, yaw: &yaw }, s, &g.commands, verdict));
+    let steer = g.steering.as_ref().map(|s| steer_metrics(&Track { t: &t, xy: &xy, yaw: &yaw }, s, commands, verdict));
     let plan_com = &g.plan_com;
     // The plan's CoM at the trial's final time: the open-loop reference at that tick (the loop
     // ends on a tick boundary when it runs to the end).

@@ -204,7 +204,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         xy.push([last.com[0], last.com[1]]);
         yaw.push(last.yaw);
         let track = crate::metrics::Track { t: &t, xy: &xy, yaw: &yaw };
-        crate::metrics::steer_metrics(&track, st, &planner.config().commands, &s.verdict)
+        crate::metrics::steer_metrics(&track, st, &s.commands, &s.verdict)
     });
     let summary = PlanSummary {
         scenario: s.source.display().to_string(),

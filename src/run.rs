@@ -126,7 +126,8 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     let run = gait::run_gait(&mut sim, stance.state, &inputs)?;
     let effort = su.robot.effort_limits().iter().copied().fold(f64::INFINITY, f64::min);
     let steps = (scenario.gait.planned_step_length(), scenario.gait.step_length);
-    let metrics = gait_metrics(&run.outcome.figures, &run, &su.verdict, effort, su.trial.duration, steps);
+    let metrics =
+        gait_metrics(&run.outcome.figures, &run, &su.verdict, effort, su.trial.duration, steps, &scenario.commands);
     let command_path = run.steering.as_ref().map_or_else(Vec::new, |st| {
         let c = run.outcome.figures.com_start;
         crate::metrics::command_path(st, [c[0], c[1]], run.outcome.figures.duration_s, 0.1)

@@ -22,6 +22,9 @@ const SCENARIOS: [&str; 8] = [
     "trot_phi0_disturb_04",
     "trot_phi0_disturb_05",
 ];
+/// The steering schedules (`[[command]]`), planned by `steered_plans_turn_start_and_stop`.
+const STEERED: [&str; 7] =
+    ["turn_in_place", "circle", "lateral", "backward", "walk_turn", "start_stop", "figure_eight"];
 const COLUMNS: usize = 28;
 
 mod common;
@@ -253,7 +256,8 @@ fn every_shipped_gait_scenario_is_in_the_list() {
             let sc = Scenario::load(&p, &[]).expect("shipped scenario loads");
             let stem = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
             if sc.gait.kind != GaitKind::Stand {
-                assert!(SCENARIOS.contains(&stem.as_str()), "{stem} is a gait scenario the plan test does not run");
+                let listed = SCENARIOS.contains(&stem.as_str()) || STEERED.contains(&stem.as_str());
+                assert!(listed, "{stem} is a gait scenario the plan tests do not run");
             }
         }
     }
@@ -326,4 +330,41 @@ fn println_panicked_when_stdout_was_closed_early() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(Path::new(&out).join("summary.json").exists());
+}
+
+/// The steering schedules plan on the LIP: the ZMP stays in its (turned, shrunk) square, the plan's
+/// yaw is the realized yaw rates integrated by hand, every segment's mean velocities meet its
+/// command, and the xy plot is drawn.
+#[test]
+fn steered_plans_turn_start_and_stop() {
+    let dir = tmp("steered");
+    let outs: Vec<PathBuf> = STEERED.iter().map(|n| dir.0.join(n)).collect();
+    let children: Vec<Child> = STEERED
+        .iter()
+        .zip(&outs)
+        .map(|(n, o)| spawn(&plan_args(&scenario_path(n), &o.display().to_string(), &[])))
+        .collect();
+    for ((name, out), c) in STEERED.iter().zip(&outs).zip(children) {
+        let o = c.wait_with_output().expect("wait");
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let s = read_json(&out.join("summary.json"));
+        assert!(num(&s, "max_zmp_violation_m") < 1e-9, "{name}: {s}");
+        let segs = s["segments"].as_array().unwrap_or_else(|| panic!("{name}: no segments: {s}"));
+        let mut yaw = 0.0;
+        let mut moving = false;
+        for (i, g) in segs.iter().enumerate() {
+            assert_eq!(g["ok"], serde_json::Value::Bool(true), "{name} segment {i}: {s}");
+            if g["gait"] != "stand" {
+                let from = if moving { num(g, "at") } else { num(g, "at") + 0.5 };
+                moving = true;
+                yaw += num(g, "realized_yaw_rate_deg") * (num(g, "until") - from);
+            }
+        }
+        assert!(
+            (num(&s, "plan_yaw_deg") - yaw).abs() < 1e-6,
+            "{name}: plan yaw {} against {yaw}",
+            num(&s, "plan_yaw_deg")
+        );
+        assert!(out.join("plan_xy.png").exists(), "{name}");
+    }
 }
