@@ -8,7 +8,7 @@ cd "$(dirname "$0")"
 
 APT_PACKAGES=(pkg-config g++ libdart-dev libdart-utils-urdf-dev libdart-collision-ode-dev
   libdart-collision-bullet-dev libfontconfig1-dev libfreetype-dev fonts-dejavu-core)
-TEST_PACKAGES=(chromium)
+TEST_PACKAGES=(chromium parallel)
 
 install_missing() {
   local missing=()

@@ -31,16 +31,32 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         tick_log: Option<PathBuf>,
     },
-    /// Run many trials of one scenario (a sweep file: base, set, [grid] or [[case]]).
+    /// Run many trials of one scenario (a sweep file: base, set, [grid] or [[case]]); or list them
+    /// as shell commands (--list), or gather the results of runs elsewhere (--collect).
     Sweep {
-        /// Sweep TOML file.
+        /// Sweep TOML file (put it before --collect's folders).
         sweep: PathBuf,
-        /// Trials at the same time (default: available cores).
-        #[arg(long)]
+        /// Trials at the same time (default: available cores). With --list, 1 leaves
+        /// `--set runtime.spin_wait=false` off the lines (they will run one at a time).
+        #[arg(long, conflicts_with = "collect")]
         jobs: Option<usize>,
-        /// Output folder (default: out/sweep_<name>).
+        /// Output folder (default: out/sweep_<name>). With --list: the folder the printed lines
+        /// write into (trials/NNN); with --collect: where results.csv and results.png go.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Only the trials with index % N == K-1 (K from 1 to N): run N shards, one per machine
+        /// or array task, each with its own --out, then --collect their folders.
+        #[arg(long, value_name = "K/N", conflicts_with = "collect", allow_hyphen_values = true)]
+        shard: Option<String>,
+        /// Print each trial (or the shard's) as one self-contained shell command line (absolute
+        /// paths, quoted values) and run nothing: feed them to GNU parallel, sh or a scheduler.
+        #[arg(long, conflicts_with = "collect")]
+        list: bool,
+        /// Run nothing: write results.csv and results.png into --out from the trials/NNN folders
+        /// under these folders (shards' --out folders), as a direct run would; exit 1 when a trial
+        /// is in none of them.
+        #[arg(long, value_name = "DIR", num_args = 1..)]
+        collect: Vec<PathBuf>,
     },
     /// Run the planner alone (no robot) for trial.duration and plot the plan.
     Plan {
@@ -187,7 +203,9 @@ fn run_cli() -> ExitCode {
         Command::Bench { scenario, runs, set, gait, gait_only } => {
             quadgait::bench::run_bench(scenario, runs, &set, gait, gait_only).map(|()| false)
         }
-        Command::Sweep { sweep, jobs, out } => return quadgait::sweep::cli(&sweep, jobs, out.as_deref()),
+        Command::Sweep { sweep, jobs, out, shard, list, collect } => {
+            return quadgait::sweep::cli(&quadgait::sweep::SweepCommand { sweep, jobs, out, shard, list, collect })
+        }
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

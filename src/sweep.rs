@@ -21,9 +21,40 @@
 //!
 //! Ctrl-C: no new trial starts, running trials are killed (their rows are
 //! left out), finished rows are written; the command then exits 130.
+//!
+//! # Sweeps beyond one machine
+//!
+//! The sweep does not schedule across machines itself; it hands its trials to an
+//! existing engine (GNU parallel, a Slurm job array, a plain shell loop) and
+//! gathers what they wrote:
+//!
+//! - `--shard K/N` ([`Shard`]) runs (or lists) only the trials whose index `i`
+//!   has `i % N == K - 1`, so N invocations with K = 1..=N cover the sweep
+//!   exactly once (round-robin: every shard gets a share of each part of the grid).
+//!   Trial folders keep the whole sweep's names (`trials/NNN`), so shards never collide.
+//! - `--list` prints each trial (or the shard's) as one self-contained shell
+//!   command line ([`trial_command_line`]): absolute binary, `trial`, absolute base
+//!   scenario, every `--set`, `--out DIR/trials/NNN`. It is the very argument list
+//!   a direct run passes ([`trial_args`]), so a line copied to another machine
+//!   with the same paths runs the same trial.
+//! - `--collect DIR...` ([`collect`]) rebuilds `results.csv` and `results.png` from the
+//!   trial folders under the given folders, as a direct run of the whole sweep
+//!   would have written them.
+//!
+//! A direct (or sharded) run writes [`EXIT_FILE`] (`exit.json`: the trial
+//! process's exit code, signal and wall time) into each trial's folder next to
+//! the trial's own `summary.json`; with it, a collected row is byte-identical to
+//! the direct run's row. A trial run from a `--list` line has no `exit.json`: its
+//! exit status is derived from its summary as the `trial` command derives it
+//! (fell or halted: 1, else 0) and its `wall_s` is the summary's `wall_s` (the
+//! trial's loop only, without process start-up and writing the outputs, so a
+//! little less than a direct run's process wall time); every other column agrees.
 
+use std::ffi::{OsStr, OsString};
 use std::fmt;
 use std::fs::File;
+use std::io::Write;
+use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -320,6 +351,115 @@ pub fn trial_dir_name(index: usize, total: usize) -> String {
     format!("{index:0width$}")
 }
 
+/// `--shard K/N`: the K-th of N disjoint parts of a sweep (1-based), the trials
+/// with `index % N == K - 1`. Round-robin rather than contiguous blocks, so each
+/// shard gets trials from every part of the grid and the shards take about as long.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1..=n.
+    pub k: usize,
+    /// ≥ 1.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parse `K/N` (decimal digits only, `1 <= K <= N`); the error names `--shard` and the reason.
+    pub fn parse(text: &str) -> Result<Shard, AppError> {
+        let bad = |reason: String| AppError::Input { key: "--shard".into(), reason: format!("`{text}`: {reason}") };
+        let digits = |s: &str| -> Option<usize> {
+            if s.is_empty() || !s.bytes().all(|b| b.is_ascii_digit()) {
+                return None;
+            }
+            s.parse().ok()
+        };
+        let (k, n) = match text.split_once('/').map(|(k, n)| (digits(k), digits(n))) {
+            Some((Some(k), Some(n))) => (k, n),
+            _ => return Err(bad("not K/N with whole numbers K and N, e.g. 2/4".into())),
+        };
+        if n == 0 {
+            return Err(bad("N must be at least 1".into()));
+        }
+        if k == 0 || k > n {
+            return Err(bad(format!("K must be from 1 to N ({n})")));
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// Whether trial `index` (0-based) belongs to this shard.
+    pub fn selects(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl Sweep {
+    /// The trials a run with `shard` covers, in index order (every trial without one).
+    pub fn selected(&self, shard: Option<Shard>) -> Vec<&TrialSpec> {
+        self.trials.iter().filter(|t| shard.is_none_or(|s| s.selects(t.index))).collect()
+    }
+}
+
+/// The scenario key a sweep adds to every trial when trials share the cores.
+pub const SHARE_CORES_SET: &str = "runtime.spin_wait=false";
+
+/// The arguments (after the binary) of trial `t`'s process, writing into `dir`:
+/// `trial BASE --set KEY=VALUE... --out DIR`, then `--set runtime.spin_wait=false`
+/// when `share_cores` (several trials at once: their planner threads block instead
+/// of polling; a thread-layout key that changes wall times, not figures).
+/// The direct run spawns exactly these, and `--list` prints exactly these.
+pub fn trial_args(base: &Path, t: &TrialSpec, dir: &Path, share_cores: bool) -> Vec<OsString> {
+    let mut args: Vec<OsString> = vec!["trial".into(), base.into()];
+    for s in &t.set {
+        args.push("--set".into());
+        args.push(s.into());
+    }
+    args.push("--out".into());
+    args.push(dir.into());
+    if share_cores {
+        args.push("--set".into());
+        args.push(SHARE_CORES_SET.into());
+    }
+    args
+}
+
+/// One shell word: left bare when made only of characters no POSIX shell treats
+/// specially (`A-Z a-z 0-9 _ - . / : , + = @ %`), else in single quotes, each `'`
+/// written as `'\''` (close, escaped quote, reopen). Values such as
+/// `push.force=[0.0, 900.0, 0.0]` hold brackets (globs) and spaces, so they are quoted.
+pub fn shell_quote(arg: &OsStr) -> Vec<u8> {
+    let b = arg.as_bytes();
+    let plain = |c: &u8| c.is_ascii_alphanumeric() || b"_-./:,+=@%".contains(c);
+    if !b.is_empty() && b.iter().all(plain) {
+        return b.to_vec();
+    }
+    let mut out = Vec::with_capacity(b.len() + 2);
+    out.push(b'\'');
+    for &c in b {
+        if c == b'\'' {
+            out.extend_from_slice(b"'\\''");
+        } else {
+            out.push(c);
+        }
+    }
+    out.push(b'\'');
+    out
+}
+
+/// `exe` and `args` as one shell command line (no trailing newline), every word [`shell_quote`]d.
+pub fn trial_command_line(exe: &Path, args: &[OsString]) -> Vec<u8> {
+    let mut line = shell_quote(exe.as_os_str());
+    for a in args {
+        line.push(b' ');
+        line.extend(shell_quote(a));
+    }
+    line
+}
+
 /// What one finished trial gave.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TrialResult {
@@ -335,7 +475,8 @@ pub struct TrialResult {
     pub heading_deg: Option<f64>,
     /// N m.
     pub peak_joint_torque_nm: Option<f64>,
-    /// Wall time of the child process (start to exit), s.
+    /// Wall time of the child process (start to exit), s; a collected trial that has no
+    /// [`EXIT_FILE`] (run from a `--list` line) gives its summary's `wall_s` (the loop only).
     pub wall_s: f64,
     pub passed: Option<bool>,
     /// Why the trial gave no summary (first line of its stderr, or what went wrong).
@@ -396,6 +537,8 @@ pub struct RunOptions {
     pub exe: PathBuf,
     /// Set to stop: no new trial starts and running ones are killed.
     pub stop: Arc<AtomicBool>,
+    /// Run only this shard's trials (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 /// What a sweep run gave.
@@ -403,7 +546,7 @@ pub struct RunOptions {
 pub struct SweepReport {
     /// Finished trials, by index.
     pub results: Vec<TrialResult>,
-    /// Trials in the sweep.
+    /// Trials the run covered (the sweep's, or its shard's).
     pub total: usize,
     /// Stopped before every trial finished.
     pub interrupted: bool,
@@ -415,11 +558,87 @@ fn first_line(path: &Path) -> Option<String> {
     Some(line.chars().take(300).collect())
 }
 
+/// The file a sweep writes into each trial folder once the trial's process has
+/// ended (the trial itself writes `summary.json`): `{"exit_code": 0, "signal": null,
+/// "wall_s": 1.234}`. [`collect`] rebuilds the trial's row from it.
+pub const EXIT_FILE: &str = "exit.json";
+
+/// How a trial's process ended, as recorded in [`EXIT_FILE`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessOutcome {
+    /// Exit code; `None` when killed by a signal.
+    pub exit_code: Option<i32>,
+    /// The signal that killed it.
+    pub signal: Option<i32>,
+    /// Start to exit, s.
+    pub wall_s: f64,
+}
+
+impl ProcessOutcome {
+    fn json(&self) -> String {
+        serde_json::json!({ "exit_code": self.exit_code, "signal": self.signal, "wall_s": self.wall_s }).to_string()
+            + "\n"
+    }
+
+    /// `dir/exit.json`, or `None` when it is missing or not such a record.
+    pub fn read(dir: &Path) -> Option<ProcessOutcome> {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join(EXIT_FILE)).ok()?).ok()?;
+        let int = |k: &str| v[k].as_i64().and_then(|c| i32::try_from(c).ok());
+        Some(ProcessOutcome { exit_code: int("exit_code"), signal: int("signal"), wall_s: finite(&v["wall_s"])? })
+    }
+
+    /// What a trial's `summary.json` says its process did, for a trial run without the
+    /// sweep (no [`EXIT_FILE`]): exit 1 when it fell or halted, else 0, as the `trial`
+    /// command exits; the wall time is the summary's `wall_s` (0 when absent).
+    pub fn from_summary(s: &serde_json::Value) -> ProcessOutcome {
+        let stopped = s["fell"].as_bool() == Some(true) || !s["halted"].is_null();
+        ProcessOutcome {
+            exit_code: Some(i32::from(stopped)),
+            signal: None,
+            wall_s: finite(&s["wall_s"]).unwrap_or(0.0),
+        }
+    }
+
+    fn text(&self) -> String {
+        match (self.exit_code, self.signal) {
+            (Some(c), _) => format!("trial ended with exit status {c}"),
+            (None, Some(sig)) => format!("trial killed by signal {sig}"),
+            (None, None) => "trial ended without an exit status".into(),
+        }
+    }
+}
+
+/// Trial `index`'s row from its folder `dir` and how its process ended: exit 0 or 1
+/// reads `summary.json` (a missing `fell` then follows the exit code), any other end
+/// takes the first line of `stderr.txt` as the error. The direct run and [`collect`]
+/// both build rows here, so they agree. Paths in errors are relative to the sweep's
+/// output folder (`trials/NNN/summary.json`), the same wherever the folder lies.
+pub fn trial_result(index: usize, total: usize, dir: &Path, outcome: &ProcessOutcome) -> TrialResult {
+    let mut r = TrialResult { index, exit_code: outcome.exit_code, wall_s: outcome.wall_s, ..TrialResult::default() };
+    match outcome.exit_code {
+        Some(0) | Some(1) => {
+            let parsed = std::fs::read_to_string(dir.join("summary.json"))
+                .map_err(|e| e.to_string())
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string()));
+            match parsed {
+                Ok(v) => read_summary(&mut r, &v),
+                Err(e) => r.error = Some(format!("trials/{}/summary.json: {e}", trial_dir_name(index, total))),
+            }
+            if r.fell.is_none() && r.error.is_none() {
+                r.fell = Some(outcome.exit_code == Some(1));
+            }
+        }
+        _ => r.error = Some(first_line(&dir.join("stderr.txt")).unwrap_or_else(|| outcome.text())),
+    }
+    r
+}
+
 /// Run one trial as a child process; `None` when stopped before it finished.
 fn run_child(sweep: &Sweep, t: &TrialSpec, opts: &RunOptions) -> Option<TrialResult> {
-    use std::os::unix::process::CommandExt;
-    let dir = opts.out.join("trials").join(trial_dir_name(t.index, sweep.trials.len()));
-    let mut r = TrialResult { index: t.index, ..TrialResult::default() };
+    use std::os::unix::process::{CommandExt, ExitStatusExt};
+    let total = sweep.trials.len();
+    let dir = opts.out.join("trials").join(trial_dir_name(t.index, total));
+    let r = TrialResult { index: t.index, ..TrialResult::default() };
     let fail = |mut r: TrialResult, why: String| {
         r.error = Some(why);
         Some(r)
@@ -438,16 +657,7 @@ fn run_child(sweep: &Sweep, t: &TrialSpec, opts: &RunOptions) -> Option<TrialRes
         (Err(e), _) | (_, Err(e)) => return fail(r, format!("cannot create logs in {}: {e}", dir.display())),
     };
     let mut cmd = Command::new(&opts.exe);
-    cmd.arg("trial").arg(&sweep.base);
-    for s in &t.set {
-        cmd.arg("--set").arg(s);
-    }
-    cmd.arg("--out").arg(&dir).stdin(Stdio::null()).stdout(stdout).stderr(stderr);
-    if opts.jobs > 1 {
-        // Several trials share the cores: their planner threads block instead of polling (a
-        // thread-layout key: wall times change, figures do not; the summary's options record it).
-        cmd.arg("--set").arg("runtime.spin_wait=false");
-    }
+    cmd.args(trial_args(&sweep.base, t, &dir, opts.jobs > 1)).stdin(Stdio::null()).stdout(stdout).stderr(stderr);
     // Own process group: a terminal's Ctrl-C reaches only the sweep, which decides what the children do.
     cmd.process_group(0);
     let t0 = Instant::now();
@@ -471,28 +681,14 @@ fn run_child(sweep: &Sweep, t: &TrialSpec, opts: &RunOptions) -> Option<TrialRes
             }
         }
     };
-    r.wall_s = t0.elapsed().as_secs_f64();
-    r.exit_code = status.code();
-    match status.code() {
-        Some(0) | Some(1) => {
-            let sp = dir.join("summary.json");
-            let parsed = std::fs::read_to_string(&sp)
-                .map_err(|e| e.to_string())
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string()));
-            match parsed {
-                Ok(v) => read_summary(&mut r, &v),
-                Err(e) => r.error = Some(format!("{}: {e}", sp.display())),
-            }
-            if r.fell.is_none() && r.error.is_none() {
-                r.fell = Some(status.code() == Some(1));
-            }
-        }
-        _ => {
-            let why = first_line(&dir.join("stderr.txt")).unwrap_or_else(|| format!("trial ended with {status}"));
-            r.error = Some(why);
-        }
+    let outcome =
+        ProcessOutcome { exit_code: status.code(), signal: status.signal(), wall_s: t0.elapsed().as_secs_f64() };
+    // For --collect; without it a collected row falls back on the summary (see the module doc).
+    let record = dir.join(EXIT_FILE);
+    if let Err(e) = std::fs::write(&record, outcome.json()) {
+        eprintln!("quadgait sweep: {}: {e}", record.display());
     }
-    Some(r)
+    Some(trial_result(t.index, total, &dir, &outcome))
 }
 
 fn describe(sweep: &Sweep, t: &TrialSpec) -> String {
@@ -520,12 +716,13 @@ fn outcome_text(r: &TrialResult) -> String {
 /// Least time between two rewrites of the partial results.csv during a run.
 pub const PARTIAL_WRITE_PERIOD: Duration = Duration::from_secs(1);
 
-/// Run every trial (at most `opts.jobs` at a time) with a progress bar on
+/// Run every trial (or `opts.shard`'s; at most `opts.jobs` at a time) with a progress bar on
 /// stderr (done/total, failures, ETA; one line per finished trial).
 /// `opts.out/results.csv` is rewritten with the rows so far after a finished
 /// trial (at most every [`PARTIAL_WRITE_PERIOD`]). Returns the finished trials by index.
 pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
-    let total = sweep.trials.len();
+    let selected = sweep.selected(opts.shard);
+    let total = selected.len();
     let jobs = opts.jobs.clamp(1, total.max(1));
     let pb = indicatif::ProgressBar::new(total as u64);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -540,13 +737,13 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> SweepReport {
     std::thread::scope(|s| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let next = &next;
+            let (next, selected) = (&next, &selected);
             s.spawn(move || loop {
                 if opts.stop.load(Ordering::SeqCst) {
                     break;
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some(t) = sweep.trials.get(i) else { break };
+                let Some(&t) = selected.get(i) else { break };
                 match run_child(sweep, t, opts) {
                     Some(r) => {
                         if tx.send(r).is_err() {
@@ -757,11 +954,92 @@ pub fn write_results(sweep: &Sweep, report: &SweepReport, dir: &Path) -> Result<
     Ok(())
 }
 
-/// The `quadgait sweep` command: load and validate (exit 2 on bad input),
-/// run with Ctrl-C handling, write the results; exit 0 when every trial ran
-/// (whatever it did), [`EXIT_INTERRUPTED`] when stopped by Ctrl-C.
-pub fn cli(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> ExitCode {
-    match cli_inner(path, jobs, out) {
+/// What [`collect`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collected {
+    /// A row for every trial of the sweep, by index; trials not found are rows that say so.
+    pub report: SweepReport,
+    /// The trials found in none of the folders (their rows' error says `not run`).
+    pub missing: Vec<usize>,
+}
+
+/// Rebuild the rows of a whole sweep from the trial folders that runs wrote under
+/// `dirs` (the `--out` folders of shards, of a direct run, or of `--list` lines).
+///
+/// Trial `i`'s row comes from the first of `dirs` (in the given order) whose
+/// `trials/NNN/` holds [`EXIT_FILE`] or a readable `summary.json`:
+/// - with `exit.json` (written by a direct or sharded run): [`trial_result`] from it and the
+///   folder, as the direct run built the row, so the row is byte-identical to that run's;
+/// - with only `summary.json` (a `--list` line run elsewhere): [`ProcessOutcome::from_summary`],
+///   so `exit_status` is 1 for a fall or a halt and 0 otherwise, and `wall_s` is the summary's
+///   (the trial's loop only); the other columns are what a direct run writes. A `--list` line
+///   that failed before writing its summary (exit 2, e.g. an unreachable stance) leaves no
+///   trace the sweep can read: it is collected as not run.
+///
+/// A trial found in none of them gets the row a direct run gives a trial that could not start
+/// (no exit status, no figures, `wall_s` 0) with the error `not run: ...`, and is listed in
+/// [`Collected::missing`].
+pub fn collect(sweep: &Sweep, dirs: &[PathBuf]) -> Collected {
+    let total = sweep.trials.len();
+    let mut results = Vec::with_capacity(total);
+    let mut missing = Vec::new();
+    for t in &sweep.trials {
+        let name = trial_dir_name(t.index, total);
+        let mut empty_folder: Option<&Path> = None;
+        let found = dirs.iter().find_map(|d| {
+            let dir = d.join("trials").join(&name);
+            let outcome = ProcessOutcome::read(&dir).or_else(|| {
+                let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+                let v = serde_json::from_str::<serde_json::Value>(&text).ok()?;
+                Some(ProcessOutcome::from_summary(&v))
+            });
+            if outcome.is_none() && dir.is_dir() && empty_folder.is_none() {
+                empty_folder = Some(d);
+            }
+            outcome.map(|o| trial_result(t.index, total, &dir, &o))
+        });
+        results.push(found.unwrap_or_else(|| {
+            missing.push(t.index);
+            let why = match empty_folder {
+                Some(d) => format!(
+                    "not run: trials/{name} in {} holds neither {EXIT_FILE} nor a readable summary.json",
+                    d.display()
+                ),
+                None => format!("not run: trials/{name} not found in the collected folders"),
+            };
+            TrialResult { index: t.index, error: Some(why), ..TrialResult::default() }
+        }));
+    }
+    Collected { report: SweepReport { results, total, interrupted: false }, missing }
+}
+
+/// The flags of `quadgait sweep` (see `quadgait sweep --help`).
+#[derive(Debug, Clone, Default)]
+pub struct SweepCommand {
+    /// The sweep file.
+    pub sweep: PathBuf,
+    /// `--jobs N`: trials at the same time (default: the cores). With `--list`, `--jobs 1`
+    /// leaves `--set runtime.spin_wait=false` off the lines (they will run one at a time).
+    pub jobs: Option<usize>,
+    /// `--out DIR` (default `out/sweep_<name>`): the run's folder; with `--list`, the folder
+    /// the printed lines write into; with `--collect`, where results.csv and results.png go.
+    pub out: Option<PathBuf>,
+    /// `--shard K/N`: run or list only that shard's trials ([`Shard`]).
+    pub shard: Option<String>,
+    /// `--list`: print the command lines, run nothing.
+    pub list: bool,
+    /// `--collect DIR...`: rebuild the results from these folders, run nothing ([`collect`]).
+    pub collect: Vec<PathBuf>,
+}
+
+/// The `quadgait sweep` command: load and validate (exit 2 on bad input, nothing written),
+/// then one of
+/// - run (the whole sweep, or `--shard K/N`'s trials), with Ctrl-C handling, and write the
+///   results: exit 0 when every trial ran (whatever it did), [`EXIT_INTERRUPTED`] when stopped by Ctrl-C;
+/// - `--list`: print one shell command line per trial on stdout, exit 0;
+/// - `--collect DIR...`: write the results from the folders, exit 1 when a trial is in none of them, else 0.
+pub fn cli(cmd: &SweepCommand) -> ExitCode {
+    match cli_inner(cmd) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("quadgait: {e}");
@@ -770,15 +1048,32 @@ pub fn cli(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> ExitCode {
     }
 }
 
-fn cli_inner(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> Result<ExitCode, AppError> {
-    let jobs = match jobs {
-        Some(0) => return Err(AppError::Input { key: "--jobs".into(), reason: "must be at least 1".into() }),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
-    };
+fn cli_inner(cmd: &SweepCommand) -> Result<ExitCode, AppError> {
+    let path = cmd.sweep.as_path();
+    // Flags first: a bad one fails before anything is read or written.
+    let shard = cmd.shard.as_deref().map(Shard::parse).transpose()?;
+    if cmd.jobs == Some(0) {
+        return Err(AppError::Input { key: "--jobs".into(), reason: "must be at least 1".into() });
+    }
+    if !cmd.collect.is_empty() {
+        if cmd.list || shard.is_some() || cmd.jobs.is_some() {
+            return Err(AppError::Input {
+                key: "--collect".into(),
+                reason: "runs nothing: it takes no --list, --shard or --jobs".into(),
+            });
+        }
+        // No validation against the base scenario: collecting needs only the sweep's trials and
+        // keys, so it also works where the base scenario is not (results copied home).
+        let sweep = Sweep::parse_file(path)?;
+        return collect_cli(&sweep, &cmd.collect, &out_dir(&sweep, cmd.out.as_deref()));
+    }
     let sweep = Sweep::load(path)?;
-    let out = out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(format!("sweep_{}", sweep.name)));
+    let out = out_dir(&sweep, cmd.out.as_deref());
     let exe = std::env::current_exe().map_err(|source| AppError::Io { path: PathBuf::from("current_exe"), source })?;
+    if cmd.list {
+        return list_cli(&sweep, shard, &out, &exe, cmd.jobs != Some(1));
+    }
+    let jobs = cmd.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // First Ctrl-C: stop cleanly; a second one while stopping: leave at once.
@@ -789,24 +1084,24 @@ fn cli_inner(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> Result<Exi
     }) {
         eprintln!("quadgait sweep: Ctrl-C handler not installed ({e}); Ctrl-C will not keep finished rows");
     }
+    let part = match shard {
+        Some(s) => format!("shard {s}: {} of {}", sweep.selected(shard).len(), sweep.trials.len()),
+        None => sweep.trials.len().to_string(),
+    };
     println!(
-        "{}: {} trials of {} with {jobs} job(s); outputs in {}",
+        "{}: {part} trials of {} with {jobs} job(s); outputs in {}",
         path.display(),
-        sweep.trials.len(),
         sweep.base.display(),
         out.display()
     );
-    let opts = RunOptions { jobs, out: out.clone(), exe, stop };
+    let opts = RunOptions { jobs, out: out.clone(), exe, stop, shard };
     let report = run(&sweep, &opts);
     write_results(&sweep, &report, &out)?;
-    let fell = report.results.iter().filter(|r| r.fell == Some(true)).count();
-    let errors = report.results.iter().filter(|r| r.error.is_some() || r.exit_code.is_none_or(|c| c > 1)).count();
     println!(
-        "{} of {} trials finished: {} fell, {} failed to run; {}",
+        "{} of {} trials finished: {}; {}",
         report.results.len(),
         report.total,
-        fell,
-        errors,
+        tally(&report.results),
         out.join("results.csv").display()
     );
     if report.interrupted {
@@ -814,4 +1109,88 @@ fn cli_inner(path: &Path, jobs: Option<usize>, out: Option<&Path>) -> Result<Exi
         return Ok(ExitCode::from(EXIT_INTERRUPTED));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--out`, else `out/sweep_<name>`.
+fn out_dir(sweep: &Sweep, out: Option<&Path>) -> PathBuf {
+    out.map(Path::to_path_buf).unwrap_or_else(|| Path::new("out").join(format!("sweep_{}", sweep.name)))
+}
+
+/// `N fell, M failed to run` of some rows.
+fn tally(results: &[TrialResult]) -> String {
+    let fell = results.iter().filter(|r| r.fell == Some(true)).count();
+    let errors = results.iter().filter(|r| r.error.is_some() || r.exit_code.is_none_or(|c| c > 1)).count();
+    format!("{fell} fell, {errors} failed to run")
+}
+
+/// `--list`: one line per selected trial on stdout and nothing else, so the output can be
+/// fed as it is to GNU parallel, `sh` or a job array. Every path is absolute
+/// (the binary, the base scenario, the trial folder), so a line means the same from any
+/// working folder. A closed stdout (`| head`) ends the listing quietly.
+fn list_cli(
+    sweep: &Sweep,
+    shard: Option<Shard>,
+    out: &Path,
+    exe: &Path,
+    share_cores: bool,
+) -> Result<ExitCode, AppError> {
+    let abs = |p: &Path| std::path::absolute(p).map_err(|source| AppError::Io { path: p.to_path_buf(), source });
+    let (base, out) = (abs(&sweep.base)?, abs(out)?);
+    let mut stdout = std::io::stdout().lock();
+    for t in sweep.selected(shard) {
+        let dir = out.join("trials").join(trial_dir_name(t.index, sweep.trials.len()));
+        let mut line = trial_command_line(exe, &trial_args(&base, t, &dir, share_cores));
+        line.push(b'\n');
+        match stdout.write_all(&line) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(ExitCode::SUCCESS),
+            Err(source) => return Err(AppError::Io { path: PathBuf::from("stdout"), source }),
+        }
+    }
+    match stdout.flush() {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(AppError::Io { path: "stdout".into(), source: e }),
+        _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// Most trial names a "not run" message spells out.
+const MISSING_NAMED: usize = 20;
+
+/// `--collect`: every folder must exist (a typo is bad input, exit 2); writes the results
+/// into `out`; exit 1 with one line naming the trials found nowhere, else 0.
+fn collect_cli(sweep: &Sweep, dirs: &[PathBuf], out: &Path) -> Result<ExitCode, AppError> {
+    if let Some(d) = dirs.iter().find(|d| !d.is_dir()) {
+        return Err(AppError::Input { key: "--collect".into(), reason: format!("{}: no such folder", d.display()) });
+    }
+    let c = collect(sweep, dirs);
+    write_results(sweep, &c.report, out)?;
+    let total = sweep.trials.len();
+    let mut was_found = vec![true; total];
+    for &i in &c.missing {
+        was_found[i] = false;
+    }
+    let found: Vec<TrialResult> = c.report.results.iter().filter(|r| was_found[r.index]).cloned().collect();
+    println!(
+        "{}: collected {} of {total} trials from {} folder(s): {}; {}",
+        sweep.source.display(),
+        found.len(),
+        dirs.len(),
+        tally(&found),
+        out.join("results.csv").display()
+    );
+    if c.missing.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut names: Vec<String> = c.missing.iter().take(MISSING_NAMED).map(|&i| trial_dir_name(i, total)).collect();
+    if c.missing.len() > MISSING_NAMED {
+        names.push(format!("and {} more", c.missing.len() - MISSING_NAMED));
+    }
+    let folders: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    eprintln!(
+        "quadgait sweep: {} of {total} trials not run (in none of {}): {}",
+        c.missing.len(),
+        folders.join(", "),
+        names.join(", ")
+    );
+    Ok(ExitCode::from(1))
 }

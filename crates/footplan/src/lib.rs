@@ -51,7 +51,10 @@ pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
 pub use plan::{Footplan, Step};
-pub use replace::{needs_replacement, replace_feet, replace_for_triangle, SUPPORT_WEIGHT};
+pub use replace::{
+    needs_replacement, replace_feet, replace_feet_yawed, replace_for_triangle, replace_for_triangle_yawed,
+    SUPPORT_WEIGHT,
+};
 pub use swing::swing_point;
 pub use timeline::{
     fictitious_feet, fictitious_feet_with, FictitiousFoot, FootState, Phase, PhaseKind, Replacement, Timeline, Timing,

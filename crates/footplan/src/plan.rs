@@ -32,6 +32,9 @@ pub struct Step {
     /// Direction the step travels, rad: the foot replacement slides its support point along it
     /// (phi for the seed's plans; the body's direction of travel for a steered plan).
     pub heading: f64,
+    /// The body's yaw during the step, rad: its kinematic boxes are read in that frame (0 for the
+    /// seed's plans).
+    pub yaw: f64,
     /// The step's gait: which feet move (two in a trot, one in a walk) and which rule gives its
     /// fictitious ZMP foot.
     pub kind: GaitKind,
@@ -96,6 +99,7 @@ impl Footplan {
                 dummy,
                 replaced: false,
                 heading: params.heading_rad,
+                yaw: 0.0,
                 kind: params.kind,
                 start: k as f64,
                 swing: 0.0,
@@ -213,10 +217,13 @@ impl Footplan {
         let mut feet = feet_after;
         for (s, planned) in self.steps[k + 1..].iter_mut().zip(planned) {
             s.feet_before = feet;
+            let (sn, cs) = s.yaw.sin_cos();
             for &leg in &s.moving {
                 let i = leg.index();
                 let d = planned[i] + mean - feet[i];
-                feet[i] += d * kin.max_scale(leg, &d);
+                // The box is the body's at the step (its yaw; the world's for the seed's plans).
+                let body = if s.yaw == 0.0 { d } else { Vector2::new(cs * d.x + sn * d.y, -sn * d.x + cs * d.y) };
+                feet[i] += d * kin.max_scale(leg, &body);
             }
             s.feet_after = feet;
         }

@@ -59,6 +59,20 @@ pub fn replace_feet(
     kin: &KinematicBox,
     target: Vector2<f64>,
 ) -> Result<[Vector2<f64>; 4], FootplanError> {
+    replace_feet_yawed(kind, feet_before, planned_after, moving, kin, 0.0, target)
+}
+
+/// [`replace_feet`] for a body yawed by `yaw` (rad): each moving foot's kinematic box is read in
+/// the body frame, `lo <= R(yaw)^T (P_i + u - B_i) <= hi`.
+pub fn replace_feet_yawed(
+    kind: GaitKind,
+    feet_before: &[Vector2<f64>; 4],
+    planned_after: &[Vector2<f64>; 4],
+    moving: &[Leg],
+    kin: &KinematicBox,
+    yaw: f64,
+    target: Vector2<f64>,
+) -> Result<[Vector2<f64>; 4], FootplanError> {
     kin.validate()?;
     finite_point("target", &target)?;
     for p in feet_before {
@@ -89,7 +103,7 @@ pub fn replace_feet(
         GaitKind::Walk => (centroid(&base), Matrix2::identity() * 0.25),
     };
 
-    shift_moving_feet(feet_before, base, moving, kin, s0, m, target)
+    shift_moving_feet(feet_before, base, moving, kin, yaw, s0, m, target)
 }
 
 /// Re-places the one foot `moving` of a walk step so that the [`WalkZmp::Triangle`] point of the
@@ -106,6 +120,21 @@ pub fn replace_for_triangle(
     next_moving: &[Leg],
     margin: f64,
     kin: &KinematicBox,
+    target: Vector2<f64>,
+) -> Result<[Vector2<f64>; 4], FootplanError> {
+    replace_for_triangle_yawed(feet_before, planned_after, moving, next_moving, margin, kin, 0.0, target)
+}
+
+/// [`replace_for_triangle`] for a body yawed by `yaw` (rad), the box read in the body frame.
+#[allow(clippy::too_many_arguments)]
+pub fn replace_for_triangle_yawed(
+    feet_before: &[Vector2<f64>; 4],
+    planned_after: &[Vector2<f64>; 4],
+    moving: &[Leg],
+    next_moving: &[Leg],
+    margin: f64,
+    kin: &KinematicBox,
+    yaw: f64,
     target: Vector2<f64>,
 ) -> Result<[Vector2<f64>; 4], FootplanError> {
     kin.validate()?;
@@ -125,16 +154,19 @@ pub fn replace_for_triangle(
     let mut base = *feet_before;
     base[moving[0].index()] = planned_after[moving[0].index()];
     let s0 = walk_swing_point(&base, next_moving, margin);
-    shift_moving_feet(feet_before, base, moving, kin, s0, Matrix2::identity() * 0.25, target)
+    shift_moving_feet(feet_before, base, moving, kin, yaw, s0, Matrix2::identity() * 0.25, target)
 }
 
 /// The replacement QP: `min_u n |u|^2 + w |s0 + M u - target|^2` over one shift `u` of every moving
-/// foot of `base`, each kept in its kinematic box around its foothold in `feet_before`.
+/// foot of `base`, each kept in its kinematic box around its foothold in `feet_before`, the box read
+/// in the frame of a body yawed by `yaw` (rad).
+#[allow(clippy::too_many_arguments)]
 fn shift_moving_feet(
     feet_before: &[Vector2<f64>; 4],
     base: [Vector2<f64>; 4],
     moving: &[Leg],
     kin: &KinematicBox,
+    yaw: f64,
     s0: Vector2<f64>,
     m: Matrix2<f64>,
     target: Vector2<f64>,
@@ -150,10 +182,19 @@ fn shift_moving_feet(
     for leg in moving {
         let i = leg.index();
         let (lo, hi) = kin.bounds(*leg);
-        let up = hi + feet_before[i] - base[i];
-        let down = lo + feet_before[i] - base[i];
-        a_rows.extend([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]]);
-        b_vec.extend([up.x, up.y, -down.x, -down.y]);
+        if yaw == 0.0 {
+            let up = hi + feet_before[i] - base[i];
+            let down = lo + feet_before[i] - base[i];
+            a_rows.extend([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]]);
+            b_vec.extend([up.x, up.y, -down.x, -down.y]);
+        } else {
+            // Body-frame rows r_x = (c, s), r_y = (-s, c): lo <= R^T (P + u - B) <= hi.
+            let (sn, cs) = yaw.sin_cos();
+            let off = base[i] - feet_before[i];
+            let (ox, oy) = (cs * off.x + sn * off.y, -sn * off.x + cs * off.y);
+            a_rows.extend([[cs, sn], [-sn, cs], [-cs, -sn], [sn, -cs]]);
+            b_vec.extend([hi.x - ox, hi.y - oy, ox - lo.x, oy - lo.y]);
+        }
     }
     let u = solve_qp(&p, &q, &a_rows, &b_vec)?;
     let mut out = base;

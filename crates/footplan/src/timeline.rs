@@ -330,20 +330,21 @@ impl Timeline {
         }
         let after = if triangle {
             let Some(next) = steps.get(k + 1) else { return Ok(None) };
-            crate::replace::replace_for_triangle(
+            crate::replace::replace_for_triangle_yawed(
                 &step.feet_before,
                 &step.feet_after,
                 &step.moving,
                 &next.moving,
                 self.margin,
                 kin,
+                step.yaw,
                 target,
             )?
         } else if kind == GaitKind::Trot {
             let target = along_heading_onto_diagonal(step, step.heading, target);
-            crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
+            crate::replace_feet_yawed(kind, &step.feet_before, &step.feet_after, &step.moving, kin, step.yaw, target)?
         } else {
-            crate::replace_feet(kind, &step.feet_before, &step.feet_after, &step.moving, kin, target)?
+            crate::replace_feet_yawed(kind, &step.feet_before, &step.feet_after, &step.moving, kin, step.yaw, target)?
         };
         Ok(Some((k, after)))
     }

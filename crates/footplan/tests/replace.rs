@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use quadgait_footplan::{Timeline, Timing};
+use quadgait_footplan::{replace_feet_yawed, Timeline, Timing};
 
 use nalgebra::Vector2;
 use quadgait_footplan::{
@@ -212,4 +212,29 @@ fn replaced_landing_rechains_later_steps_and_fictitious_feet() {
     assert!(tl.replace_landing(k, bad).is_err());
     assert!(tl.replace_landing(99, new).is_err());
     assert_eq!(tl, before);
+}
+
+/// With the body yawed, the box is the body frame's: a foot the world-aligned box would let move
+/// 0.12 m along world x (its forward) may move only what the turned box allows, and yaw 0 is the
+/// world-aligned QP itself.
+#[test]
+fn a_yawed_body_reads_the_box_in_its_own_frame() {
+    let step = step_of(GaitKind::Walk, 0.0, TIGHT, 1);
+    let target = step.feet_after.iter().sum::<Vector2<f64>>() / 4.0 + Vector2::new(0.05, 0.0);
+    let flat =
+        replace_feet(GaitKind::Walk, &step.feet_before, &step.feet_after, &step.moving, &TIGHT, target).expect("flat");
+    let same =
+        replace_feet_yawed(GaitKind::Walk, &step.feet_before, &step.feet_after, &step.moving, &TIGHT, 0.0, target)
+            .expect("yaw 0");
+    assert_eq!(flat, same);
+    let yaw = std::f64::consts::FRAC_PI_2;
+    let turned =
+        replace_feet_yawed(GaitKind::Walk, &step.feet_before, &step.feet_after, &step.moving, &TIGHT, yaw, target)
+            .expect("turned");
+    let leg = step.moving[0];
+    let d = turned[leg.index()] - step.feet_before[leg.index()];
+    // In the turned frame the world's +x is the body's -y: the move stays inside the box there.
+    let body = Vector2::new(yaw.cos() * d.x + yaw.sin() * d.y, -yaw.sin() * d.x + yaw.cos() * d.y);
+    assert!(TIGHT.contains(leg, &body, 1e-7), "{body:?}");
+    assert!((turned[leg.index()] - flat[leg.index()]).norm() > 1e-3, "the turned box changes the answer");
 }

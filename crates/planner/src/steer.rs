@@ -6,8 +6,11 @@
 //! known before any position is chosen and the ZMP and kinematic constraints stay linear. Then each
 //! step's footholds are planned from where the feet stand:
 //! - each moving leg lands at `p + R(θ(t_mid)) h_leg`, `h_leg` its corner of the stance rectangle,
-//!   where `p` is the body's position predicted to `t_mid = t_k + T_sw / 2 + (n / 2) T`, the middle
-//!   of the moving feet's next stance (`n` = 2 step groups in a trot, 4 in a walk);
+//!   where `p` is the body's position predicted to `t_mid = t_k + T_sw + (n − 1) T / 2` (`n` = 2 step
+//!   groups in a trot, 4 in a walk): half a step period after the touchdown for a trot, which is
+//!   where the seed's trot puts its feet around the stance's support point (a placement half a swing
+//!   later, the middle of the feet's next stance, measured worse: the diagonal trot at 0.125 m/s
+//!   then fell after 53 foot replacements, docs/measurements.md);
 //! - the prediction starts from the feet the last step put down: the body stood at
 //!   `p_{k−1} = foot − R(θ(t_mid,k−1)) h_leg` (their mean) at `t_mid,k−1`, so
 //!   `p = p_{k−1} + ∫ R(θ) v dt` from there to `t_mid` (after a stand, from the stance's centroid
@@ -320,7 +323,7 @@ pub fn plan_steps(
         };
         let (step_time, swing) = steering.timing.of(gait);
         let groups = group_count(gait) as f64;
-        let t_mid = t + swing / 2.0 + groups / 2.0 * step_time;
+        let t_mid = t + swing + (groups - 1.0) / 2.0 * step_time;
         let (p0, t0) = last.unwrap_or((stance.iter().sum::<Vector2<f64>>() / 4.0, t));
         let pose = (p0 + steering.travel(t0, t_mid), steering.yaw_at(t_mid));
         push_step(&mut steps, &mut stance, gait, count, t, pose, kin, (length, half_width), steering);
@@ -384,6 +387,7 @@ fn push_step(
         dummy: count == 0,
         replaced: false,
         heading,
+        yaw: steering.yaw_at(t),
         kind,
         start: t,
         swing,
