@@ -1,4 +1,5 @@
-//! Helpers shared by the root package's integration tests.
+//! Helpers shared by the root package's integration tests (each test crate uses some of them).
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 
@@ -19,4 +20,22 @@ pub fn tmp(suite: &str, name: &str) -> Tmp {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).expect("temp dir");
     Tmp(d)
+}
+
+/// Split one CSV line (RFC 4180 quotes).
+pub fn csv_split(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) = (Vec::new(), String::new(), false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
 }
