@@ -19,6 +19,7 @@ pub mod legs;
 pub mod log;
 pub mod options;
 pub mod torque;
+pub mod wbc;
 
 pub use feedback::{deadband, settle_time, Gate, Halt, Measurement, PlanOutput, PlanStage, PlanStats};
 pub use frame::FrameMap;
@@ -28,4 +29,8 @@ pub use options::{ControlError, ControlOptions, PerGait};
 pub use torque::{
     accel_base_force, accelerating_contact_forces, accelerating_feedforward, balance_feedforward, contact_forces,
     joint_torques, Gains, Jac, Reference,
+};
+pub use wbc::{
+    base_task, com_task, orientation_error, posture_acceleration, swing_task, Task, Wbc, WbcError, WbcOptions,
+    WbcOutput, WbcState, WbcTargets, WbcTerms,
 };

@@ -1,0 +1,614 @@
+//! A torque-level weighted whole-body controller (WBC): one small QP per physics step that
+//! chooses the generalized accelerations and the stance feet's contact forces, and returns the
+//! joint torques they imply.
+//!
+//! # Variables and dynamics
+//!
+//! With the DOF layout of [`crate::torque`] (18 velocities `v`: base angular (base frame), base
+//! linear (base frame), 12 joints LF LH RF RH × HAA HFE KFE), DART's mass matrix `M`, Coriolis +
+//! gravity `h`, and `J_c` the stacked linear Jacobians (world frame) of the `k` stance feet,
+//!
+//! ```text
+//! M q̈ + h = Sᵀ τ + J_cᵀ f
+//! ```
+//!
+//! The QP's variables are `x = [q̈ (18), f (3 per stance foot, N, world frame, LEGS order)]`;
+//! torques are not variables, the 12 joint rows give them:
+//! `τ = M_j q̈ + h_j − J_c,jᵀ f` (`_b` are rows/columns 0..6, `_j` rows/columns 6..18).
+//!
+//! # Constraints
+//!
+//! Equalities (`6 + 3k` rows):
+//!
+//! ```text
+//! M_b q̈ − J_c,bᵀ f = −h_b              (the 6 unactuated base rows)
+//! J_c q̈            = −J̇_c v            (stance feet do not accelerate)
+//! ```
+//!
+//! Inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
+//!
+//! ```text
+//! ±f_x − μ/√2 f_z <= 0,  ±f_y − μ/√2 f_z <= 0     (4-face friction pyramid inside the cone)
+//! −f_z <= −f_min                                   (minimum normal force)
+//! ±(M_j q̈ − J_c,jᵀ f) <= τ_max ∓ h_j               (torque limits, 12 joints × 2)
+//! ```
+//!
+//! # Cost
+//!
+//! `½ Σ_t w_t ‖A_t q̈ − b_t‖² + ½ w_posture ‖q̈_j − q̈_j*‖² + ½ w_force ‖f‖²`, so that
+//! `H = Σ w_t A_tᵀ A_t + …` and `g = −Σ w_t A_tᵀ b_t − …`. The tasks ([`Task`], one function each):
+//!
+//! - CoM ([`com_task`]): `J_com q̈ + J̇_com v = c̈* + Kp_com (c* − c) + Kd_com (ċ* − ċ)`, `c̈*` the
+//!   feed-forward (the LIP's `η² (c − z)`);
+//! - base orientation ([`base_task`]): `J_ω q̈ + J̇_ω v = Kp_base e_R + Kd_base (ω* − ω)`, with
+//!   `e_R` the rotation vector of `R* Rᵀ` ([`orientation_error`]), `R* = R_z(yaw*)` (level base,
+//!   commanded yaw) and `ω* = (0, 0, yaw_rate*)`, all in the world frame;
+//! - each swing foot ([`swing_task`]): `J_i q̈ + J̇_i v = p̈* + Kp_swing (p* − p) + Kd_swing (ṗ* − ṗ)`;
+//! - posture ([`posture_acceleration`]): `q̈_j* = Kp_posture (q_nom − q) − Kd_posture q̇`, a small
+//!   pull that fills the tasks' null space and keeps `H` positive definite in `q̈_j`;
+//! - force regularization: `f → 0` with a small weight, which picks the least-norm forces among
+//!   those that balance the base and keeps `H` positive definite in `f`.
+//!
+//! A weighted sum trades the tasks against each other: the regularizations bias the tasks a
+//! little. E.g. standing, the force term sags the CoM by `w_force α m² g / (w_com + w_force α m²)`
+//! with `α = Σ|f|² / (m g)²` of the least-norm balancing forces (`1/k` for an even split on `k`
+//! feet); the CoM task's PD then holds it at an offset of that acceleration over `Kp_com`.
+//!
+//! # Solver and workspace
+//!
+//! [`Wbc`] keeps a [`quadgait_qp::Solver`] warm-started across calls and the QP's matrices as
+//! workspace, filled in place every call and passed through the problem's `update_*`. The
+//! stance set fixes the QP's size and the meaning of its rows: when it changes, the problem is
+//! rebuilt (new matrices) and the warm start is dropped (a diagonal trot swaps two stance feet
+//! for two others at the same size, so a set of the old rows would be a wrong guess).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SMatrix, SVector, Vector3};
+use quadgait_qp::{QpError, QpProblem, QpStatus, Solver, SolverSettings};
+use quadgait_robot::NDOF;
+use serde::Serialize;
+
+use crate::torque::Jac;
+
+/// Number of joints (actuated DOFs, rows/columns 6..18).
+const NJ: usize = 12;
+/// Number of unactuated base DOFs (rows/columns 0..6).
+const NB: usize = 6;
+
+/// Model data of one physics step, read from the physics engine (DART) at the measured state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WbcTerms {
+    /// Joint-space mass matrix `M` (18 × 18, kg, kg m, kg m² by block), symmetric positive definite.
+    pub mass_matrix: SMatrix<f64, NDOF, NDOF>,
+    /// Coriolis + gravity `h` (N, N m), in `M q̈ + h = Sᵀτ + J_cᵀ f`.
+    pub coriolis_gravity: SVector<f64, NDOF>,
+    /// Linear Jacobians of the foot sphere centres (world frame, m/s per DOF velocity), LEGS order.
+    pub feet: [Jac; 4],
+    /// `J̇ v` of each foot (m/s²): the foot's acceleration at `q̈ = 0`.
+    pub feet_bias: [Vector3<f64>; 4],
+    /// Linear Jacobian of the whole-body CoM (world frame).
+    pub com: Jac,
+    /// `J̇_com v` (m/s²).
+    pub com_bias: Vector3<f64>,
+    /// Angular Jacobian of the base body (world frame, rad/s per DOF velocity).
+    pub base_angular: Jac,
+    /// `J̇_ω v` of the base (rad/s²).
+    pub base_angular_bias: Vector3<f64>,
+}
+
+/// The measured state the tasks' feedback needs (world frame unless said).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WbcState {
+    /// CoM position, m.
+    pub com: [f64; 3],
+    /// CoM velocity, m/s.
+    pub com_vel: [f64; 3],
+    /// Base orientation, world from base (a rotation matrix).
+    pub base_rotation: Matrix3<f64>,
+    /// Base angular velocity, rad/s, world frame.
+    pub base_angular_velocity: [f64; 3],
+    /// Foot sphere centres, m, LEGS order.
+    pub feet: [[f64; 3]; 4],
+    /// Foot sphere centre velocities, m/s, LEGS order.
+    pub feet_vel: [[f64; 3]; 4],
+    /// Joint angles, rad, quadgait order.
+    pub joint_q: [f64; 12],
+    /// Joint rates, rad/s, quadgait order.
+    pub joint_dq: [f64; 12],
+}
+
+/// What the controller asks of this physics step (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WbcTargets {
+    /// Feet that carry the body (contact constraints and forces), LEGS order; the others track
+    /// the swing targets.
+    pub stance: [bool; 4],
+    /// CoM position reference `c*`, m.
+    pub com: [f64; 3],
+    /// CoM velocity reference `ċ*`, m/s.
+    pub com_vel: [f64; 3],
+    /// CoM acceleration feed-forward `c̈*`, m/s² (the LIP's `η² (c − z)`).
+    pub com_acc: [f64; 3],
+    /// Base yaw reference, rad (roll and pitch are held at 0: a level base).
+    pub yaw: f64,
+    /// Base yaw rate reference, rad/s.
+    pub yaw_rate: f64,
+    /// Swing feet position references `p*`, m (stance entries ignored).
+    pub feet: [[f64; 3]; 4],
+    /// Swing feet velocity references `ṗ*`, m/s (stance entries ignored).
+    pub feet_vel: [[f64; 3]; 4],
+    /// Swing feet acceleration feed-forward `p̈*`, m/s² (stance entries ignored).
+    pub feet_acc: [[f64; 3]; 4],
+    /// Nominal joint posture `q_nom` the posture task pulls toward, rad.
+    pub posture: [f64; 12],
+}
+
+/// The WBC's settings, validated by [`WbcOptions::validate`] (and by [`Wbc::new`]).
+///
+/// Gains are per task acceleration (`Kp` in 1/s², `Kd` in 1/s; `Kd = 2√Kp` is critical damping).
+/// Weights multiply squared task errors in the cost ([module docs](self)); only their ratios
+/// matter. Raising a task's weight makes it win over the others when they conflict; raising a
+/// regularization weight biases every task more.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WbcOptions {
+    /// CoM position gain, 1/s², `>= 0`. Default 100.
+    pub kp_com: f64,
+    /// CoM velocity gain, 1/s, `>= 0`. Default 20 (critical).
+    pub kd_com: f64,
+    /// Base orientation gain, 1/s², `>= 0`. Default 100.
+    pub kp_base: f64,
+    /// Base angular velocity gain, 1/s, `>= 0`. Default 20 (critical).
+    pub kd_base: f64,
+    /// Swing foot position gain, 1/s², `>= 0`. Default 400.
+    pub kp_swing: f64,
+    /// Swing foot velocity gain, 1/s, `>= 0`. Default 40 (critical).
+    pub kd_swing: f64,
+    /// Posture gain toward [`WbcTargets::posture`], 1/s², `>= 0`. Default 25.
+    pub kp_posture: f64,
+    /// Posture (joint rate) damping, 1/s, `>= 0`. Default 10 (critical).
+    pub kd_posture: f64,
+    /// Weight of the CoM task, per (m/s²)², `>= 0`. Default 1.
+    pub w_com: f64,
+    /// Weight of the base orientation task, per (rad/s²)², `>= 0`. Default 1.
+    pub w_base: f64,
+    /// Weight of each swing foot task, per (m/s²)², `>= 0`. Default 1.
+    pub w_swing: f64,
+    /// Weight of the posture task, per (rad/s²)², `> 0` (keeps `H` positive definite in the joint
+    /// accelerations). Default 1e-4: small, so it mostly fills the tasks' null space.
+    pub w_posture: f64,
+    /// Weight of the force regularization, per N², `> 0` (keeps `H` positive definite in the
+    /// forces). Default 1e-6: the CoM sag it costs is about `w_force α m² g / w_com` (module docs).
+    pub w_force: f64,
+    /// Friction coefficient μ of the pyramid `|f_x|, |f_y| <= μ/√2 f_z`, `> 0`. Default 0.6
+    /// (below the simulation's Coulomb coefficient, a margin against slipping).
+    pub friction: f64,
+    /// Minimum normal force of a stance foot `f_min`, N, `>= 0`. Default 5: a stance foot keeps
+    /// pressing, so the contact the QP assumes stays closed.
+    pub min_normal_force: f64,
+    /// Joint torque limits `τ_max`, N m, each `> 0`, quadgait order. Default 80 (ANYmal B's
+    /// URDF effort, the peak limit; see `quadgait_robot::Robot::effort_limits`).
+    pub torque_limits: [f64; 12],
+}
+
+impl Default for WbcOptions {
+    fn default() -> Self {
+        WbcOptions {
+            kp_com: 100.0,
+            kd_com: 20.0,
+            kp_base: 100.0,
+            kd_base: 20.0,
+            kp_swing: 400.0,
+            kd_swing: 40.0,
+            kp_posture: 25.0,
+            kd_posture: 10.0,
+            w_com: 1.0,
+            w_base: 1.0,
+            w_swing: 1.0,
+            w_posture: 1e-4,
+            w_force: 1e-6,
+            friction: 0.6,
+            min_normal_force: 5.0,
+            torque_limits: [80.0; 12],
+        }
+    }
+}
+
+impl WbcOptions {
+    /// Checks every value's domain; the first failure names its field.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        let bad = |name, value, reason| Err(WbcError::Invalid { name, value, reason });
+        let nonneg = [
+            ("kp_com", self.kp_com),
+            ("kd_com", self.kd_com),
+            ("kp_base", self.kp_base),
+            ("kd_base", self.kd_base),
+            ("kp_swing", self.kp_swing),
+            ("kd_swing", self.kd_swing),
+            ("kp_posture", self.kp_posture),
+            ("kd_posture", self.kd_posture),
+            ("w_com", self.w_com),
+            ("w_base", self.w_base),
+            ("w_swing", self.w_swing),
+            ("min_normal_force", self.min_normal_force),
+        ];
+        for (name, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v, "must be finite and >= 0");
+            }
+        }
+        let positive = [("w_posture", self.w_posture), ("w_force", self.w_force), ("friction", self.friction)];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, v, "must be finite and > 0");
+            }
+        }
+        for &v in &self.torque_limits {
+            if !(v.is_finite() && v > 0.0) {
+                return bad("torque_limits", v, "each limit must be finite and > 0");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the WBC refuses or fails at.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum WbcError {
+    /// An option out of its domain.
+    #[error("wbc option `{name}` = {value}: {reason}")]
+    Invalid {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The domain it misses.
+        reason: &'static str,
+    },
+    /// The QP ended without a solution (infeasible constraints, e.g. torque limits that cannot
+    /// hold the base up with the given forces; non-finite inputs show as `InvalidData`).
+    #[error("wbc QP not solved: {status:?} (stance {stance:?}, warm started: {warm_started})")]
+    NotSolved {
+        /// The solver's status.
+        status: QpStatus,
+        /// The stance set of the call.
+        stance: [bool; 4],
+        /// Whether the solve started from the previous call's active set.
+        warm_started: bool,
+    },
+    /// The QP solver refused its settings or the problem's shape.
+    #[error("wbc QP setup: {source}")]
+    Qp {
+        /// The solver's error.
+        #[from]
+        source: QpError,
+    },
+}
+
+/// One acceleration task `J q̈ = b` (3 rows): `b` is the desired acceleration minus the bias
+/// `J̇ v`, so `J q̈ + J̇ v` equals the desired acceleration when the task holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Task {
+    /// The task Jacobian (world frame).
+    pub jacobian: Jac,
+    /// Right-hand side `a_des − J̇ v` (m/s² or rad/s²).
+    pub target: Vector3<f64>,
+    /// The desired acceleration `a_des` (before the bias is subtracted).
+    pub desired: Vector3<f64>,
+}
+
+fn v3(a: &[f64; 3]) -> Vector3<f64> {
+    Vector3::from(*a)
+}
+
+/// The CoM task: `a_des = c̈* + Kp_com (c* − c) + Kd_com (ċ* − ċ)`, `J_com q̈ = a_des − J̇_com v`.
+pub fn com_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> Task {
+    let desired = v3(&targets.com_acc)
+        + opt.kp_com * (v3(&targets.com) - v3(&state.com))
+        + opt.kd_com * (v3(&targets.com_vel) - v3(&state.com_vel));
+    Task { jacobian: terms.com, target: desired - terms.com_bias, desired }
+}
+
+/// Rotation vector (rad, world frame) of `R* Rᵀ` with `R* = R_z(yaw)`: the rotation that takes
+/// the measured orientation `base_rotation` (world from base) to the level, yawed reference,
+/// so that turning about it at a positive rate reduces the error (`Ṙ = [ω]× R`). Its norm is
+/// the geodesic angle (in `[0, π]`); the yaw wraps with the rotation matrices.
+pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64) -> Vector3<f64> {
+    let r_ref = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+    let r = Rotation3::from_matrix(base_rotation);
+    (r_ref * r.inverse()).scaled_axis()
+}
+
+/// The base orientation task: `a_des = Kp_base e_R + Kd_base (ω* − ω)` with `e_R` the
+/// [`orientation_error`] and `ω* = (0, 0, yaw_rate*)`; `J_ω q̈ = a_des − J̇_ω v`.
+pub fn base_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> Task {
+    let e = orientation_error(&state.base_rotation, targets.yaw);
+    let w_ref = Vector3::new(0.0, 0.0, targets.yaw_rate);
+    let desired = opt.kp_base * e + opt.kd_base * (w_ref - v3(&state.base_angular_velocity));
+    Task { jacobian: terms.base_angular, target: desired - terms.base_angular_bias, desired }
+}
+
+/// The swing task of foot `leg` (0..4, LEGS order): `a_des = p̈* + Kp_swing (p* − p) +
+/// Kd_swing (ṗ* − ṗ)`, `J_leg q̈ = a_des − J̇_leg v`.
+pub fn swing_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets, leg: usize) -> Task {
+    let desired = v3(&targets.feet_acc[leg])
+        + opt.kp_swing * (v3(&targets.feet[leg]) - v3(&state.feet[leg]))
+        + opt.kd_swing * (v3(&targets.feet_vel[leg]) - v3(&state.feet_vel[leg]));
+    Task { jacobian: terms.feet[leg], target: desired - terms.feet_bias[leg], desired }
+}
+
+/// The posture task's joint accelerations `q̈_j* = Kp_posture (q_nom − q) − Kd_posture q̇`, rad/s².
+pub fn posture_acceleration(opt: &WbcOptions, state: &WbcState, targets: &WbcTargets) -> [f64; 12] {
+    std::array::from_fn(|i| {
+        opt.kp_posture * (targets.posture[i] - state.joint_q[i]) - opt.kd_posture * state.joint_dq[i]
+    })
+}
+
+/// One call's answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WbcOutput {
+    /// Joint torques `τ = M_j q̈ + h_j − J_c,jᵀ f`, N m, quadgait order, clamped to `±τ_max` (the
+    /// clamp only removes the solver's rounding: the QP's rows already bound them).
+    pub tau: [f64; 12],
+    /// Generalized accelerations `q̈` (DOF layout of [`crate::torque`]).
+    pub qdd: SVector<f64, NDOF>,
+    /// Contact forces, N, world frame, LEGS order (zero for swing feet).
+    pub forces: [[f64; 3]; 4],
+    /// The QP's status (`Solved` or `SolvedByFallback`).
+    pub status: QpStatus,
+    /// The solve started from the previous call's active set.
+    pub warm_started: bool,
+    /// Active-set iterations of the solve.
+    pub iterations: usize,
+}
+
+/// The QP's matrices for one stance set (see the module docs for the row layout).
+#[derive(Debug, Clone)]
+struct Workspace {
+    stance: [bool; 4],
+    /// The stance legs, in LEGS order; force of `legs[i]` at columns `18 + 3i ..`.
+    legs: Vec<usize>,
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    a_eq: DMatrix<f64>,
+    b_eq: DVector<f64>,
+    a_in: DMatrix<f64>,
+    b_in: DVector<f64>,
+    problem: Option<QpProblem>,
+}
+
+impl Workspace {
+    fn new(stance: [bool; 4]) -> Workspace {
+        let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+        let k = legs.len();
+        let n = NDOF + 3 * k;
+        let (m_eq, m_in) = (NB + 3 * k, 5 * k + 2 * NJ);
+        Workspace {
+            stance,
+            legs,
+            h: DMatrix::zeros(n, n),
+            g: DVector::zeros(n),
+            a_eq: DMatrix::zeros(m_eq, n),
+            b_eq: DVector::zeros(m_eq),
+            a_in: DMatrix::zeros(m_in, n),
+            b_in: DVector::zeros(m_in),
+            problem: None,
+        }
+    }
+
+    /// Adds `½ w ‖J q̈ − b‖²` to the cost.
+    fn add_task(&mut self, task: &Task, w: f64) {
+        if w == 0.0 {
+            return;
+        }
+        let jtj = task.jacobian.transpose() * task.jacobian;
+        let jtb = task.jacobian.transpose() * task.target;
+        let mut hq = self.h.fixed_view_mut::<NDOF, NDOF>(0, 0);
+        hq += w * jtj;
+        let mut gq = self.g.fixed_rows_mut::<NDOF>(0);
+        gq -= w * jtb;
+    }
+
+    /// Fills cost, equalities and inequalities in place.
+    fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) {
+        let m = &terms.mass_matrix;
+        let hv = &terms.coriolis_gravity;
+        let k = self.legs.len();
+
+        // Cost.
+        self.h.fill(0.0);
+        self.g.fill(0.0);
+        self.add_task(&com_task(opt, terms, state, targets), opt.w_com);
+        self.add_task(&base_task(opt, terms, state, targets), opt.w_base);
+        for leg in 0..4 {
+            if !self.stance[leg] {
+                self.add_task(&swing_task(opt, terms, state, targets, leg), opt.w_swing);
+            }
+        }
+        let qdd_post = posture_acceleration(opt, state, targets);
+        for (i, a) in qdd_post.iter().enumerate() {
+            self.h[(NB + i, NB + i)] += opt.w_posture;
+            self.g[NB + i] -= opt.w_posture * a;
+        }
+        for c in NDOF..NDOF + 3 * k {
+            self.h[(c, c)] += opt.w_force;
+        }
+
+        // Equalities: base rows, then 3 no-acceleration rows per stance foot.
+        self.a_eq.fill(0.0);
+        self.a_eq.view_mut((0, 0), (NB, NDOF)).copy_from(&m.fixed_rows::<NB>(0));
+        for r in 0..NB {
+            self.b_eq[r] = -hv[r];
+        }
+        for (i, &leg) in self.legs.iter().enumerate() {
+            let j = &terms.feet[leg];
+            let col = NDOF + 3 * i;
+            for r in 0..NB {
+                for a in 0..3 {
+                    self.a_eq[(r, col + a)] = -j[(a, r)];
+                }
+            }
+            let row = NB + 3 * i;
+            self.a_eq.view_mut((row, 0), (3, NDOF)).copy_from(j);
+            for a in 0..3 {
+                self.b_eq[row + a] = -terms.feet_bias[leg][a];
+            }
+        }
+
+        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows.
+        self.a_in.fill(0.0);
+        self.b_in.fill(0.0);
+        let c = opt.friction / std::f64::consts::SQRT_2;
+        for i in 0..k {
+            let (row, col) = (5 * i, NDOF + 3 * i);
+            for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
+                self.a_in[(row + face, col + axis)] = sign;
+                self.a_in[(row + face, col + 2)] = -c;
+            }
+            self.a_in[(row + 4, col + 2)] = -1.0;
+            self.b_in[row + 4] = -opt.min_normal_force;
+        }
+        let t0 = 5 * k;
+        for jt in 0..NJ {
+            let (up, lo) = (t0 + jt, t0 + NJ + jt);
+            for cq in 0..NDOF {
+                let v = m[(NB + jt, cq)];
+                self.a_in[(up, cq)] = v;
+                self.a_in[(lo, cq)] = -v;
+            }
+            for (i, &leg) in self.legs.iter().enumerate() {
+                for a in 0..3 {
+                    let v = terms.feet[leg][(a, NB + jt)];
+                    self.a_in[(up, NDOF + 3 * i + a)] = -v;
+                    self.a_in[(lo, NDOF + 3 * i + a)] = v;
+                }
+            }
+            self.b_in[up] = opt.torque_limits[jt] - hv[NB + jt];
+            self.b_in[lo] = opt.torque_limits[jt] + hv[NB + jt];
+        }
+    }
+
+    /// Hands the filled matrices to the problem (built on the first call of a stance set).
+    fn sync(&mut self) -> Result<&QpProblem, QpError> {
+        match &mut self.problem {
+            Some(p) => {
+                p.update_h(&self.h)?;
+                p.update_g(&self.g)?;
+                p.update_a_eq(&self.a_eq)?;
+                p.update_b_eq(&self.b_eq)?;
+                p.update_a_in(&self.a_in)?;
+                p.update_b_in(&self.b_in)?;
+            }
+            None => {
+                // `new` validates (non-finite data is refused here on a first build); the
+                // in-place updates above do not, and the solve reports it as `InvalidData`.
+                let p = QpProblem::new(
+                    self.h.clone(),
+                    self.g.clone(),
+                    self.a_eq.clone(),
+                    self.b_eq.clone(),
+                    self.a_in.clone(),
+                    self.b_in.clone(),
+                )?;
+                self.problem = Some(p);
+            }
+        }
+        Ok(self.problem.as_ref().expect("problem built above"))
+    }
+}
+
+/// The weighted whole-body controller: options (`&`), and as workspace the QP solver (warm
+/// started across calls) and the QP's matrices for the current stance set ([module docs](self)).
+#[derive(Debug, Clone)]
+pub struct Wbc {
+    options: WbcOptions,
+    solver: Solver,
+    workspace: Option<Workspace>,
+}
+
+impl Wbc {
+    /// A controller with validated `options` and the QP solver's default settings.
+    pub fn new(options: WbcOptions) -> Result<Wbc, WbcError> {
+        Wbc::with_solver(options, SolverSettings::default())
+    }
+
+    /// A controller with validated `options` and QP solver `settings`.
+    pub fn with_solver(options: WbcOptions, settings: SolverSettings) -> Result<Wbc, WbcError> {
+        options.validate()?;
+        Ok(Wbc { options, solver: Solver::new(settings)?, workspace: None })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &WbcOptions {
+        &self.options
+    }
+
+    /// The QP solver (its counters are the WBC's instrumentation).
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// Forgets the warm start and the workspace: the next call builds and solves cold.
+    pub fn reset(&mut self) {
+        self.solver.clear_warm_start();
+        self.workspace = None;
+    }
+
+    /// Solves one physics step's QP ([module docs](self)) and returns the torques, accelerations
+    /// and forces; [`WbcError::NotSolved`] when the QP has no verified solution (the caller keeps
+    /// its last torques or falls back to its joint PD).
+    ///
+    /// A call with the stance set of the previous one overwrites the QP's data in place and
+    /// solves from the last active set; a new stance set rebuilds the QP and solves cold.
+    pub fn step(&mut self, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> Result<WbcOutput, WbcError> {
+        let stance = targets.stance;
+        if self.workspace.as_ref().is_none_or(|w| w.stance != stance) {
+            self.workspace = Some(Workspace::new(stance));
+            self.solver.clear_warm_start();
+        }
+        let ws = self.workspace.as_mut().expect("workspace set above");
+        ws.fill(&self.options, terms, state, targets);
+        let result = match ws.sync() {
+            Ok(problem) => self.solver.solve(problem),
+            Err(QpError::NonFinite { .. }) => {
+                // Non-finite data on a first build: no problem exists to solve.
+                ws.problem = None;
+                return Err(WbcError::NotSolved { status: QpStatus::InvalidData, stance, warm_started: false });
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let warm_started = result.info.warm_started;
+        let Some(sol) = result.solution else {
+            return Err(WbcError::NotSolved { status: result.status, stance, warm_started });
+        };
+        let x = &sol.x;
+        let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+        let mut forces = [[0.0; 3]; 4];
+        for (i, &leg) in ws.legs.iter().enumerate() {
+            forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+        }
+        let tau = joint_torques(terms, &qdd, &forces, &stance, &self.options.torque_limits);
+        Ok(WbcOutput {
+            tau,
+            qdd,
+            forces,
+            status: result.status,
+            warm_started,
+            iterations: result.iterations.active_set,
+        })
+    }
+}
+
+/// `τ = M_j q̈ + h_j − J_c,jᵀ f` (N m) over the `stance` feet, clamped to `±limits`.
+fn joint_torques(
+    terms: &WbcTerms,
+    qdd: &SVector<f64, NDOF>,
+    forces: &[[f64; 3]; 4],
+    stance: &[bool; 4],
+    limits: &[f64; 12],
+) -> [f64; 12] {
+    let mut gen = terms.mass_matrix * qdd + terms.coriolis_gravity;
+    for leg in (0..4).filter(|&l| stance[l]) {
+        gen -= terms.feet[leg].transpose() * Vector3::from(forces[leg]);
+    }
+    std::array::from_fn(|j| gen[NB + j].clamp(-limits[j], limits[j]))
+}
