@@ -20,6 +20,7 @@ use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
 
 use nalgebra::{SMatrix, SVector};
+use quadgait_control::wbc::{Wbc, WbcOptions, WbcState, WbcTargets, WbcTerms};
 use quadgait_control::{
     accel_base_force, support_lost, zmp_support_margin, ControlOptions, FrameMap, Halt, LegTracker, Measurement,
     PlanOutput, PlanStage, PlanStats, Reference, TickLog,
@@ -90,6 +91,10 @@ struct WalkController {
     stats: PlanStats,
     ik_wall_s: f64,
     planner_wait_s: f64,
+    /// The torque-level controller (`control.kind = "wbc"`) and the targets of the last tick.
+    wbc: Option<(Wbc, Option<(WbcTargets, f64)>)>,
+    /// Physics steps whose whole-body QP failed (the PD law on the references ran instead).
+    wbc_failures: usize,
 }
 
 impl WalkController {
@@ -118,6 +123,15 @@ impl WalkController {
             stats: PlanStats::default(),
             ik_wall_s: 0.0,
             planner_wait_s: 0.0,
+            wbc: if let Some(o) = opts.wbc {
+                let o = WbcOptions { torque_limits: robot.effort_limits(), ..o };
+                let w =
+                    Wbc::new(o).map_err(|e| AppError::Input { key: "control.kind".into(), reason: e.to_string() })?;
+                Some((w, None))
+            } else {
+                None
+            },
+            wbc_failures: 0,
         })
     }
 
@@ -217,6 +231,29 @@ impl Controller for WalkController {
             [0.0; 6]
         };
         self.last_reference = Reference { joint_q, joint_dq, stance: r.contact, base_force };
+        if let Some((_, targets)) = &mut self.wbc {
+            let mut feet_vel = feet.vel;
+            for (leg, v) in feet_vel.iter_mut().enumerate() {
+                if r.contact[leg] {
+                    *v = [0.0; 3];
+                }
+            }
+            *targets = Some((
+                WbcTargets {
+                    stance: r.contact,
+                    com: self.map.point(r.com),
+                    com_vel: r.com_vel,
+                    com_acc: [r.com_acc[0], r.com_acc[1], 0.0],
+                    yaw: r.yaw,
+                    yaw_rate: r.yaw_rate,
+                    feet: feet.pos,
+                    feet_vel,
+                    feet_acc: [[0.0; 3]; 4],
+                    posture: joint_q,
+                },
+                st.time,
+            ));
+        }
         let record = RowReference {
             com_vel: [log.com_vel_measured[0], log.com_vel_measured[1]],
             com_ref: log.com_ref,
@@ -229,6 +266,50 @@ impl Controller for WalkController {
 
     fn halted(&self) -> Option<String> {
         self.halted.as_ref().map(|h| h.to_string())
+    }
+
+    fn step_torques(&mut self, st: &SimState, sim: &Sim) -> Result<Option<[f64; 12]>, AppError> {
+        let Some((wbc, Some((targets, t_tick)))) = &mut self.wbc else { return Ok(None) };
+        // The tick's targets carried on by their velocities to this step.
+        let dt = st.time - *t_tick;
+        let mut t = *targets;
+        for k in 0..3 {
+            t.com[k] += t.com_vel[k] * dt;
+            for leg in 0..4 {
+                t.feet[leg][k] += t.feet_vel[leg][k] * dt;
+            }
+        }
+        t.yaw += t.yaw_rate * dt;
+        let d = sim.dynamics()?;
+        let terms = WbcTerms {
+            mass_matrix: d.mass_matrix,
+            coriolis_gravity: d.coriolis_gravity,
+            feet: d.foot_jacobians,
+            feet_bias: d.feet_bias,
+            com: d.com_jacobian,
+            com_bias: d.com_bias,
+            base_angular: d.base_angular_jacobian,
+            base_angular_bias: d.base_angular_bias,
+        };
+        // The loop reads the CoM only at the ticks: read it here for every step.
+        let full = sim.state()?;
+        let state = WbcState {
+            com: full.com,
+            com_vel: full.com_vel,
+            base_rotation: nalgebra::Matrix3::from_fn(|i, j| st.base.rotation[i][j]),
+            base_angular_velocity: st.base.ang_vel,
+            feet: st.feet,
+            feet_vel: st.feet_vel,
+            joint_q: st.joint_q(),
+            joint_dq: st.joint_dq(),
+        };
+        match wbc.step(&terms, &state, &t) {
+            Ok(out) => Ok(Some(out.tau)),
+            Err(_) => {
+                self.wbc_failures += 1;
+                Ok(None)
+            }
+        }
     }
 }
 

@@ -77,6 +77,27 @@ pub fn control_options(s: &Scenario) -> ControlOptions {
         },
         swing_from_measured: c.swing_from_measured,
         early_touchdown: c.early_touchdown,
+        wbc: (c.kind == quadgait_scenario::ControllerKind::Wbc).then(|| {
+            let w = &s.wbc;
+            quadgait_control::wbc::WbcOptions {
+                kp_com: w.kp_com,
+                kd_com: w.kd_com,
+                kp_base: w.kp_base,
+                kd_base: w.kd_base,
+                kp_swing: w.kp_swing,
+                kd_swing: w.kd_swing,
+                kp_posture: w.kp_posture,
+                kd_posture: w.kd_posture,
+                w_com: w.w_com,
+                w_base: w.w_base,
+                w_swing: w.w_swing,
+                w_posture: w.w_posture,
+                w_force: w.w_force,
+                friction: w.friction,
+                min_normal_force: w.min_normal_force,
+                ..Default::default()
+            }
+        }),
         kp: c.kp,
         kd: c.kd,
     }

@@ -44,6 +44,13 @@ pub trait Controller {
     /// References for the interval starting at `state.time`.
     fn tick(&mut self, state: &SimState) -> Result<TickOut, AppError>;
 
+    /// Joint torques of this physics step computed by the controller itself (a torque-level
+    /// controller reading the simulator's dynamics), or None for the loop's PD law on the
+    /// references (the default).
+    fn step_torques(&mut self, _state: &SimState, _sim: &Sim) -> Result<Option<[f64; 12]>, AppError> {
+        Ok(None)
+    }
+
     /// Why the controller cannot go on (e.g. its planner failed); the loop then stops at the
     /// tick and reports it in [`Summary::halted`]. None by default.
     fn halted(&self) -> Option<String> {
@@ -400,7 +407,10 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         if k > 0 {
             d = sim.control_terms()?;
         }
-        let tau = joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains);
+        let tau = match controller.step_torques(&st, sim)? {
+            Some(tau) => tau,
+            None => joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains),
+        };
         let applied = sim.set_joint_torques(&tau)?;
         for (j, t) in applied.iter().enumerate() {
             if t.abs() > peak_tau {

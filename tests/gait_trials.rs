@@ -341,3 +341,18 @@ fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
         assert_eq!(s["options"]["runtime"]["spin_wait"], false, "{s:#}");
     }
 }
+
+/// The torque-level whole-body controller (`control.kind = "wbc"`) walks the default trot and the
+/// walk on the planner's open-loop references (`mpc.feedback = false`; with the gated feedback it
+/// falls, docs/measurements.md), more level than the IK + PD: roll and pitch below 1 deg.
+#[test]
+fn the_whole_body_controller_walks_the_open_loop_plan() {
+    for (name, scenario, walk, step) in
+        [("wbc_trot", "trot_phi0.toml", false, 0.15), ("wbc_walk", "walk_phi0.toml", true, 0.10)]
+    {
+        let (c, s) = trial(name, scenario, &["control.kind=wbc", "mpc.feedback=false"]);
+        check_realizable(name, c, &s, walk, step, 0.0);
+        assert!(f(&s, "max_tilt_deg") < 1.0, "{name}: tilt {}", f(&s, "max_tilt_deg"));
+        assert!(s["options"]["control"]["wbc"].is_object(), "{name}: the options record the WBC's settings");
+    }
+}

@@ -75,6 +75,9 @@ pub struct ControlOptions {
     /// stands there (`control.early_touchdown`, default true); off, it is dragged along the rest of
     /// its swing path.
     pub early_touchdown: bool,
+    /// Torque-level whole-body control every physics step instead of the joint PD law
+    /// (`control.kind = "wbc"`, with the `[wbc]` settings; default `"ik_pd"`: None).
+    pub wbc: Option<crate::wbc::WbcOptions>,
     /// Joint stiffness, N m/rad (`control.kp`, default 300).
     pub kp: f64,
     /// Joint damping, N m s/rad (`control.kd`, default 10).
@@ -96,6 +99,7 @@ impl Default for ControlOptions {
             accel_feedforward: PerGait { trot: false, walk: true },
             swing_from_measured: false,
             early_touchdown: true,
+            wbc: None,
             kp: 300.0,
             kd: 10.0,
         }

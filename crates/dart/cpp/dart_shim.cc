@@ -516,6 +516,14 @@ RawDynamics DartSim::read_dynamics() const {
   for (const auto& p : impl_->points) {
     push_vec(d.point_jacobians, skel->getLinearJacobian(p.body, p.offset));
   }
+  // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
+  // frame: CoM linear, root angular, then each tracked point's linear.
+  const Eigen::VectorXd dq = skel->getVelocities();
+  push_vec(d.bias, skel->getCOMLinearJacobianDeriv() * dq);
+  push_vec(d.bias, skel->getAngularJacobianDeriv(skel->getRootBodyNode()) * dq);
+  for (const auto& p : impl_->points) {
+    push_vec(d.bias, skel->getLinearJacobianDeriv(p.body, p.offset) * dq);
+  }
   return d;
 }
 

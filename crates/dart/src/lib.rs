@@ -50,6 +50,8 @@ mod ffi {
         com_jacobian: Vec<f64>,
         base_angular_jacobian: Vec<f64>,
         point_jacobians: Vec<f64>,
+        /// J-dot v, world frame: CoM linear (3), base angular (3), tracked points' linear (4 x 3).
+        bias: Vec<f64>,
     }
 
     /// The per-step feedforward's terms only, DART DOF order; Jacobians row-major (4 x 3 x 18).
@@ -249,6 +251,13 @@ pub struct Dynamics {
     pub base_angular_jacobian: Jac,
     /// Linear Jacobians of the foot sphere centres, world frame, LEGS order.
     pub foot_jacobians: [Jac; 4],
+    /// `J̇_com v`, m/s²: the CoM acceleration the Jacobian's rate gives at the current velocities
+    /// (`c̈ = J_com v̇ + J̇_com v`).
+    pub com_bias: Vector3<f64>,
+    /// `J̇_ω v`, rad/s², world frame.
+    pub base_angular_bias: Vector3<f64>,
+    /// `J̇_foot v` of each foot sphere centre, m/s², world frame, LEGS order.
+    pub feet_bias: [Vector3<f64>; 4],
 }
 
 /// What the per-step feedforward needs ([`Sim::control_terms`]): h and the foot Jacobians, the
@@ -289,6 +298,11 @@ impl Kinematics {
     pub fn joint_q(&self) -> [f64; 12] {
         std::array::from_fn(|i| self.q[6 + i])
     }
+}
+
+/// The `k`-th 3-vector of `v` (NaN where short).
+fn bias3(v: &[f64], k: usize) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| v.get(3 * k + i).copied().unwrap_or(f64::NAN))
 }
 
 /// Pose of one body: name and its world transform, row-major 4 x 4.
@@ -536,6 +550,9 @@ impl Sim {
             com_jacobian: self.jac(&raw.com_jacobian, 0),
             base_angular_jacobian: self.jac(&raw.base_angular_jacobian, 0),
             foot_jacobians: std::array::from_fn(|l| self.jac(&raw.point_jacobians, l)),
+            com_bias: bias3(&raw.bias, 0),
+            base_angular_bias: bias3(&raw.bias, 1),
+            feet_bias: std::array::from_fn(|l| bias3(&raw.bias, 2 + l)),
         })
     }
 

@@ -489,3 +489,41 @@ fn other_contacts_stay_unique_and_sorted_by_name() {
         assert!(bodies.contains(n) && !n.ends_with("_FOOT"), "{n}");
     }
 }
+
+/// DART's `J̇ v` of the CoM, the base rotation and the feet against the central difference of the
+/// Jacobians along the motion: `J̇ v ≈ (J(q ⊕ v h) − J(q ⊕ −v h)) / (2 h) · v` at random moving
+/// states (velocities held).
+#[test]
+fn jacobian_rates_match_finite_differences() {
+    let mut s = sim(&SimConfig::default());
+    for seed in 1..4 {
+        let st = random_state(seed);
+        s.set_state(&st).expect("set");
+        let now = s.state().expect("state");
+        let v = nalgebra::SVector::<f64, NDOF>::from_column_slice(&now.v);
+        let d = s.dynamics().expect("dynamics");
+        let h = 1e-6;
+        let mut at = |sign: f64| {
+            s.set_state(&st).expect("set");
+            let step: [f64; NDOF] = std::array::from_fn(|i| sign * h * now.v[i]);
+            s.integrate_positions(&step).expect("integrate");
+            s.dynamics().expect("dynamics")
+        };
+        let (p, m) = (at(1.0), at(-1.0));
+        let fd = |a: &quadgait_dart::Jac, b: &quadgait_dart::Jac| (a - b) / (2.0 * h) * v;
+        let scale = 1.0 + v.norm() * v.norm();
+        let com = fd(&p.com_jacobian, &m.com_jacobian);
+        assert!((com - d.com_bias).norm() < 1e-4 * scale, "seed {seed}: CoM {com} vs {}", d.com_bias);
+        let base = fd(&p.base_angular_jacobian, &m.base_angular_jacobian);
+        assert!(
+            (base - d.base_angular_bias).norm() < 1e-4 * scale,
+            "seed {seed}: base {base} vs {}",
+            d.base_angular_bias
+        );
+        for leg in 0..4 {
+            let f = fd(&p.foot_jacobians[leg], &m.foot_jacobians[leg]);
+            assert!((f - d.feet_bias[leg]).norm() < 1e-4 * scale, "seed {seed} leg {leg}: {f} vs {}", d.feet_bias[leg]);
+            assert!(d.feet_bias[leg].norm() > 1e-6, "seed {seed} leg {leg}: a moving leg has a rate");
+        }
+    }
+}

@@ -337,10 +337,24 @@ impl Default for Fall {
     }
 }
 
+/// Which controller turns the references into joint torques.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Whole-body IK to joint angles, joint PD plus the stance contacts' feedforward.
+    #[default]
+    IkPd,
+    /// Torque-level whole-body control: a QP per physics step on DART's dynamics (the IK's joint
+    /// angles only as its posture target).
+    Wbc,
+}
+
 /// `[control]`: the joint-level controller of DART trials.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
+    /// `ik_pd` (default) or `wbc` (experimental: a torque-level whole-body QP every physics step).
+    pub kind: ControllerKind,
     /// Joint stiffness, N m/rad.
     pub kp: f64,
     /// Joint damping, N m s/rad.
@@ -381,6 +395,7 @@ pub struct Control {
 impl Default for Control {
     fn default() -> Self {
         Control {
+            kind: ControllerKind::IkPd,
             kp: 300.0,
             kd: 10.0,
             ik_damping: 3e-4,
@@ -447,6 +462,66 @@ pub struct Command {
     pub yaw_rate_deg: f64,
 }
 
+/// `[wbc]`: the torque-level whole-body controller (`control.kind = "wbc"`); the torque limits
+/// are the URDF's. Higher task gains track tighter and ask more torque; the weights trade the tasks
+/// against each other.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Wbc {
+    /// CoM position gain of the CoM acceleration task, 1/s^2. Default 100.0.
+    pub kp_com: f64,
+    /// CoM velocity gain, 1/s. Default 20.0.
+    pub kd_com: f64,
+    /// base orientation gain (level, commanded yaw), 1/s^2. Default 100.0.
+    pub kp_base: f64,
+    /// base angular velocity gain, 1/s. Default 20.0.
+    pub kd_base: f64,
+    /// swing foot position gain, 1/s^2. Default 400.0.
+    pub kp_swing: f64,
+    /// swing foot velocity gain, 1/s. Default 40.0.
+    pub kd_swing: f64,
+    /// gain of the pull toward the IK joint angles, 1/s^2. Default 25.0.
+    pub kp_posture: f64,
+    /// joint velocity damping of the posture task, 1/s. Default 10.0.
+    pub kd_posture: f64,
+    /// weight of the CoM task. Default 1.0.
+    pub w_com: f64,
+    /// weight of the base orientation task. Default 1.0.
+    pub w_base: f64,
+    /// weight of the swing feet tasks. Default 1.0.
+    pub w_swing: f64,
+    /// weight of the posture task (> 0: keeps the QP strictly convex). Default 0.0001.
+    pub w_posture: f64,
+    /// weight of the contact forces (> 0). Default 1e-06.
+    pub w_force: f64,
+    /// friction coefficient of the contact pyramid (the controller's estimate, not `trial.friction`). Default 0.6.
+    pub friction: f64,
+    /// smallest normal force of a stance foot, N. Default 5.0.
+    pub min_normal_force: f64,
+}
+
+impl Default for Wbc {
+    fn default() -> Self {
+        Wbc {
+            kp_com: 100.0,
+            kd_com: 20.0,
+            kp_base: 100.0,
+            kd_base: 20.0,
+            kp_swing: 400.0,
+            kd_swing: 40.0,
+            kp_posture: 25.0,
+            kd_posture: 10.0,
+            w_com: 1.0,
+            w_base: 1.0,
+            w_swing: 1.0,
+            w_posture: 1e-4,
+            w_force: 1e-6,
+            friction: 0.6,
+            min_normal_force: 5.0,
+        }
+    }
+}
+
 /// `[verdict]`: the limits a gait trial must meet to pass (the torque limit is the URDF's).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -502,6 +577,7 @@ pub struct Scenario {
     pub fall: Fall,
     pub control: Control,
     pub runtime: Runtime,
+    pub wbc: Wbc,
     pub verdict: Verdict,
     /// `[[command]]`: the velocity command schedule. Empty: one constant segment from `[gait]`
     /// (`kind`, `heading_deg`, `step_length`) with the body's yaw held at 0. Given, its moving gait
@@ -683,6 +759,36 @@ impl Scenario {
                     &key("at"),
                     format!("{} s is not after the previous segment's {} s", c.at, self.commands[i - 1].at),
                 );
+            }
+        }
+        for (key, v) in [
+            ("wbc.kp_com", self.wbc.kp_com),
+            ("wbc.kd_com", self.wbc.kd_com),
+            ("wbc.kp_base", self.wbc.kp_base),
+            ("wbc.kd_base", self.wbc.kd_base),
+            ("wbc.kp_swing", self.wbc.kp_swing),
+            ("wbc.kd_swing", self.wbc.kd_swing),
+            ("wbc.kp_posture", self.wbc.kp_posture),
+            ("wbc.kd_posture", self.wbc.kd_posture),
+            ("wbc.w_com", self.wbc.w_com),
+            ("wbc.w_base", self.wbc.w_base),
+            ("wbc.w_swing", self.wbc.w_swing),
+            ("wbc.w_posture", self.wbc.w_posture),
+            ("wbc.w_force", self.wbc.w_force),
+            ("wbc.friction", self.wbc.friction),
+            ("wbc.min_normal_force", self.wbc.min_normal_force),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(key, format!("must be a finite number >= 0, got {v}"));
+            }
+        }
+        for (key, v) in [
+            ("wbc.w_posture", self.wbc.w_posture),
+            ("wbc.w_force", self.wbc.w_force),
+            ("wbc.friction", self.wbc.friction),
+        ] {
+            if v <= 0.0 {
+                return bad(key, format!("must be > 0, got {v}"));
             }
         }
         if self.control.ik_iterations == 0 {
