@@ -268,6 +268,10 @@ impl Controller for WalkController {
         self.halted.as_ref().map(|h| h.to_string())
     }
 
+    fn needs_com_every_step(&self) -> bool {
+        self.wbc.is_some()
+    }
+
     fn step_torques(&mut self, st: &SimState, sim: &Sim) -> Result<Option<[f64; 12]>, AppError> {
         let Some((wbc, Some((targets, t_tick)))) = &mut self.wbc else { return Ok(None) };
         // The tick's targets carried on by their velocities to this step.
@@ -291,11 +295,9 @@ impl Controller for WalkController {
             base_angular: d.base_angular_jacobian,
             base_angular_bias: d.base_angular_bias,
         };
-        // The loop reads the CoM only at the ticks: read it here for every step.
-        let full = sim.state()?;
         let state = WbcState {
-            com: full.com,
-            com_vel: full.com_vel,
+            com: st.com,
+            com_vel: st.com_vel,
             base_rotation: nalgebra::Matrix3::from_fn(|i, j| st.base.rotation[i][j]),
             base_angular_velocity: st.base.ang_vel,
             feet: st.feet,

@@ -51,6 +51,12 @@ pub trait Controller {
         Ok(None)
     }
 
+    /// Whether [`Controller::step_torques`] needs the CoM every physics step (the loop then reads
+    /// the full state each step instead of only at the ticks). False by default.
+    fn needs_com_every_step(&self) -> bool {
+        false
+    }
+
     /// Why the controller cannot go on (e.g. its planner failed); the loop then stops at the
     /// tick and reports it in [`Summary::halted`]. None by default.
     fn halted(&self) -> Option<String> {
@@ -387,6 +393,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut d = sim.control_terms()?;
     // The push held by the Sim: set only when it changes (a body lookup by name in the shim).
     let mut push_now: Option<[f64; 3]> = None;
+    let every_step_com = controller.needs_com_every_step();
     // Signed torque of largest magnitude per joint since the last row.
     let mut tick_tau = [0.0_f64; 12];
     for k in 0..n_steps {
@@ -428,7 +435,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         sim.step(1)?;
         // The CoM is read where a tick (or the trial's end) uses it; the steps in between need
         // only the base, joints, feet and contacts.
-        st = if (k + 1) % per_tick == 0 { sim.state()? } else { sim.state_without_com()? };
+        st = if (k + 1) % per_tick == 0 || every_step_com { sim.state()? } else { sim.state_without_com()? };
         min_z = min_z.min(st.base.position[2]);
         let [roll, pitch, _] = st.base.rpy();
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
