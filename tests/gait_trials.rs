@@ -356,3 +356,21 @@ fn the_whole_body_controller_walks_the_open_loop_plan() {
         assert!(s["options"]["control"]["wbc"].is_object(), "{name}: the options record the WBC's settings");
     }
 }
+
+/// Faster than the IK + PD can go: with 0.3 s steps of 0.25 m (0.40 m/s) the IK + PD trot saturates
+/// a joint at 80 N m and slides 108 mm (docs/measurements.md); the whole-body controller walks the
+/// open-loop plan its 20 s within the verdict.
+#[test]
+fn the_whole_body_controller_trots_at_0_4_m_per_s() {
+    let sets = [
+        "control.kind=wbc",
+        "mpc.feedback=false",
+        "gait.step_time=0.3",
+        "gait.swing_time=0.25",
+        "gait.step_length=0.25",
+        "gait.max_step_length=0.4",
+    ];
+    let (c, s) = trial("wbc_trot_fast", "trot_phi0.toml", &sets);
+    check_realizable_timed("wbc_trot_fast", c, &s, false, 0.25, 0.0, 0.3);
+    assert!(f(&s, "distance_m") / 20.0 > 0.38, "{s:#}");
+}
