@@ -68,7 +68,8 @@ fn planner_stopped() -> AppError {
 /// Where the controller's planner runs.
 enum PlanSlot {
     /// On the controller's thread.
-    Local(Box<PlanStage>),
+    /// (Taken out after the trial: None.)
+    Local(Option<Box<PlanStage>>),
     /// On a planner thread, same tick: the state goes out and this tick's output comes back;
     /// between ticks the thread solves the next QP ahead.
     Ahead { tx: Option<Sender<Measurement>>, rx: Receiver<PlanOutput>, spin: bool },
@@ -139,7 +140,7 @@ impl WalkController {
     fn plan(&mut self, m: &Measurement) -> Result<PlanOutput, AppError> {
         let w0 = Instant::now();
         let out = match &mut self.planner {
-            PlanSlot::Local(stage) => stage.step(m),
+            PlanSlot::Local(stage) => stage.as_mut().ok_or_else(planner_stopped)?.step(m),
             PlanSlot::Ahead { tx, rx, spin } => {
                 tx.as_ref().ok_or_else(planner_stopped)?.send(*m).map_err(|_| planner_stopped())?;
                 if *spin { recv_spinning(rx) } else { rx.recv() }.map_err(|_| planner_stopped())?
@@ -367,13 +368,16 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
     let (outcome, ctrl, stage) = if inp.runtime.solve_ahead {
         run_threaded(sim, stage, inp, start, map)?
     } else {
-        let mut ctrl =
-            WalkController::new(PlanSlot::Local(Box::new(stage)), inp.robot, &inp.trial.sim, start, map, *inp.control)?;
+        let mut ctrl = WalkController::new(
+            PlanSlot::Local(Some(Box::new(stage))),
+            inp.robot,
+            &inp.trial.sim,
+            start,
+            map,
+            *inp.control,
+        )?;
         let outcome = trial::run(sim, &mut ctrl, inp.trial)?;
-        let PlanSlot::Local(stage) = std::mem::replace(
-            &mut ctrl.planner,
-            PlanSlot::Ahead { tx: None, rx: std::sync::mpsc::channel().1, spin: false },
-        ) else {
+        let PlanSlot::Local(Some(stage)) = std::mem::replace(&mut ctrl.planner, PlanSlot::Local(None)) else {
             return Err(AppError::Internal { what: "the local planner stage is gone".into() });
         };
         (outcome, ctrl, *stage)

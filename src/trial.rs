@@ -389,8 +389,6 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let mut slip = SlipMeter::new(sim.robot().foot_radius);
     let mut fall: Option<(f64, String)> = None;
     let mut halted: Option<String> = None;
-    // Per-step read of h and the foot Jacobians only (the feedforward uses nothing else).
-    let mut d = sim.control_terms()?;
     // The push held by the Sim: set only when it changes (a body lookup by name in the shim).
     let mut push_now: Option<[f64; 3]> = None;
     let every_step_com = controller.needs_com_every_step();
@@ -411,12 +409,11 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
             rows.push(Row { reference: record, ..row(&st) });
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
-        if k > 0 {
-            d = sim.control_terms()?;
-        }
+        // A torque-level controller computes its own; else the PD law on DART's h and foot
+        // Jacobians, read only then.
         let tau = match controller.step_torques(&st, sim)? {
             Some(tau) => tau,
-            None => joint_torques(&reference.at(st.time - t_tick), &st, &d, &cfg.gains),
+            None => joint_torques(&reference.at(st.time - t_tick), &st, &sim.control_terms()?, &cfg.gains),
         };
         let applied = sim.set_joint_torques(&tau)?;
         for (j, t) in applied.iter().enumerate() {
