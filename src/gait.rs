@@ -376,7 +376,8 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
             map,
             *inp.control,
         )?;
-        let outcome = trial::run(sim, &mut ctrl, inp.trial)?;
+        let mut model = inp.trial.model_sim(inp.robot)?;
+        let outcome = trial::run(sim, &mut ctrl, inp.trial, model.as_mut())?;
         let PlanSlot::Local(Some(stage)) = std::mem::replace(&mut ctrl.planner, PlanSlot::Local(None)) else {
             return Err(AppError::Internal { what: "the local planner stage is gone".into() });
         };
@@ -440,7 +441,10 @@ fn run_threaded(
         // On an error the controller (and with it the sender) is dropped: the worker then ends.
         let run =
             WalkController::new(slot, inp.robot, &inp.trial.sim, start, map, *inp.control).and_then(|mut ctrl| {
-                let outcome = trial::run(sim, &mut ctrl, inp.trial);
+                let outcome = inp
+                    .trial
+                    .model_sim(inp.robot)
+                    .and_then(|mut model| trial::run(sim, &mut ctrl, inp.trial, model.as_mut()));
                 ctrl.close();
                 outcome.map(|o| (o, ctrl))
             });

@@ -5,6 +5,7 @@
 //! [`quadgait_dart`]) → [`trial`] loop → [`metrics`] → outputs ([`run`], [`replay`]).
 //! - [`setup`]: the one translation of scenario keys into each layer's settings;
 //! - [`trial`]: the DART loop, the standing controller, fall detection, the slip meter;
+//! - [`sensing`]: what the controller reads of the simulated state (noise, delay);
 //! - [`gait`]: the walking controller's DART half (planner thread, IK) and its trial;
 //! - [`metrics`]: gait figures and the verdict against `[verdict]`;
 //! - [`run`]: a trial from a scenario file to summary.json, trial.csv and the tick log;
@@ -22,6 +23,7 @@ pub mod metrics;
 pub mod plan_cmd;
 pub mod replay;
 pub mod run;
+pub mod sensing;
 pub mod setup;
 pub mod sweep;
 pub mod trial;

@@ -176,11 +176,12 @@ pub fn command_path(steering: &Steering, start: [f64; 2], end: f64, step: f64) -
         let t = k as f64 * step;
         let h = step.min(end - t);
         let s = steering.segment_at(t + 0.5 * h);
+        let v = steering.body_velocity(t + 0.5 * h, 0.0);
         // Midpoint heading of the step: exact for a constant twist to O(h^3).
         let mid = th + 0.5 * s.yaw_rate * h;
         let (sn, cs) = mid.sin_cos();
-        x += (cs * s.vx - sn * s.vy) * h;
-        y += (sn * s.vx + cs * s.vy) * h;
+        x += (cs * v.x - sn * v.y) * h;
+        y += (sn * v.x + cs * v.y) * h;
         th += s.yaw_rate * h;
         out.push([x, y, th]);
     }
@@ -193,7 +194,12 @@ pub fn steer_metrics(track: &Track<'_>, steering: &Steering, commanded: &[Comman
     let mut segments = Vec::new();
     for (i, (c, r)) in commanded.iter().zip(&steering.segments).enumerate() {
         let until = commanded.get(i + 1).map_or(end, |n| n.at).min(end);
-        let from = c.at + verdict.settle_s;
+        // Measured from the end of the segment's ramp (which starts with the first step at the latest).
+        let ramp_start = if c.at < steering.start { steering.start } else { c.at };
+        let settle = verdict.settle_s
+            + steering.ramp_time(i)
+            + if steering.ramp_time(i) > 0.0 { ramp_start - c.at } else { 0.0 };
+        let from = c.at + settle;
         let idx: Vec<usize> =
             (0..track.t.len()).filter(|&k| track.t[k] >= from - 1e-9 && track.t[k] <= until + 1e-9).collect();
         let (mut bx, mut by, mut span) = (0.0, 0.0, 0.0);
@@ -228,7 +234,7 @@ pub fn steer_metrics(track: &Track<'_>, steering: &Steering, commanded: &[Comman
             realized_vy: r.vy,
             realized_yaw_rate_deg: r.yaw_rate.to_degrees(),
             cut,
-            settle_s: verdict.settle_s,
+            settle_s: settle,
             mean_vx,
             mean_vy,
             mean_yaw_rate_deg: yaw_rate.to_degrees(),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use quadgait_control::{tick_log_csv, ControlOptions, TickLog};
 use quadgait_dart::{joint_names, Collision, Robot, Sim, LEGS};
-use quadgait_scenario::{GaitKind, Runtime, Scenario};
+use quadgait_scenario::{GaitKind, Plant, Runtime, Scenario, Sensing, Terrain};
 use serde::Serialize;
 
 use crate::error::AppError;
@@ -20,6 +20,9 @@ use crate::trial::{self, Frame, LoopFigures, Row, StandController, TrialFoothold
 pub struct Options {
     pub control: ControlOptions,
     pub runtime: Runtime,
+    pub terrain: Terrain,
+    pub plant: Plant,
+    pub sensing: Sensing,
 }
 
 /// summary.json.
@@ -95,10 +98,17 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     let stance =
         trial::solve_stance(&mut sim, &scenario.source, r.com_height, r.length, r.half_width, su.control.ik_damping)?;
     sim.set_state(&stance.state)?;
-    let options = Options { control: su.control, runtime: su.runtime };
+    let options = Options {
+        control: su.control,
+        runtime: su.runtime,
+        terrain: scenario.terrain,
+        plant: scenario.plant,
+        sensing: scenario.sensing,
+    };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);
-        let lo = trial::run(&mut sim, &mut controller, &su.trial)?;
+        let mut model = su.trial.model_sim(&su.robot)?;
+        let lo = trial::run(&mut sim, &mut controller, &su.trial, model.as_mut())?;
         let footholds = lo.rows.first().map_or_else(Vec::new, |r0| {
             (0..4)
                 .map(|leg| TrialFoothold { leg, xy: [r0.feet[leg][0], r0.feet[leg][1]], t_touchdown: None, yaw: 0.0 })

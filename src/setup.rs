@@ -131,16 +131,22 @@ pub fn trial_config(s: &Scenario, total_mass: f64) -> Result<TrialConfig, AppErr
         gains: Gains { kp: s.control.kp, kd: s.control.kd },
         push,
         fall: FallLimits { min_base_height: s.fall.min_base_height, max_tilt_deg: s.fall.max_tilt_deg },
+        sensing: s.sensing,
+        ground: quadgait_terrain::Ground::new(&s.terrain),
+        plant: s.plant,
     })
 }
 
-/// Each gait's step period, swing and longest step: its own defaults unless `gait.step_time`,
-/// `gait.swing_time` or `gait.max_step_length` say (then for every gait of a schedule).
+/// Each gait's step period, swing, longest step and shortest period: its own defaults unless
+/// `gait.step_time`, `gait.swing_time`, `gait.max_step_length` or `gait.min_step_time` say (then for
+/// every gait of a schedule; an unset `min_step_time` is each gait's step period).
 pub fn gait_timing(s: &Scenario) -> GaitTiming {
     let g = &s.gait;
+    let (trot_step, walk_step) = (g.step_time.unwrap_or(TROT_STEP_TIME), g.step_time.unwrap_or(WALK_STEP_TIME));
     GaitTiming {
-        trot: (g.step_time.unwrap_or(TROT_STEP_TIME), g.swing_time.unwrap_or(TROT_SWING_TIME)),
-        walk: (g.step_time.unwrap_or(WALK_STEP_TIME), g.swing_time.unwrap_or(WALK_SWING_TIME)),
+        trot: (trot_step, g.swing_time.unwrap_or(TROT_SWING_TIME)),
+        walk: (walk_step, g.swing_time.unwrap_or(WALK_SWING_TIME)),
+        min_step: (g.min_step_time.unwrap_or(trot_step), g.min_step_time.unwrap_or(walk_step)),
         max_step: (
             g.max_step_length.unwrap_or(quadgait_scenario::TROT_MAX_STEP_LENGTH),
             g.max_step_length.unwrap_or(quadgait_scenario::WALK_MAX_STEP_LENGTH),
@@ -223,6 +229,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             })
             .collect(),
         gait_timing: gait_timing(s),
+        max_acceleration: s.gait.max_acceleration.unwrap_or(f64::INFINITY),
     })
 }
 

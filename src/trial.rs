@@ -15,6 +15,9 @@ use quadgait_dart::{
 };
 
 use crate::error::AppError;
+use crate::sensing::Sensor;
+use quadgait_scenario::{Plant, Sensing};
+use quadgait_terrain::Ground;
 
 /// Upstream standing pose (ANYmal B SRDF "standing"), quadgait order: front
 /// knees negative, hind knees positive (the "><" configuration).
@@ -112,14 +115,14 @@ impl PushSpec {
 /// Fall thresholds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FallLimits {
-    /// Base origin below this, m.
+    /// Base origin below this height over the ground under it, m.
     pub min_base_height: f64,
     /// |roll| or |pitch| beyond this, degrees.
     pub max_tilt_deg: f64,
 }
 
 /// Everything the loop needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrialConfig {
     /// Simulated time, s.
     pub duration: f64,
@@ -129,6 +132,23 @@ pub struct TrialConfig {
     pub gains: Gains,
     pub push: PushSpec,
     pub fall: FallLimits,
+    /// What the controller reads of the state (`[sensing]`).
+    pub sensing: Sensing,
+    /// The ground (`[terrain]`): the fall check measures the base height over it.
+    pub ground: Ground,
+    /// How the simulated robot differs from the controller's model (`[plant]`).
+    pub plant: Plant,
+}
+
+impl TrialConfig {
+    /// The controller's own model Sim ([`run`]'s `model`) when it needs one: when the simulated
+    /// robot differs from the model or the state is not read exactly. None otherwise.
+    pub fn model_sim(&self, robot: &Robot) -> Result<Option<Sim>, AppError> {
+        if self.plant.is_model() && self.sensing.is_exact() {
+            return Ok(None);
+        }
+        Ok(Some(Sim::from_robot(robot.clone(), &self.sim)?))
+    }
 }
 
 /// Stance-foot slip ([`Summary::max_foot_slip_m`]) and travel ([`Summary::max_foot_travel_m`])
@@ -207,9 +227,10 @@ impl SlipMeter {
     }
 }
 
-/// Why a trial stopped early.
-pub fn fall_reason(state: &SimState, limits: &FallLimits) -> Option<String> {
-    let z = state.base.position[2];
+/// Why a trial stopped early; heights are over the `ground` under the base.
+pub fn fall_reason(state: &SimState, limits: &FallLimits, ground: &Ground) -> Option<String> {
+    let p = state.base.position;
+    let z = p[2] - ground.height_at(p[0], p[1]);
     if z < limits.min_base_height {
         return Some(format!("base height {z:.3} m below fall.min_base_height {} m", limits.min_base_height));
     }
@@ -239,6 +260,7 @@ pub struct LoopFigures {
     pub duration_s: f64,
     pub com_start: [f64; 3],
     pub com_end: [f64; 3],
+    /// Lowest height of the base origin over the ground under it, m.
     pub min_base_height_m: f64,
     /// Largest |roll| or |pitch|, degrees.
     pub max_tilt_deg: f64,
@@ -365,7 +387,18 @@ fn close_row_torques(rows: &mut [Row], tick_tau: &mut [f64; 12]) {
 /// state, computes torques from the current [`Reference`], applies the push,
 /// steps DART once and checks for a fall; the controller is called every
 /// `mpc_timestep`. Stops at `duration` or at the first fall.
-pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) -> Result<LoopOutcome, AppError> {
+///
+/// The controller sees the state through the [`Sensor`] of `cfg.sensing`. With a `model` (the
+/// controller's own robot, when the simulated one differs from it or the state is not read
+/// exactly), the controller's dynamics (the PD law's h and foot Jacobians, a torque-level
+/// controller's terms) are its model's at the sensed state; without, the simulator's at the true
+/// state (the same numbers when the plant is the model and the sensing exact).
+pub fn run(
+    sim: &mut Sim,
+    controller: &mut dyn Controller,
+    cfg: &TrialConfig,
+    mut model: Option<&mut Sim>,
+) -> Result<LoopOutcome, AppError> {
     let dt = sim.timestep();
     let per_tick = (cfg.mpc_timestep / dt).round().max(1.0) as u64;
     let n_steps = (cfg.duration / dt).round() as u64;
@@ -376,11 +409,14 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let com_start = st.com;
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
     let mut frames = Vec::with_capacity(rows.capacity());
-    let first = controller.tick(&st)?;
+    let mut sensor = Sensor::new(cfg.sensing);
+    let exact = sensor.is_exact();
+    let mut seen = if exact { None } else { Some(sensor.sense(&st)) };
+    let first = controller.tick(seen.as_ref().unwrap_or(&st))?;
     let mut reference = first.reference;
     let mut record = first.record;
     let mut t_tick = st.time;
-    let mut min_z = st.base.position[2];
+    let mut min_z = st.base.position[2] - cfg.ground.height_at(st.base.position[0], st.base.position[1]);
     let mut max_tilt: f64 = 0.0;
     let (mut max_slip, mut max_travel): (f64, f64) = (0.0, 0.0);
     let mut peak_tau: f64 = 0.0;
@@ -395,9 +431,10 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     // Signed torque of largest magnitude per joint since the last row.
     let mut tick_tau = [0.0_f64; 12];
     for k in 0..n_steps {
+        let view = seen.as_ref().unwrap_or(&st);
         if k % per_tick == 0 {
             if k > 0 {
-                let out = controller.tick(&st)?;
+                let out = controller.tick(view)?;
                 (reference, record) = (out.reference, out.record);
                 t_tick = st.time;
             }
@@ -411,9 +448,18 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         }
         // A torque-level controller computes its own; else the PD law on DART's h and foot
         // Jacobians, read only then.
-        let tau = match controller.step_torques(&st, sim)? {
-            Some(tau) => tau,
-            None => joint_torques(&reference.at(st.time - t_tick), &st, &sim.control_terms()?, &cfg.gains),
+        let tau = match model.as_deref_mut() {
+            None => match controller.step_torques(view, sim)? {
+                Some(tau) => tau,
+                None => joint_torques(&reference.at(st.time - t_tick), view, &sim.control_terms()?, &cfg.gains),
+            },
+            Some(m) => {
+                m.set_qv(&view.q, &view.v)?;
+                match controller.step_torques(view, m)? {
+                    Some(tau) => tau,
+                    None => joint_torques(&reference.at(st.time - t_tick), view, &m.control_terms()?, &cfg.gains),
+                }
+            }
         };
         let applied = sim.set_joint_torques(&tau)?;
         for (j, t) in applied.iter().enumerate() {
@@ -433,12 +479,15 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         // The CoM is read where a tick (or the trial's end) uses it; the steps in between need
         // only the base, joints, feet and contacts.
         st = if (k + 1) % per_tick == 0 || every_step_com { sim.state()? } else { sim.state_without_com()? };
-        min_z = min_z.min(st.base.position[2]);
+        if !exact {
+            seen = Some(sensor.sense(&st));
+        }
+        min_z = min_z.min(st.base.position[2] - cfg.ground.height_at(st.base.position[0], st.base.position[1]));
         let [roll, pitch, _] = st.base.rpy();
         max_tilt = max_tilt.max(roll.abs().max(pitch.abs()).to_degrees());
         let (s, tr) = slip.update(&st.feet, &st.feet_ang_vel, &st.foot_contact, &reference.stance, dt);
         (max_slip, max_travel) = (max_slip.max(s), max_travel.max(tr));
-        if let Some(reason) = fall_reason(&st, &cfg.fall) {
+        if let Some(reason) = fall_reason(&st, &cfg.fall, &cfg.ground) {
             fall = Some((st.time, reason));
             break;
         }

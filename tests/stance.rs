@@ -204,16 +204,28 @@ fn state_at(z: f64, rpy: [f64; 3], others: Vec<String>) -> SimState {
 #[test]
 fn fall_rules_fire_on_height_tilt_and_body_contact() {
     let lim = FallLimits { min_base_height: 0.25, max_tilt_deg: 30.0 };
-    assert_eq!(fall_reason(&state_at(0.5, [0.0; 3], vec![]), &lim), None);
-    let low = fall_reason(&state_at(0.2, [0.0; 3], vec![]), &lim).expect("low");
+    let flat = quadgait_terrain::Ground::flat();
+    assert_eq!(fall_reason(&state_at(0.5, [0.0; 3], vec![]), &lim, &flat), None);
+    let low = fall_reason(&state_at(0.2, [0.0; 3], vec![]), &lim, &flat).expect("low");
     assert!(low.contains("fall.min_base_height"), "{low}");
     let d31 = 31f64.to_radians();
-    assert!(fall_reason(&state_at(0.5, [d31, 0.0, 0.0], vec![]), &lim).is_some());
-    assert!(fall_reason(&state_at(0.5, [0.0, -d31, 0.0], vec![]), &lim).is_some());
+    assert!(fall_reason(&state_at(0.5, [d31, 0.0, 0.0], vec![]), &lim, &flat).is_some());
+    assert!(fall_reason(&state_at(0.5, [0.0, -d31, 0.0], vec![]), &lim, &flat).is_some());
     // Yaw is not a fall.
-    assert_eq!(fall_reason(&state_at(0.5, [0.0, 0.0, 1.5], vec![]), &lim), None);
-    let knee = fall_reason(&state_at(0.5, [0.0; 3], vec!["LF_SHANK".into()]), &lim).expect("contact");
+    assert_eq!(fall_reason(&state_at(0.5, [0.0, 0.0, 1.5], vec![]), &lim, &flat), None);
+    let knee = fall_reason(&state_at(0.5, [0.0; 3], vec!["LF_SHANK".into()]), &lim, &flat).expect("contact");
     assert!(knee.contains("LF_SHANK"), "{knee}");
+    // Over a 10 deg slope the height counts from the ground under the base: 0.5 m up at x = 0
+    // stands, the same z over ground 0.3 m higher (x = 1.70 m on the slope) has fallen.
+    let slope = quadgait_terrain::Ground::new(&quadgait_terrain::Terrain {
+        kind: quadgait_terrain::TerrainKind::Slope,
+        slope_deg: 10.0,
+        ..Default::default()
+    });
+    assert_eq!(fall_reason(&state_at(0.5, [0.0; 3], vec![]), &lim, &slope), None);
+    let mut up = state_at(0.5, [0.0; 3], vec![]);
+    up.base.position[0] = 1.70;
+    assert!(fall_reason(&up, &lim, &slope).expect("over the slope").contains("min_base_height"));
 }
 
 #[test]
@@ -249,12 +261,15 @@ fn pushed_stand(friction: f64) -> quadgait::trial::LoopOutcome {
         gains: Gains { kp: 300.0, kd: 10.0 },
         push: PushSpec { start: 0.0, duration: 10.0, force: [0.0, 50.0, 0.0] },
         fall: FallLimits { min_base_height: 0.25, max_tilt_deg: 30.0 },
+        sensing: Default::default(),
+        ground: quadgait_terrain::Ground::flat(),
+        plant: Default::default(),
     };
     let mut s = Sim::load(&urdf(), &cfg.sim).expect("load");
     let sol = solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
     s.set_state(&sol.state).expect("set");
     let mut c = StandController::new(sol.state.joint_q);
-    run(&mut s, &mut c, &cfg).expect("run")
+    run(&mut s, &mut c, &cfg, None).expect("run")
 }
 
 #[test]

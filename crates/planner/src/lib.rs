@@ -126,6 +126,9 @@ pub struct PlannerConfig {
     /// Step period, swing (s) and longest step (m) of each gait of a command schedule (`timing`
     /// keeps the initial stance).
     pub gait_timing: GaitTiming,
+    /// Largest change of a command schedule's body velocity, m/s² ([`Steering::max_acceleration`];
+    /// infinite: step changes).
+    pub max_acceleration: f64,
 }
 
 impl PlannerConfig {
@@ -161,7 +164,9 @@ impl PlannerConfig {
                 trot: (TROT_STEP_TIME, TROT_SWING_TIME),
                 walk: (WALK_STEP_TIME, WALK_SWING_TIME),
                 max_step: (0.20, 0.15),
+                min_step: (TROT_STEP_TIME, WALK_STEP_TIME),
             },
+            max_acceleration: f64::INFINITY,
         }
     }
 }
@@ -321,7 +326,9 @@ impl Planner {
         let steering = if cfg.commands.is_empty() {
             None
         } else {
-            Some(Steering::new(&cfg.commands, cfg.timing.initial_stance, cfg.gait_timing, cfg.length, cfg.half_width)?)
+            let s =
+                Steering::new(&cfg.commands, cfg.timing.initial_stance, cfg.gait_timing, cfg.length, cfg.half_width)?;
+            Some(s.with_max_acceleration(cfg.max_acceleration)?)
         };
         let mut cfg = cfg;
         if let Some(s) = &steering {

@@ -74,6 +74,9 @@ pub struct GaitTiming {
     pub walk: (f64, f64),
     /// Longest foot move of a step, m: trot, walk.
     pub max_step: (f64, f64),
+    /// Shortest step period a segment may choose, s: trot, walk (equal to the step period: every
+    /// segment steps at the gait's period).
+    pub min_step: (f64, f64),
 }
 
 impl GaitTiming {
@@ -92,6 +95,28 @@ impl GaitTiming {
             _ => self.max_step.0,
         }
     }
+
+    /// Shortest step period of `gait`, s.
+    pub fn min_step_of(&self, gait: Gait) -> f64 {
+        match gait {
+            Gait::Walk => self.min_step.1,
+            _ => self.min_step.0,
+        }
+    }
+
+    /// (step period, swing) of `gait` for a foot velocity of `foot_speed` m/s: the longest period
+    /// `T` in [min step, step period] whose step `n T foot_speed` (`n` steps a cycle) stays within
+    /// the longest step, and the swing scaled with it (`swing T / step period`), s.
+    pub fn for_speed(&self, gait: Gait, foot_speed: f64) -> (f64, f64) {
+        let (step, swing) = self.of(gait);
+        let reach = self.max_step_of(gait) / (group_count(gait) as f64 * foot_speed);
+        let t = if reach.is_finite() && reach < step { reach.max(self.min_step_of(gait).min(step)) } else { step };
+        if t == step {
+            (step, swing)
+        } else {
+            (t, swing * t / step)
+        }
+    }
 }
 
 /// The schedule as the gait realizes it: cut segments and when the body starts to move.
@@ -108,6 +133,13 @@ pub struct Steering {
     pub start: f64,
     /// The step timing of each gait.
     pub timing: GaitTiming,
+    /// (step period, swing) of each segment, s ([`GaitTiming::for_speed`]; stand segments the
+    /// trot's).
+    pub segment_timing: Vec<(f64, f64)>,
+    /// Largest change of the body-frame velocity (vx, vy), m/s²: a moving segment ramps to its
+    /// velocity from the previous segment's at this rate (infinite: a step change). A stand
+    /// segment stops at once (its closing steps go to the rest pose).
+    pub max_acceleration: f64,
 }
 
 /// Hip offset of `leg` from the centre of the stance rectangle, m.
@@ -162,20 +194,23 @@ impl Steering {
         }
         let hips: Vec<Vector2<f64>> = fp::Leg::ALL.iter().map(|&l| hip_offset(l, length, half_width)).collect();
         let mut cuts = Vec::new();
+        let mut segment_timing = Vec::with_capacity(segments.len());
         let realized = segments
             .iter()
             .enumerate()
             .map(|(i, s)| {
                 if s.gait == Gait::Stand {
+                    segment_timing.push(timing.of(Gait::Trot));
                     return CommandSegment { vx: 0.0, vy: 0.0, yaw_rate: 0.0, ..*s };
                 }
-                let (step_time, _) = timing.of(s.gait);
-                let max_step_length = timing.max_step_of(s.gait);
-                let cycle = group_count(s.gait) as f64 * step_time;
-                let travel = hips
+                let foot_speed = hips
                     .iter()
-                    .map(|h| (Vector2::new(s.vx - s.yaw_rate * h.y, s.vy + s.yaw_rate * h.x) * cycle).norm())
+                    .map(|h| Vector2::new(s.vx - s.yaw_rate * h.y, s.vy + s.yaw_rate * h.x).norm())
                     .fold(0.0, f64::max);
+                let (step_time, swing) = timing.for_speed(s.gait, foot_speed);
+                segment_timing.push((step_time, swing));
+                let max_step_length = timing.max_step_of(s.gait);
+                let travel = foot_speed * group_count(s.gait) as f64 * step_time;
                 let mut scale: f64 = 1.0;
                 let mut reason = "";
                 if travel > max_step_length {
@@ -194,7 +229,17 @@ impl Steering {
             })
             .collect();
         let start = segments[m0].at + initial_stance;
-        Ok(Steering { segments: realized, cuts, gait, start, timing })
+        Ok(Steering { segments: realized, cuts, gait, start, timing, segment_timing, max_acceleration: f64::INFINITY })
+    }
+
+    /// This schedule with its moving segments ramped at `max_acceleration` m/s² (> 0; infinite:
+    /// none).
+    pub fn with_max_acceleration(mut self, max_acceleration: f64) -> Result<Steering, PlannerError> {
+        if !(max_acceleration > 0.0) {
+            return Err(invalid(max_acceleration, "max_acceleration must be > 0"));
+        }
+        self.max_acceleration = max_acceleration;
+        Ok(self)
     }
 
     /// Index of the realized segment in force at `t` (s).
@@ -230,14 +275,51 @@ impl Steering {
         }
     }
 
-    /// Body velocity at `t` in the world frame, m/s: `R(θ(t)) (vx, vy)` from the start on, else 0.
+    /// Body velocity at `t` in the world frame, m/s: `R(θ(t)) v(t)` from the start on, else 0,
+    /// `v` the body-frame velocity of [`Steering::body_velocity`] ramped from the start.
     pub fn velocity_at(&self, t: f64) -> Vector2<f64> {
         if t >= self.start {
-            let s = self.segment_at(t);
-            rot(self.yaw_at(t)) * Vector2::new(s.vx, s.vy)
+            rot(self.yaw_at(t)) * self.body_velocity(t, self.start)
         } else {
             Vector2::zeros()
         }
+    }
+
+    /// Body-frame velocity (vx, vy) at `t`, m/s: segment `i`'s, reached from the previous
+    /// segment's velocity (zero after a stand or before the first segment) at
+    /// [`Steering::max_acceleration`] from `max(at_i, from)` on.
+    pub fn body_velocity(&self, t: f64, from: f64) -> Vector2<f64> {
+        let i = self.index_at(t);
+        let seg = &self.segments[i];
+        let target = Vector2::new(seg.vx, seg.vy);
+        if seg.gait == Gait::Stand || self.max_acceleration.is_infinite() {
+            return target;
+        }
+        let prev = match i.checked_sub(1).map(|k| &self.segments[k]) {
+            Some(p) if p.gait != Gait::Stand => Vector2::new(p.vx, p.vy),
+            _ => Vector2::zeros(),
+        };
+        let dv = target - prev;
+        let elapsed = t - seg.at.max(from);
+        let reach = dv.norm() / self.max_acceleration;
+        if elapsed >= reach || reach == 0.0 {
+            target
+        } else {
+            prev + dv * (elapsed.max(0.0) / reach)
+        }
+    }
+
+    /// How long segment `i` ramps to its velocity, s (0 without a ramp).
+    pub fn ramp_time(&self, i: usize) -> f64 {
+        let Some(seg) = self.segments.get(i) else { return 0.0 };
+        if seg.gait == Gait::Stand || self.max_acceleration.is_infinite() {
+            return 0.0;
+        }
+        let prev = match i.checked_sub(1).map(|k| &self.segments[k]) {
+            Some(p) if p.gait != Gait::Stand => Vector2::new(p.vx, p.vy),
+            _ => Vector2::zeros(),
+        };
+        (Vector2::new(seg.vx, seg.vy) - prev).norm() / self.max_acceleration
     }
 
     /// `∫_{t0}^{t1} R(θ) v dt`, m (midpoint rule on 10 ms intervals).
@@ -248,6 +330,15 @@ impl Steering {
         let n = ((t1 - t0) / 0.01).ceil().max(1.0) as usize;
         let h = (t1 - t0) / n as f64;
         (0..n).map(|i| self.velocity_at(t0 + (i as f64 + 0.5) * h) * h).sum()
+    }
+
+    /// (step period, swing) of a step of `gait` in segment `i`, s: the segment's own when it steps
+    /// `gait`, else the gait's period.
+    pub fn timing_in(&self, i: usize, gait: Gait) -> (f64, f64) {
+        match self.segments.get(i) {
+            Some(seg) if seg.gait == gait => self.segment_timing[i],
+            _ => self.timing.of(gait),
+        }
     }
 
     /// Whether the realized schedule ever turns.
@@ -281,7 +372,8 @@ pub fn plan_steps(
     let mut steps: Vec<fp::Step> = Vec::new();
     let mut t = steering.start;
     // The gait stepping, and how many steps it has taken since it started.
-    let mut current: Option<(Gait, usize)> = None;
+    // ... and at which (step period, swing).
+    let mut current: Option<(Gait, usize, (f64, f64))> = None;
     // The stand segment whose closing steps are planned.
     let mut closed: Option<usize> = None;
     // Where and when the body stood by the feet of the last step (None: at the start, after a stand).
@@ -291,17 +383,18 @@ pub fn plan_steps(
         let seg = &steering.segments[i];
         let stand = seg.gait == Gait::Stand;
         let (gait, count) = match (stand, current) {
-            (true, Some((g, n))) if closed != Some(i) && n >= 1 => {
+            (true, Some((g, n, timing))) if closed != Some(i) && n >= 1 => {
                 closed = Some(i);
-                // One closing step per group, to the rest rectangle of the pose at the stand's start.
-                let (step_time, _) = steering.timing.of(g);
+                // One closing step per group, to the rest rectangle of the pose at the stand's start,
+                // at the timing the gait stepped with.
+                let (step_time, _) = timing;
                 let groups = group_count(g);
                 let (p0, t0) = last.unwrap_or((stance.iter().sum::<Vector2<f64>>() / 4.0, t));
                 let p = p0 + steering.travel(t0, seg.at.max(t0));
                 let yaw = steering.yaw_at(seg.at);
                 for c in 0..groups {
                     let dims = (length, half_width);
-                    push_step(&mut steps, &mut stance, g, n + c, t, (p, yaw), kin, dims, steering);
+                    push_step(&mut steps, &mut stance, (g, timing), n + c, t, (p, yaw), kin, dims, steering);
                     t += step_time;
                 }
                 current = None;
@@ -318,22 +411,23 @@ pub fn plan_steps(
                     None => break,
                 }
             }
-            (false, Some((g, n))) if g == seg.gait => (g, n),
+            (false, Some((g, n, _))) if g == seg.gait => (g, n),
             (false, _) => (seg.gait, 0),
         };
-        let (step_time, swing) = steering.timing.of(gait);
+        let timing = steering.timing_in(i, gait);
+        let (step_time, swing) = timing;
         let groups = group_count(gait) as f64;
         let t_mid = t + swing + (groups - 1.0) / 2.0 * step_time;
         let (p0, t0) = last.unwrap_or((stance.iter().sum::<Vector2<f64>>() / 4.0, t));
         let pose = (p0 + steering.travel(t0, t_mid), steering.yaw_at(t_mid));
-        push_step(&mut steps, &mut stance, gait, count, t, pose, kin, (length, half_width), steering);
+        push_step(&mut steps, &mut stance, (gait, timing), count, t, pose, kin, (length, half_width), steering);
         // Where the body stands by the feet just put down (their landing may have been cut).
         let moved = &steps[steps.len() - 1].moving;
         let r = rot(pose.1);
         let p = moved.iter().map(|l| stance[l.index()] - r * hip_offset(*l, length, half_width)).sum::<Vector2<f64>>()
             / moved.len() as f64;
         last = Some((p, t_mid));
-        current = Some((gait, count + 1));
+        current = Some((gait, count + 1, timing));
         t += step_time;
     }
     steps
@@ -341,12 +435,12 @@ pub fn plan_steps(
 
 /// Appends the step that starts at `t`, the `count`-th of `gait`, its moving legs landing on the
 /// rectangle of `pose` (centre m, yaw rad), cut to the kinematic box read in the body frame at `t`
-/// and to the gait's longest step.
+/// and to the gait's longest step; `timing` is its (step period, swing), s.
 #[allow(clippy::too_many_arguments)]
 fn push_step(
     steps: &mut Vec<fp::Step>,
     stance: &mut [Vector2<f64>; 4],
-    gait: Gait,
+    (gait, timing): (Gait, (f64, f64)),
     count: usize,
     t: f64,
     pose: (Vector2<f64>, f64),
@@ -359,7 +453,7 @@ fn push_step(
         Gait::Walk => fp::GaitKind::Walk,
         _ => fp::GaitKind::Trot,
     };
-    let (step_time, swing) = steering.timing.of(gait);
+    let (step_time, swing) = timing;
     let moving = kind.moving_legs(count).to_vec();
     let r_step = rot(steering.yaw_at(t));
     let before = *stance;
@@ -399,7 +493,8 @@ fn push_step(
 mod tests {
     use super::*;
 
-    const TIMING: GaitTiming = GaitTiming { trot: (0.8, 0.5), walk: (0.5, 0.35), max_step: (0.2, 0.15) };
+    const TIMING: GaitTiming =
+        GaitTiming { trot: (0.8, 0.5), walk: (0.5, 0.35), max_step: (0.2, 0.15), min_step: (0.8, 0.5) };
     const KIN: fp::KinematicBox = fp::KinematicBox { forward: 0.5, backward: 0.5, inside: 0.4, outside: 0.4 };
 
     fn seg(at: f64, gait: Gait, vx: f64, vy: f64, deg: f64) -> CommandSegment {
@@ -502,5 +597,43 @@ mod tests {
         }
         // It walked forward, as the command integrates (within the start-up and stop transients).
         assert!(c.x - 0.44 > 0.5 && c.x - 0.44 < 0.05 * 5.5 + 0.1 * 6.0 + 0.1, "{c:?}");
+    }
+
+    /// The speed rule: the longest period whose step stays within the longest step, down to the
+    /// shortest period; the swing keeps its share of the period; a slow command keeps the gait's.
+    #[test]
+    fn a_fast_command_shortens_the_steps_down_to_the_shortest_period() {
+        let t = GaitTiming { trot: (0.6, 0.5), walk: (0.5, 0.35), max_step: (0.3, 0.15), min_step: (0.25, 0.5) };
+        assert_eq!(t.for_speed(Gait::Trot, 0.1), (0.6, 0.5));
+        let (step, swing) = t.for_speed(Gait::Trot, 0.5);
+        assert!((step - 0.3).abs() < 1e-12 && (swing - 0.25).abs() < 1e-12, "{step} {swing}");
+        // Faster than the shortest period allows: it stays at the shortest and the command is cut.
+        assert_eq!(t.for_speed(Gait::Trot, 1.0).0, 0.25);
+        let s = Steering::new(&[seg(0.0, Gait::Trot, 1.0, 0.0, 0.0)], 0.5, t, 0.88, 0.259).expect("schedule");
+        assert_eq!(s.segment_timing[0].0, 0.25);
+        assert!((s.segments[0].vx - 0.3 / (2.0 * 0.25)).abs() < 1e-12, "{:?}", s.segments[0]);
+        // The walk's shortest period equals its period: unchanged, cut.
+        assert_eq!(t.for_speed(Gait::Walk, 0.5), (0.5, 0.35));
+        let steps = plan_steps(&s, initial(), &KIN, 0.88, 0.259, 5.0);
+        assert!(steps.iter().all(|st| (st.period - 0.25).abs() < 1e-12 && st.swing > 0.0));
+    }
+
+    /// The ramp: the body velocity climbs at the acceleration limit from the first step, and the
+    /// realized travel is the ramp's integral.
+    #[test]
+    fn the_command_ramps_at_the_acceleration_limit() {
+        let s = steering(&[seg(0.0, Gait::Trot, 0.1, 0.0, 0.0), seg(4.0, Gait::Trot, 0.1, 0.05, 0.0)])
+            .with_max_acceleration(0.05)
+            .expect("ramp");
+        assert!(steering(&[seg(0.0, Gait::Trot, 0.1, 0.0, 0.0)]).with_max_acceleration(0.0).is_err());
+        // From the start (0.5 s) the vx climbs 0.05 m/s per s: 0.1 is reached at 2.5 s.
+        assert!((s.body_velocity(1.5, s.start).x - 0.05).abs() < 1e-12);
+        assert!((s.body_velocity(3.0, s.start).x - 0.1).abs() < 1e-12);
+        assert!((s.ramp_time(0) - 2.0).abs() < 1e-12 && (s.ramp_time(1) - 1.0).abs() < 1e-12);
+        assert!((s.body_velocity(4.5, s.start).y - 0.025).abs() < 1e-12);
+        let v = s.body_velocity(5.0, s.start);
+        assert!((v.x - 0.1).abs() < 1e-12 && (v.y - 0.05).abs() < 1e-12, "{v:?}");
+        // Travel to 2.5 s: the ramp's triangle, 0.5 * 2 s * 0.1 m/s.
+        assert!((s.travel(0.0, 2.5).x - 0.1).abs() < 1e-3, "{:?}", s.travel(0.0, 2.5));
     }
 }

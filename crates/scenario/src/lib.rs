@@ -1,7 +1,8 @@
 //! Scenario files of quadgait: the TOML schema, its defaults, validation, and `--set KEY=VALUE` overrides.
 //!
 //! A scenario is one TOML file with the sections `[robot]`, `[gait]`, `[kinematics]`, `[mpc]`, `[trial]`,
-//! `[push]`, `[disturbance]`, `[fall]`, `[control]`, `[runtime]` and `[verdict]`. Every key has a default, so an empty file is a valid
+//! `[push]`, `[disturbance]`, `[fall]`, `[control]`, `[runtime]`, `[wbc]`, `[terrain]`, `[plant]`, `[sensing]` and
+//! `[verdict]`. Every key has a default, so an empty file is a valid
 //! (standing) scenario; unknown keys are refused. Gait-dependent defaults (step time, horizons, footstep
 //! weight) follow the seed report: trot 0.8 s steps with C = 160, P = 320; walk 0.5 s steps with C = 100, P = 200.
 //!
@@ -14,6 +15,8 @@
 //! ```
 
 use serde::Deserialize;
+
+pub use quadgait_terrain::{Terrain, TerrainKind};
 use std::path::{Path, PathBuf};
 
 /// Every way loading a scenario can fail; each names the file and, where there is one, the key.
@@ -128,11 +131,24 @@ pub struct Gait {
     /// steps the closed loop realizes at every heading (docs/measurements.md). The kinematic box
     /// is wider: it also bounds the MPC's footstep corrections.
     pub max_step_length: Option<f64>,
-    /// Duration of one step, s. Default: trot 0.8, walk 0.5.
+    /// Duration of one step, s. Default: trot 0.8, walk 0.5. With a `[[command]]` schedule it is
+    /// the longest step time: a segment steps at `T = clamp(max_step_length / (n |v_foot|),
+    /// min_step_time, step_time)` (n steps per cycle: trot 2, walk 4; `v_foot` the fastest foot's
+    /// commanded velocity), the longest step time whose step stays within `max_step_length`.
     pub step_time: Option<f64>,
+    /// Shortest step time a commanded segment may choose, s (see [`Gait::step_time`]). Default
+    /// (unset): `step_time`, so every segment keeps the gait's step time and a faster command is
+    /// cut instead. Shorter steps walk faster with the same step length, at more torque.
+    pub min_step_time: Option<f64>,
+    /// With a `[[command]]` schedule: the largest change of the commanded body velocity (vx, vy),
+    /// m/s². A moving segment ramps to its velocity from the previous one's (from standing at the
+    /// first step) at this rate. Default (unset): step changes. A fast start on a step change
+    /// asks the whole speed of the first step.
+    pub max_acceleration: Option<f64>,
     /// Duration of the moving phase inside a step (feet in the air), s. Default: trot 0.5, walk
     /// 0.35. Longer swings slow the feet but shorten the four-feet phase in which the CoM
-    /// feedback's gate opens.
+    /// feedback's gate opens. A commanded segment that steps faster than `step_time` keeps the
+    /// ratio: its swing is `swing_time T / step_time`.
     pub swing_time: Option<f64>,
     /// Apex height of the quadratic swing profile, m. Default 0.03 (the seed's 0.02 leaves less
     /// clearance for long steps and pushes; docs/measurements.md).
@@ -167,6 +183,8 @@ impl Default for Gait {
             step_length: 0.15,
             max_step_length: None,
             step_time: None,
+            min_step_time: None,
+            max_acceleration: None,
             swing_time: None,
             swing_height: 0.03,
             initial_stance: 0.5,
@@ -196,6 +214,10 @@ impl Gait {
             GaitKind::Walk => 0.5,
             _ => 0.8,
         })
+    }
+    /// [`Gait::min_step_time`] with its default (`step_time`) when unset, s.
+    pub fn min_step_time(&self) -> f64 {
+        self.min_step_time.unwrap_or_else(|| self.step_time())
     }
     /// Moving-phase duration, s, with the gait's default when unset.
     pub fn swing_time(&self) -> f64 {
@@ -334,6 +356,83 @@ pub struct Fall {
 impl Default for Fall {
     fn default() -> Self {
         Fall { min_base_height: 0.25, max_tilt_deg: 30.0 }
+    }
+}
+
+/// Steepest `terrain.slope_deg` accepted, degrees: ANYmal's stance cannot stand a steeper plane
+/// with a level base (the uphill knees run out of reach), whatever the friction.
+pub const MAX_SLOPE_DEG: f64 = 20.0;
+
+/// `[plant]`: how the simulated robot differs from the controller's model (the URDF), which the
+/// controller keeps. Defaults: the model itself.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Plant {
+    /// A mass fixed to the base, kg (0: none).
+    pub payload_mass: f64,
+    /// Where the payload's centre of mass sits, m, base frame.
+    pub payload_offset: [f64; 3],
+    /// Factor on every link's mass and inertia (1).
+    pub mass_scale: f64,
+    /// Factor on the torque the motors deliver for a command (1; 0.7 = 30 % weaker).
+    pub torque_scale: f64,
+    /// Viscous damping in every actuated joint, N m s/rad (0).
+    pub joint_damping: f64,
+}
+
+impl Default for Plant {
+    fn default() -> Self {
+        Plant { payload_mass: 0.0, payload_offset: [0.0; 3], mass_scale: 1.0, torque_scale: 1.0, joint_damping: 0.0 }
+    }
+}
+
+impl Plant {
+    /// Whether the plant is the model itself.
+    pub fn is_model(&self) -> bool {
+        *self == Plant::default()
+    }
+}
+
+/// `[sensing]`: what the controller reads of the simulated state. Zero-mean Gaussian noise, one
+/// sigma per key, drawn independently per component and physics step from `seed`; defaults: exact.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensing {
+    /// Base position, m.
+    pub base_position_noise: f64,
+    /// Base orientation, rad: each component of a small rotation vector applied to the true one.
+    pub base_orientation_noise: f64,
+    /// Base linear (m/s) and angular (rad/s) velocity.
+    pub base_velocity_noise: f64,
+    /// Joint angles, rad.
+    pub joint_angle_noise: f64,
+    /// Joint velocities, rad/s.
+    pub joint_velocity_noise: f64,
+    /// Random seed.
+    pub seed: u64,
+    /// Physics steps between a state and its use by the controller (0: none; 2 = 2 ms at 1 kHz).
+    pub delay_steps: u32,
+}
+
+impl Default for Sensing {
+    fn default() -> Self {
+        Sensing {
+            base_position_noise: 0.0,
+            base_orientation_noise: 0.0,
+            base_velocity_noise: 0.0,
+            joint_angle_noise: 0.0,
+            joint_velocity_noise: 0.0,
+            seed: 0,
+            delay_steps: 0,
+        }
+    }
+}
+
+impl Sensing {
+    /// Whether the controller reads the exact, current state.
+    pub fn is_exact(&self) -> bool {
+        let s = Sensing { seed: 0, ..*self };
+        s == Sensing::default()
     }
 }
 
@@ -578,6 +677,9 @@ pub struct Scenario {
     pub control: Control,
     pub runtime: Runtime,
     pub wbc: Wbc,
+    pub terrain: Terrain,
+    pub plant: Plant,
+    pub sensing: Sensing,
     pub verdict: Verdict,
     /// `[[command]]`: the velocity command schedule. Empty: one constant segment from `[gait]`
     /// (`kind`, `heading_deg`, `step_length`) with the body's yaw held at 0. Given, its moving gait
@@ -791,6 +893,7 @@ impl Scenario {
                 return bad(key, format!("must be > 0, got {v}"));
             }
         }
+        self.validate_robust()?;
         if self.control.ik_iterations == 0 {
             return bad("control.ik_iterations", "must be at least 1".into());
         }
@@ -838,6 +941,106 @@ impl Scenario {
         }
         if self.mpc.footsteps == 0 {
             return bad("mpc.footsteps", "must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+impl Scenario {
+    /// `[terrain]`, `[plant]`, `[sensing]` and `gait.min_step_time`.
+    fn validate_robust(&self) -> Result<(), ScenarioError> {
+        let bad = |key: &str, reason: String| {
+            Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
+        };
+        let t = &self.terrain;
+        let finite_non_negative: [(&str, f64); 12] = [
+            ("terrain.slope_deg", t.slope_deg),
+            ("terrain.step_height", t.step_height),
+            ("terrain.block_height", t.block_height),
+            ("plant.payload_mass", self.plant.payload_mass),
+            ("plant.joint_damping", self.plant.joint_damping),
+            ("sensing.base_position_noise", self.sensing.base_position_noise),
+            ("sensing.base_orientation_noise", self.sensing.base_orientation_noise),
+            ("sensing.base_velocity_noise", self.sensing.base_velocity_noise),
+            ("sensing.joint_angle_noise", self.sensing.joint_angle_noise),
+            ("sensing.joint_velocity_noise", self.sensing.joint_velocity_noise),
+            ("terrain.step_start", t.step_start),
+            ("gait.min_step_time", self.gait.min_step_time()),
+        ];
+        for (key, v) in finite_non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(key, format!("must be a finite number >= 0, got {v}"));
+            }
+        }
+        for (key, v) in [
+            ("terrain.step_depth", t.step_depth),
+            ("terrain.block_size", t.block_size),
+            ("plant.mass_scale", self.plant.mass_scale),
+            ("plant.torque_scale", self.plant.torque_scale),
+            ("gait.min_step_time", self.gait.min_step_time()),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, format!("must be a finite number > 0, got {v}"));
+            }
+        }
+        if let Some(a) = self.gait.max_acceleration.filter(|a| !(a.is_finite() && *a > 0.0)) {
+            return bad("gait.max_acceleration", format!("must be a finite number > 0, got {a}"));
+        }
+        if !t.slope_heading_deg.is_finite() {
+            return bad("terrain.slope_heading_deg", format!("must be finite, got {}", t.slope_heading_deg));
+        }
+        if self.plant.payload_offset.iter().any(|v| !v.is_finite() || v.abs() > 1.0) {
+            return bad("plant.payload_offset", "must be three finite numbers within 1 m of the base (m)".into());
+        }
+        if self.plant.mass_scale > 3.0 {
+            return bad(
+                "plant.mass_scale",
+                format!("{} is beyond 3 (the robot could not stand)", self.plant.mass_scale),
+            );
+        }
+        if self.plant.torque_scale > 10.0 {
+            return bad("plant.torque_scale", format!("{} is beyond 10", self.plant.torque_scale));
+        }
+        if self.plant.payload_mass > 100.0 {
+            return bad("plant.payload_mass", format!("{} kg is beyond 100 kg", self.plant.payload_mass));
+        }
+        if self.sensing.delay_steps > 1000 {
+            return bad("sensing.delay_steps", format!("{} is more than 1000 physics steps", self.sensing.delay_steps));
+        }
+        if t.kind == TerrainKind::Slope {
+            if t.slope_deg > MAX_SLOPE_DEG {
+                return bad(
+                    "terrain.slope_deg",
+                    format!("{} deg is steeper than {MAX_SLOPE_DEG} deg: the stance cannot stand on it", t.slope_deg),
+                );
+            }
+            let need = t.slope_deg.to_radians().tan();
+            if need >= self.trial.friction {
+                return bad(
+                    "terrain.slope_deg",
+                    format!(
+                        "{} deg needs friction above tan(slope) = {need:.2}, trial.friction is {}: the stance would slide",
+                        t.slope_deg, self.trial.friction
+                    ),
+                );
+            }
+        }
+        if t.kind == TerrainKind::Steps {
+            if t.step_height > 0.15 {
+                return bad("terrain.step_height", format!("{} m is higher than 0.15 m", t.step_height));
+            }
+            if t.step_count == 0 || t.step_count > 100 {
+                return bad("terrain.step_count", format!("must be in 1..=100, got {}", t.step_count));
+            }
+        }
+        if t.kind == TerrainKind::Blocks && t.block_height > 0.1 {
+            return bad("terrain.block_height", format!("{} m is higher than 0.1 m", t.block_height));
+        }
+        if self.gait.min_step_time() > self.gait.step_time() {
+            return bad(
+                "gait.min_step_time",
+                format!("{} s is longer than gait.step_time {} s", self.gait.min_step_time(), self.gait.step_time()),
+            );
         }
         Ok(())
     }
