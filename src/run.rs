@@ -95,8 +95,18 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     }
     let mut sim = Sim::from_robot(su.robot.clone(), &su.trial.sim)?;
     let r = &scenario.robot;
-    let stance =
-        trial::solve_stance(&mut sim, &scenario.source, r.com_height, r.length, r.half_width, su.control.ik_damping)?;
+    let dims = (r.com_height, r.length, r.half_width);
+    let ground = &su.trial.ground;
+    let stance = trial::solve_stance_on(&mut sim, &scenario.source, dims, su.control.ik_damping, ground)?;
+    // The world differs from the model only after the stance is solved on the model.
+    if !ground.is_flat() {
+        sim.set_ground_height(ground.plane_z())?;
+        sim.add_ground_boxes(&ground.boxes())?;
+    }
+    let p = &su.trial.plant;
+    if !p.is_model() {
+        sim.apply_plant(p)?;
+    }
     sim.set_state(&stance.state)?;
     let options = Options {
         control: su.control,

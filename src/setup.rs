@@ -230,6 +230,13 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             .collect(),
         gait_timing: gait_timing(s),
         max_acceleration: s.gait.max_acceleration.unwrap_or(f64::INFINITY),
+        // The planner's frame has its origin at the hind feet's middle: world x = planner x - length / 2.
+        ground: (s.terrain.known && s.terrain.kind != quadgait_scenario::TerrainKind::Flat).then(|| {
+            quadgait_planner::KnownGround {
+                ground: quadgait_terrain::Ground::new(&s.terrain),
+                origin: [-s.robot.length / 2.0, 0.0],
+            }
+        }),
     })
 }
 

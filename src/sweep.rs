@@ -12,6 +12,47 @@
 //! or, instead of `[grid]`, a list of cases, each `[[case]]` with `set = ["KEY=VALUE", ...]`.
 //! Grid values are any TOML values (`"push.force" = [[0.0, 100.0, 0.0]]` sweeps a vector).
 //!
+//! # Push maps
+//!
+//! Instead of `[grid]` or `[[case]]`, a `[push_map]` table sweeps pushes on the base from every side
+//! ([`PushMap`]):
+//! ```toml
+//! base = "../trot_phi0.toml"
+//! set = ["trial.duration=12"]                  # may not set push.* itself
+//! [push_map]
+//! directions_deg = [0.0, 90.0, 180.0, 270.0]   # world frame, degrees from +x counter-clockwise
+//! onsets = [6.3, 6.7]                          # push start times, s (absolute; say in a comment which
+//!                                              # moments of the gait cycle they are)
+//! impulses = [10.0, 20.0, 30.0]                # N s
+//! duration = 0.1                               # s, default 0.1
+//! target_ns = 20.0                             # optional: a dashed ring on push_map.png, N s
+//! ```
+//! It is a generated case list: the cartesian product, direction slowest, then onset, then impulse,
+//! each case with the overrides `push.force=[F cos d, F sin d, 0.0]` (`F` = impulse / duration, N,
+//! components rounded to 1e-6 N), `push.start=onset`, `push.duration=duration` after the sweep's `set`.
+//! So `--list`, `--shard`, `--collect` and `exit.json` work as for any sweep. Its results.csv columns
+//! are [`PUSH_MAP_KEYS`]: `push_map.direction_deg` and `push_map.impulse_ns` label the case (no trial is
+//! given them), then the three overrides; results.png plots direction against impulse, the onsets
+//! overlaid. The lists must be non-empty, finite and without repeats (directions also not modulo
+//! 360 deg), impulses > 0, onsets >= 0, duration and target > 0, and every push must end within its
+//! trial's `trial.duration`; errors name the sweep file and the key (`push_map.impulses`), exit 2.
+//!
+//! After a direct run (not a `--shard` run, which holds only its share) and after `--collect`, a push
+//! map also writes next to results.csv ([`write_push_map`]):
+//! - `push_map.csv`, one row per direction and onset in case order: `direction_deg`, `onset_s`,
+//!   `max_impulse_survived_ns` (the largest impulse such that it and every smaller impulse of that
+//!   direction and onset passed; 0 when the smallest did not: [`max_impulse_survived`]),
+//!   `all_onsets_ns` (the least of those over the direction's onsets, repeated on its rows),
+//!   `first_failure_ns` and `first_failure` (the smallest impulse that did not pass: `fell` or
+//!   `failed`), `missing` (the trials of the row without a summary, `NNN` space-separated).
+//!   A pass ([`PushOutcome::of`]) is what results.csv shows as one: `fell` false, exit status 0 and
+//!   `passed` (the verdict) true (a scenario without a verdict, a stand: not false). A push that
+//!   topples the robot is a fall, never a pass. A trial without a summary (not collected, not run,
+//!   or one that could not start) is missing, never a pass nor a fall: a maximum it leaves open (it lies
+//!   below the first failure) is an empty cell, and so is `all_onsets_ns` of its direction.
+//! - `push_map.png` ([`quadgait_viz::plot_push_map`]): polar, 0 deg to the right, radius in N s, one
+//!   closed line per onset, the least over the onsets bold, rings at the impulses, the target dashed.
+//!
 //! Every trial's overrides are validated with [`Scenario::from_str_with`]
 //! before any trial runs. Trial `i` runs as `quadgait trial BASE --set ...
 //! --out DIR/trials/NNN` (separate processes, because in-process DART worlds
@@ -37,9 +78,9 @@
 //!   scenario, every `--set`, `--out DIR/trials/NNN`. It is the very argument list
 //!   a direct run passes ([`trial_args`]), so a line copied to another machine
 //!   with the same paths runs the same trial.
-//! - `--collect DIR...` ([`collect`]) rebuilds `results.csv` and `results.png` from the
-//!   trial folders under the given folders, as a direct run of the whole sweep
-//!   would have written them.
+//! - `--collect DIR...` ([`collect`]) rebuilds `results.csv` and `results.png` (and a push map's
+//!   `push_map.csv` and `push_map.png`) from the trial folders under the given folders, as a direct
+//!   run of the whole sweep would have written them.
 //!
 //! A direct (or sharded) run writes [`EXIT_FILE`] (`exit.json`: the trial
 //! process's exit code, signal and wall time) into each trial's folder next to
@@ -82,6 +123,23 @@ struct RawSweep {
     grid: Option<GridTable>,
     #[serde(default)]
     case: Vec<RawCase>,
+    push_map: Option<RawPushMap>,
+}
+
+/// `[push_map]` as written (checked by [`PushMap::from_raw`]).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPushMap {
+    directions_deg: Vec<f64>,
+    onsets: Vec<f64>,
+    impulses: Vec<f64>,
+    #[serde(default = "default_push_map_duration")]
+    duration: f64,
+    target_ns: Option<f64>,
+}
+
+fn default_push_map_duration() -> f64 {
+    PUSH_MAP_DURATION
 }
 
 #[derive(Debug, Deserialize)]
@@ -174,6 +232,8 @@ pub struct Sweep {
     pub keys: Vec<String>,
     /// The trials, in run (and row) order.
     pub trials: Vec<TrialSpec>,
+    /// The `[push_map]` table the trials were generated from (`None`: a `[grid]` or `[[case]]` sweep).
+    pub push_map: Option<PushMap>,
 }
 
 fn invalid(file: &Path, key: &str, reason: impl Into<String>) -> AppError {
@@ -228,13 +288,61 @@ impl Sweep {
                 return Err(invalid(path, "set", format!("`{s}` is not KEY=VALUE")));
             }
         }
+        if let Some(pm) = raw.push_map {
+            if raw.grid.is_some() || !raw.case.is_empty() {
+                return Err(invalid(path, "push_map", "use either [push_map] or [grid]/[[case]], not both"));
+            }
+            let pm = PushMap::from_raw(path, pm)?;
+            let (keys, trials) = Self::expand_push_map(path, &pm, &raw.set)?;
+            return Ok(Sweep { source: path.to_path_buf(), name, base, keys, trials, push_map: Some(pm) });
+        }
         let (keys, trials) = match (raw.grid, raw.case.is_empty()) {
             (Some(_), false) => return Err(invalid(path, "case", "use either [grid] or [[case]], not both")),
-            (None, true) => return Err(invalid(path, "grid", "a sweep needs a [grid] table or [[case]] entries")),
+            (None, true) => {
+                return Err(invalid(
+                    path,
+                    "grid",
+                    "a sweep needs a [grid] table, [[case]] entries or a [push_map] table",
+                ))
+            }
             (Some(grid), true) => Self::expand_grid(path, grid, &raw.set)?,
             (None, false) => Self::expand_cases(path, &raw.case, &raw.set)?,
         };
-        Ok(Sweep { source: path.to_path_buf(), name, base, keys, trials })
+        Ok(Sweep { source: path.to_path_buf(), name, base, keys, trials, push_map: None })
+    }
+
+    /// The cases of a `[push_map]`: direction slowest, then onset, then impulse, each with
+    /// `push.force`, `push.start` and `push.duration` after the sweep's `set` (which may not set
+    /// `push.*` itself). The keys are [`PUSH_MAP_KEYS`].
+    fn expand_push_map(
+        path: &Path,
+        pm: &PushMap,
+        common: &[String],
+    ) -> Result<(Vec<String>, Vec<TrialSpec>), AppError> {
+        if let Some(s) = common.iter().find(|s| split_assignment(s).is_some_and(|(k, _)| k.starts_with("push."))) {
+            return Err(invalid(
+                path,
+                "set",
+                format!("`{s}`: [push_map] sets push.force, push.start and push.duration itself"),
+            ));
+        }
+        let float = toml::Value::Float;
+        let mut trials = Vec::with_capacity(pm.trials());
+        for &d in &pm.directions_deg {
+            for &onset in &pm.onsets {
+                for &impulse in &pm.impulses {
+                    let force = toml::Value::Array(pm.force(d, impulse).into_iter().map(float).collect());
+                    let (start, duration) = (float(onset), float(pm.duration));
+                    let mut set = common.to_vec();
+                    set.push(format!("push.force={}", value_text(&force)));
+                    set.push(format!("push.start={}", value_text(&start)));
+                    set.push(format!("push.duration={}", value_text(&duration)));
+                    let values = vec![Some(float(d)), Some(float(impulse)), Some(start), Some(force), Some(duration)];
+                    trials.push(TrialSpec { index: trials.len(), set, values });
+                }
+            }
+        }
+        Ok((PUSH_MAP_KEYS.iter().map(|k| k.to_string()).collect(), trials))
     }
 
     fn expand_grid(path: &Path, grid: GridTable, common: &[String]) -> Result<(Vec<String>, Vec<TrialSpec>), AppError> {
@@ -319,7 +427,24 @@ impl Sweep {
         let text = std::fs::read_to_string(&self.base)
             .map_err(|e| invalid(&self.source, "base", format!("{}: cannot read: {e}", self.base.display())))?;
         for t in &self.trials {
-            if let Err(e) = Scenario::from_str_with(&text, &self.base, &t.set) {
+            let scenario = Scenario::from_str_with(&text, &self.base, &t.set);
+            if let (Ok(sc), Some(_)) = (&scenario, &self.push_map) {
+                // A push that would end after the trial is never applied whole: its trial would pass for nothing.
+                if sc.push.start + sc.push.duration > sc.trial.duration + 1e-9 {
+                    return Err(invalid(
+                        &self.source,
+                        "push_map.onsets",
+                        format!(
+                            "trial {}: the push at {} s for {} s ends after trial.duration = {} s",
+                            trial_dir_name(t.index, self.trials.len()),
+                            sc.push.start,
+                            sc.push.duration,
+                            sc.trial.duration
+                        ),
+                    ));
+                }
+            }
+            if let Err(e) = scenario {
                 let key = match &e {
                     ScenarioError::Override { assignment, .. } => {
                         assignment.split_once('=').map(|(k, _)| k.trim().to_string()).unwrap_or(assignment.clone())
@@ -926,6 +1051,8 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
     let overlaid: Vec<&str> = (0..sweep.keys.len())
         .filter(|k| !axes.contains(k))
         .filter(|&k| varies(sweep.trials.iter().map(|t| t.values.get(k).cloned().flatten())))
+        // A push map's force follows from its direction and impulse (the axes): it overlays nothing.
+        .filter(|&k| !(sweep.push_map.is_some() && sweep.keys[k] == "push.force"))
         .map(|k| sweep.keys[k].as_str())
         .collect();
     if !overlaid.is_empty() && !axes.is_empty() {
@@ -1011,6 +1138,359 @@ pub fn collect(sweep: &Sweep, dirs: &[PathBuf]) -> Collected {
         }));
     }
     Collected { report: SweepReport { results, total, interrupted: false }, missing }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Push maps
+// ---------------------------------------------------------------------------------------------
+
+/// `[push_map] duration` when the table gives none, s.
+pub const PUSH_MAP_DURATION: f64 = 0.1;
+
+/// The swept keys (results.csv columns) of a `[push_map]` sweep, in order. The first two are
+/// labels of the case, not scenario keys (no trial is given them); the other three are the
+/// overrides every case passes.
+pub const PUSH_MAP_KEYS: [&str; 5] =
+    ["push_map.direction_deg", "push_map.impulse_ns", "push.start", "push.force", "push.duration"];
+
+/// A checked `[push_map]` table: pushes on the base from every direction, at several onsets,
+/// of increasing impulse (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PushMap {
+    /// World frame, degrees from +x counter-clockwise, in file order.
+    pub directions_deg: Vec<f64>,
+    /// Push start times, s, in file order.
+    pub onsets: Vec<f64>,
+    /// Impulses, N s, in file order (the map sorts them).
+    pub impulses: Vec<f64>,
+    /// How long each push lasts, s.
+    pub duration: f64,
+    /// A target impulse drawn as a dashed ring on push_map.png, N s.
+    pub target_ns: Option<f64>,
+}
+
+impl PushMap {
+    /// Check a raw table: non-empty lists of finite, distinct values; impulses > 0, onsets >= 0,
+    /// duration > 0, target > 0; no two directions the same modulo 360 deg; at most [`MAX_TRIALS`]
+    /// cases. Errors name the sweep file and the key (`push_map.impulses`, ...).
+    fn from_raw(path: &Path, raw: RawPushMap) -> Result<PushMap, AppError> {
+        let list = |name: &str, v: &[f64], min: f64, strict: bool| -> Result<(), AppError> {
+            let key = format!("push_map.{name}");
+            if v.is_empty() {
+                return Err(invalid(path, &key, "empty list"));
+            }
+            for &x in v {
+                let ok = x.is_finite() && if strict { x > min } else { x >= min };
+                if !ok {
+                    let rule = if min == f64::NEG_INFINITY {
+                        "finite numbers".to_string()
+                    } else {
+                        format!("finite numbers {} {min}", if strict { ">" } else { ">=" })
+                    };
+                    return Err(invalid(path, &key, format!("must hold {rule}, got {x}")));
+                }
+            }
+            let norm = |x: f64| if name == "directions_deg" { x.rem_euclid(360.0) } else { x };
+            for (i, &a) in v.iter().enumerate() {
+                if let Some(&b) = v[..i].iter().find(|&&b| norm(b) == norm(a)) {
+                    let same = if b == a { String::new() } else { format!(" (as {b})") };
+                    return Err(invalid(path, &key, format!("{a} is given twice{same}")));
+                }
+            }
+            Ok(())
+        };
+        list("directions_deg", &raw.directions_deg, f64::NEG_INFINITY, false)?;
+        list("onsets", &raw.onsets, 0.0, false)?;
+        list("impulses", &raw.impulses, 0.0, true)?;
+        if !(raw.duration.is_finite() && raw.duration > 0.0) {
+            return Err(invalid(
+                path,
+                "push_map.duration",
+                format!("must be a finite number > 0 (s), got {}", raw.duration),
+            ));
+        }
+        if let Some(t) = raw.target_ns.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(invalid(path, "push_map.target_ns", format!("must be a finite number > 0 (N s), got {t}")));
+        }
+        let n = raw.directions_deg.len().checked_mul(raw.onsets.len()).and_then(|n| n.checked_mul(raw.impulses.len()));
+        if n.is_none_or(|n| n > MAX_TRIALS) {
+            return Err(invalid(path, "push_map", format!("the push map has more than {MAX_TRIALS} trials")));
+        }
+        Ok(PushMap {
+            directions_deg: raw.directions_deg,
+            onsets: raw.onsets,
+            impulses: raw.impulses,
+            duration: raw.duration,
+            target_ns: raw.target_ns,
+        })
+    }
+
+    /// Number of cases: directions x onsets x impulses.
+    pub fn trials(&self) -> usize {
+        self.directions_deg.len() * self.onsets.len() * self.impulses.len()
+    }
+
+    /// The trial index of direction `d`, onset `o`, impulse `i` (indices into the lists):
+    /// the direction varies slowest, the impulse fastest.
+    pub fn index(&self, d: usize, o: usize, i: usize) -> usize {
+        (d * self.onsets.len() + o) * self.impulses.len() + i
+    }
+
+    /// `push.force` of a push of `impulse_ns` toward `direction_deg`: `[F cos d, F sin d, 0]` with
+    /// `F = impulse / duration` (N), each component rounded to 1e-6 N (so 90 deg gives an x of 0,
+    /// not 6e-15) and never -0.
+    pub fn force(&self, direction_deg: f64, impulse_ns: f64) -> [f64; 3] {
+        let f = impulse_ns / self.duration;
+        let (s, c) = direction_deg.to_radians().sin_cos();
+        let round = |x: f64| {
+            let r = (x * 1e6).round() / 1e6;
+            r + 0.0
+        };
+        [round(f * c), round(f * s), 0.0]
+    }
+}
+
+/// What one push-map trial says about its push.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PushOutcome {
+    /// Ran to its end without falling or halting, and its verdict passed (a scenario without a
+    /// verdict, a stand: ran to its end without falling or halting).
+    Passed,
+    /// The summary says it fell.
+    Fell,
+    /// Did not fall, but halted or failed its verdict.
+    Failed,
+    /// No summary to judge: not found by `--collect`, not run (Ctrl-C), or a trial that could not
+    /// start or died without writing one. Never counted as a pass, nor as a fall.
+    Missing,
+}
+
+impl PushOutcome {
+    /// The outcome of a trial's row (`None`: no row at all). The pass is the one results.csv shows:
+    /// `fell` false, exit status 0 and `passed` not false.
+    pub fn of(r: Option<&TrialResult>) -> PushOutcome {
+        let Some(r) = r else { return PushOutcome::Missing };
+        match r.fell {
+            None => PushOutcome::Missing,
+            Some(true) => PushOutcome::Fell,
+            Some(false) if r.error.is_none() && r.exit_code == Some(0) && r.passed != Some(false) => {
+                PushOutcome::Passed
+            }
+            Some(false) => PushOutcome::Failed,
+        }
+    }
+
+    /// `passed`, `fell`, `failed`, `missing`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            PushOutcome::Passed => "passed",
+            PushOutcome::Fell => "fell",
+            PushOutcome::Failed => "failed",
+            PushOutcome::Missing => "missing",
+        }
+    }
+}
+
+/// The largest impulse such that it and every smaller impulse passed, from `(impulse, outcome)`
+/// pairs of one direction and onset in any order: 0 when the smallest did not pass; `None` when a
+/// [`PushOutcome::Missing`] trial comes before the first one that did not pass (the maximum is not
+/// known). A pass above a failure does not count: a fall at 20 N s with passes at 10 and 30 N s gives 10.
+pub fn max_impulse_survived(outcomes: &[(f64, PushOutcome)]) -> Option<f64> {
+    let mut sorted = outcomes.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = 0.0;
+    for (impulse, o) in sorted {
+        match o {
+            PushOutcome::Passed => best = impulse,
+            PushOutcome::Fell | PushOutcome::Failed => return Some(best),
+            PushOutcome::Missing => return None,
+        }
+    }
+    Some(best)
+}
+
+/// One row of push_map.csv: a direction and an onset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PushMapRow {
+    pub direction_deg: f64,
+    pub onset_s: f64,
+    /// [`max_impulse_survived`] over this direction's and onset's impulses, N s.
+    pub max_impulse_survived_ns: Option<f64>,
+    /// The least `max_impulse_survived_ns` over the direction's onsets (`None` when one of them is unknown), N s.
+    pub all_onsets_ns: Option<f64>,
+    /// The smallest impulse that fell or failed, and which.
+    pub first_failure: Option<(f64, PushOutcome)>,
+    /// The trials of this direction and onset that are [`PushOutcome::Missing`] (indices).
+    pub missing: Vec<usize>,
+}
+
+/// The push map of a `[push_map]` sweep from its rows (any subset, by index; a trial without a
+/// row is missing): one row per direction and onset, in case order. Empty for other sweeps.
+pub fn push_map_rows(sweep: &Sweep, results: &[TrialResult]) -> Vec<PushMapRow> {
+    let Some(pm) = &sweep.push_map else { return Vec::new() };
+    let mut by_index: Vec<Option<&TrialResult>> = vec![None; sweep.trials.len()];
+    for r in results {
+        if let Some(slot) = by_index.get_mut(r.index) {
+            *slot = Some(r);
+        }
+    }
+    let mut rows = Vec::with_capacity(pm.directions_deg.len() * pm.onsets.len());
+    for (d, &direction_deg) in pm.directions_deg.iter().enumerate() {
+        let first = rows.len();
+        for (o, &onset_s) in pm.onsets.iter().enumerate() {
+            let outcomes: Vec<(f64, PushOutcome)> = pm
+                .impulses
+                .iter()
+                .enumerate()
+                .map(|(i, &imp)| (imp, PushOutcome::of(by_index.get(pm.index(d, o, i)).copied().flatten())))
+                .collect();
+            let mut missing: Vec<usize> = (0..pm.impulses.len())
+                .filter(|&i| outcomes[i].1 == PushOutcome::Missing)
+                .map(|i| pm.index(d, o, i))
+                .collect();
+            missing.sort_unstable();
+            let first_failure = outcomes
+                .iter()
+                .filter(|(_, o)| matches!(o, PushOutcome::Fell | PushOutcome::Failed))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .copied();
+            rows.push(PushMapRow {
+                direction_deg,
+                onset_s,
+                max_impulse_survived_ns: max_impulse_survived(&outcomes),
+                all_onsets_ns: None,
+                first_failure,
+                missing,
+            });
+        }
+        let all =
+            rows[first..].iter().map(|r| r.max_impulse_survived_ns).try_fold(f64::INFINITY, |m, x| x.map(|x| m.min(x)));
+        for r in &mut rows[first..] {
+            r.all_onsets_ns = all;
+        }
+    }
+    rows
+}
+
+/// A number as push_map.csv writes it: Rust's shortest exact form (`45`, `6.3`, `0.1`).
+fn short_num(x: f64) -> String {
+    format!("{}", x + 0.0)
+}
+
+/// push_map.csv text: header `direction_deg,onset_s,max_impulse_survived_ns,all_onsets_ns,
+/// first_failure_ns,first_failure,missing`, one row per direction and onset. An empty maximum is
+/// unknown (a missing trial below the first failure); `missing` names the missing trials
+/// (`trials/NNN`, space-separated).
+pub fn push_map_csv(sweep: &Sweep, rows: &[PushMapRow]) -> String {
+    let mut text =
+        "direction_deg,onset_s,max_impulse_survived_ns,all_onsets_ns,first_failure_ns,first_failure,missing\n"
+            .to_string();
+    let total = sweep.trials.len();
+    for r in rows {
+        let opt = |v: Option<f64>| v.map(short_num).unwrap_or_default();
+        let missing: Vec<String> = r.missing.iter().map(|&i| trial_dir_name(i, total)).collect();
+        let cells = [
+            short_num(r.direction_deg),
+            short_num(r.onset_s),
+            opt(r.max_impulse_survived_ns),
+            opt(r.all_onsets_ns),
+            opt(r.first_failure.map(|f| f.0)),
+            r.first_failure.map(|f| f.1.as_str().to_string()).unwrap_or_default(),
+            missing.join(" "),
+        ];
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+/// The polar plot of a push map: one line per onset, the minimum over onsets, rings at the
+/// sweep's impulses, the target ring. `None` for a sweep without `[push_map]`.
+pub fn push_map_plot(sweep: &Sweep, rows: &[PushMapRow]) -> Option<quadgait_viz::PushMapPlot> {
+    let pm = sweep.push_map.as_ref()?;
+    let no = pm.onsets.len();
+    let radius = |o: usize| -> Vec<Option<f64>> {
+        (0..pm.directions_deg.len()).map(|d| rows.get(d * no + o).and_then(|r| r.max_impulse_survived_ns)).collect()
+    };
+    let series = (0..no)
+        .map(|o| quadgait_viz::PushMapSeries {
+            label: format!("push at {} s", short_num(pm.onsets[o])),
+            radii: radius(o),
+        })
+        .collect();
+    let all = quadgait_viz::PushMapSeries {
+        label: "every onset (least)".into(),
+        radii: (0..pm.directions_deg.len()).map(|d| rows.get(d * no).and_then(|r| r.all_onsets_ns)).collect(),
+    };
+    let mut rings = pm.impulses.clone();
+    rings.sort_by(f64::total_cmp);
+    let base = sweep.base.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let mut title =
+        format!("{} on {base}: largest impulse survived [N s], pushes of {} s", sweep.name, short_num(pm.duration));
+    let missing: usize = rows.iter().map(|r| r.missing.len()).sum();
+    if missing > 0 {
+        title.push_str(&format!(", {missing} of {} trials missing", sweep.trials.len()));
+    }
+    Some(quadgait_viz::PushMapPlot {
+        title,
+        directions_deg: pm.directions_deg.clone(),
+        series,
+        all,
+        rings,
+        target_ns: pm.target_ns,
+    })
+}
+
+/// For a `[push_map]` sweep (else nothing): write `dir/push_map.csv` and `dir/push_map.png` from
+/// the rows (`results`, by index: a direct run's finished trials or [`collect`]'s rows) and print
+/// the least impulse over the onsets per direction. A plot that cannot be drawn is reported on
+/// stderr, not an error.
+pub fn write_push_map(sweep: &Sweep, results: &[TrialResult], dir: &Path) -> Result<(), AppError> {
+    let Some(pm) = &sweep.push_map else { return Ok(()) };
+    std::fs::create_dir_all(dir).map_err(|source| AppError::Io { path: dir.to_path_buf(), source })?;
+    let rows = push_map_rows(sweep, results);
+    let csv = dir.join("push_map.csv");
+    std::fs::write(&csv, push_map_csv(sweep, &rows)).map_err(|source| AppError::Io { path: csv.clone(), source })?;
+    if let Some(plot) = push_map_plot(sweep, &rows) {
+        let png = dir.join("push_map.png");
+        if let Err(e) = quadgait_viz::plot_push_map(&png, &plot) {
+            eprintln!("quadgait sweep: {e}");
+        }
+    }
+    let no = pm.onsets.len();
+    let per_dir: Vec<String> = pm
+        .directions_deg
+        .iter()
+        .enumerate()
+        .map(|(d, &deg)| {
+            let v = rows.get(d * no).and_then(|r| r.all_onsets_ns).map(short_num).unwrap_or_else(|| "?".into());
+            format!("{} deg {v}", short_num(deg))
+        })
+        .collect();
+    let target = match pm.target_ns {
+        Some(t) => {
+            let met = (0..pm.directions_deg.len())
+                .filter(|&d| rows.get(d * no).and_then(|r| r.all_onsets_ns).is_some_and(|v| v >= t))
+                .count();
+            format!("; target {} N s met in {met} of {} directions", short_num(t), pm.directions_deg.len())
+        }
+        None => String::new(),
+    };
+    println!(
+        "push map, largest impulse survived at every onset (N s): {}{target}; {}",
+        per_dir.join(", "),
+        csv.display()
+    );
+    let missing: Vec<usize> = rows.iter().flat_map(|r| r.missing.iter().copied()).collect();
+    if !missing.is_empty() {
+        eprintln!(
+            "quadgait sweep: push map: {} of {} trials missing (no summary; never counted as a pass); \
+             a maximum they leave open is empty in push_map.csv",
+            missing.len(),
+            sweep.trials.len()
+        );
+    }
+    Ok(())
 }
 
 /// The flags of `quadgait sweep` (see `quadgait sweep --help`).
@@ -1104,6 +1584,14 @@ fn cli_inner(cmd: &SweepCommand) -> Result<ExitCode, AppError> {
         tally(&report.results),
         out.join("results.csv").display()
     );
+    // A shard holds only its share of the map: --collect of the shards writes it whole.
+    match shard {
+        None => write_push_map(&sweep, &report.results, &out)?,
+        Some(s) if sweep.push_map.is_some() => {
+            println!("shard {s}: push_map.csv and push_map.png are written by --collect of every shard's folder")
+        }
+        Some(_) => {}
+    }
     if report.interrupted {
         println!("interrupted: {} trial(s) not run or killed", report.total - report.results.len());
         return Ok(ExitCode::from(EXIT_INTERRUPTED));
@@ -1178,6 +1666,7 @@ fn collect_cli(sweep: &Sweep, dirs: &[PathBuf], out: &Path) -> Result<ExitCode, 
         tally(&found),
         out.join("results.csv").display()
     );
+    write_push_map(sweep, &c.report.results, out)?;
     if c.missing.is_empty() {
         return Ok(ExitCode::SUCCESS);
     }

@@ -558,13 +558,21 @@ fn settle_after_fall(
 /// CoM's ground projection (the origin), sphere centres at z = foot radius,
 /// base level with yaw 0, CoM at (0, 0, com_height). All in m.
 pub fn stance_targets(robot: &Robot, com_height: f64, length: f64, half_width: f64) -> IkTargets {
+    stance_targets_on(robot, com_height, length, half_width, &Ground::flat())
+}
+
+/// [`stance_targets`] on `ground`: each sphere centre `r` over the ground under it, the CoM
+/// `com_height` over the feet's mean ground height.
+pub fn stance_targets_on(robot: &Robot, com_height: f64, length: f64, half_width: f64, ground: &Ground) -> IkTargets {
     let r = robot.foot_radius;
-    let feet = std::array::from_fn(|leg| {
+    let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
         let fx = if leg % 2 == 0 { 1.0 } else { -1.0 }; // LF, RF front
         let sy = if leg < 2 { 1.0 } else { -1.0 }; // LF, LH left
-        [fx * length / 2.0, sy * half_width, r]
+        let (x, y) = (fx * length / 2.0, sy * half_width);
+        [x, y, r + ground.height_at(x, y)]
     });
-    IkTargets { com: [0.0, 0.0, com_height], base_rotation: rpy_to_rotation([0.0; 3]), feet }
+    let support = feet.iter().map(|f| f[2] - r).sum::<f64>() / 4.0;
+    IkTargets { com: [0.0, 0.0, com_height + support], base_rotation: rpy_to_rotation([0.0; 3]), feet }
 }
 
 /// Knee joints whose sign differs from [`STANDING_POSE`] (a flipped knee).
@@ -587,9 +595,24 @@ pub fn solve_stance(
     half_width: f64,
     damping: f64,
 ) -> Result<IkSolution, AppError> {
-    let targets = stance_targets(sim.robot(), com_height, length, half_width);
+    solve_stance_on(sim, source, (com_height, length, half_width), damping, &Ground::flat())
+}
+
+/// [`solve_stance`] on `ground` ([`stance_targets_on`]); `dims` = (com_height, length,
+/// half_width), m.
+pub fn solve_stance_on(
+    sim: &mut Sim,
+    source: &Path,
+    (com_height, length, half_width): (f64, f64, f64),
+    damping: f64,
+    ground: &Ground,
+) -> Result<IkSolution, AppError> {
+    let targets = stance_targets_on(sim.robot(), com_height, length, half_width, ground);
     let start = RobotState {
-        base: BaseState { position: [0.0, 0.0, STANDING_BASE_Z + (com_height - 0.46)], ..BaseState::default() },
+        base: BaseState {
+            position: [0.0, 0.0, STANDING_BASE_Z + (com_height - 0.46) + (targets.com[2] - com_height)],
+            ..BaseState::default()
+        },
         joint_q: STANDING_POSE,
         joint_dq: [0.0; 12],
     };

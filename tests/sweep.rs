@@ -98,9 +98,13 @@ fn every_shipped_sweep_parses_and_validates() {
         let s = Sweep::load(&path).unwrap_or_else(|e| panic!("{e}"));
         // Independent count: the product of the grid's list lengths (or the number of cases), read with toml.
         let table: toml::Table = toml::from_str(&std::fs::read_to_string(&path).expect("read")).expect("toml");
-        let want = match table.get("grid").and_then(|g| g.as_table()) {
-            Some(g) => g.values().map(|v| v.as_array().expect("list").len()).product::<usize>(),
-            None => table["case"].as_array().expect("cases").len(),
+        let len = |v: &toml::Value| v.as_array().expect("list").len();
+        let want = if let Some(g) = table.get("grid").and_then(|g| g.as_table()) {
+            g.values().map(len).product::<usize>()
+        } else if let Some(p) = table.get("push_map").and_then(|p| p.as_table()) {
+            ["directions_deg", "onsets", "impulses"].iter().map(|k| len(&p[*k])).product()
+        } else {
+            len(&table["case"])
         };
         assert_eq!(s.trials.len(), want, "{}", path.display());
         assert!(s.base.is_file(), "{}: base {}", path.display(), s.base.display());

@@ -1,6 +1,8 @@
 // quadgait's DART shim: owns a World (gravity -9.81 m/s^2 along z, a static
-// ground box with its top face at z = 0) and the robot Skeleton parsed from
-// URDF text. Everything fallible throws std::runtime_error with a message.
+// ground box with its top face at z = 0, and, only once add_ground_boxes is
+// called, immobile terrain skeletons of boxes) and the robot Skeleton parsed
+// from URDF text (changed only by apply_plant and set_joint_damping).
+// Everything fallible throws std::runtime_error with a message.
 #include "quadgait-dart/cpp/dart_shim.h"
 
 #include <array>
@@ -12,7 +14,9 @@
 #include <string>
 #include <vector>
 
+#include <dart/collision/CollisionFilter.hpp>
 #include <dart/collision/CollisionObject.hpp>
+#include <dart/collision/CollisionOption.hpp>
 #include <dart/collision/CollisionResult.hpp>
 #include <dart/collision/bullet/BulletCollisionDetector.hpp>
 #include <dart/collision/dart/DARTCollisionDetector.hpp>
@@ -21,7 +25,10 @@
 #include <dart/constraint/ConstraintSolver.hpp>
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/BoxShape.hpp>
+#include <dart/dynamics/DegreeOfFreedom.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
+#include <dart/dynamics/Inertia.hpp>
+#include <dart/dynamics/Joint.hpp>
 #include <dart/dynamics/ShapeNode.hpp>
 #include <dart/dynamics/Skeleton.hpp>
 #include <dart/dynamics/WeldJoint.hpp>
@@ -39,6 +46,11 @@ using dart::dynamics::SkeletonPtr;
 
 constexpr double kGroundSize = 200.0;  // m, edge of the ground box
 constexpr double kGroundThickness = 1.0;  // m
+// One terrain box in add_ground_boxes' slice: centre (3, m, world), half
+// extents (3, m), rotation box -> world (9, row-major).
+constexpr std::size_t kBoxValues = 15;
+// The payload of apply_plant: a solid cube of this edge (m) for its inertia.
+constexpr double kPayloadEdge = 0.1;
 // Fixed sizes of the per-step reads (RawState, RawControl, RawKinematics):
 // 18 DOFs (free base + 12 joints), 4 tracked points (the feet), contact
 // bodies as bits of a 64-bit mask.
@@ -215,6 +227,16 @@ struct DartSim::Impl {
   dart::simulation::WorldPtr world;
   SkeletonPtr robot;
   SkeletonPtr ground;
+  double friction = 0.0;  // the Coulomb coefficient of every shape
+  // add_ground_boxes: one immobile skeleton per call, one body holding its
+  // boxes as shape nodes. Empty unless called (the default world).
+  std::vector<SkeletonPtr> terrain;
+  std::vector<const BodyNode*> terrain_bodies;
+  // apply_plant / set_joint_damping: the URDF's inertias (one per URDF body,
+  // the payload comes after them) and DOF damping, saved on the first call.
+  std::vector<dart::dynamics::Inertia> urdf_inertia;
+  std::vector<double> urdf_damping;
+  BodyNode* payload = nullptr;
   std::vector<TrackedPoint> points;
   std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
   Eigen::VectorXd joint_forces;
@@ -248,6 +270,26 @@ struct DartSim::Impl {
       throw std::runtime_error("robot root joint is not a free joint");
     }
     return fj;
+  }
+
+  // A terrain box's body (the contact read counts it as ground). False at
+  // once in the default world (no terrain).
+  bool on_terrain(const BodyNode* b) const {
+    for (const BodyNode* t : terrain_bodies) {
+      if (t == b) return true;
+    }
+    return false;
+  }
+
+  // The world's collision filter, where pairs of static bodies are
+  // blacklisted (DART's default: a BodyNodeCollisionFilter).
+  dart::collision::BodyNodeCollisionFilter& body_filter() const {
+    auto filter = std::dynamic_pointer_cast<dart::collision::BodyNodeCollisionFilter>(
+        world->getConstraintSolver()->getCollisionOption().collisionFilter);
+    if (!filter) {
+      throw std::runtime_error("the world's collision filter is not DART's BodyNodeCollisionFilter");
+    }
+    return *filter;
   }
 };
 
@@ -296,6 +338,7 @@ DartSim::DartSim(rust::Str urdf_xml, rust::Str base_uri, double timestep,
 
   set_friction(robot, friction);
   set_friction(ground, friction);
+  impl_->friction = friction;
 
   auto world = dart::simulation::World::create("quadgait");
   world->setGravity(Eigen::Vector3d(0.0, 0.0, -9.81));
@@ -420,6 +463,177 @@ void DartSim::set_ext_force(rust::Str body, rust::Slice<const double> force) {
   impl_->ext_forces.emplace_back(b, f);
 }
 
+// Static terrain: every kBoxValues values of `boxes` are one box (centre,
+// half extents, rotation box -> world row-major). All are checked before any
+// is added; the boxes of one call become the shape nodes of one body welded
+// to the world in one immobile skeleton, with the ground's friction. The
+// pairs terrain-ground and terrain-terrain are blacklisted in the world's
+// collision filter: their overlap is by design (a box sunk into the ground)
+// and no contact of interest; the blacklist keeps it out of the collision
+// result (the solver's 1000-contact list) and the constraint solver.
+void DartSim::add_ground_boxes(rust::Slice<const double> boxes) {
+  try {
+    if (boxes.size() % kBoxValues != 0) {
+      throw std::runtime_error("expected " + std::to_string(kBoxValues) + " values per box, got " +
+                               std::to_string(boxes.size()));
+    }
+    const std::size_t n = boxes.size() / kBoxValues;
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Isometry3d>> parsed;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double* v = boxes.data() + kBoxValues * k;
+      const std::string which = "box " + std::to_string(k);
+      for (std::size_t i = 0; i < kBoxValues; ++i) {
+        if (!std::isfinite(v[i])) throw std::runtime_error(which + ": non-finite value");
+      }
+      const Eigen::Vector3d half(v[3], v[4], v[5]);
+      if (!(half.minCoeff() > 0.0)) throw std::runtime_error(which + ": half extents must be > 0");
+      Eigen::Matrix3d r;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r(i, j) = v[6 + 3 * i + j];
+      if ((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+          r.determinant() < 0.0) {
+        throw std::runtime_error(which + ": rotation is not a rotation matrix");
+      }
+      Eigen::Isometry3d tf = Eigen::Isometry3d::Identity();
+      tf.linear() = r;
+      tf.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+      parsed.emplace_back(half, tf);
+    }
+    if (n == 0) return;
+    std::lock_guard<std::mutex> lock(dart_mutex());
+    auto& filter = impl_->body_filter();
+    SkeletonPtr skel = dart::dynamics::Skeleton::create("terrain_" + std::to_string(impl_->terrain.size()));
+    auto pair = skel->createJointAndBodyNodePair<dart::dynamics::WeldJoint>();
+    BodyNode* body = pair.second;
+    body->setName("terrain");
+    for (const auto& [half, tf] : parsed) {
+      auto shape = std::make_shared<dart::dynamics::BoxShape>(2.0 * half);
+      auto* node = body->createShapeNodeWith<dart::dynamics::CollisionAspect, dart::dynamics::DynamicsAspect>(shape);
+      node->setRelativeTransform(tf);
+      node->getDynamicsAspect()->setFrictionCoeff(impl_->friction);
+    }
+    skel->setMobile(false);
+    for (std::size_t i = 0; i < impl_->ground->getNumBodyNodes(); ++i) {
+      filter.addBodyNodePairToBlackList(impl_->ground->getBodyNode(i), body);
+    }
+    for (const BodyNode* t : impl_->terrain_bodies) filter.addBodyNodePairToBlackList(t, body);
+    impl_->world->addSkeleton(skel);
+    impl_->terrain.push_back(skel);
+    impl_->terrain_bodies.push_back(body);
+  } catch (...) {
+    rethrow_named("add_ground_boxes");
+  }
+}
+
+// Moves the ground box so that its top face is the plane z (m): terrain that
+// reaches below z = 0 (a slope going down, blocks) stands on a lower plane.
+void DartSim::set_ground_height(double z) {
+  try {
+    if (!std::isfinite(z)) throw std::runtime_error("non-finite height");
+    std::lock_guard<std::mutex> lock(dart_mutex());
+    auto* joint = dynamic_cast<dart::dynamics::WeldJoint*>(impl_->ground->getRootJoint());
+    if (joint == nullptr) throw std::runtime_error("the ground has no weld joint");
+    Eigen::Isometry3d tf = Eigen::Isometry3d::Identity();
+    tf.translation() = Eigen::Vector3d(0.0, 0.0, z - 0.5 * kGroundThickness);
+    joint->setTransformFromParentBodyNode(tf);
+  } catch (...) {
+    rethrow_named("set_ground_height");
+  }
+}
+
+// The simulated plant differs from the URDF: every URDF body's mass and
+// rotational inertia times mass_scale (centres of mass kept), and, if
+// payload_mass > 0, a body welded to the root body at payload_offset (m, root
+// frame) with payload_mass at its origin and a kPayloadEdge cube's inertia,
+// without shapes. Each call replaces the previous one (from the URDF's
+// inertias, saved on the first call). The payload body, once created, stays
+// (a later payload_mass of 0 leaves it massless): DART 6.12's
+// BodyNode::remove() leaves the skeleton's Jacobians all zero afterwards
+// (getCOMLinearJacobian, getLinearJacobian), so it is never removed.
+void DartSim::apply_plant(double payload_mass, rust::Slice<const double> payload_offset, double mass_scale) {
+  try {
+    require_len(payload_offset, 3, "apply_plant payload offset");
+    if (!(std::isfinite(payload_mass) && payload_mass >= 0.0)) {
+      throw std::runtime_error("payload mass must be finite and >= 0");
+    }
+    if (!(std::isfinite(mass_scale) && mass_scale > 0.0)) {
+      throw std::runtime_error("mass scale must be finite and > 0");
+    }
+    std::lock_guard<std::mutex> lock(dart_mutex());
+    auto& skel = impl_->robot;
+    if (impl_->urdf_inertia.empty()) {
+      for (std::size_t i = 0; i < skel->getNumBodyNodes(); ++i) {
+        impl_->urdf_inertia.push_back(skel->getBodyNode(i)->getInertia());
+      }
+    }
+    const std::size_t nb = impl_->urdf_inertia.size();
+    if (skel->getNumBodyNodes() != nb + (impl_->payload != nullptr ? 1 : 0)) {
+      throw std::runtime_error("the robot has " + std::to_string(skel->getNumBodyNodes()) +
+                               " bodies, the URDF " + std::to_string(nb));
+    }
+    for (std::size_t i = 0; i < nb; ++i) {
+      dart::dynamics::Inertia in = impl_->urdf_inertia[i];
+      const Eigen::Matrix3d moment = in.getMoment() * mass_scale;
+      in.setMass(in.getMass() * mass_scale);
+      // The six-value setMoment: the matrix one warns on (and only warns on) a zero moment.
+      in.setMoment(moment(0, 0), moment(1, 1), moment(2, 2), moment(0, 1), moment(0, 2), moment(1, 2));
+      skel->getBodyNode(i)->setInertia(in);
+    }
+    Eigen::Isometry3d at = Eigen::Isometry3d::Identity();
+    at.translation() = Eigen::Vector3d(payload_offset[0], payload_offset[1], payload_offset[2]);
+    const double i_cube = payload_mass * kPayloadEdge * kPayloadEdge / 6.0;  // m (a^2 + a^2) / 12
+    // The parameter constructor: the matrix one warns on the zero moment of a massless payload.
+    const dart::dynamics::Inertia payload(payload_mass, 0.0, 0.0, 0.0, i_cube, i_cube, i_cube, 0.0, 0.0, 0.0);
+    if (impl_->payload != nullptr) {
+      impl_->payload->getParentJoint()->setTransformFromParentBodyNode(at);
+      impl_->payload->setInertia(payload);
+    } else if (payload_mass > 0.0) {
+      if (nb + 1 > kMaxBodies) {
+        throw std::runtime_error("no room for the payload in the contact mask of " +
+                                 std::to_string(kMaxBodies) + " bodies");
+      }
+      dart::dynamics::WeldJoint::Properties joint;
+      joint.mName = "quadgait_payload_weld";
+      joint.mT_ParentBodyToJoint = at;
+      dart::dynamics::BodyNode::Properties body;
+      body.mName = "quadgait_payload";
+      body.mInertia = payload;
+      auto pair = skel->createJointAndBodyNodePair<dart::dynamics::WeldJoint>(skel->getRootBodyNode(), joint, body);
+      if (pair.second->getIndexInSkeleton() != nb) {
+        throw std::runtime_error("DART put the payload at body index " +
+                                 std::to_string(pair.second->getIndexInSkeleton()) + ", not last");
+      }
+      impl_->payload = pair.second;
+    }
+  } catch (...) {
+    rethrow_named("apply_plant");
+  }
+}
+
+// Viscous damping (N m s / rad) of the joint named `joint`, added to the
+// URDF's own (saved on the first call): each call replaces the previous.
+void DartSim::set_joint_damping(rust::Str joint, double damping) {
+  try {
+    if (!(std::isfinite(damping) && damping >= 0.0)) {
+      throw std::runtime_error("damping must be finite and >= 0");
+    }
+    auto& skel = impl_->robot;
+    dart::dynamics::Joint* j = skel->getJoint(std::string(joint));
+    if (j == nullptr) throw std::runtime_error("no joint named '" + std::string(joint) + "' in the robot");
+    if (j->getNumDofs() == 0) throw std::runtime_error("joint '" + std::string(joint) + "' has no DOF");
+    if (impl_->urdf_damping.empty()) {
+      for (std::size_t i = 0; i < skel->getNumDofs(); ++i) {
+        impl_->urdf_damping.push_back(skel->getDof(i)->getDampingCoefficient());
+      }
+    }
+    for (std::size_t d = 0; d < j->getNumDofs(); ++d) {
+      j->setDampingCoefficient(d, impl_->urdf_damping.at(j->getIndexInSkeleton(d)) + damping);
+    }
+  } catch (...) {
+    rethrow_named("set_joint_damping");
+  }
+}
+
 void DartSim::step(std::uint32_t n) {
   try {
     for (std::uint32_t k = 0; k < n; ++k) {
@@ -493,8 +707,9 @@ RawState DartSim::read_state(bool with_com) const {
       const BodyNode* b1 = s1->getBodyNodePtr();
       const BodyNode* b2 = s2->getBodyNodePtr();
       if (b1 == nullptr || b2 == nullptr) continue;
-      bool g1 = b1->getSkeleton() == impl_->ground;
-      bool g2 = b2->getSkeleton() == impl_->ground;
+      // The ground plane and the terrain boxes count alike.
+      bool g1 = b1->getSkeleton() == impl_->ground || impl_->on_terrain(b1);
+      bool g2 = b2->getSkeleton() == impl_->ground || impl_->on_terrain(b2);
       // getIndexInSkeleton() < kMaxBodies: the constructor refuses bigger robots.
       if (g1 && b2->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b2->getIndexInSkeleton();
       if (g2 && b1->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b1->getIndexInSkeleton();

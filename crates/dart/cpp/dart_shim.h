@@ -37,6 +37,11 @@ class DartSim {
   void integrate_positions(rust::Slice<const double> dq);
   void set_joint_forces(rust::Slice<const double> tau);
   void set_ext_force(rust::Str body, rust::Slice<const double> force);
+  void add_ground_boxes(rust::Slice<const double> boxes);
+  void set_ground_height(double z);
+  void apply_plant(double payload_mass, rust::Slice<const double> payload_offset,
+                   double mass_scale);
+  void set_joint_damping(rust::Str joint, double damping);
   void step(std::uint32_t n);
   RawState read_state(bool with_com) const;
   RawDynamics read_dynamics() const;

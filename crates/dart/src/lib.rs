@@ -10,6 +10,12 @@
 //! ω_b, v_b the base's angular (rad/s) and linear (m/s) velocity expressed in
 //! the base frame (DART's FreeJoint velocities); joints in the same order as
 //! `q`. Jacobians, mass matrix and Coriolis+gravity all use these columns.
+//!
+//! # What differs from the default world only when asked
+//! [`Sim::add_ground_boxes`] (static terrain boxes on top of the ground plane),
+//! [`Sim::apply_plant`] (payload, mass scale, joint damping: the simulated robot differs from the
+//! URDF) and [`Sim::set_torque_scale`] (weaker motors). Without these calls the world is the
+//! ground plane and the URDF robot, and every number is as before they existed.
 
 use std::path::Path;
 
@@ -39,7 +45,8 @@ mod ffi {
         points_vel: [f64; 12],
         /// Angular velocity of each tracked point's body, rad/s, world.
         points_ang_vel: [f64; 12],
-        /// Bit b set: robot body b (DART body index) touched the ground in the last step.
+        /// Bit b set: robot body b (DART body index) touched the ground or a terrain box in the
+        /// last step.
         contact_bodies: u64,
     }
 
@@ -102,6 +109,16 @@ mod ffi {
         fn integrate_positions(self: Pin<&mut DartSim>, dq: &[f64]) -> Result<()>;
         fn set_joint_forces(self: Pin<&mut DartSim>, tau: &[f64]) -> Result<()>;
         fn set_ext_force(self: Pin<&mut DartSim>, body: &str, force: &[f64]) -> Result<()>;
+        /// 15 values a box: centre (m, world), half extents (m), rotation box -> world (row-major).
+        fn add_ground_boxes(self: Pin<&mut DartSim>, boxes: &[f64]) -> Result<()>;
+        fn set_ground_height(self: Pin<&mut DartSim>, z: f64) -> Result<()>;
+        fn apply_plant(
+            self: Pin<&mut DartSim>,
+            payload_mass: f64,
+            payload_offset: &[f64],
+            mass_scale: f64,
+        ) -> Result<()>;
+        fn set_joint_damping(self: Pin<&mut DartSim>, joint: &str, damping: f64) -> Result<()>;
         fn step(self: Pin<&mut DartSim>, n: u32) -> Result<()>;
         fn read_state(self: &DartSim, with_com: bool) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
@@ -146,6 +163,70 @@ impl Default for SimConfig {
     fn default() -> Self {
         SimConfig { timestep: 1e-3, collision: Collision::Ode, friction: 1.0 }
     }
+}
+
+/// One static box of terrain ([`Sim::add_ground_boxes`]): immobile, welded to the world, with the
+/// ground's friction coefficient; a robot body touching it counts as touching the ground. The
+/// terrain crate's box: centre (m, world), half extents (m, each > 0), rotation box -> world
+/// (row-major, orthonormal within 1e-6, determinant +1).
+pub use quadgait_terrain::Block as GroundBox;
+
+/// Checks of a [`GroundBox`] before DART sees it.
+trait CheckBox {
+    fn check(&self, key: &str) -> Result<(), DartError>;
+}
+
+impl CheckBox for GroundBox {
+    /// An error naming (`key`.field) what is wrong: a non-finite value, a half extent not > 0, a
+    /// rotation not orthonormal within 1e-6 or a reflection.
+    fn check(&self, key: &str) -> Result<(), DartError> {
+        let bad = |field: &str, reason: String| DartError::Input { key: format!("{key}.{field}"), reason };
+        if !self.center.iter().all(|x| x.is_finite()) {
+            return Err(bad("center", format!("{:?} m is not finite", self.center)));
+        }
+        if !self.half_extents.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(bad("half_extents", format!("{:?} m: each must be finite and > 0", self.half_extents)));
+        }
+        if !self.rotation.iter().flatten().all(|x| x.is_finite()) {
+            return Err(bad("rotation", "non-finite value".to_string()));
+        }
+        let r = Matrix3::from_fn(|i, j| self.rotation[i][j]);
+        let err = (r.transpose() * r - Matrix3::identity()).amax();
+        if err > 1e-6 {
+            return Err(bad("rotation", format!("not orthonormal: |RᵀR - I| = {err:e} > 1e-6")));
+        }
+        if r.determinant() < 0.0 {
+            return Err(bad("rotation", "a reflection (determinant -1), not a rotation".to_string()));
+        }
+        Ok(())
+    }
+}
+
+/// How the simulated robot differs from its URDF ([`Sim::apply_plant`]): the scenario's
+/// `[plant]` (payload mass kg and offset m in the base frame, mass scale, torque scale, joint
+/// damping N m s/rad); the controller's model is built elsewhere and does not see it. The default
+/// is the URDF robot.
+pub use quadgait_scenario::Plant as PlantSpec;
+
+/// An error naming the field (`plant.payload_mass`...) that is out of its domain.
+fn validate_plant(p: &PlantSpec) -> Result<(), DartError> {
+    let bad = |field: &str, reason: String| DartError::Input { key: format!("plant.{field}"), reason };
+    if !(p.payload_mass.is_finite() && p.payload_mass >= 0.0) {
+        return Err(bad("payload_mass", format!("{} kg must be finite and >= 0", p.payload_mass)));
+    }
+    if !p.payload_offset.iter().all(|x| x.is_finite()) {
+        return Err(bad("payload_offset", format!("{:?} m is not finite", p.payload_offset)));
+    }
+    if !(p.mass_scale.is_finite() && p.mass_scale > 0.0) {
+        return Err(bad("mass_scale", format!("{} must be finite and > 0", p.mass_scale)));
+    }
+    if !(p.joint_damping.is_finite() && p.joint_damping >= 0.0) {
+        return Err(bad("joint_damping", format!("{} N m s/rad must be finite and >= 0", p.joint_damping)));
+    }
+    if !(p.torque_scale.is_finite() && p.torque_scale > 0.0 && p.torque_scale <= 10.0) {
+        return Err(bad("torque_scale", format!("{} is not in (0, 10]", p.torque_scale)));
+    }
+    Ok(())
 }
 
 /// Base pose and twist, world frame.
@@ -218,9 +299,10 @@ pub struct SimState {
     pub feet_vel: [[f64; 3]; 4],
     /// Angular velocities of the foot bodies, rad/s, world.
     pub feet_ang_vel: [[f64; 3]; 4],
-    /// Foot body touching the ground after the last step.
+    /// Foot body touching the ground (the plane or a [`GroundBox`]) after the last step.
     pub foot_contact: [bool; 4],
-    /// Names of the non-foot bodies touching the ground after the last step.
+    /// Names of the non-foot bodies touching the ground (the plane or a [`GroundBox`]) after the
+    /// last step.
     pub other_contacts: Vec<String>,
 }
 
@@ -308,7 +390,8 @@ fn bias3(v: &[f64], k: usize) -> Vector3<f64> {
 /// Pose of one body: name and its world transform, row-major 4 x 4.
 pub type BodyPose = (String, [f64; 16]);
 
-/// A DART world with the robot and the flat ground (top at z = 0).
+/// A DART world with the robot and the flat ground (top at z = 0), plus the terrain boxes of
+/// [`Sim::add_ground_boxes`] if any.
 pub struct Sim {
     inner: UniquePtr<ffi::DartSim>,
     /// `perm[i]` = DART DOF index of quadgait DOF `i`.
@@ -318,6 +401,8 @@ pub struct Sim {
     body_names: Vec<String>,
     /// DART body index of each foot link, LEGS order (its bit in the shim's contact mask).
     foot_body: [usize; 4],
+    /// Factor on the clamped joint torques ([`Sim::set_torque_scale`]), 1 by default.
+    torque_scale: f64,
 }
 
 fn check_finite(key: &str, v: &[f64]) -> Result<(), DartError> {
@@ -387,12 +472,90 @@ impl Sim {
                 reason: format!("DART has no body named {name}"),
             })?;
         }
-        Ok(Sim { inner, perm, robot, effort, body_names, foot_body })
+        Ok(Sim { inner, perm, robot, effort, body_names, foot_body, torque_scale: 1.0 })
     }
 
-    /// The robot model the world was built from.
+    /// The robot model the world was built from: the URDF's, also after [`Sim::apply_plant`]
+    /// (its masses, `total_mass` and limits are the URDF's, not the simulated plant's).
     pub fn robot(&self) -> &Robot {
         &self.robot
+    }
+
+    /// Add static terrain boxes to the world, on top of (not instead of) the ground plane: each is
+    /// immobile, welded to the world, collides with the robot with the ground's friction
+    /// coefficient ([`SimConfig::friction`]), and a robot body touching it counts exactly as one
+    /// touching the ground ([`SimState::foot_contact`], [`SimState::other_contacts`]). Boxes do not
+    /// collide with the ground or each other (they may overlap or sink into the ground). May be
+    /// called at any time (before the stance is set too) and more than once; an empty slice does
+    /// nothing. Every box is checked first (an invalid one is a [`DartError::Input`] naming it and
+    /// adds none).
+    pub fn add_ground_boxes(&mut self, boxes: &[GroundBox]) -> Result<(), DartError> {
+        for (i, b) in boxes.iter().enumerate() {
+            b.check(&format!("ground_boxes[{i}]"))?;
+        }
+        if boxes.is_empty() {
+            return Ok(());
+        }
+        let flat: Vec<f64> = boxes
+            .iter()
+            .flat_map(|b| b.center.into_iter().chain(b.half_extents).chain(b.rotation.into_iter().flatten()))
+            .collect();
+        self.inner.pin_mut().add_ground_boxes(&flat).map_err(|e| DartError::dart("add_ground_boxes", e))
+    }
+
+    /// Put the ground plane's top face at height `z` (m, finite; default 0), so that terrain
+    /// boxes may reach below z = 0.
+    pub fn set_ground_height(&mut self, z: f64) -> Result<(), DartError> {
+        if !z.is_finite() {
+            return Err(DartError::Input { key: "ground_height".into(), reason: format!("{z} m is not finite") });
+        }
+        self.inner.pin_mut().set_ground_height(z).map_err(|e| DartError::dart("set_ground_height", e))
+    }
+
+    /// Make the simulated robot differ from its URDF (`plant`, checked first: an invalid field is a
+    /// [`DartError::Input`] naming it, and nothing changes): a payload body welded to the base (no
+    /// collision shape; a 0.1 m cube's inertia about its centre at `payload_offset`), every URDF
+    /// link's mass and inertia times `mass_scale`, and `joint_damping` on the 12 actuated joints
+    /// (on top of the URDF's; the damping acts in [`Sim::step`] and is not part of h). Each call
+    /// replaces the previous one (they do not compound); `PlantSpec::default()` gives back the
+    /// URDF's plant, bit for bit (a payload body, once added, stays welded to the base, massless,
+    /// and DART prints a zero-mass warning: DART 6.12's `BodyNode::remove` leaves the skeleton's
+    /// Jacobians all zero). Its `torque_scale` is [`Sim::set_torque_scale`]'s.
+    ///
+    /// Afterwards everything the Sim reads describes the changed plant: [`Sim::dynamics`],
+    /// [`Sim::control_terms`], [`Sim::kinematics`] and the state's CoM include the payload and the
+    /// scaled masses. That is what a test of robustness wants (the controller's model is built
+    /// from the URDF elsewhere); [`Sim::robot`] stays the URDF's model.
+    pub fn apply_plant(&mut self, plant: &PlantSpec) -> Result<(), DartError> {
+        validate_plant(plant)?;
+        self.torque_scale = plant.torque_scale;
+        let mut pin = self.inner.pin_mut();
+        pin.as_mut()
+            .apply_plant(plant.payload_mass, &plant.payload_offset, plant.mass_scale)
+            .map_err(|e| DartError::dart("apply_plant", e))?;
+        for name in joint_names() {
+            pin.as_mut()
+                .set_joint_damping(&name, plant.joint_damping)
+                .map_err(|e| DartError::dart("set_joint_damping", e))?;
+        }
+        Ok(())
+    }
+
+    /// Weaker (or stronger) motors: from now on [`Sim::set_joint_torques`] applies `scale` times the
+    /// clamped command. `scale` in (0, 10], 1 by default (then the torques are the clamped command,
+    /// bit for bit); anything else is a [`DartError::Input`]. Takes effect at the next
+    /// `set_joint_torques`.
+    pub fn set_torque_scale(&mut self, scale: f64) -> Result<(), DartError> {
+        if !(scale.is_finite() && scale > 0.0 && scale <= 10.0) {
+            return Err(DartError::Input { key: "torque_scale".into(), reason: format!("{scale} is not in (0, 10]") });
+        }
+        self.torque_scale = scale;
+        Ok(())
+    }
+
+    /// The factor [`Sim::set_joint_torques`] applies to the clamped command (1 by default).
+    pub fn torque_scale(&self) -> f64 {
+        self.torque_scale
     }
 
     /// The 12 leg joint names in DART's DOF order.
@@ -453,7 +616,8 @@ impl Sim {
     }
 
     /// Read the snapshot of the robot (one call into DART, no heap allocation unless a
-    /// non-foot body touches the ground).
+    /// non-foot body touches the ground). The CoM is the simulated plant's (with the payload and
+    /// scaled masses of [`Sim::apply_plant`]).
     pub fn state(&self) -> Result<SimState, DartError> {
         self.read_state(true)
     }
@@ -538,7 +702,8 @@ impl Sim {
         Jac::from_fn(|r, c| raw.get(block * 3 * n + r * n + self.perm[c]).copied().unwrap_or(f64::NAN))
     }
 
-    /// Mass matrix, Coriolis+gravity and Jacobians at the current state.
+    /// Mass matrix, Coriolis+gravity and Jacobians at the current state, of the simulated plant
+    /// (after [`Sim::apply_plant`]: with its payload and scaled masses; joint damping is not in h).
     pub fn dynamics(&self) -> Result<Dynamics, DartError> {
         let raw = self.inner.read_dynamics().map_err(|e| DartError::dart("read_dynamics", e))?;
         let n = NDOF;
@@ -558,7 +723,7 @@ impl Sim {
 
     /// h and the four foot Jacobians only (one call into DART; no mass matrix, no CoM
     /// Jacobian): the per-step read of the feedforward. Any DART failure or a non-finite or
-    /// short answer is an error.
+    /// short answer is an error. Like [`Sim::dynamics`], h is the simulated plant's.
     pub fn control_terms(&self) -> Result<ControlTerms, DartError> {
         let raw = self.inner.read_control().map_err(|e| DartError::dart("read_control", e))?;
         // Sizes are fixed by the bridge; finiteness is checked by the shim, and here again.
@@ -572,17 +737,20 @@ impl Sim {
         })
     }
 
-    /// Joint torques, N m, quadgait order, held until changed. Each is clamped
-    /// to ±(URDF effort limit) = ±80 N m (ANYmal B's peak limit). Non-finite
-    /// values are an error. Returns the torques actually applied.
+    /// Joint torques, N m, quadgait order, held until changed. Each command is clamped
+    /// to ±(URDF effort limit) = ±80 N m (ANYmal B's peak limit), then multiplied by the torque
+    /// scale ([`Sim::set_torque_scale`], 1 by default). Non-finite values are an error. Returns
+    /// the torques actually applied (scale × clamped).
     pub fn set_joint_torques(&mut self, tau: &[f64; 12]) -> Result<[f64; 12], DartError> {
         check_finite("joint torques", tau)?;
-        let clamped: [f64; 12] = std::array::from_fn(|i| tau[i].clamp(-self.effort[i], self.effort[i]));
+        // 1.0 * x == x exactly: the default scale applies the clamped command bit for bit.
+        let applied: [f64; 12] =
+            std::array::from_fn(|i| self.torque_scale * tau[i].clamp(-self.effort[i], self.effort[i]));
         let mut full = [0.0; NDOF];
-        full[6..].copy_from_slice(&clamped);
+        full[6..].copy_from_slice(&applied);
         let d = self.to_dart(&full);
         self.inner.pin_mut().set_joint_forces(&d).map_err(|e| DartError::dart("set_joint_forces", e))?;
-        Ok(clamped)
+        Ok(applied)
     }
 
     /// Force on the base, N, world frame, applied at the base body's CoM

@@ -10,6 +10,7 @@ use nalgebra::{Rotation3, Vector3};
 use quadgait_dart::{joint_names, Robot};
 use quadgait_dart::{rpy_to_rotation, BaseState, SimState, NDOF};
 use quadgait_dart::{Collision, DartError, RobotState, Sim, SimConfig};
+use quadgait_dart::{GroundBox, PlantSpec};
 
 fn urdf() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf/anymal_b.urdf")
@@ -526,4 +527,396 @@ fn jacobian_rates_match_finite_differences() {
             assert!(d.feet_bias[leg].norm() > 1e-6, "seed {seed} leg {leg}: a moving leg has a rate");
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Terrain boxes, plant changes, torque scale.
+
+/// Base height at which the standing pose's lowest foot sphere centre sits at `foot_z` (level
+/// base; the feet of STAND are all at one height).
+fn stance_height(s: &mut Sim, foot_z: f64) -> f64 {
+    s.set_state(&standing_state(1.0)).expect("set");
+    let low = s.state().expect("state").feet.iter().map(|f| f[2]).fold(f64::INFINITY, f64::min);
+    1.0 - (low - foot_z)
+}
+
+/// Hold STAND with a joint PD (no feedforward) for `steps` physics steps.
+fn hold_stand(s: &mut Sim, steps: usize) -> SimState {
+    for _ in 0..steps {
+        let st = s.state_without_com().expect("state");
+        let (q, dq) = (st.joint_q(), st.joint_dq());
+        let tau: [f64; 12] = std::array::from_fn(|i| 300.0 * (STAND[i] - q[i]) - 6.0 * dq[i]);
+        s.set_joint_torques(&tau).expect("tau");
+        s.step(1).expect("step");
+    }
+    s.state().expect("state")
+}
+
+/// Dropped from 1 cm above a box whose top is at z = 0.10 (the box reaches down into the ground
+/// plane, which it does not collide with), ANYmal holding STAND comes to rest on the box: four
+/// foot contacts, foot centres one radius above the box top, nothing else touching. Without the
+/// box the same drop ends one radius above z = 0.
+#[test]
+fn robot_rests_on_a_raised_box() {
+    let top = 0.10;
+    let run = |with_box: bool| {
+        let mut s = sim(&SimConfig::default());
+        if with_box {
+            // Before the stance is set.
+            s.add_ground_boxes(&[GroundBox::axis_aligned([0.1, -0.2, top - 0.15], [0.7, 0.5, 0.15])]).expect("boxes");
+        }
+        let r = s.robot().foot_radius;
+        let z = stance_height(&mut s, top + r + 0.01);
+        s.set_state(&standing_state(z)).expect("set");
+        (hold_stand(&mut s, 1500), r)
+    };
+    let (on_box, r) = run(true);
+    assert_eq!(on_box.foot_contact, [true; 4]);
+    assert!(on_box.other_contacts.is_empty(), "{:?}", on_box.other_contacts);
+    for f in on_box.feet {
+        assert!((f[2] - (top + r)).abs() < 3e-3, "foot at {f:?}");
+    }
+    assert!(Vector3::from(on_box.base.lin_vel).norm() < 1e-2, "{:?}", on_box.base.lin_vel);
+    let (on_ground, _) = run(false);
+    assert_eq!(on_ground.foot_contact, [true; 4]);
+    for f in on_ground.feet {
+        assert!((f[2] - r).abs() < 3e-3, "foot at {f:?}");
+    }
+    let dz = on_box.base.position[2] - on_ground.base.position[2];
+    assert!((dz - top).abs() < 3e-3, "the box raises the base by {dz}");
+}
+
+/// A lowered ground plane: the robot standing at z = 0 falls to the plane's new height.
+#[test]
+fn a_lowered_ground_plane_lowers_the_robot() {
+    let run = |ground: f64| {
+        let mut s = sim(&SimConfig::default());
+        s.set_ground_height(ground).expect("ground");
+        let r = s.robot().foot_radius;
+        let z = stance_height(&mut s, r + 0.005);
+        s.set_state(&standing_state(z)).expect("set");
+        hold_stand(&mut s, 1000)
+    };
+    let (plain, low) = (run(0.0), run(-0.05));
+    assert_eq!(low.foot_contact, [true; 4]);
+    let dz = plain.base.position[2] - low.base.position[2];
+    assert!((dz - 0.05).abs() < 3e-3, "the plane 5 cm lower lowers the base by {dz}");
+    assert!(sim(&SimConfig::default()).set_ground_height(f64::NAN).is_err());
+}
+
+/// Unit normal (world) and a point of the top face of `b`.
+fn top_face(b: &GroundBox) -> (Vector3<f64>, Vector3<f64>) {
+    let r = nalgebra::Matrix3::from_fn(|i, j| b.rotation[i][j]);
+    let n = r * Vector3::z();
+    (n, Vector3::from(b.center) + r * Vector3::new(0.0, 0.0, b.half_extents[2]))
+}
+
+/// A box rotated 10 deg about y: a base pitched like the slope with its feet 2 mm into the sloped
+/// face touches with all four feet (whose heights differ by some 0.12 m between front and hind),
+/// 5 mm off the face with none, for every collision detector. Left to itself with the PD it rests
+/// on the slope (friction 1 > tan 10 deg) with its feet one radius off the face.
+#[test]
+fn a_rotated_box_gives_contact_at_the_sloped_height() {
+    let slope = 10f64.to_radians();
+    let b = GroundBox {
+        center: [0.1, -0.2, 0.0],
+        half_extents: [0.8, 0.6, 0.1],
+        rotation: rpy_to_rotation([0.0, slope, 0.0]),
+    };
+    let (n, top) = top_face(&b);
+    for c in [Collision::Ode, Collision::Bullet, Collision::Fcl, Collision::Dart] {
+        let mut s = sim(&SimConfig { collision: c, ..SimConfig::default() });
+        s.add_ground_boxes(&[b]).expect("box");
+        let r = s.robot().foot_radius;
+        // Base pitched by the slope, then moved along the normal so the feet sit at `gap` off it.
+        let at_gap = |s: &mut Sim, gap: f64| {
+            let mut rs = standing_state(0.6);
+            rs.base.rotation = b.rotation;
+            s.set_state(&rs).expect("set");
+            let feet = s.state().expect("state").feet;
+            let d = feet.iter().map(|f| n.dot(&(Vector3::from(*f) - top))).fold(f64::INFINITY, f64::min);
+            let p = Vector3::from(rs.base.position) + n * (r + gap - d);
+            rs.base.position = [p.x, p.y, p.z];
+            s.set_state(&rs).expect("set");
+            let st = s.state().expect("state");
+            for f in st.feet {
+                assert!((n.dot(&(Vector3::from(f) - top)) - r - gap).abs() < 1e-9, "{c:?}: feet off the plane");
+            }
+            s.step(1).expect("step");
+            (rs, st.feet, s.state().expect("state"))
+        };
+        let (_, feet, pressed) = at_gap(&mut s, -0.002);
+        assert_eq!(pressed.foot_contact, [true; 4], "{c:?}");
+        // Bullet also reports the foot adapters just above the feet (on the ground plane too:
+        // there LF's and RF's only, at this 2 mm press), the others nothing but the feet.
+        if c == Collision::Bullet {
+            assert!(pressed.other_contacts.iter().all(|n| n.ends_with("_ADAPTER")), "{:?}", pressed.other_contacts);
+        } else {
+            assert!(pressed.other_contacts.is_empty(), "{c:?}: {:?}", pressed.other_contacts);
+        }
+        // Sloped heights: the hind feet (+x is front, pitch +10 deg lowers the front) sit higher.
+        let (front, hind) = ((feet[0][2] + feet[2][2]) / 2.0, (feet[1][2] + feet[3][2]) / 2.0);
+        assert!(hind - front > 0.1, "{c:?}: front {front}, hind {hind}");
+        let (_, _, off) = at_gap(&mut s, 0.005);
+        assert_eq!(off.foot_contact, [false; 4], "{c:?}");
+        if c == Collision::Ode {
+            let (rs, _, _) = at_gap(&mut s, 0.005);
+            s.set_state(&rs).expect("set");
+            let rest = hold_stand(&mut s, 1500);
+            assert_eq!(rest.foot_contact, [true; 4]);
+            assert!(rest.other_contacts.is_empty(), "{:?}", rest.other_contacts);
+            for f in rest.feet {
+                let d = n.dot(&(Vector3::from(f) - top));
+                assert!((d - r).abs() < 3e-3, "foot {f:?} at {d} off the face");
+            }
+            assert!(Vector3::from(rest.base.lin_vel).norm() < 1e-2, "slides: {:?}", rest.base.lin_vel);
+        }
+    }
+}
+
+/// Non-foot bodies touching a box are listed like those touching the ground: the straight-legged
+/// robot 10 cm above the ground plane, and the same 10 cm above the top of a thick box (one call
+/// of two boxes, the other far away), touch with the same bodies.
+#[test]
+fn bodies_on_a_box_count_as_on_the_ground() {
+    let read = |boxes: &[GroundBox], z: f64| {
+        let mut s = sim(&SimConfig::default());
+        s.add_ground_boxes(boxes).expect("boxes");
+        let mut rs = standing_state(z);
+        rs.joint_q = [0.0; 12];
+        s.set_state(&rs).expect("set");
+        s.step(1).expect("step");
+        let st = s.state().expect("state");
+        (st.foot_contact, st.other_contacts)
+    };
+    let ground = read(&[], 0.10);
+    assert!(ground.1.len() >= 2, "{:?}", ground.1);
+    let far = GroundBox::axis_aligned([10.0, 0.0, 0.5], [0.5, 0.5, 0.5]);
+    let thick = GroundBox::axis_aligned([0.0, 0.0, -0.4], [1.5, 1.5, 0.5]); // top at z = 0.10
+    assert_eq!(read(&[far, thick], 0.20), ground);
+    // The far box alone changes nothing.
+    assert_eq!(read(&[far], 0.10), ground);
+}
+
+/// Boxes nowhere near the robot, added in two calls, and the no-op calls (no boxes, the default
+/// plant, torque scale 1) leave a standing trial bit-identical to the plain world.
+#[test]
+fn unused_additions_leave_the_numbers_unchanged() {
+    let run = |extras: bool| {
+        let mut s = sim(&SimConfig::default());
+        if extras {
+            s.add_ground_boxes(&[]).expect("none");
+            s.add_ground_boxes(&[GroundBox::axis_aligned([5.0, 5.0, 0.2], [0.3, 0.3, 0.3])]).expect("box");
+            s.add_ground_boxes(&[GroundBox::axis_aligned([-5.0, 3.0, 0.0], [1.0, 0.2, 0.4])]).expect("box");
+            s.apply_plant(&PlantSpec::default()).expect("plant");
+            s.set_torque_scale(1.0).expect("scale");
+        }
+        let r = s.robot().foot_radius;
+        let z = stance_height(&mut s, r + 0.005);
+        s.set_state(&standing_state(z)).expect("set");
+        hold_stand(&mut s, 400)
+    };
+    assert_eq!(run(true), run(false));
+}
+
+/// A payload of m_p at a base-frame offset: total weight in h grows by m_p g (the base's linear
+/// rows of h are Rᵀ (0, 0, M g) at rest, base coordinates), the translational mass block by m_p,
+/// and the CoM moves to (M c + m_p (p + R o)) / (M + m_p). `robot()` stays the URDF's; the
+/// default plant gives back the URDF's numbers exactly.
+#[test]
+fn payload_adds_its_weight_and_moves_the_com() {
+    let mut s = sim(&SimConfig::default());
+    let mut rs = standing_state(0.8);
+    rs.base.rotation = rpy_to_rotation([0.1, -0.2, 0.7]);
+    s.set_state(&rs).expect("set");
+    let (c0, d0) = (s.state().expect("state").com, s.dynamics().expect("dyn"));
+    let m = s.robot().total_mass;
+    let (mp, off) = (5.0, [0.2, -0.05, 0.1]);
+    s.apply_plant(&PlantSpec { payload_mass: mp, payload_offset: off, ..PlantSpec::default() }).expect("plant");
+    let (st, d1) = (s.state().expect("state"), s.dynamics().expect("dyn"));
+    let r = nalgebra::Matrix3::from_fn(|i, j| rs.base.rotation[i][j]);
+    let p = Vector3::from(rs.base.position) + r * Vector3::from(off);
+    let want = (Vector3::from(c0) * m + p * mp) / (m + mp);
+    assert!((Vector3::from(st.com) - want).norm() < 1e-12, "{:?} vs {want}", st.com);
+    // The shift is m_p (p - c0) / (M + m_p): some 3 cm here, not rounding.
+    assert!((Vector3::from(st.com) - Vector3::from(c0)).norm() > 0.02);
+    let dh = d1.coriolis_gravity.fixed_rows::<3>(3) - d0.coriolis_gravity.fixed_rows::<3>(3);
+    let want_dh = r.transpose() * Vector3::new(0.0, 0.0, mp * 9.81);
+    assert!((dh - want_dh).norm() < 1e-9, "{dh} vs {want_dh}");
+    for i in 0..3 {
+        assert!((d1.mass_matrix[(3 + i, 3 + i)] - (m + mp)).abs() < 1e-9);
+    }
+    // The IK's kinematics read sees the plant too.
+    let k = s.kinematics().expect("kinematics");
+    assert!((Vector3::from(k.com) - want).norm() < 1e-12);
+    assert_eq!(s.robot().total_mass, m);
+    // Calls replace each other: a second payload, then none.
+    s.apply_plant(&PlantSpec { payload_mass: 2.0, payload_offset: off, ..PlantSpec::default() }).expect("plant");
+    let dh2 = s.dynamics().expect("dyn").coriolis_gravity[5] - d0.coriolis_gravity[5];
+    assert!((dh2 - r.transpose()[(2, 2)] * 2.0 * 9.81).abs() < 1e-9, "{dh2}");
+    // DART's Jacobians (dynamics) still agree with the shim's (kinematics) with the payload.
+    let (d2, k2) = (s.dynamics().expect("dyn"), s.kinematics().expect("kinematics"));
+    assert!((k2.task_jacobian.fixed_rows::<3>(0) - d2.com_jacobian).amax() < 1e-12);
+    for leg in 0..4 {
+        assert!((k2.task_jacobian.fixed_rows::<3>(6 + 3 * leg) - d2.foot_jacobians[leg]).amax() < 1e-12);
+        assert!(d2.foot_jacobians[leg].amax() > 0.1);
+    }
+    // Back to the URDF plant (the payload body stays, massless): the URDF's numbers.
+    s.apply_plant(&PlantSpec::default()).expect("plant");
+    assert_eq!(s.state().expect("state").com, c0);
+    assert_eq!(s.dynamics().expect("dyn"), d0);
+    assert_eq!(s.body_poses().len(), s.robot().links.len());
+    // And the massless payload body steps like no body: a drop onto the ground as in a fresh world.
+    let drop = |s: &mut Sim| {
+        s.set_state(&standing_state(0.5)).expect("set");
+        s.step(300).expect("step");
+        s.state().expect("state")
+    };
+    assert_eq!(drop(&mut s), drop(&mut sim(&SimConfig::default())));
+}
+
+/// mass_scale 1.2: h at rest (gravity only) and the mass matrix scale by 1.2, the CoM stays.
+#[test]
+fn mass_scale_scales_gravity_and_inertia() {
+    let mut s = sim(&SimConfig::default());
+    let mut rs = standing_state(0.8);
+    rs.base.rotation = rpy_to_rotation([0.05, 0.1, -0.3]);
+    rs.joint_q[1] += 0.3;
+    s.set_state(&rs).expect("set");
+    let (c0, d0) = (s.state().expect("state").com, s.dynamics().expect("dyn"));
+    s.apply_plant(&PlantSpec { mass_scale: 1.2, ..PlantSpec::default() }).expect("plant");
+    let (c1, d1) = (s.state().expect("state").com, s.dynamics().expect("dyn"));
+    let h_err = (d1.coriolis_gravity - d0.coriolis_gravity * 1.2).amax();
+    assert!(h_err < 1e-9 * d0.coriolis_gravity.amax(), "{h_err:e}");
+    assert!((d1.coriolis_gravity[5] - 1.2 * s.robot().total_mass * 9.81 * rs.base.rotation[2][2]).abs() < 1e-9);
+    let m_err = (d1.mass_matrix - d0.mass_matrix * 1.2).amax();
+    assert!(m_err < 1e-9 * d0.mass_matrix.amax(), "{m_err:e}");
+    assert!((Vector3::from(c1) - Vector3::from(c0)).norm() < 1e-12);
+    // control_terms reads the same plant.
+    assert_eq!(s.control_terms().expect("control").coriolis_gravity, d1.coriolis_gravity);
+}
+
+/// joint_damping: in the air with no torque, a knee spinning at 8 rad/s keeps spinning without
+/// damping and stops within 0.1 s with 2 N m s/rad (the shank's inertia about the knee is some
+/// 0.02 kg m², a time constant of ~10 ms); with every joint spinning, all 12 are damped within
+/// 0.3 s (a hip carries the whole leg: some 0.1 kg m², ~50 ms).
+#[test]
+fn joint_damping_slows_a_spinning_joint() {
+    let spin = |damping: f64, dq: [f64; 12], steps: u32| {
+        let mut s = sim(&SimConfig::default());
+        s.apply_plant(&PlantSpec { joint_damping: damping, ..PlantSpec::default() }).expect("plant");
+        let mut rs = standing_state(3.0);
+        rs.joint_dq = dq;
+        s.set_state(&rs).expect("set");
+        s.step(steps).expect("step");
+        s.state().expect("state").joint_dq()
+    };
+    let mut knee = [0.0; 12];
+    knee[2] = 8.0;
+    let free = spin(0.0, knee, 100);
+    let damped = spin(2.0, knee, 100);
+    assert!(free[2] > 6.0, "undamped knee slowed to {}", free[2]);
+    assert!(damped[2].abs() < 0.05 * free[2], "damped knee still at {}", damped[2]);
+    let all = [3.0; 12];
+    let free = spin(0.0, all, 300);
+    let damped = spin(2.0, all, 300);
+    assert!(free.iter().map(|x| x.abs()).sum::<f64>() > 12.0, "{free:?}");
+    assert!(damped.iter().all(|x| x.abs() < 0.1), "{damped:?}");
+}
+
+/// Torque scale 0.5: the command is clamped to ±80 N m first, then halved; the robot moves exactly
+/// as one commanded half the torque at scale 1. Scale 1 applies the clamped command bit for bit.
+#[test]
+fn torque_scale_scales_the_clamped_command() {
+    let mut s = sim(&SimConfig::default());
+    assert_eq!(s.torque_scale(), 1.0);
+    let tau: [f64; 12] = std::array::from_fn(|i| if i % 2 == 0 { 500.0 } else { -30.0 });
+    s.set_torque_scale(0.5).expect("scale");
+    let got = s.set_joint_torques(&tau).expect("tau");
+    for i in 0..12 {
+        assert_eq!(got[i], if i % 2 == 0 { 40.0 } else { -15.0 });
+    }
+    let run = |scale: f64, tau: [f64; 12]| {
+        let mut s = sim(&SimConfig::default());
+        s.set_torque_scale(scale).expect("scale");
+        s.set_state(&standing_state(3.0)).expect("set");
+        let applied = s.set_joint_torques(&tau).expect("tau");
+        s.step(50).expect("step");
+        (applied, s.state().expect("state"))
+    };
+    let cmd: [f64; 12] = std::array::from_fn(|i| 4.0 * (i as f64) - 20.0);
+    let half: [f64; 12] = std::array::from_fn(|i| 0.5 * cmd[i]);
+    let (a, sa) = run(0.5, cmd);
+    let (b, sb) = run(1.0, half);
+    assert_eq!(a, half);
+    assert_eq!(b, half);
+    assert_eq!(sa, sb);
+    // Not a trivial comparison: the full command moves the joints differently.
+    let (_, sc) = run(1.0, cmd);
+    assert_ne!(sc.q, sa.q);
+    // Scale 1 is the clamp alone.
+    let mut s = sim(&SimConfig::default());
+    s.set_torque_scale(1.0).expect("scale");
+    let got = s.set_joint_torques(&tau).expect("tau");
+    assert_eq!(got, std::array::from_fn(|i| tau[i].clamp(-80.0, 80.0)));
+}
+
+/// Every invalid input of the additions is an Err naming what is wrong, never a panic, and adds
+/// or changes nothing.
+#[test]
+fn invalid_terrain_plant_and_scale_are_errors() {
+    let mut s = sim(&SimConfig::default());
+    let good = GroundBox::axis_aligned([0.0, 0.0, 0.05], [0.5, 0.5, 0.05]);
+    let key = |r: Result<(), DartError>| match r {
+        Err(DartError::Input { key, .. }) => key,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(()) => panic!("accepted"),
+    };
+    let mut nan = good;
+    nan.center[1] = f64::NAN;
+    assert_eq!(key(s.add_ground_boxes(&[good, nan])), "ground_boxes[1].center");
+    let mut zero = good;
+    zero.half_extents[2] = 0.0;
+    assert_eq!(key(s.add_ground_boxes(&[zero])), "ground_boxes[0].half_extents");
+    let mut neg = good;
+    neg.half_extents[0] = -0.1;
+    assert_eq!(key(s.add_ground_boxes(&[neg])), "ground_boxes[0].half_extents");
+    let mut skew = good;
+    skew.rotation[0][1] = 1e-3;
+    assert_eq!(key(s.add_ground_boxes(&[skew])), "ground_boxes[0].rotation");
+    let mut mirror = good;
+    mirror.rotation[2][2] = -1.0;
+    assert_eq!(key(s.add_ground_boxes(&[mirror])), "ground_boxes[0].rotation");
+    let mut inf = good;
+    inf.rotation[1][0] = f64::INFINITY;
+    assert_eq!(key(s.add_ground_boxes(&[inf])), "ground_boxes[0].rotation");
+    // A rotation off by 1e-9 is accepted.
+    let mut close = good;
+    close.rotation[0][0] = 1.0 + 1e-9;
+    close.center[0] = 20.0;
+    s.add_ground_boxes(&[close]).expect("nearly orthonormal");
+
+    let plant = PlantSpec::default();
+    for (bad, want) in [
+        (PlantSpec { payload_mass: -1.0, ..plant }, "plant.payload_mass"),
+        (PlantSpec { payload_mass: f64::NAN, ..plant }, "plant.payload_mass"),
+        (PlantSpec { payload_offset: [0.0, f64::NAN, 0.0], ..plant }, "plant.payload_offset"),
+        (PlantSpec { mass_scale: 0.0, ..plant }, "plant.mass_scale"),
+        (PlantSpec { mass_scale: f64::INFINITY, ..plant }, "plant.mass_scale"),
+        (PlantSpec { joint_damping: -0.1, ..plant }, "plant.joint_damping"),
+    ] {
+        assert_eq!(key(s.apply_plant(&bad)), want);
+    }
+    for bad in [0.0, -0.5, 10.5, f64::NAN, f64::INFINITY] {
+        assert_eq!(key(s.set_torque_scale(bad)), "torque_scale");
+    }
+    assert_eq!(s.torque_scale(), 1.0);
+    // The invalid calls added or changed nothing (the one valid box lies 20 m away): the robot
+    // drops onto the ground as in the plain world.
+    let fall = |s: &mut Sim| {
+        s.set_state(&standing_state(0.52)).expect("set");
+        s.step(300).expect("step");
+        s.state().expect("state")
+    };
+    assert_eq!(fall(&mut s), fall(&mut sim(&SimConfig::default())));
 }

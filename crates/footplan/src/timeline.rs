@@ -447,24 +447,55 @@ impl Timeline {
     /// footholds at height `ground_z`, swinging feet on [`swing_point`] with height `apex`.
     pub fn feet_at(&self, t: f64, apex: f64, ground_z: f64) -> Result<[FootState; 4], FootplanError> {
         finite("ground_z", ground_z)?;
+        self.feet_at_on(t, apex, &|_, _| ground_z)
+    }
+
+    /// The mean ground height under the four feet at `t`, m: a standing foot's ground, a swinging
+    /// foot's blended from its liftoff point's to its foothold's by the swing fraction (continuous
+    /// in time, so a CoM height kept over it has no jump at a touchdown).
+    pub fn support_height(&self, t: f64, ground: &dyn Fn(f64, f64) -> f64) -> Result<f64, FootplanError> {
         let phase = self.phase_at(t)?;
         let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
-        let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, ground_z);
+        let mut h: [f64; 4] = std::array::from_fn(|i| ground(stance[i].x, stance[i].y));
+        if let (PhaseKind::Swing, Some(k)) = (phase.kind, phase.step) {
+            let step = &self.plan.steps()[k];
+            let s = phase.swing_fraction.clamp(0.0, 1.0);
+            for leg in &step.moving {
+                let i = leg.index();
+                let (a, b) = (step.feet_before[i], step.feet_after[i]);
+                h[i] = (1.0 - s) * ground(a.x, a.y) + s * ground(b.x, b.y);
+            }
+        }
+        let mean = h.iter().sum::<f64>() / 4.0;
+        finite("ground_z", mean)?;
+        Ok(mean)
+    }
+
+    /// As [`Timeline::feet_at`] over uneven ground, `ground(x, y)` its height (m): a standing
+    /// foot at the ground under it; a swing from the ground under its liftoff point to the ground
+    /// under its foothold, its apex raised by the height difference (`apex + |z_to - z_from|`
+    /// over the straight line) so a step up or down is cleared.
+    pub fn feet_at_on(
+        &self,
+        t: f64,
+        apex: f64,
+        ground: &dyn Fn(f64, f64) -> f64,
+    ) -> Result<[FootState; 4], FootplanError> {
+        let phase = self.phase_at(t)?;
+        let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
+        let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, ground(p.x, p.y));
         let mut out = [FootState { pos: Vector3::zeros(), vel: Vector3::zeros() }; 4];
         for leg in Leg::ALL {
-            out[leg.index()] = FootState { pos: lift(&stance[leg.index()]), vel: Vector3::zeros() };
+            let pos = lift(&stance[leg.index()]);
+            finite("ground_z", pos.z)?;
+            out[leg.index()] = FootState { pos, vel: Vector3::zeros() };
         }
         if let (PhaseKind::Swing, Some(k)) = (phase.kind, phase.step) {
             let step = &self.plan.steps()[k];
             for leg in &step.moving {
                 let i = leg.index();
-                let (pos, vel) = swing_point(
-                    lift(&step.feet_before[i]),
-                    lift(&step.feet_after[i]),
-                    phase.swing_fraction,
-                    apex,
-                    step.swing,
-                )?;
+                let (from, to) = (lift(&step.feet_before[i]), lift(&step.feet_after[i]));
+                let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + (to.z - from.z).abs(), step.swing)?;
                 out[i] = FootState { pos, vel };
             }
         }

@@ -129,6 +129,24 @@ pub struct PlannerConfig {
     /// Largest change of a command schedule's body velocity, m/s² ([`Steering::max_acceleration`];
     /// infinite: step changes).
     pub max_acceleration: f64,
+    /// The ground the plan is made for (known terrain), or None for the plane z = 0.
+    pub ground: Option<KnownGround>,
+}
+
+/// Terrain the planner knows: footholds and swings lift to its height and the CoM reference keeps
+/// `com_height` over the feet's mean ground height ([`fp::Timeline::support_height`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KnownGround {
+    pub ground: quadgait_terrain::Ground,
+    /// The world position of the planner frame's origin (x, y), m: world = planner + origin.
+    pub origin: [f64; 2],
+}
+
+impl KnownGround {
+    /// Ground height at the planner-frame point (x, y), m.
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        self.ground.height_at(x + self.origin[0], y + self.origin[1])
+    }
 }
 
 impl PlannerConfig {
@@ -167,6 +185,7 @@ impl PlannerConfig {
                 min_step: (TROT_STEP_TIME, WALK_STEP_TIME),
             },
             max_acceleration: f64::INFINITY,
+            ground: None,
         }
     }
 }
@@ -614,6 +633,13 @@ impl Planner {
             ca[axis] = self.eta * self.eta * (x - z[axis]);
         }
         c[2] = self.cfg.mpc.com_height;
+        if let Some(g) = &self.cfg.ground {
+            // The CoM height over the support, its rate by a central difference (1 ms).
+            let h = |t: f64| self.timeline.support_height(t, &|x, y| g.height(x, y));
+            c[2] += h(t)?;
+            let (lo, hi) = ((t - 5e-4).max(0.0), t + 5e-4);
+            cv[2] = (h(hi)? - h(lo)?) / (hi - lo);
+        }
         let feet = self.feet_at(t)?;
         Ok(Reference {
             t,
@@ -634,7 +660,10 @@ impl Planner {
 
     /// Foot ground points, velocities and contact flags at `t` from the current footplan.
     fn feet_at(&self, t: f64) -> Result<FeetAt, PlannerError> {
-        let states = self.timeline.feet_at(t, self.cfg.swing_height, 0.0)?;
+        let states = match &self.cfg.ground {
+            None => self.timeline.feet_at(t, self.cfg.swing_height, 0.0)?,
+            Some(g) => self.timeline.feet_at_on(t, self.cfg.swing_height, &|x, y| g.height(x, y))?,
+        };
         let phase = self.timeline.phase_at(t)?;
         let steps = self.timeline.plan().steps();
         // The current step, the last one after the end, the first one before the start.

@@ -235,7 +235,7 @@ impl Steering {
     /// This schedule with its moving segments ramped at `max_acceleration` m/s² (> 0; infinite:
     /// none).
     pub fn with_max_acceleration(mut self, max_acceleration: f64) -> Result<Steering, PlannerError> {
-        if !(max_acceleration > 0.0) {
+        if max_acceleration.is_nan() || max_acceleration <= 0.0 {
             return Err(invalid(max_acceleration, "max_acceleration must be > 0"));
         }
         self.max_acceleration = max_acceleration;

@@ -119,6 +119,13 @@ pub struct Block {
 
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+impl Block {
+    /// A box aligned with the world axes: centre (m, world) and half extents (m).
+    pub fn axis_aligned(center: [f64; 3], half_extents: [f64; 3]) -> Block {
+        Block { center, half_extents, rotation: IDENTITY }
+    }
+}
+
 /// The seeded random stream of the project (terrain heights, sensor noise): SplitMix64.
 #[derive(Debug, Clone)]
 pub struct SplitMix64(u64);

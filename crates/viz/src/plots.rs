@@ -485,6 +485,223 @@ pub fn sweep_groups(sweep: &SweepPlot) -> Vec<(f64, f64, usize, usize)> {
     out
 }
 
+/// One line of a push map: a radius (N s) per direction of [`PushMapPlot::directions_deg`], `None`
+/// where it is not known (the line is broken there).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PushMapSeries {
+    /// Legend entry.
+    pub label: String,
+    /// Radius per direction, N s (>= 0), or `None`.
+    pub radii: Vec<Option<f64>>,
+}
+
+/// A push map: the largest impulse survived per push direction, one line per onset and the least
+/// over the onsets.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PushMapPlot {
+    /// Caption.
+    pub title: String,
+    /// Push directions, degrees from +x counter-clockwise (world frame), in any order.
+    pub directions_deg: Vec<f64>,
+    /// One line per onset, thin, in colours.
+    pub series: Vec<PushMapSeries>,
+    /// The least over the onsets: the bold black line.
+    pub all: PushMapSeries,
+    /// Rings drawn and labelled, N s (> 0; the sweep's impulses).
+    pub rings: Vec<f64>,
+    /// A dashed red ring, N s (> 0).
+    pub target_ns: Option<f64>,
+}
+
+/// Colours of the onsets' lines, in order (then again from the first).
+const ONSET_COLOURS: [RGBColor; 6] = [
+    RGBColor(40, 90, 220),
+    RGBColor(230, 120, 20),
+    RGBColor(30, 150, 60),
+    RGBColor(160, 60, 190),
+    RGBColor(0, 160, 170),
+    RGBColor(200, 40, 90),
+];
+
+/// A number as a label: Rust's shortest form, no "-0".
+fn short(x: f64) -> String {
+    format!("{}", x + 0.0)
+}
+
+/// The point at radius `r` toward `deg` (degrees from +x, counter-clockwise).
+pub(crate) fn polar(r: f64, deg: f64) -> (f64, f64) {
+    let (s, c) = deg.to_radians().sin_cos();
+    (r * c, r * s)
+}
+
+/// The pieces of a closed polar line: runs of consecutive known radii, in direction order `order`
+/// (indices into `radii`), each a list of points; a line known everywhere is one run that closes
+/// on its first point. A lone known point is a run of one point.
+pub(crate) fn polar_runs(dirs: &[f64], radii: &[Option<f64>], order: &[usize]) -> Vec<Vec<(f64, f64)>> {
+    let n = order.len();
+    let known = |k: usize| radii[order[k % n]].is_some();
+    let pt = |k: usize| {
+        let i = order[k % n];
+        polar(radii[i].unwrap_or(0.0), dirs[i])
+    };
+    if n == 0 {
+        return Vec::new();
+    }
+    if (0..n).all(known) {
+        let mut run: Vec<(f64, f64)> = (0..n).map(pt).collect();
+        run.push(pt(0));
+        return vec![run];
+    }
+    // Start right after an unknown one, so no run is cut at the wrap.
+    let start = (0..n).find(|&k| !known(k)).map(|k| k + 1).unwrap_or(0);
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for k in start..start + n {
+        if known(k) {
+            cur.push(pt(k));
+        } else if !cur.is_empty() {
+            runs.push(std::mem::take(&mut cur));
+        }
+    }
+    if !cur.is_empty() {
+        runs.push(cur);
+    }
+    runs
+}
+
+/// Push map, 1000x800 px PNG: a polar plot (0 deg to the right, counter-clockwise, as the world's
+/// x-y plane seen from above), radius in N s. Grey rings at [`PushMapPlot::rings`], labelled, and
+/// spokes at the directions, labelled in degrees; one closed thin line with dots per onset, the
+/// least over the onsets bold black, the target a dashed red ring; a legend upper right.
+/// Unknown radii break the lines (the legend says how many directions are unknown).
+pub fn plot_push_map(path: impl AsRef<Path>, map: &PushMapPlot) -> Result<(), VizError> {
+    let path = path.as_ref();
+    let n = map.directions_deg.len();
+    if n == 0 {
+        return Err(invalid("push map: no directions"));
+    }
+    if !map.directions_deg.iter().all(|d| d.is_finite()) {
+        return Err(invalid("push map: non-finite direction"));
+    }
+    for s in map.series.iter().chain(std::iter::once(&map.all)) {
+        if s.radii.len() != n {
+            return Err(invalid(format!("push map: `{}` has {} radii for {n} directions", s.label, s.radii.len())));
+        }
+        if !s.radii.iter().flatten().all(|r| r.is_finite() && *r >= 0.0) {
+            return Err(invalid(format!("push map: `{}` has a radius that is not a finite number >= 0", s.label)));
+        }
+    }
+    if !map.rings.iter().chain(map.target_ns.iter()).all(|r| r.is_finite() && *r > 0.0) {
+        return Err(invalid("push map: rings and target must be finite numbers > 0"));
+    }
+    let root = BitMapBackend::new(path, (W, H)).into_drawing_area();
+    draw_push_map(&root, map).map_err(|e| perr(path, e))?;
+    root.present().map_err(|e| perr(path, e))?;
+    Ok(())
+}
+
+/// The circle of radius `r` as a closed path.
+fn circle_path(r: f64) -> Vec<(f64, f64)> {
+    (0..=180).map(|k| polar(r, 2.0 * f64::from(k))).collect()
+}
+
+fn draw_push_map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, map: &PushMapPlot) -> DrawResult<()>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    root.fill(&WHITE)?;
+    let area = root.titled(&map.title, (FONT, 22))?;
+    let data_max = map.series.iter().chain(std::iter::once(&map.all)).flat_map(|s| s.radii.iter().flatten()).copied();
+    let outer = map.rings.iter().copied().chain(map.target_ns).chain(data_max).fold(0.0_f64, f64::max);
+    let outer = if outer > 0.0 { outer } else { 1.0 };
+    let margin = 15u32;
+    let (aw, ah) = area.dim_in_pixel();
+    let pw = f64::from(aw.saturating_sub(2 * margin).max(10));
+    let ph = f64::from(ah.saturating_sub(2 * margin).max(10));
+    let lim = 1.2 * outer;
+    let (xr, yr) = equal_ranges((-lim, lim), (-lim, lim), pw, ph);
+    // The circle sits left of the middle so that the legend has the right-hand side.
+    let shift = (xr.1 - lim).max(0.0) * 0.6;
+    let xr = (xr.0 + shift, xr.1 + shift);
+    let mut chart = ChartBuilder::on(&area).margin(margin).build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
+    let grid = RGBColor(200, 200, 200);
+    let centred =
+        |size: u32| TextStyle::from((FONT, size).into_font()).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+    // Directions in angle order (the lines go round in it).
+    let mut order: Vec<usize> = (0..map.directions_deg.len()).collect();
+    order.sort_by(|&a, &b| map.directions_deg[a].rem_euclid(360.0).total_cmp(&map.directions_deg[b].rem_euclid(360.0)));
+    let angles: Vec<f64> = order.iter().map(|&i| map.directions_deg[i].rem_euclid(360.0)).collect();
+    // Ring labels half-way between the first two directions (between spokes, off the lines' vertices).
+    let label_deg = match angles.as_slice() {
+        [a, b, ..] => 0.5 * (a + b),
+        [a] => a + 22.5,
+        [] => 22.5,
+    };
+    let mut rings: Vec<f64> = map.rings.clone();
+    rings.sort_by(f64::total_cmp);
+    rings.dedup();
+    if rings.is_empty() {
+        rings.push(outer);
+    }
+    let ring_out = rings.last().copied().unwrap_or(outer).max(outer);
+    for &r in &rings {
+        chart.draw_series(std::iter::once(PathElement::new(circle_path(r), grid.stroke_width(1))))?;
+    }
+    for &a in &angles {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, 0.0), polar(ring_out, a)],
+            grid.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("{}°", short(a)),
+            polar(1.1 * ring_out, a),
+            centred(16),
+        )))?;
+    }
+    if let Some(t) = map.target_ns {
+        let red = RGBColor(210, 30, 30);
+        chart
+            .draw_series(DashedLineSeries::new(circle_path(t), 10, 6, red.stroke_width(2)))?
+            .label(format!("target {} N s", short(t)))
+            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 24, y)], 7, 4, red.stroke_width(2)));
+    }
+    let dirs = &map.directions_deg;
+    let mut draw_line = |s: &PushMapSeries, colour: RGBColor, width: u32, dot: u32| -> DrawResult<()> {
+        for run in polar_runs(dirs, &s.radii, &order) {
+            chart.draw_series(std::iter::once(PathElement::new(run, colour.stroke_width(width))))?;
+        }
+        let unknown = s.radii.iter().filter(|r| r.is_none()).count();
+        let label = if unknown > 0 { format!("{} ({unknown} unknown)", s.label) } else { s.label.clone() };
+        let pts: Vec<(f64, f64)> = s.radii.iter().zip(dirs).filter_map(|(r, &d)| r.map(|r| polar(r, d))).collect();
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, dot, colour.filled())))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(width)));
+        Ok(())
+    };
+    // The least over the onsets first: it runs along some onset's line everywhere, which stays visible on top.
+    draw_line(&map.all, BLACK, 6, 6)?;
+    for (k, s) in map.series.iter().enumerate() {
+        draw_line(s, ONSET_COLOURS[k % ONSET_COLOURS.len()], 2, 3)?;
+    }
+    // Ring labels on top of the lines, so that they stay readable.
+    for &r in &rings {
+        let style = TextStyle::from((FONT, 13).into_font())
+            .color(&RGBColor(90, 90, 90))
+            .pos(Pos::new(HPos::Left, VPos::Bottom));
+        chart.draw_series(std::iter::once(Text::new(format!("{} N s", short(r)), polar(r, label_deg), style)))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -544,6 +761,70 @@ mod tests {
         };
         assert!(sx > 100.0, "scale {sx} px/m too small");
         assert!((sx - sy).abs() / sx < 0.01, "x {sx} px/m vs y {sy} px/m");
+    }
+
+    #[test]
+    fn polar_lines_close_when_known_everywhere_and_break_at_unknowns() {
+        let dirs = [90.0, 0.0, 270.0, 180.0];
+        // angle order: 0, 90, 180, 270 deg = indices 1, 0, 3, 2
+        let order = [1, 0, 3, 2];
+        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        let runs = polar_runs(&dirs, &[Some(2.0), Some(1.0), Some(4.0), Some(3.0)], &order);
+        assert_eq!(runs.len(), 1);
+        let want = [(1.0, 0.0), (0.0, 2.0), (-3.0, 0.0), (0.0, -4.0), (1.0, 0.0)];
+        assert_eq!(runs[0].len(), want.len());
+        assert!(runs[0].iter().zip(want).all(|(a, b)| close(*a, b)), "{:?}", runs[0]);
+        // 180 deg unknown: one open run from 270 round to 90 deg, across the wrap.
+        let runs = polar_runs(&dirs, &[Some(2.0), Some(1.0), Some(4.0), None], &order);
+        assert_eq!(runs.len(), 1);
+        let want = [(0.0, -4.0), (1.0, 0.0), (0.0, 2.0)];
+        assert!(runs[0].len() == 3 && runs[0].iter().zip(want).all(|(a, b)| close(*a, b)), "{:?}", runs[0]);
+        // 0 and 180 deg unknown: two lone points; nothing known: nothing.
+        assert_eq!(polar_runs(&dirs, &[Some(2.0), None, Some(1.0), None], &order).len(), 2);
+        assert!(polar_runs(&dirs, &[None, None, None, None], &order).is_empty());
+    }
+
+    #[test]
+    fn push_map_draws_and_refuses_bad_input() {
+        let dirs: Vec<f64> = (0..8).map(|k| 45.0 * f64::from(k)).collect();
+        let line = |label: &str, r: [f64; 8]| PushMapSeries { label: label.into(), radii: r.map(Some).to_vec() };
+        let mut map = PushMapPlot {
+            title: "push map test".into(),
+            directions_deg: dirs,
+            series: vec![
+                line("push at 6.3 s", [40.0, 30.0, 20.0, 30.0, 50.0, 30.0, 20.0, 30.0]),
+                line("push at 6.7 s", [50.0, 40.0, 30.0, 40.0, 60.0, 40.0, 30.0, 20.0]),
+            ],
+            all: line("every onset (least)", [40.0, 30.0, 20.0, 30.0, 50.0, 30.0, 20.0, 20.0]),
+            rings: vec![10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
+            target_ns: Some(45.0),
+        };
+        map.series[1].radii[3] = None;
+        let dir = std::env::temp_dir().join(format!("quadgait-viz-pushmap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let png = dir.join("push_map.png");
+        plot_push_map(&png, &map).expect("plot");
+        // To look at the picture: QUADGAIT_KEEP_PUSH_MAP=/tmp/push_map.png cargo test -p quadgait-viz push_map
+        if let Some(keep) = std::env::var_os("QUADGAIT_KEEP_PUSH_MAP") {
+            let _ = std::fs::copy(&png, keep);
+        }
+        let bytes = std::fs::read(&png).expect("png");
+        assert!(bytes.len() > 10_000 && bytes[1..4] == *b"PNG", "{} bytes", bytes.len());
+        let (w, h) = (
+            u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]),
+            u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]),
+        );
+        assert_eq!((w, h), (W, H));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut bad = map.clone();
+        bad.all.radii.pop();
+        assert!(plot_push_map(dir.join("x.png"), &bad).is_err());
+        let mut bad = map.clone();
+        bad.series[0].radii[0] = Some(-1.0);
+        assert!(plot_push_map(dir.join("x.png"), &bad).is_err());
+        let mut bad = map;
+        bad.target_ns = Some(f64::NAN);
+        assert!(plot_push_map(dir.join("x.png"), &bad).is_err());
     }
 
     #[test]
