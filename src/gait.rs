@@ -178,8 +178,11 @@ impl Controller for WalkController {
         let r = rep.reference;
         let w1 = Instant::now();
         let feet = self.legs.update(&r, &m, &self.map, &self.opts);
-        let targets =
-            IkTargets { com: self.map.point(r.com), base_rotation: rpy_to_rotation([0.0, 0.0, r.yaw]), feet: feet.pos };
+        let targets = IkTargets {
+            com: self.map.point(r.com),
+            base_rotation: rpy_to_rotation([r.attitude[0], r.attitude[1], r.yaw]),
+            feet: feet.pos,
+        };
         let opt = IkOptions {
             damping: self.opts.ik_damping,
             max_iterations: self.opts.ik_iterations,
@@ -247,6 +250,7 @@ impl Controller for WalkController {
                     com_acc: [r.com_acc[0], r.com_acc[1], 0.0],
                     yaw: r.yaw,
                     yaw_rate: r.yaw_rate,
+                    attitude: r.attitude,
                     feet: feet.pos,
                     feet_vel,
                     feet_acc: [[0.0; 3]; 4],

@@ -6,6 +6,7 @@ use std::path::Path;
 use quadgait_viz as viz;
 
 use quadgait_dart::Robot;
+use quadgait_terrain::Ground;
 
 use crate::error::AppError;
 use crate::run::TrialOutcome;
@@ -56,15 +57,17 @@ pub fn frame_stride(frames: usize, links: usize) -> usize {
 }
 
 /// ReplayData of a trial: geometry from the URDF's collision shapes, poses per frame in link order,
-/// CoM and ZMP traces, footholds and the fall time.
+/// CoM and ZMP traces, footholds, the fall time and the ground (the `[terrain]` in the summary's options).
 pub fn replay_data(outcome: &TrialOutcome, robot: &Robot, title: &str) -> Result<viz::ReplayData, AppError> {
     let zmp = outcome.zmp();
+    let ground = Ground::new(&outcome.summary.options.terrain);
     let log = TrialLog {
         frames: &outcome.frames,
         zmp: &zmp,
         footholds: &outcome.footholds,
         fell_at: outcome.summary.trial.fall_time_s,
         command_path: &outcome.command_path,
+        ground: &ground,
     };
     replay_data_of(&log, robot, title)
 }
@@ -80,6 +83,8 @@ pub struct TrialLog<'a> {
     pub fell_at: Option<f64>,
     /// The commanded pose (x, y m; yaw rad) along the run, empty without a command schedule.
     pub command_path: &'a [[f64; 3]],
+    /// The ground the trial ran on (its plane and static boxes are drawn).
+    pub ground: &'a Ground,
 }
 
 /// [`replay_data`] from the log's parts: poses are matched to the URDF's links by body name.
@@ -114,6 +119,12 @@ pub fn replay_data_of(log: &TrialLog<'_>, robot: &Robot, title: &str) -> Result<
         .map(|f| viz::Foothold { leg: f.leg, xy: f.xy, side: FOOTHOLD_SIDE, t_touchdown: f.t_touchdown, yaw: f.yaw })
         .collect();
     let command_path = log.command_path.to_vec();
+    let terrain = log
+        .ground
+        .boxes()
+        .iter()
+        .map(|b| viz::TerrainBox { center: b.center, half_extents: b.half_extents, rotation: b.rotation })
+        .collect();
     let data = viz::ReplayData {
         title: title.to_string(),
         dt,
@@ -122,6 +133,8 @@ pub fn replay_data_of(log: &TrialLog<'_>, robot: &Robot, title: &str) -> Result<
         footholds,
         fell_at: log.fell_at,
         command_path,
+        ground_z: log.ground.plane_z(),
+        terrain,
     };
     data.validate().map_err(|e| invalid(e.to_string()))?;
     Ok(data)
@@ -193,6 +206,7 @@ mod tests {
             footholds: &feet,
             fell_at: Some(0.02),
             command_path: &[],
+            ground: &Ground::flat(),
         };
         let d = replay_data_of(&log, &robot, "t").expect("replay data");
         let drawn: Vec<&str> = robot.links.iter().filter(|l| !l.shapes.is_empty()).map(|l| l.link.as_str()).collect();
@@ -218,6 +232,35 @@ mod tests {
         assert!(e.to_string().contains(&bad[1].poses[0].0), "{e}");
         let log = TrialLog { frames: &[], ..log };
         assert!(replay_data_of(&log, &robot, "t").is_err());
+    }
+
+    #[test]
+    fn the_replay_draws_the_ground_the_trial_ran_on() {
+        use quadgait_terrain::{Terrain, TerrainKind};
+        let robot = Robot::builtin().expect("URDF");
+        let bodies: Vec<(String, [f64; 16])> =
+            robot.links.iter().map(|l| (l.link.clone(), translation(0.0, 0.0, 0.5))).collect();
+        let frames = vec![Frame { time: 0.0, com: [0.0, 0.0, 0.5], poses: bodies }];
+        let flat = Ground::flat();
+        let log =
+            TrialLog { frames: &frames, zmp: &[], footholds: &[], fell_at: None, command_path: &[], ground: &flat };
+        let d = replay_data_of(&log, &robot, "flat").expect("replay data");
+        assert!(d.terrain.is_empty() && d.ground_z == 0.0 && !d.has_terrain());
+        for kind in [TerrainKind::Steps, TerrainKind::Blocks, TerrainKind::Slope] {
+            let ground = Ground::new(&Terrain { kind, step_count: 2, slope_deg: 5.0, ..Terrain::default() });
+            let d = replay_data_of(&TrialLog { ground: &ground, ..log }, &robot, "terrain").expect("replay data");
+            assert_eq!(d.ground_z, ground.plane_z(), "{kind:?}");
+            let boxes = ground.boxes();
+            assert_eq!(d.terrain.len(), boxes.len(), "{kind:?}");
+            for (v, b) in d.terrain.iter().zip(&boxes) {
+                assert_eq!((v.center, v.half_extents, v.rotation), (b.center, b.half_extents, b.rotation));
+            }
+            // the drawn surface is the ground's height field
+            for (x, y) in [(0.05, 0.05), (0.7, 0.1), (1.3, -0.3), (3.1, 0.5)] {
+                let (h, g) = (d.ground_height(x, y), ground.height_at(x, y));
+                assert!((h - g).abs() < 1e-9, "{kind:?} at ({x}, {y}): drawn {h}, ground {g}");
+            }
+        }
     }
 
     #[test]

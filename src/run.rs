@@ -97,7 +97,8 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     let r = &scenario.robot;
     let dims = (r.com_height, r.length, r.half_width);
     let ground = &su.trial.ground;
-    let stance = trial::solve_stance_on(&mut sim, &scenario.source, dims, su.control.ik_damping, ground)?;
+    let follow = if scenario.terrain.known { scenario.terrain.base_follow } else { 0.0 };
+    let stance = trial::solve_stance_on(&mut sim, &scenario.source, dims, su.control.ik_damping, (ground, follow))?;
     // The world differs from the model only after the stance is solved on the model.
     if !ground.is_flat() {
         sim.set_ground_height(ground.plane_z())?;

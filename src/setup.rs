@@ -137,6 +137,10 @@ pub fn trial_config(s: &Scenario, total_mass: f64) -> Result<TrialConfig, AppErr
     })
 }
 
+/// Radius of the footprint the known-terrain planner reads the ground under, m: ANYmal B's foot
+/// sphere (0.031 m) and a margin.
+pub const FOOTPRINT_RADIUS: f64 = 0.035;
+
 /// Each gait's step period, swing, longest step and shortest period: its own defaults unless
 /// `gait.step_time`, `gait.swing_time`, `gait.max_step_length` or `gait.min_step_time` say (then for
 /// every gait of a schedule; an unset `min_step_time` is each gait's step period).
@@ -234,7 +238,9 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         ground: (s.terrain.known && s.terrain.kind != quadgait_scenario::TerrainKind::Flat).then(|| {
             quadgait_planner::KnownGround {
                 ground: quadgait_terrain::Ground::new(&s.terrain),
+                follow: s.terrain.base_follow,
                 origin: [-s.robot.length / 2.0, 0.0],
+                footprint: FOOTPRINT_RADIUS,
             }
         }),
     })

@@ -427,7 +427,8 @@ pub fn run(
     let mut halted: Option<String> = None;
     // The push held by the Sim: set only when it changes (a body lookup by name in the shim).
     let mut push_now: Option<[f64; 3]> = None;
-    let every_step_com = controller.needs_com_every_step();
+    // A delayed or noisy state may reach a tick from any step: then every step reads the CoM.
+    let every_step_com = controller.needs_com_every_step() || !exact;
     // Signed torque of largest magnitude per joint since the last row.
     let mut tick_tau = [0.0_f64; 12];
     for k in 0..n_steps {
@@ -558,21 +559,33 @@ fn settle_after_fall(
 /// CoM's ground projection (the origin), sphere centres at z = foot radius,
 /// base level with yaw 0, CoM at (0, 0, com_height). All in m.
 pub fn stance_targets(robot: &Robot, com_height: f64, length: f64, half_width: f64) -> IkTargets {
-    stance_targets_on(robot, com_height, length, half_width, &Ground::flat())
+    stance_targets_on(robot, com_height, length, half_width, &Ground::flat(), 0.0)
 }
 
 /// [`stance_targets`] on `ground`: each sphere centre `r` over the ground under it, the CoM
-/// `com_height` over the feet's mean ground height.
-pub fn stance_targets_on(robot: &Robot, com_height: f64, length: f64, half_width: f64, ground: &Ground) -> IkTargets {
+/// `com_height` over the feet's mean ground height, the base following `follow` (in [0, 1]) of
+/// the feet's plane as the planner's reference does (`quadgait_planner::Reference::attitude`).
+pub fn stance_targets_on(
+    robot: &Robot,
+    com_height: f64,
+    length: f64,
+    half_width: f64,
+    ground: &Ground,
+    follow: f64,
+) -> IkTargets {
     let r = robot.foot_radius;
     let feet: [[f64; 3]; 4] = std::array::from_fn(|leg| {
         let fx = if leg % 2 == 0 { 1.0 } else { -1.0 }; // LF, RF front
         let sy = if leg < 2 { 1.0 } else { -1.0 }; // LF, LH left
         let (x, y) = (fx * length / 2.0, sy * half_width);
-        [x, y, r + ground.height_at(x, y)]
+        [x, y, r + ground.footprint_height(x, y, crate::setup::FOOTPRINT_RADIUS)]
     });
     let support = feet.iter().map(|f| f[2] - r).sum::<f64>() / 4.0;
-    IkTargets { com: [0.0, 0.0, com_height + support], base_rotation: rpy_to_rotation([0.0; 3]), feet }
+    let h: [f64; 4] = std::array::from_fn(|leg| feet[leg][2] - r);
+    let pitch = -((0.5 * (h[0] + h[2]) - 0.5 * (h[1] + h[3])) / length).atan();
+    let roll = ((0.5 * (h[0] + h[1]) - 0.5 * (h[2] + h[3])) / (2.0 * half_width)).atan();
+    let base_rotation = rpy_to_rotation([follow * roll, follow * pitch, 0.0]);
+    IkTargets { com: [0.0, 0.0, com_height + support], base_rotation, feet }
 }
 
 /// Knee joints whose sign differs from [`STANDING_POSE`] (a flipped knee).
@@ -595,19 +608,19 @@ pub fn solve_stance(
     half_width: f64,
     damping: f64,
 ) -> Result<IkSolution, AppError> {
-    solve_stance_on(sim, source, (com_height, length, half_width), damping, &Ground::flat())
+    solve_stance_on(sim, source, (com_height, length, half_width), damping, (&Ground::flat(), 0.0))
 }
 
-/// [`solve_stance`] on `ground` ([`stance_targets_on`]); `dims` = (com_height, length,
-/// half_width), m.
+/// [`solve_stance`] on `ground`, the base following `follow` of its inclination
+/// ([`stance_targets_on`]); `dims` = (com_height, length, half_width), m.
 pub fn solve_stance_on(
     sim: &mut Sim,
     source: &Path,
     (com_height, length, half_width): (f64, f64, f64),
     damping: f64,
-    ground: &Ground,
+    (ground, follow): (&Ground, f64),
 ) -> Result<IkSolution, AppError> {
-    let targets = stance_targets_on(sim.robot(), com_height, length, half_width, ground);
+    let targets = stance_targets_on(sim.robot(), com_height, length, half_width, ground, follow);
     let start = RobotState {
         base: BaseState {
             position: [0.0, 0.0, STANDING_BASE_Z + (com_height - 0.46) + (targets.com[2] - com_height)],
@@ -626,7 +639,7 @@ pub fn solve_stance_on(
             miss_mm: sol.position_miss * 1e3,
             context,
             reason: format!(
-                "{} out of reach with a level base{}",
+                "{} out of reach with the base attitude asked (level unless terrain.base_follow > 0 on known terrain){}",
                 sol.worst_task,
                 if flipped.is_empty() { String::new() } else { format!(" (knees flip: {})", flipped.join(", ")) }
             ),

@@ -1,7 +1,10 @@
 //! Helpers shared by the root package's integration tests (each test crate uses some of them).
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
 
 /// A fresh folder under the system's temp dir, removed when the test passes, kept when it fails.
 pub struct Tmp(pub PathBuf);
@@ -38,4 +41,40 @@ pub fn csv_split(line: &str) -> Vec<String> {
     }
     out.push(cur);
     out
+}
+
+/// `quadgait trial scenarios/NAME.toml --set ...` into the test's temporary folder `group/NAME`:
+/// exit code, summary.json and stderr.
+pub fn trial(group: &str, name: &str, sets: &[&str]) -> (i32, Value, String) {
+    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(group).join(name);
+    let _ = std::fs::remove_dir_all(&out);
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
+    cmd.arg("trial").arg(&scenario).arg("--out").arg(&out).arg("--set").arg("runtime.spin_wait=false");
+    for s in sets {
+        cmd.arg("--set").arg(s);
+    }
+    let o = cmd.output().expect("run quadgait");
+    let code = o.status.code().unwrap_or(-1);
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
+        panic!("{name}: no summary.json ({e}); exit {code}; stderr: {}", String::from_utf8_lossy(&o.stderr))
+    });
+    (code, serde_json::from_str(&text).expect("summary.json is JSON"), String::from_utf8_lossy(&o.stderr).to_string())
+}
+
+/// A number of the summary.
+pub fn f(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("no number `{key}`: {v:#}"))
+}
+
+/// The trial walked its 20 s: exit 0, no fall, the verdict passed (slip, torque, distance,
+/// heading, segments), the slip and the torque checked again from the raw figures.
+pub fn walked(name: &str, code: i32, s: &Value) {
+    let msg = format!("{name}: {s:#}");
+    assert_eq!(code, 0, "exit: {msg}");
+    assert_eq!(s["fell"], Value::Bool(false), "{msg}");
+    assert!((f(s, "duration_s") - 20.0).abs() < 1e-6, "{msg}");
+    assert_eq!(s["passed"], Value::Bool(true), "verdict: {msg}");
+    assert!(f(s, "max_foot_slip_m") < 0.02, "{msg}");
+    assert!(f(s, "peak_joint_torque_nm") < 80.0, "{msg}");
 }

@@ -147,6 +147,7 @@ mod tests {
             gait: quadgait_planner::Gait::Trot,
             yaw: 0.0,
             yaw_rate: 0.0,
+            attitude: [0.0; 2],
         }
     }
 

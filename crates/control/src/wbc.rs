@@ -128,10 +128,12 @@ pub struct WbcTargets {
     pub com_vel: [f64; 3],
     /// CoM acceleration feed-forward `c̈*`, m/s² (the LIP's `η² (c − z)`).
     pub com_acc: [f64; 3],
-    /// Base yaw reference, rad (roll and pitch are held at 0: a level base).
+    /// Base yaw reference, rad.
     pub yaw: f64,
     /// Base yaw rate reference, rad/s.
     pub yaw_rate: f64,
+    /// Base (roll, pitch) reference, rad (0: level); `R* = R_z(yaw) R_y(pitch) R_x(roll)`.
+    pub attitude: [f64; 2],
     /// Swing feet position references `p*`, m (stance entries ignored).
     pub feet: [[f64; 3]; 4],
     /// Swing feet velocity references `ṗ*`, m/s (stance entries ignored).
@@ -308,12 +310,13 @@ pub fn com_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &
     Task { jacobian: terms.com, target: desired - terms.com_bias, desired }
 }
 
-/// Rotation vector (rad, world frame) of `R* Rᵀ` with `R* = R_z(yaw)`: the rotation that takes
-/// the measured orientation `base_rotation` (world from base) to the level, yawed reference,
-/// so that turning about it at a positive rate reduces the error (`Ṙ = [ω]× R`). Its norm is
-/// the geodesic angle (in `[0, π]`); the yaw wraps with the rotation matrices.
-pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64) -> Vector3<f64> {
-    let r_ref = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+/// Rotation vector (rad, world frame) of `R* Rᵀ` with `R* = R_z(yaw) R_y(pitch) R_x(roll)`
+/// (`attitude` = (roll, pitch)): the rotation that takes the measured orientation `base_rotation`
+/// (world from base) to the reference, so that turning about it at a positive rate reduces the
+/// error (`Ṙ = [ω]× R`). Its norm is the geodesic angle (in `[0, π]`); the yaw wraps with the
+/// rotation matrices.
+pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64, attitude: [f64; 2]) -> Vector3<f64> {
+    let r_ref = Rotation3::from_euler_angles(attitude[0], attitude[1], yaw);
     let r = Rotation3::from_matrix(base_rotation);
     (r_ref * r.inverse()).scaled_axis()
 }
@@ -321,7 +324,7 @@ pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64) -> Vector3<f64>
 /// The base orientation task: `a_des = Kp_base e_R + Kd_base (ω* − ω)` with `e_R` the
 /// [`orientation_error`] and `ω* = (0, 0, yaw_rate*)`; `J_ω q̈ = a_des − J̇_ω v`.
 pub fn base_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> Task {
-    let e = orientation_error(&state.base_rotation, targets.yaw);
+    let e = orientation_error(&state.base_rotation, targets.yaw, targets.attitude);
     let w_ref = Vector3::new(0.0, 0.0, targets.yaw_rate);
     let desired = opt.kp_base * e + opt.kd_base * (w_ref - v3(&state.base_angular_velocity));
     Task { jacobian: terms.base_angular, target: desired - terms.base_angular_bias, desired }

@@ -110,6 +110,7 @@ fn targets() -> WbcTargets {
         com_acc: [0.0; 3],
         yaw: 0.0,
         yaw_rate: 0.0,
+        attitude: [0.0; 2],
         feet: FEET,
         feet_vel: [[0.0; 3]; 4],
         feet_acc: [[0.0; 3]; 4],
@@ -376,14 +377,22 @@ fn warm_started_step_matches_a_fresh_solver() {
 #[test]
 fn orientation_error_is_the_rotation_to_the_level_yawed_reference() {
     let roll = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
-    let e = orientation_error(roll.matrix(), 0.0);
+    let e = orientation_error(roll.matrix(), 0.0, [0.0; 2]);
     assert!((e - Vector3::new(-0.1, 0.0, 0.0)).amax() < 1e-12, "{e}");
-    let e = orientation_error(&Matrix3::identity(), 0.3);
+    let e = orientation_error(&Matrix3::identity(), 0.3, [0.0; 2]);
     assert!((e - Vector3::new(0.0, 0.0, 0.3)).amax() < 1e-12, "{e}");
     // Wraps: yaw 3.1 measured, 3.1 − 2π commanded is the same heading.
     let yawed = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 3.1);
-    let e = orientation_error(yawed.matrix(), 3.1 - std::f64::consts::TAU);
+    let e = orientation_error(yawed.matrix(), 3.1 - std::f64::consts::TAU, [0.0; 2]);
     assert!(e.amax() < 1e-12, "{e}");
+    // A pitched reference (nose up 0.1 rad on a climb) from a level base: a turn of 0.1 rad about
+    // the body's y axis, negative (nose up); yawed by 0.5 the axis turns with the body.
+    let e = orientation_error(&Matrix3::identity(), 0.0, [0.0, -0.1]);
+    assert!((e - Vector3::new(0.0, -0.1, 0.0)).amax() < 1e-12, "{e}");
+    let yaw = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.5);
+    let e = orientation_error(yaw.matrix(), 0.5, [0.0, -0.1]);
+    let axis = yaw * Vector3::new(0.0, -0.1, 0.0);
+    assert!((e - axis).amax() < 1e-12, "{e} vs {axis}");
 }
 
 #[test]

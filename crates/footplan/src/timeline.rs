@@ -450,10 +450,11 @@ impl Timeline {
         self.feet_at_on(t, apex, &|_, _| ground_z)
     }
 
-    /// The mean ground height under the four feet at `t`, m: a standing foot's ground, a swinging
-    /// foot's blended from its liftoff point's to its foothold's by the swing fraction (continuous
-    /// in time, so a CoM height kept over it has no jump at a touchdown).
-    pub fn support_height(&self, t: f64, ground: &dyn Fn(f64, f64) -> f64) -> Result<f64, FootplanError> {
+    /// The ground height under each foot at `t` (LEGS order), m: a standing foot's ground, a
+    /// swinging foot's blended from its liftoff point's to its foothold's by the swing fraction
+    /// (continuous in time, so a CoM height or a base attitude kept over them has no jump at a
+    /// touchdown).
+    pub fn support_heights(&self, t: f64, ground: &dyn Fn(f64, f64) -> f64) -> Result<[f64; 4], FootplanError> {
         let phase = self.phase_at(t)?;
         let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
         let mut h: [f64; 4] = std::array::from_fn(|i| ground(stance[i].x, stance[i].y));
@@ -466,15 +467,17 @@ impl Timeline {
                 h[i] = (1.0 - s) * ground(a.x, a.y) + s * ground(b.x, b.y);
             }
         }
-        let mean = h.iter().sum::<f64>() / 4.0;
-        finite("ground_z", mean)?;
-        Ok(mean)
+        for v in h {
+            finite("ground_z", v)?;
+        }
+        Ok(h)
     }
 
     /// As [`Timeline::feet_at`] over uneven ground, `ground(x, y)` its height (m): a standing
     /// foot at the ground under it; a swing from the ground under its liftoff point to the ground
-    /// under its foothold, its apex raised by the height difference (`apex + |z_to - z_from|`
-    /// over the straight line) so a step up or down is cleared.
+    /// under its foothold, its apex raised by the highest ground on the way over the lower end
+    /// (`apex + max z_path - min(z_from, z_to)` over the straight line) so a step up or down and a
+    /// block in between are cleared.
     pub fn feet_at_on(
         &self,
         t: f64,
@@ -495,7 +498,15 @@ impl Timeline {
             for leg in &step.moving {
                 let i = leg.index();
                 let (from, to) = (lift(&step.feet_before[i]), lift(&step.feet_after[i]));
-                let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + (to.z - from.z).abs(), step.swing)?;
+                // The highest ground on the way (9 points along the straight path) over the lower end.
+                let highest = (0..=8)
+                    .map(|k| {
+                        let p = step.feet_before[i] + (step.feet_after[i] - step.feet_before[i]) * (k as f64 / 8.0);
+                        ground(p.x, p.y)
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let raise = highest - from.z.min(to.z);
+                let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + raise, step.swing)?;
                 out[i] = FootState { pos, vel };
             }
         }

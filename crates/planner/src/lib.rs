@@ -138,14 +138,19 @@ pub struct PlannerConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct KnownGround {
     pub ground: quadgait_terrain::Ground,
+    /// How much of the ground's inclination the base follows, in [0, 1] (0: level).
+    pub follow: f64,
     /// The world position of the planner frame's origin (x, y), m: world = planner + origin.
     pub origin: [f64; 2],
+    /// Radius of the foot's footprint, m: a foot stands on the highest ground within it.
+    pub footprint: f64,
 }
 
 impl KnownGround {
-    /// Ground height at the planner-frame point (x, y), m.
+    /// Ground height a foot stands on at the planner-frame point (x, y), m
+    /// ([`quadgait_terrain::Ground::footprint_height`]).
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        self.ground.height_at(x + self.origin[0], y + self.origin[1])
+        self.ground.footprint_height(x + self.origin[0], y + self.origin[1], self.footprint)
     }
 }
 
@@ -226,6 +231,9 @@ pub struct Reference {
     pub yaw: f64,
     /// rad/s.
     pub yaw_rate: f64,
+    /// Base (roll, pitch) reference, rad: 0 (level) unless the planner knows the ground
+    /// ([`KnownGround::follow`]).
+    pub attitude: [f64; 2],
 }
 
 /// What one tick did.
@@ -633,12 +641,16 @@ impl Planner {
             ca[axis] = self.eta * self.eta * (x - z[axis]);
         }
         c[2] = self.cfg.mpc.com_height;
+        let mut attitude = [0.0; 2];
         if let Some(g) = &self.cfg.ground {
             // The CoM height over the support, its rate by a central difference (1 ms).
-            let h = |t: f64| self.timeline.support_height(t, &|x, y| g.height(x, y));
-            c[2] += h(t)?;
+            let mean = |t: f64| -> Result<f64, PlannerError> {
+                Ok(self.timeline.support_heights(t, &|x, y| g.height(x, y))?.iter().sum::<f64>() / 4.0)
+            };
+            c[2] += mean(t)?;
             let (lo, hi) = ((t - 5e-4).max(0.0), t + 5e-4);
-            cv[2] = (h(hi)? - h(lo)?) / (hi - lo);
+            cv[2] = (mean(hi)? - mean(lo)?) / (hi - lo);
+            attitude = self.terrain_attitude(t, g)?;
         }
         let feet = self.feet_at(t)?;
         Ok(Reference {
@@ -655,7 +667,20 @@ impl Planner {
             gait: feet.gait,
             yaw: self.yaw_at(t),
             yaw_rate: self.steering.as_ref().map_or(0.0, |s| s.yaw_rate_at(t)),
+            attitude,
         })
+    }
+
+    /// Base (roll, pitch) that follows `g.follow` of the plane under the feet at `t`, rad: with
+    /// the front and hind pairs' ground heights `h_F`, `h_H` `length` apart and the left and right
+    /// pairs' `h_L`, `h_R` `2 half_width` apart, `pitch = -atan((h_F - h_H) / length)` (nose up on
+    /// a climb) and `roll = atan((h_L - h_R) / (2 half_width))`, both times the fraction.
+    fn terrain_attitude(&self, t: f64, g: &KnownGround) -> Result<[f64; 2], PlannerError> {
+        let h = self.timeline.support_heights(t, &|x, y| g.height(x, y))?;
+        let (lf, lh, rf, rh) = (h[Leg::LF.index()], h[Leg::LH.index()], h[Leg::RF.index()], h[Leg::RH.index()]);
+        let pitch = -((0.5 * (lf + rf) - 0.5 * (lh + rh)) / self.cfg.length).atan();
+        let roll = ((0.5 * (lf + lh) - 0.5 * (rf + rh)) / (2.0 * self.cfg.half_width)).atan();
+        Ok([g.follow * roll, g.follow * pitch])
     }
 
     /// Foot ground points, velocities and contact flags at `t` from the current footplan.

@@ -986,6 +986,9 @@ impl Scenario {
         if let Some(a) = self.gait.max_acceleration.filter(|a| !(a.is_finite() && *a > 0.0)) {
             return bad("gait.max_acceleration", format!("must be a finite number > 0, got {a}"));
         }
+        if !(t.base_follow.is_finite() && (0.0..=1.0).contains(&t.base_follow)) {
+            return bad("terrain.base_follow", format!("must be a number in [0, 1], got {}", t.base_follow));
+        }
         if !t.slope_heading_deg.is_finite() {
             return bad("terrain.slope_heading_deg", format!("must be finite, got {}", t.slope_heading_deg));
         }

@@ -71,6 +71,10 @@ pub struct Terrain {
     /// plan is the flat-ground one; a swing foot that meets the ground early stops there
     /// (`control.early_touchdown`).
     pub known: bool,
+    /// With `known`: how much of the ground's inclination under the feet the base follows, in
+    /// [0, 1] (1: parallel to the plane of the feet; 0: level). Default 1: on a 10 deg slope a level
+    /// base leaves the downhill legs out of reach.
+    pub base_follow: f64,
 }
 
 impl Default for Terrain {
@@ -87,6 +91,7 @@ impl Default for Terrain {
             block_height: 0.02,
             seed: 0,
             known: true,
+            base_follow: 1.0,
         }
     }
 }
@@ -242,6 +247,20 @@ impl Ground {
                 self.cells[fi as usize * self.grid.1 + fj as usize]
             }
         }
+    }
+
+    /// The ground a foot of footprint `radius` (m) stands on at (x, y), m: the highest of the
+    /// point's height and 8 points' on the footprint's circle (a foot at a block's edge rests on
+    /// the higher block).
+    pub fn footprint_height(&self, x: f64, y: f64, radius: f64) -> f64 {
+        let mut h = self.height_at(x, y);
+        if radius > 0.0 && !self.is_flat() {
+            for k in 0..8 {
+                let (s, c) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
+                h = h.max(self.height_at(x + radius * c, y + radius * s));
+            }
+        }
+        h
     }
 
     /// The static boxes that make it in DART (on top of the ground plane at [`Ground::plane_z`]).

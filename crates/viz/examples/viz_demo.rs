@@ -23,6 +23,10 @@ fn main() -> Result<(), VizError> {
     steered.command_path = (0..=800).map(|k| demo::arc_pose(0.01 * f64::from(k), 0.1)).collect();
     write_replay_html(out.join("replay_command.html"), &steered)?;
     render_snapshots(out.join("snapshots_command.png"), &steered, 3, 2, 1200, 600)?;
+    // terrain: static boxes beside the path, drawn in the terrain's colour
+    let rough = quadgait_viz::ReplayData { terrain: demo::terrain(), ..demo::trial(8.0, 0.01, true, false) };
+    write_replay_html(out.join("replay_terrain.html"), &rough)?;
+    render_snapshots(out.join("snapshots_terrain.png"), &rough, 3, 2, 1200, 600)?;
     let mut pts = Vec::new();
     for i in 0..6 {
         for j in 0..5 {

@@ -2,7 +2,8 @@
 
 use crate::geom::{add, mul_mm, mul_mv, rpy_to_matrix, Mat3};
 use crate::{
-    Collision, Foothold, Frame, LinkGeometry, PlanPlot, PlanSample, Pose, ReplayData, RobotGeometry, Shape, ZmpBox,
+    Collision, Foothold, Frame, LinkGeometry, PlanPlot, PlanSample, Pose, ReplayData, RobotGeometry, Shape, TerrainBox,
+    ZmpBox,
 };
 
 const HIP: [[f64; 2]; 4] = [[0.3, 0.2], [-0.3, 0.2], [0.3, -0.2], [-0.3, -0.2]];
@@ -125,7 +126,29 @@ pub fn trial(duration: f64, dt: f64, extra: bool, fall: bool) -> ReplayData {
         footholds: footholds(duration),
         fell_at: if fall { Some(t_fall) } else { None },
         command_path: vec![],
+        ground_z: 0.0,
+        terrain: vec![],
     }
+}
+
+/// Terrain beside [`trial`]'s path (it walks on the plane z = 0 between them): on the left (y 0.45 ..
+/// 0.75) a row of blocks from x = -0.5 every 0.4 m, 0.3 m long, their tops at 0.04, 0.08, ... m (sunk
+/// 0.3 m below z = 0), and on the right a slab 3 m x 0.6 m x 0.1 m turned -0.2 rad about z (away from
+/// the path) and climbing 10 deg along its length, its top 0.1 m high at its low end, centred at
+/// (0, -0.75).
+pub fn terrain() -> Vec<TerrainBox> {
+    let mut out: Vec<TerrainBox> = (0..5)
+        .map(|i| {
+            let top = 0.04 * f64::from(i + 1);
+            let x = -0.5 + 0.4 * f64::from(i);
+            TerrainBox::axis_aligned([x + 0.15, 0.6, 0.5 * (top - 0.3)], [0.15, 0.15, 0.5 * (top + 0.3)])
+        })
+        .collect();
+    let r = mul_mm(&rpy_to_matrix([0.0, 0.0, -0.2]), &rpy_to_matrix([0.0, -10f64.to_radians(), 0.0]));
+    let h = [1.5, 0.3, 0.05];
+    let c = mul_mv(&r, [h[0], 0.0, 0.0]);
+    out.push(TerrainBox { center: [c[0], -0.75 + c[1], 0.1 + c[2] - h[2]], half_extents: h, rotation: r });
+    out
 }
 
 fn footholds(duration: f64) -> Vec<Foothold> {

@@ -5,14 +5,16 @@
 //!   rasteriser (z-buffer, Lambert shading), no display needed.
 //! * [`plot_plan_xy`], [`plot_plan_time`], [`plot_sweep`]: PNG plots made with plotters.
 //!
-//! Units are SI throughout (m, s, rad). World frame: z up, ground plane z = 0.
+//! Units are SI throughout (m, s, rad). World frame: z up, ground plane at [`ReplayData::ground_z`] (0 by
+//! default) with the terrain's static boxes ([`ReplayData::terrain`], none by default) on it.
 //! Quaternions are stored `[w, x, y, z]` (Hamilton convention, rotating link-frame vectors into the world).
 //! Rotations from roll-pitch-yaw follow URDF: `R = Rz(yaw) * Ry(pitch) * Rx(roll)`.
 //!
 //! Filling [`ReplayData`]: one [`LinkGeometry`] per URDF link (its `<collision>` primitives with their
 //! `<origin>`), then per logged instant one [`Pose`] per link in the same order ([`Pose::from_isometry`]
 //! takes DART's world transform), the CoM, the ZMP if known; planned [`Foothold`]s (with the yaw of the
-//! body that places them); `fell_at`; the commanded `[x, y, yaw]` path if the trial was steered.
+//! body that places them); `fell_at`; the commanded `[x, y, yaw]` path if the trial was steered; the ground
+//! plane's height and the terrain's [`TerrainBox`]es if the ground is not the plane z = 0.
 //! Every entry point validates its input first and returns [`VizError::Invalid`] on non-finite numbers,
 //! zero quaternions, mismatched pose counts or decreasing times.
 //!
@@ -55,6 +57,7 @@ mod geom;
 mod plots;
 mod raster;
 mod replay;
+mod terrain;
 
 pub use geom::{quat_to_matrix, rpy_to_matrix, Mat3, Vec3};
 pub use plots::{
@@ -63,6 +66,7 @@ pub use plots::{
 };
 pub use raster::{render_frame, render_snapshots, snapshot_image, Camera, Image};
 pub use replay::{replay_html_string, write_replay_html};
+pub use terrain::TerrainBox;
 
 use serde::{Deserialize, Serialize};
 
@@ -233,6 +237,15 @@ pub struct ReplayData {
     /// `command_path`) draws nothing.
     #[serde(default)]
     pub command_path: Vec<[f64; 3]>,
+    /// Height of the ground plane (m), drawn checkered under the terrain boxes; 0 (the default, also when
+    /// the JSON has no `ground_z`) is the plane z = 0.
+    #[serde(default)]
+    pub ground_z: f64,
+    /// Static boxes of the terrain on the ground plane, drawn shaded in [`TERRAIN_COLOUR`]; the footholds,
+    /// the ZMP path and the commanded path are drawn on their top. Empty (the default, also when the JSON
+    /// has no `terrain`) draws none.
+    #[serde(default)]
+    pub terrain: Vec<TerrainBox>,
 }
 
 /// `x` is finite and > 0.
@@ -245,9 +258,19 @@ fn finite(v: &[f64]) -> bool {
 }
 
 impl ReplayData {
+    /// Whether the ground is more than the plane z = 0: terrain boxes, or the plane at another height.
+    pub fn has_terrain(&self) -> bool {
+        !self.terrain.is_empty() || self.ground_z != 0.0
+    }
+
+    /// Height of the ground at (x, y) (m): the highest terrain box top over it, else [`Self::ground_z`].
+    pub fn ground_height(&self, x: f64, y: f64) -> f64 {
+        terrain::Surface::new(self.ground_z, &self.terrain).height(x, y)
+    }
+
     /// Checks the data: at least one frame, increasing finite times, one pose per link,
-    /// finite numbers (foothold yaws and command path points included), non-zero quaternions,
-    /// positive sizes.
+    /// finite numbers (foothold yaws, command path points and the ground included), non-zero quaternions,
+    /// positive sizes, terrain box rotations that are rotations.
     pub fn validate(&self) -> Result<(), VizError> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(invalid(format!("dt must be > 0, got {}", self.dt)));
@@ -307,6 +330,14 @@ impl ReplayData {
         if let Some(i) = self.command_path.iter().position(|p| !finite(p)) {
             return Err(invalid(format!("command path point {i}: not finite")));
         }
+        if !self.ground_z.is_finite() {
+            return Err(invalid(format!("ground_z {} not finite", self.ground_z)));
+        }
+        if let Some(i) = self.terrain.iter().position(|b| !b.is_valid()) {
+            return Err(invalid(format!(
+                "terrain box {i}: non-finite centre, non-positive half extent or a rotation that is not one"
+            )));
+        }
         Ok(())
     }
 }
@@ -320,6 +351,10 @@ pub const LEG_COLOURS: [[u8; 3]; 4] = [[214, 39, 40], [44, 160, 44], [31, 119, 1
 /// Colour of the commanded path ([`ReplayData::command_path`], [`PlanPlot::command_path`]) in every
 /// picture (sRGB): teal.
 pub const COMMAND_PATH_COLOUR: [u8; 3] = [0, 140, 140];
+
+/// Colour of the terrain's boxes ([`ReplayData::terrain`]) in the replay page and the snapshots (sRGB),
+/// before shading: sand, unlike the robot's slate grey and leg colours and the grey-green ground plane.
+pub const TERRAIN_COLOUR: [u8; 3] = [196, 170, 128];
 
 /// Heading marks of a commanded `[x, y, yaw]` path: chevrons pointing along the commanded yaw, so they
 /// show even where the yaw follows the path. One at the first point, then one at each point at least
@@ -424,5 +459,29 @@ mod tests {
         )
         .expect("collision");
         assert_eq!(c.shape, Shape::Cylinder { radius: 0.05, length: 0.1 });
+    }
+
+    #[test]
+    fn terrain_round_trips_through_json_and_old_json_has_none() {
+        let mut d = demo::trial(0.05, 0.01, false, false);
+        d.ground_z = -0.02;
+        d.terrain = vec![TerrainBox {
+            rotation: rpy_to_matrix([0.0, -0.1, 0.3]),
+            ..TerrainBox::axis_aligned([1.0, 0.0, -0.3], [0.5, 2.0, 0.3])
+        }];
+        d.validate().expect("valid");
+        let back: ReplayData = serde_json::from_str(&serde_json::to_string(&d).expect("serialise")).expect("parse");
+        assert_eq!((back.ground_z, back.terrain.len()), (-0.02, 1));
+        for i in 0..3 {
+            assert!((back.terrain[0].center[i] - d.terrain[0].center[i]).abs() < 1e-12);
+            assert!((back.terrain[0].rotation[i][2] - d.terrain[0].rotation[i][2]).abs() < 1e-12);
+        }
+        let mut v = serde_json::to_value(&d).expect("to JSON");
+        let obj = v.as_object_mut().expect("object");
+        obj.remove("terrain");
+        obj.remove("ground_z");
+        let old: ReplayData = serde_json::from_value(v).expect("old JSON loads");
+        assert!(old.terrain.is_empty() && old.ground_z == 0.0 && !old.has_terrain());
+        assert!(ReplayData { ground_z: f64::NAN, ..d }.validate().is_err());
     }
 }

@@ -1,8 +1,11 @@
 //! Software rasteriser: orthographic camera, z-buffer, flat Lambert shading, projected shadows.
 
 use crate::font;
-use crate::geom::{add, cross, dot, normalize, scale, shape_mesh, sub, Vec3, Xf};
-use crate::{heading_marks, invalid, square_corners, ReplayData, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS};
+use crate::geom::{add, box_mesh, cross, dot, normalize, scale, shape_mesh, sub, Vec3, Xf};
+use crate::terrain::Surface;
+use crate::{
+    heading_marks, invalid, square_corners, ReplayData, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS, TERRAIN_COLOUR,
+};
 use std::path::Path;
 
 /// An RGB8 image, row-major, top row first.
@@ -142,8 +145,10 @@ impl Camera {
     /// The camera (default view direction: eye at azimuth -65 deg, elevation 28 deg) that fits, with a
     /// 6 % margin, into a `width` x `height` image: the corners of every collision primitive's local box
     /// at its logged pose over the run (at most ~500 frames sampled evenly, last one included), every
-    /// link origin, the CoM path and the footholds.
+    /// link origin, the CoM path and the footholds (on the ground; the terrain boxes themselves are not
+    /// fitted: they may reach far beyond the run).
     pub fn fit(data: &ReplayData, width: usize, height: usize) -> Camera {
+        let surface = Surface::new(data.ground_z, &data.terrain);
         let mut pts: Vec<Vec3> = Vec::new();
         let n = data.frames.len();
         let stride = n.div_ceil(500).max(1);
@@ -168,7 +173,7 @@ impl Camera {
             }
         }
         pts.extend(data.frames.iter().map(|f| f.com));
-        pts.extend(data.footholds.iter().map(|fh| [fh.xy[0], fh.xy[1], 0.0]));
+        pts.extend(data.footholds.iter().map(|fh| [fh.xy[0], fh.xy[1], surface.height(fh.xy[0], fh.xy[1])]));
         pts.retain(|p| p.iter().all(|v| v.is_finite()));
         if pts.is_empty() {
             pts = vec![[-0.5, -0.5, 0.0], [0.5, 0.5, 0.5]];
@@ -329,10 +334,11 @@ pub(crate) fn link_colour(name: &str) -> [u8; 3] {
 const BACKGROUND: [u8; 3] = [235, 240, 248];
 const MAX_SIDE: usize = 16384;
 
-/// Renders frame `index` of `data` through `cam` into a `width` x `height` image: checkered ground,
-/// footholds (turned by their yaw), robot shadow, the commanded path (teal, on the ground, whole, with
-/// heading marks), CoM path (magenta, up to this frame), ZMP path (black, on the ground), robot links,
-/// the time `t = ... s` and `FELL` once `t >= fell_at`.
+/// Renders frame `index` of `data` through `cam` into a `width` x `height` image: checkered ground plane
+/// at [`ReplayData::ground_z`], the terrain boxes (shaded [`TERRAIN_COLOUR`]), footholds (turned by their
+/// yaw), robot shadow, the commanded path (teal, whole, with heading marks), CoM path (magenta, up to this
+/// frame), ZMP path (black), robot links, the time `t = ... s` and `FELL` once `t >= fell_at`. Footholds,
+/// shadow, commanded path and ZMP path lie on the ground's top surface (the highest box or the plane).
 pub fn render_frame(
     data: &ReplayData,
     index: usize,
@@ -349,28 +355,41 @@ pub fn render_frame(
     }
     let frame = data.frames.get(index).ok_or_else(|| invalid(format!("frame {index} of {}", data.frames.len())))?;
     let mut cv = Canvas::new(cam, width, height);
+    let surface = Surface::new(data.ground_z, &data.terrain);
+    // A point of the ground's top surface, `dz` m above it.
+    let on_ground = |x: f64, y: f64, dz: f64| [x, y, surface.height(x, y) + dz];
 
-    // Ground: checkered tiles covering what the camera sees of the plane z = 0, clipped to a sane count.
+    // Ground: checkered tiles covering what the camera sees of the plane z = ground_z, clipped to a sane
+    // count (centred as for the plane z = 0, moved along the view by the plane's height).
+    let gz = data.ground_z;
     let half_w = 0.5 * width as f64 / cam.px_per_m;
     let half_h = 0.5 * height as f64 / cam.px_per_m / cam.elevation.sin().max(0.2);
     let reach = half_w.max(half_h) * 1.5;
     let tile = (2.0 * reach / 60.0).max(0.25);
-    let (cx, cy) = (cam.target[0], cam.target[1]);
+    let along = gz / cv.fwd[2];
+    let (cx, cy) = (cam.target[0] + along * cv.fwd[0], cam.target[1] + along * cv.fwd[1]);
     let n = (reach / tile).ceil() as i64;
     let (i0, j0) = ((cx / tile).floor() as i64, (cy / tile).floor() as i64);
     for i in (i0 - n)..=(i0 + n) {
         for j in (j0 - n)..=(j0 + n) {
             let (x, y) = (i as f64 * tile, j as f64 * tile);
             let c = if (i + j).rem_euclid(2) == 0 { [200, 204, 196] } else { [186, 190, 182] };
-            let q = [[x, y, 0.0], [x + tile, y, 0.0], [x + tile, y + tile, 0.0], [x, y + tile, 0.0]];
+            let q = [[x, y, gz], [x + tile, y, gz], [x + tile, y + tile, gz], [x, y + tile, gz]];
             cv.fill(&[q[0], q[1], q[2]], c, false);
             cv.fill(&[q[0], q[2], q[3]], c, false);
+        }
+    }
+    // Terrain: static shaded boxes on the plane.
+    for b in &data.terrain {
+        let x = Xf { r: b.rotation, t: b.center };
+        for t in box_mesh(b.half_extents) {
+            cv.fill(&t.map(|v| x.apply(v)), TERRAIN_COLOUR, false);
         }
     }
     // Footholds, slightly above the ground, turned by their yaw (at yaw 0 the corners are exactly
     // centre +- side/2).
     for fh in &data.footholds {
-        let q = square_corners(fh.xy, fh.side.max(0.004), fh.yaw).map(|p| [p[0], p[1], 0.003]);
+        let q = square_corners(fh.xy, fh.side.max(0.004), fh.yaw).map(|p| on_ground(p[0], p[1], 0.003));
         let c = LEG_COLOURS[fh.leg.min(3)];
         cv.fill(&[q[0], q[1], q[2]], c, false);
         cv.fill(&[q[0], q[2], q[3]], c, false);
@@ -387,29 +406,34 @@ pub fn render_frame(
             }
         }
     }
-    // Shadow: project along the light onto z = 0.005 (points below stay where they are).
+    // Shadow: project along the light onto the ground 0.005 m above its surface (points below stay where
+    // they are): onto the height under the point, then once more onto the height where that lands.
     let l = cv.light;
+    let shade_at = |p: Vec3, g: f64| {
+        let k = (p[2] - g).max(0.0) / l[2];
+        [p[0] - k * l[0], p[1] - k * l[1], g]
+    };
     for (t, _) in &tris {
         let s = t.map(|p| {
-            let k = (p[2] - 0.005).max(0.0) / l[2];
-            [p[0] - k * l[0], p[1] - k * l[1], 0.005]
+            let q = shade_at(p, surface.height(p[0], p[1]) + 0.005);
+            shade_at(p, surface.height(q[0], q[1]) + 0.005)
         });
         cv.fill(&s, [0; 3], true);
     }
     // Commanded path on the ground (all of it: it has no times) with its heading marks, under the ZMP.
     for w in data.command_path.windows(2) {
-        cv.line([w[0][0], w[0][1], 0.006], [w[1][0], w[1][1], 0.006], COMMAND_PATH_COLOUR, 1);
+        cv.line(on_ground(w[0][0], w[0][1], 0.006), on_ground(w[1][0], w[1][1], 0.006), COMMAND_PATH_COLOUR, 1);
     }
     for [l, tip, r] in heading_marks(&data.command_path) {
         for w in [l, r] {
-            cv.line([w[0], w[1], 0.006], [tip[0], tip[1], 0.006], COMMAND_PATH_COLOUR, 1);
+            cv.line(on_ground(w[0], w[1], 0.006), on_ground(tip[0], tip[1], 0.006), COMMAND_PATH_COLOUR, 1);
         }
     }
     // ZMP path on the ground, CoM path in space, up to this frame.
     let upto = &data.frames[..=index];
     for w in upto.windows(2) {
         if let (Some(a), Some(b)) = (w[0].zmp, w[1].zmp) {
-            cv.line([a[0], a[1], 0.006], [b[0], b[1], 0.006], [20, 20, 20], 2);
+            cv.line(on_ground(a[0], a[1], 0.006), on_ground(b[0], b[1], 0.006), [20, 20, 20], 2);
         }
     }
     for (t, c) in &tris {
@@ -547,6 +571,75 @@ mod tests {
             let q = cv.img.get(32 + 15, 32).expect("inside");
             assert!(q[2] > 0 && q[0] == 0, "near_first={near_first}: edge {q:?}");
         }
+    }
+
+    /// Whether `c` is [`TERRAIN_COLOUR`] scaled by some k in [0.2, 1] (shaded, maybe shadowed), to 3 levels.
+    fn terrain_coloured(c: [u8; 3]) -> bool {
+        let k = f64::from(c[0]) / f64::from(TERRAIN_COLOUR[0]);
+        (0.2..=1.01).contains(&k) && (1..3).all(|i| (f64::from(c[i]) - k * f64::from(TERRAIN_COLOUR[i])).abs() <= 3.0)
+    }
+
+    #[test]
+    fn snapshots_draw_a_terrain_box_in_its_colour_with_the_footholds_on_top_and_a_flat_scene_none() {
+        let flat = crate::demo::trial(1.0, 0.01, false, false);
+        let foothold = crate::Foothold { leg: 0, xy: [0.42, 0.6], side: 0.04, t_touchdown: None, yaw: 0.0 };
+        let mut flat_feet = flat.clone();
+        flat_feet.footholds.push(foothold.clone());
+        // beside the path on the left (the robot stays within |y| < 0.25, its shadow falls to -x, -y):
+        // top at z = 0.1 over x 0.15 .. 0.45, y 0.5 .. 0.7, sunk 0.5 m; a foothold on its top
+        let one = crate::TerrainBox::axis_aligned([0.3, 0.6, -0.2], [0.15, 0.1, 0.3]);
+        let d = ReplayData { terrain: vec![one], ..flat_feet.clone() };
+        let cam = Camera { target: [0.3, 0.35, 0.0], ..top_view() };
+        let (w, h) = (200, 200);
+        let last = d.frames.len() - 1;
+        let img = render_frame(&d, last, &cam, w, h).expect("render");
+        let cv = Canvas::new(&cam, w, h);
+        let px = |p: Vec3| {
+            let (x, y, _) = cv.project(p);
+            img.get(x as usize, y as usize).expect("inside")
+        };
+        // the box's top face, shaded as a face looking up (n = +z)
+        let k = 0.35 + 0.65 * cv.light[2];
+        let top = TERRAIN_COLOUR.map(|v| (f64::from(v) * k).round() as u8);
+        for p in [[0.3, 0.6, 0.1], [0.2, 0.55, 0.1], [0.36, 0.66, 0.1]] {
+            assert_eq!(px(p), top, "box top at {p:?}");
+        }
+        let covered = img.data.chunks(3).filter(|c| terrain_coloured([c[0], c[1], c[2]])).count();
+        // the top is 0.3 x 0.2 m at 100 px/m, 600 px, less the foothold; a side face may show too
+        assert!((500..2000).contains(&covered), "{covered} terrain px");
+        // the foothold lies on the box's top, not under it: the leg's colour, shaded like the top
+        let red = LEG_COLOURS[0].map(|v| (f64::from(v) * k).round() as u8);
+        assert_eq!(px([0.42, 0.6, 0.103]), red);
+        // off the box: the ground plane as before
+        let plain = render_frame(&flat_feet, last, &cam, w, h).expect("render");
+        let (gx, gy, _) = cv.project([0.3, 0.9, 0.0]);
+        assert_eq!(img.get(gx as usize, gy as usize), plain.get(gx as usize, gy as usize));
+
+        // a flat scene: no pixel of the terrain's colour, in a frame or in the snapshot grid
+        for scene in [&flat, &flat_feet] {
+            let img = render_frame(scene, last, &cam, w, h).expect("render");
+            let n = img.data.chunks(3).filter(|c| terrain_coloured([c[0], c[1], c[2]])).count();
+            assert_eq!(n, 0, "flat scene: {n} terrain px");
+        }
+        let tiles = snapshot_image(&flat, 3, 2, 600, 400).expect("snapshots");
+        assert_eq!(tiles.data.chunks(3).filter(|c| terrain_coloured([c[0], c[1], c[2]])).count(), 0);
+        let with = snapshot_image(&d, 3, 2, 600, 400).expect("snapshots");
+        assert!(with.data.chunks(3).filter(|c| terrain_coloured([c[0], c[1], c[2]])).count() > 100);
+    }
+
+    #[test]
+    fn the_ground_plane_is_drawn_at_its_height() {
+        // the plane 0.3 m down, seen at 28 deg: its checker pattern moves up the screen by 0.3 m cos(28 deg)
+        // and the robot's shadow with it
+        let d = crate::demo::trial(0.5, 0.01, false, false);
+        let low = ReplayData { ground_z: -0.3, ..d.clone() };
+        let cam = Camera { target: [0.0, 0.0, 0.0], azimuth: -1.1, elevation: 28f64.to_radians(), px_per_m: 100.0 };
+        let (a, b) = (render_frame(&d, 0, &cam, 300, 300).expect("render"), render_frame(&low, 0, &cam, 300, 300));
+        let b = b.expect("render");
+        let differ = (0..300 * 300).filter(|i| a.get(i % 300, i / 300) != b.get(i % 300, i / 300)).count();
+        assert!(differ > 5000, "only {differ} px differ with the plane 0.3 m lower");
+        // the lowered plane still covers the view: every pixel is ground, robot or trace (no background)
+        assert!(b.data.chunks(3).all(|c| c != BACKGROUND), "background showing through the lowered plane");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The self-contained 3D replay page: inline WebGL script, data as base64 of little-endian f32 arrays.
 
-use crate::{heading_marks, ReplayData, Shape, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS};
+use crate::{heading_marks, ReplayData, Shape, VizError, COMMAND_PATH_COLOUR, LEG_COLOURS, TERRAIN_COLOUR};
 use serde_json::json;
 use std::path::Path;
 
@@ -79,7 +79,7 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
     // both renderers of the page and the snapshots agree
     let marks: Vec<[[f32; 2]; 3]> =
         heading_marks(&data.command_path).iter().map(|m| m.map(|p| p.map(|x| x as f32))).collect();
-    let meta = json!({
+    let mut meta = json!({
         "title": data.title,
         "dt": data.dt,
         "frames": data.frames.len(),
@@ -92,6 +92,16 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
         "commandColour": COMMAND_PATH_COLOUR,
         "commandMarks": marks,
     });
+    // the ground, only when it is not the plane z = 0 (a flat ground's page is the page without terrain)
+    let terrain = data.has_terrain();
+    if terrain {
+        let boxes: Vec<serde_json::Value> = data
+            .terrain
+            .iter()
+            .map(|b| json!({"center": b.center, "halfExtents": b.half_extents, "rotation": b.rotation}))
+            .collect();
+        meta["ground"] = json!({"z": data.ground_z, "boxes": boxes, "colour": TERRAIN_COLOUR});
+    }
     // '<' occurs in JSON only inside strings; as \u003c it can neither close the script element nor
     // open a "<!--" / "<script" escape state (still the same JSON value).
     let meta = meta.to_string().replace('<', "\\u003c");
@@ -122,7 +132,48 @@ pub fn replay_html_string(data: &ReplayData) -> Result<String, VizError> {
     ]
     .concat();
     let title = html_escape(&data.title);
-    Ok(fill(TEMPLATE, &[("__TITLE__", &title), ("__META__", &meta), ("__BLOBS__", &blobs)]))
+    let page = select_terrain(TEMPLATE, terrain);
+    Ok(fill(&page, &[("__TITLE__", &title), ("__META__", &meta), ("__BLOBS__", &blobs)]))
+}
+
+/// Opens a terrain-only part of the template.
+const TERRAIN_OPEN: &str = "/*T*/";
+/// Separates a terrain-only part from what replaces it without terrain.
+const TERRAIN_ELSE: &str = "/*F*/";
+/// Closes a terrain-only part.
+const TERRAIN_CLOSE: &str = "/*E*/";
+
+/// The template with its terrain-only parts resolved: `/*T*/WITH/*E*/` gives `WITH` when `terrain` is true
+/// and nothing otherwise, `/*T*/WITH/*F*/WITHOUT/*E*/` gives `WITH` or `WITHOUT`. A marker alone on its
+/// line is taken away with its line end, so a part may be whole lines; parts do not nest. Without terrain
+/// the page is the one drawn before the terrain existed, byte for byte.
+fn select_terrain(template: &str, terrain: bool) -> String {
+    // the end of the marker at `at`, with its line end if it stands alone on its line
+    let past = |s: &str, at: usize, marker: &str| {
+        let end = at + marker.len();
+        let alone = (at == 0 || s[..at].ends_with('\n')) && s[end..].starts_with('\n');
+        if alone {
+            end + 1
+        } else {
+            end
+        }
+    };
+    let mut out = String::with_capacity(template.len());
+    let mut rest = template;
+    while let Some(open) = rest.find(TERRAIN_OPEN) {
+        out.push_str(&rest[..open]);
+        let body = past(rest, open, TERRAIN_OPEN);
+        let close = body + rest[body..].find(TERRAIN_CLOSE).unwrap_or(rest.len() - body);
+        let part = &rest[body..close];
+        let (with, without) = match part.find(TERRAIN_ELSE) {
+            Some(e) => (&part[..e], &part[past(part, e, TERRAIN_ELSE)..]),
+            None => (part, ""),
+        };
+        out.push_str(if terrain { with } else { without });
+        rest = if close < rest.len() { &rest[past(rest, close, TERRAIN_CLOSE)..] } else { "" };
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Replaces every placeholder of `template` (only in the template, never inside a substituted value).
@@ -146,12 +197,15 @@ fn fill(template: &str, subs: &[(&str, &str)]) -> String {
 }
 
 /// Writes ONE self-contained HTML file that replays the trial in 3D (WebGL, inline script, no network):
-/// links drawn from their collision primitives at the logged poses, ground with the planned footholds
-/// (turned by their yaw), CoM and ZMP traces, the commanded path (a thin teal line on the ground with
-/// heading marks, legend entry "commanded path") if any, play/pause, time slider, orbit camera (drag)
-/// and zoom (wheel); falls back to a 2D top view where WebGL is missing. Size: about
-/// `4/3 * (4 * F * (7 L + 6) + 12 C)` bytes of data for F frames, L drawn links and C command path
-/// points (2000 frames x 20 links: about 1.5 MB).
+/// links drawn from their collision primitives at the logged poses, the ground plane at
+/// [`ReplayData::ground_z`] with the terrain's static boxes (shaded [`TERRAIN_COLOUR`], legend entry
+/// "terrain") if any, the planned footholds (turned by their yaw) on the ground's top surface, CoM and
+/// ZMP traces, the commanded path (a thin teal line on the ground with heading marks, legend entry
+/// "commanded path") if any, play/pause, time slider, orbit camera (drag) and zoom (wheel); falls back to
+/// a 2D top view over a side view where WebGL is missing (the terrain's boxes as outlines in both). Size:
+/// about `4/3 * (4 * F * (7 L + 6) + 12 C) + 200 B` bytes of data for F frames, L drawn links, C command
+/// path points and B terrain boxes (2000 frames x 20 links: about 1.5 MB). A flat ground (no boxes, plane
+/// at 0) writes the page of a trial without terrain, byte for byte.
 pub fn write_replay_html(path: impl AsRef<Path>, data: &ReplayData) -> Result<(), VizError> {
     let html = replay_html_string(data)?;
     let p = path.as_ref();
@@ -189,5 +243,68 @@ mod tests {
     #[test]
     fn html_escape_neutralises_markup() {
         assert_eq!(html_escape("<a href=\"x\">&'"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
+    }
+
+    #[test]
+    fn terrain_parts_are_kept_with_terrain_and_left_out_without() {
+        let t = "a /*T*/x + /*E*/b;\nc(/*T*/GZ/*F*/0/*E*/);\n/*T*/\nline1\nline2\n/*F*/\nold\n/*E*/\nend\n";
+        assert_eq!(select_terrain(t, true), "a x + b;\nc(GZ);\nline1\nline2\nend\n");
+        assert_eq!(select_terrain(t, false), "a b;\nc(0);\nold\nend\n");
+        assert_eq!(select_terrain("no parts", false), "no parts");
+        // the page's template: every part closed, and without terrain nothing of the terrain's code is left
+        for terrain in [false, true] {
+            let page = select_terrain(TEMPLATE, terrain);
+            for m in [TERRAIN_OPEN, TERRAIN_ELSE, TERRAIN_CLOSE] {
+                assert!(!page.contains(m), "terrain {terrain}: marker {m} left");
+            }
+            for name in ["GROUND", "groundZ", "TBOX", "lift("] {
+                assert_eq!(page.contains(name), terrain, "terrain {terrain}: {name}");
+            }
+        }
+    }
+
+    fn meta_of(html: &str) -> serde_json::Value {
+        let open = "<script type=\"application/json\" id=\"qg-meta\">";
+        let at = html.find(open).expect("meta element") + open.len();
+        let end = at + html[at..].find("</script>").expect("meta end");
+        serde_json::from_str(&html[at..end]).expect("meta JSON")
+    }
+
+    #[test]
+    fn a_scene_with_one_box_carries_its_geometry_and_a_flat_scene_none() {
+        let flat = crate::demo::trial(1.0, 0.01, false, false);
+        let html = replay_html_string(&flat).expect("flat page");
+        let meta = meta_of(&html);
+        assert!(meta.get("ground").is_none(), "flat scene: {:?}", meta.get("ground"));
+        assert!(!html.contains("groundZ") && !html.contains("terrain"), "flat page holds terrain code");
+
+        let r = crate::rpy_to_matrix([0.0, 0.0, 0.4]);
+        let one = crate::TerrainBox { center: [0.8, 0.6, -0.15], half_extents: [0.2, 0.1, 0.25], rotation: r };
+        let d = ReplayData { terrain: vec![one], ground_z: -0.02, ..flat.clone() };
+        let html = replay_html_string(&d).expect("page with a box");
+        let meta = meta_of(&html);
+        let g = &meta["ground"];
+        assert_eq!(g["z"], -0.02);
+        assert_eq!(g["colour"], serde_json::json!(TERRAIN_COLOUR));
+        let boxes = g["boxes"].as_array().expect("boxes");
+        assert_eq!(boxes.len(), 1);
+        // (serde_json's default float parsing may be an ulp off the shortest form it wrote)
+        let same = |v: &serde_json::Value, x: f64| (v.as_f64().expect("number") - x).abs() < 1e-15;
+        for k in 0..3 {
+            assert!(same(&boxes[0]["center"][k], one.center[k]), "centre {k}: {}", boxes[0]["center"]);
+            assert!(same(&boxes[0]["halfExtents"][k], one.half_extents[k]), "half extent {k}");
+            for (j, r) in one.rotation[k].iter().enumerate() {
+                assert!(same(&boxes[0]["rotation"][k][j], *r), "rotation ({k}, {j})");
+            }
+        }
+        assert!(html.contains("function groundZ(") && html.contains("createTextNode(\"terrain\")"));
+        // the robot's part of the page is the same
+        assert_eq!(meta["links"], meta_of(&replay_html_string(&flat).expect("flat page"))["links"]);
+        // a plane off z = 0 alone is a terrain too
+        let low = ReplayData { ground_z: -0.5, ..flat.clone() };
+        assert_eq!(meta_of(&replay_html_string(&low).expect("page"))["ground"]["boxes"], serde_json::json!([]));
+        // a box that is not a box is refused
+        let bad = crate::TerrainBox { half_extents: [0.2, -0.1, 0.25], ..one };
+        assert!(replay_html_string(&ReplayData { terrain: vec![bad], ..flat }).is_err());
     }
 }

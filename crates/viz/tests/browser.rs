@@ -274,3 +274,50 @@ fn replay_script_uses_the_same_pose_and_rpy_conventions_as_rust() {
     }
     assert_eq!(k, got.len());
 }
+
+#[test]
+fn replay_page_draws_the_terrain_in_both_renderers_and_a_flat_page_none() {
+    let Some(chrome) = quadgait_viz::chromium_for_test(module_path!()) else {
+        return;
+    };
+    let dir = tmp_dir("browser-terrain");
+    let flat = demo::trial(6.0, 0.01, false, false);
+    let rough = quadgait_viz::ReplayData { terrain: demo::terrain(), ..flat.clone() };
+    let (a, b) = (dir.join("flat.html"), dir.join("terrain.html"));
+    write_replay_html(&a, &flat).expect("write page");
+    write_replay_html(&b, &rough).expect("write page");
+    // sand-coloured pixels: the terrain colour scaled by the shading (plus a little specular white)
+    let [tr, tg, tb] = quadgait_viz::TERRAIN_COLOUR.map(f64::from);
+    let sand = |img: &common::Rgb| {
+        img.data
+            .chunks(3)
+            .filter(|c| {
+                let [r, g, b] = [c[0], c[1], c[2]].map(f64::from);
+                r > 60.0 && (g - r * tg / tr).abs() < 12.0 && (b - r * tb / tr).abs() < 12.0
+            })
+            .count()
+    };
+    for (mode, hash, expect) in
+        [("webgl", "#t=3", "rendered webgl"), ("fallback", "#t=3&nowebgl", "rendered 2d-fallback")]
+    {
+        let url = |p: &Path| format!("file://{}{hash}", p.display());
+        let profile = dir.join(format!("profile-{mode}"));
+        let mut shots = Vec::new();
+        for (name, page, legend) in [("flat", &a, false), ("terrain", &b, true)] {
+            let (dom, err) = run(&chrome, &profile, &url(page), &["--dump-dom"]);
+            assert!(dom.contains("<body data-status=\"ok\""), "{mode} {name}: status {:?}\n{err}", status(&dom));
+            assert!(status(&dom).starts_with(expect), "{mode} {name}: status {:?}", status(&dom));
+            let problems = page_console_problems(&err);
+            assert!(problems.is_empty(), "{mode} {name}: console messages: {problems:#?}");
+            // (the script holds the word: look for it closing the legend)
+            assert_eq!(dom.contains("terrain</div>"), legend, "{mode} {name}: legend entry for the terrain");
+            let shot = dir.join(format!("{mode}-{name}.png"));
+            run(&chrome, &profile, &url(page), &[&format!("--screenshot={}", shot.display())]);
+            shots.push(read_png(&shot));
+        }
+        // (anti-aliased edges of the orange leg over the grey ground blend to a few sand-like pixels)
+        let (f, t) = (sand(&shots[0]), sand(&shots[1]));
+        eprintln!("{mode}: sand px {f} flat, {t} terrain");
+        assert!(t > 3000 && f < 500, "{mode}: sand px {f} flat, {t} terrain");
+    }
+}

@@ -1,0 +1,49 @@
+//! The fast scenarios in DART (issue: faster): 20 s each with the whole-body controller, and
+//! each passes only if the robot walked the commanded speed: no fall, the verdict (slip, torque,
+//! segment speeds), and the last segment's measured mean velocity checked here against the command.
+
+mod common;
+
+use common::{f, trial, walked};
+
+/// The last command segment's measured means (m/s, deg/s) and its step time from the summary.
+fn last_segment(s: &serde_json::Value) -> (f64, f64, f64) {
+    let segs = s["segments"].as_array().expect("segments");
+    let g = segs.last().expect("a segment");
+    assert!(g["cut"].is_null(), "the command was cut: {g:#}");
+    (f(g, "mean_vx"), f(g, "mean_vy"), f(g, "mean_yaw_rate_deg"))
+}
+
+#[test]
+fn trot_fast_trots_at_half_a_metre_per_second() {
+    let (code, s, _) = trial("fast", "trot_fast", &[]);
+    walked("trot_fast", code, &s);
+    let (vx, vy, _) = last_segment(&s);
+    assert!((vx - 0.5).abs() < 0.025 && vy.abs() < 0.025, "{vx} {vy}");
+    // 0.5 m/s after a 2 s ramp from the 0.5 s stance: at least 9 m in 20 s.
+    assert!(f(&s, "distance_m") > 9.0, "{}", f(&s, "distance_m"));
+}
+
+#[test]
+fn trot_fast_lateral_trots_sideways_at_a_quarter_metre_per_second() {
+    let (code, s, _) = trial("fast", "trot_fast_lateral", &[]);
+    walked("trot_fast_lateral", code, &s);
+    let (vx, vy, _) = last_segment(&s);
+    assert!((vy - 0.25).abs() < 0.0125 && vx.abs() < 0.0125, "{vx} {vy}");
+}
+
+#[test]
+fn trot_fast_turn_turns_at_30_deg_per_second_while_trotting_0_4() {
+    let (code, s, _) = trial("fast", "trot_fast_turn", &[]);
+    walked("trot_fast_turn", code, &s);
+    let (vx, vy, w) = last_segment(&s);
+    assert!((vx - 0.4).abs() < 0.02 && vy.abs() < 0.02 && (w - 30.0).abs() < 1.5, "{vx} {vy} {w}");
+}
+
+#[test]
+fn walk_fast_walks_at_0_15() {
+    let (code, s, _) = trial("fast", "walk_fast", &[]);
+    walked("walk_fast", code, &s);
+    let (vx, vy, _) = last_segment(&s);
+    assert!((vx - 0.15).abs() < 0.0075 && vy.abs() < 0.0075, "{vx} {vy}");
+}

@@ -1,0 +1,65 @@
+//! The robustness scenarios in DART (issue: robust): 20 s each on ground, plant or sensing that
+//! differ from the flat, exact world, each passing only if the robot walked: no fall, the verdict
+//! (slip, torque, distance, heading), and the figure that makes the scenario what it is checked
+//! from summary.json's `options` (so a scenario that silently lost its disturbance fails).
+
+mod common;
+
+use common::{f, trial, walked};
+
+fn opt<'a>(s: &'a serde_json::Value, section: &str, key: &str) -> &'a serde_json::Value {
+    &s["options"][section][key]
+}
+
+#[test]
+fn trot_step_up_climbs_five_centimetres() {
+    let (code, s, _) = trial("robust", "trot_step_up", &[]);
+    walked("trot_step_up", code, &s);
+    assert_eq!(opt(&s, "terrain", "kind"), "steps");
+    // It ends on the tread: the CoM 5 cm higher than it started.
+    let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
+    assert!((z1 - z0 - 0.05).abs() < 0.01, "{z0} -> {z1}");
+    assert!(s["com_end"][0].as_f64().unwrap() > 1.0);
+}
+
+#[test]
+fn trot_blocks_walks_blind_over_two_centimetre_blocks() {
+    let (code, s, _) = trial("robust", "trot_blocks", &[]);
+    walked("trot_blocks", code, &s);
+    assert_eq!(opt(&s, "terrain", "kind"), "blocks");
+    assert_eq!(opt(&s, "terrain", "known"), false);
+}
+
+#[test]
+fn walk_blocks_walks_blind_over_three_centimetre_blocks() {
+    let (code, s, _) = trial("robust", "walk_blocks", &[]);
+    walked("walk_blocks", code, &s);
+    assert_eq!(f(&s["options"]["terrain"], "block_height"), 0.03);
+}
+
+#[test]
+fn trot_payload_carries_ten_unknown_kilograms() {
+    let (code, s, _) = trial("robust", "trot_payload", &[]);
+    walked("trot_payload", code, &s);
+    assert_eq!(f(&s["options"]["plant"], "payload_mass"), 10.0);
+}
+
+#[test]
+fn trot_weak_trots_on_seventy_percent_motors() {
+    let (code, s, _) = trial("robust", "trot_weak", &[]);
+    walked("trot_weak", code, &s);
+    assert_eq!(f(&s["options"]["plant"], "torque_scale"), 0.7);
+}
+
+#[test]
+fn trot_noisy_trots_on_a_noisy_late_state() {
+    let (code, s, _) = trial("robust", "trot_noisy", &[]);
+    walked("trot_noisy", code, &s);
+    assert_eq!(opt(&s, "sensing", "delay_steps"), 2);
+}
+
+#[test]
+fn trot_friction_low_trots_at_friction_0_35() {
+    let (code, s, _) = trial("robust", "trot_friction_low", &[]);
+    walked("trot_friction_low", code, &s);
+}
