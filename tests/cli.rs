@@ -136,6 +136,36 @@ fn bad_input_exits_2_naming_file_and_key() {
     expect_exit_2(&["trial", st, "--set", "control.ik_iterations=0"], &["stand.toml", "control.ik_iterations"]);
     expect_exit_2(&["trial", st, "--set", "verdict.max_foot_slip=nan"], &["stand.toml", "verdict.max_foot_slip"]);
     expect_exit_2(&["trial", st, "--set", "runtime.threads=2"], &["stand.toml", "threads"]);
+    // The robustness sections: an unknown terrain, negative masses and scales, a noise that is not a
+    // number, a slope the stance cannot stand on; none writes an output folder.
+    let out = dir.join("never");
+    let o = out.to_str().expect("utf8");
+    let terrain = dir.join("stairs.toml");
+    std::fs::write(&terrain, "[terrain]\nkind = \"stairs\"\n").expect("write");
+    expect_exit_2(&["trial", terrain.to_str().expect("utf8"), "--out", o], &["stairs.toml", "stairs"]);
+    for (set, key) in [
+        ("plant.payload_mass=-1", "plant.payload_mass"),
+        ("plant.mass_scale=0", "plant.mass_scale"),
+        ("plant.torque_scale=-0.5", "plant.torque_scale"),
+        ("plant.joint_damping=-1", "plant.joint_damping"),
+        ("sensing.base_velocity_noise=nan", "sensing.base_velocity_noise"),
+        ("sensing.joint_angle_noise=inf", "sensing.joint_angle_noise"),
+        ("terrain.block_height=-0.01", "terrain.block_height"),
+        ("gait.min_step_time=0", "gait.min_step_time"),
+        ("gait.max_acceleration=0", "gait.max_acceleration"),
+        ("terrain.base_follow=2", "terrain.base_follow"),
+    ] {
+        expect_exit_2(&["trial", st, "--set", set, "--out", o], &["stand.toml", key]);
+    }
+    expect_exit_2(
+        &["trial", st, "--set", "terrain.kind=slope", "--set", "terrain.slope_deg=25", "--out", o],
+        &["stand.toml", "terrain.slope_deg", "cannot stand"],
+    );
+    expect_exit_2(
+        &["trial", st, "--set", "terrain.kind=slope", "--set", "terrain.slope_deg=15", "--set", "trial.friction=0.2"],
+        &["stand.toml", "terrain.slope_deg", "friction"],
+    );
+    assert!(!out.exists(), "a refused trial wrote {out:?}");
     let bad_urdf = dir.join("bad.urdf");
     std::fs::write(&bad_urdf, "<robot name='x'><link name='a'>").expect("write");
     let bad_urdf_toml = dir.join("badurdf.toml");
