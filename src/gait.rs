@@ -55,6 +55,8 @@ pub struct GaitRun {
     pub mpc_timestep: f64,
     /// The command schedule as the gait realizes it (None without one).
     pub steering: Option<quadgait_planner::Steering>,
+    /// The whole-body controller's log (None with `ik_pd`).
+    pub wbc: Option<WbcLog>,
 }
 
 fn measurement(st: &SimState) -> Measurement {
@@ -94,8 +96,23 @@ struct WalkController {
     planner_wait_s: f64,
     /// The torque-level controller (`control.kind = "wbc"`) and the targets of the last tick.
     wbc: Option<(Wbc, Option<(WbcTargets, f64)>)>,
-    /// Physics steps whose whole-body QP failed (the PD law on the references ran instead).
-    wbc_failures: usize,
+    /// The whole-body controller's instrumentation.
+    wbc_log: WbcLog,
+}
+
+/// What the torque-level whole-body controller did (instrumentation, summary.json's `wbc`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WbcLog {
+    /// Wall time of each physics step's build-and-solve (`Wbc::step`), µs.
+    pub solve_us: Vec<f64>,
+    /// Wall time reading the simulator's (or the model's) dynamics per step, µs.
+    pub dynamics_us: Vec<f64>,
+    /// Steps whose QP clarabel solved (the warm-started active set did not).
+    pub fallback_steps: usize,
+    /// Steps whose QP failed (the PD law on the references ran instead).
+    pub failures: usize,
+    /// Active-set iterations summed over the steps.
+    pub iterations: usize,
 }
 
 impl WalkController {
@@ -132,7 +149,7 @@ impl WalkController {
             } else {
                 None
             },
-            wbc_failures: 0,
+            wbc_log: WbcLog::default(),
         })
     }
 
@@ -289,7 +306,10 @@ impl Controller for WalkController {
             }
         }
         t.yaw += t.yaw_rate * dt;
+        let w0 = Instant::now();
         let d = sim.dynamics()?;
+        let w1 = Instant::now();
+        self.wbc_log.dynamics_us.push((w1 - w0).as_secs_f64() * 1e6);
         let terms = WbcTerms {
             mass_matrix: d.mass_matrix,
             coriolis_gravity: d.coriolis_gravity,
@@ -310,10 +330,18 @@ impl Controller for WalkController {
             joint_q: st.joint_q(),
             joint_dq: st.joint_dq(),
         };
-        match wbc.step(&terms, &state, &t) {
-            Ok(out) => Ok(Some(out.tau)),
+        let out = wbc.step(&terms, &state, &t);
+        self.wbc_log.solve_us.push(w1.elapsed().as_secs_f64() * 1e6);
+        match out {
+            Ok(out) => {
+                self.wbc_log.iterations += out.iterations;
+                if out.status != quadgait_control::wbc::QpStatus::Solved {
+                    self.wbc_log.fallback_steps += 1;
+                }
+                Ok(Some(out.tau))
+            }
             Err(_) => {
-                self.wbc_failures += 1;
+                self.wbc_log.failures += 1;
                 Ok(None)
             }
         }
@@ -416,6 +444,7 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
         footholds,
         mpc_timestep: inp.trial.mpc_timestep,
         steering: stage.planner().steering().cloned(),
+        wbc: ctrl.wbc.is_some().then(|| ctrl.wbc_log.clone()),
     })
 }
 

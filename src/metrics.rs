@@ -310,8 +310,41 @@ pub struct GaitMetrics {
     /// Segments and path error of a command schedule (flattened; absent without one).
     #[serde(flatten)]
     pub steer: Option<SteerMetrics>,
+    /// The whole-body controller's figures (`control.kind = "wbc"` only).
+    pub wbc: Option<WbcMetrics>,
     pub passed: bool,
     pub criteria: Criteria,
+}
+
+/// summary.json's `wbc`: the torque-level controller's solves.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WbcMetrics {
+    /// Physics steps it computed the torques of.
+    pub steps: usize,
+    /// Build-and-solve wall time per step, µs.
+    pub solve_us: SolveStats,
+    /// Reading the dynamics per step, µs.
+    pub dynamics_us: SolveStats,
+    /// Steps clarabel solved after the warm-started active set did not.
+    pub fallback_steps: usize,
+    /// Steps whose QP failed (the joint PD law ran instead).
+    pub failures: usize,
+    /// Mean active-set iterations per step.
+    pub mean_iterations: f64,
+}
+
+impl WbcMetrics {
+    pub fn of(l: &crate::gait::WbcLog) -> WbcMetrics {
+        let steps = l.solve_us.len();
+        WbcMetrics {
+            steps,
+            solve_us: solve_stats(&l.solve_us),
+            dynamics_us: solve_stats(&l.dynamics_us),
+            fallback_steps: l.fallback_steps,
+            failures: l.failures,
+            mean_iterations: if steps > 0 { l.iterations as f64 / steps as f64 } else { 0.0 },
+        }
+    }
 }
 
 /// Shortest plan displacement whose heading the verdict checks, m: below it the heading of the
@@ -432,6 +465,7 @@ pub fn gait_metrics(
         yaw_deg,
         plan_yaw_deg,
         steer,
+        wbc: g.wbc.as_ref().map(WbcMetrics::of),
         passed: criteria.all_ok(),
         criteria,
     }

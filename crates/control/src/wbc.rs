@@ -63,7 +63,8 @@
 //! for two others at the same size, so a set of the old rows would be a wrong guess).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SMatrix, SVector, Vector3};
-use quadgait_qp::{QpError, QpProblem, QpStatus, Solver, SolverSettings};
+pub use quadgait_qp::QpStatus;
+use quadgait_qp::{QpError, QpProblem, Solver, SolverSettings};
 use quadgait_robot::NDOF;
 use serde::Serialize;
 

@@ -725,20 +725,35 @@ RawDynamics DartSim::read_dynamics() const {
   RawDynamics d;
   push_vec(d.mass_matrix, skel->getMassMatrix());
   push_vec(d.coriolis_gravity, skel->getCoriolisAndGravityForces());
-  push_vec(d.com_jacobian, skel->getCOMLinearJacobian());
+  // The CoM and points' Jacobians by the one-pass functions above (DART's build every body's
+  // spatial Jacobian first), row-major like push_vec.
+  std::array<double, 3 * kDofs> com_j{};
+  com_jacobian(*skel, com_j, 0);
+  d.com_jacobian.reserve(com_j.size());
+  for (double v : com_j) d.com_jacobian.push_back(v);
   push_vec(d.base_angular_jacobian,
            skel->getAngularJacobian(skel->getRootBodyNode()));
-  for (const auto& p : impl_->points) {
-    push_vec(d.point_jacobians, skel->getLinearJacobian(p.body, p.offset));
+  std::array<double, 3 * kDofs * kPoints> point_j{};
+  for (std::size_t k = 0; k < impl_->points.size() && k < kPoints; ++k) {
+    point_jacobian(impl_->points[k], point_j, 3 * kDofs * k);
+  }
+  d.point_jacobians.reserve(3 * kDofs * impl_->points.size());
+  for (std::size_t i = 0; i < 3 * kDofs * std::min(impl_->points.size(), kPoints); ++i) {
+    d.point_jacobians.push_back(point_j[i]);
   }
   // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
-  // frame: CoM linear, root angular, then each tracked point's linear.
-  const Eigen::VectorXd dq = skel->getVelocities();
-  push_vec(d.bias, skel->getCOMLinearJacobianDeriv() * dq);
-  push_vec(d.bias, skel->getAngularJacobianDeriv(skel->getRootBodyNode()) * dq);
+  // frame: CoM linear, root angular, then each tracked point's linear. With the generalized
+  // accelerations set to zero, DART's classical accelerations of the CoM, the root and the
+  // points are exactly J-dot v (one recursive pass over the bodies instead of a derivative
+  // Jacobian each); the accelerations are put back afterwards.
+  const Eigen::VectorXd saved = skel->getAccelerations();
+  skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
+  push_vec(d.bias, skel->getCOMLinearAcceleration());
+  push_vec(d.bias, skel->getRootBodyNode()->getAngularAcceleration());
   for (const auto& p : impl_->points) {
-    push_vec(d.bias, skel->getLinearJacobianDeriv(p.body, p.offset) * dq);
+    push_vec(d.bias, p.body->getLinearAcceleration(p.offset));
   }
+  skel->setAccelerations(saved);
   return d;
 }
 
