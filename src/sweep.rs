@@ -41,13 +41,13 @@
 //! map also writes next to results.csv ([`write_push_map`]):
 //! - `push_map.csv`, one row per direction and onset in case order: `direction_deg`, `onset_s`,
 //!   `max_impulse_survived_ns` (the largest impulse such that it and every smaller impulse of that
-//!   direction and onset passed; 0 when the smallest did not: [`max_impulse_survived`]),
+//!   direction and onset was survived; 0 when the smallest was not: [`max_impulse_survived`]),
 //!   `all_onsets_ns` (the least of those over the direction's onsets, repeated on its rows),
-//!   `first_failure_ns` and `first_failure` (the smallest impulse that did not pass: `fell` or
-//!   `failed`), `missing` (the trials of the row without a summary, `NNN` space-separated).
-//!   A pass ([`PushOutcome::of`]) is what results.csv shows as one: `fell` false, exit status 0 and
-//!   `passed` (the verdict) true (a scenario without a verdict, a stand: not false). A push that
-//!   topples the robot is a fall, never a pass. A trial without a summary (not collected, not run,
+//!   `first_failure_ns` and `first_failure` (the smallest impulse not survived: `fell` or
+//!   `halted`), `missing` (the trials of the row without a summary, `NNN` space-separated).
+//!   Survived ([`PushOutcome::of`]): `fell` false and exit status 0 (ran to its end without falling
+//!   or halting); the verdict is results.csv's `passed` and not asked (a push may slide the feet
+//!   and still be survived). A push that topples the robot is a fall, never survived. A trial without a summary (not collected, not run,
 //!   or one that could not start) is missing, never a pass nor a fall: a maximum it leaves open (it lies
 //!   below the first failure) is an empty cell, and so is `all_onsets_ns` of its direction.
 //! - `push_map.png` ([`quadgait_viz::plot_push_map`]): polar, 0 deg to the right, radius in N s, one
@@ -1253,39 +1253,37 @@ impl PushMap {
 /// What one push-map trial says about its push.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PushOutcome {
-    /// Ran to its end without falling or halting, and its verdict passed (a scenario without a
-    /// verdict, a stand: ran to its end without falling or halting).
-    Passed,
+    /// Ran to its end without falling or halting (exit status 0); the verdict (slip, distance) is
+    /// results.csv's `passed`, not asked here: a push that makes the feet slide is survived.
+    Survived,
     /// The summary says it fell.
     Fell,
-    /// Did not fall, but halted or failed its verdict.
-    Failed,
+    /// Did not fall, but the controller halted or the trial failed to run to its end.
+    Halted,
     /// No summary to judge: not found by `--collect`, not run (Ctrl-C), or a trial that could not
-    /// start or died without writing one. Never counted as a pass, nor as a fall.
+    /// start or died without writing one. Never counted as survived, nor as a fall.
     Missing,
 }
 
 impl PushOutcome {
-    /// The outcome of a trial's row (`None`: no row at all). The pass is the one results.csv shows:
-    /// `fell` false, exit status 0 and `passed` not false.
+    /// The outcome of a trial's row (`None`: no row at all): `fell` false, exit status 0 and no
+    /// error is survived.
     pub fn of(r: Option<&TrialResult>) -> PushOutcome {
         let Some(r) = r else { return PushOutcome::Missing };
         match r.fell {
             None => PushOutcome::Missing,
             Some(true) => PushOutcome::Fell,
-            Some(false) if r.error.is_none() && r.exit_code == Some(0) && r.passed != Some(false) => {
-                PushOutcome::Passed
-            }
-            Some(false) => PushOutcome::Failed,
+            Some(false) if r.error.is_none() && r.exit_code == Some(0) => PushOutcome::Survived,
+            Some(false) => PushOutcome::Halted,
         }
     }
 
-    /// `passed`, `fell`, `failed`, `missing`.
+    /// `survived`, `fell`, `halted`, `missing`.
     pub fn as_str(&self) -> &'static str {
         match self {
-            PushOutcome::Passed => "passed",
+            PushOutcome::Survived => "survived",
             PushOutcome::Fell => "fell",
-            PushOutcome::Failed => "failed",
+            PushOutcome::Halted => "halted",
             PushOutcome::Missing => "missing",
         }
     }
@@ -1301,8 +1299,8 @@ pub fn max_impulse_survived(outcomes: &[(f64, PushOutcome)]) -> Option<f64> {
     let mut best = 0.0;
     for (impulse, o) in sorted {
         match o {
-            PushOutcome::Passed => best = impulse,
-            PushOutcome::Fell | PushOutcome::Failed => return Some(best),
+            PushOutcome::Survived => best = impulse,
+            PushOutcome::Fell | PushOutcome::Halted => return Some(best),
             PushOutcome::Missing => return None,
         }
     }
@@ -1351,7 +1349,7 @@ pub fn push_map_rows(sweep: &Sweep, results: &[TrialResult]) -> Vec<PushMapRow> 
             missing.sort_unstable();
             let first_failure = outcomes
                 .iter()
-                .filter(|(_, o)| matches!(o, PushOutcome::Fell | PushOutcome::Failed))
+                .filter(|(_, o)| matches!(o, PushOutcome::Fell | PushOutcome::Halted))
                 .min_by(|a, b| a.0.total_cmp(&b.0))
                 .copied();
             rows.push(PushMapRow {

@@ -91,16 +91,16 @@ fn a_push_map_is_a_case_list_direction_slowest_then_onset_then_impulse() {
 
 #[test]
 fn the_largest_impulse_survived_needs_every_smaller_one_to_pass() {
-    use PushOutcome::{Failed, Fell, Missing, Passed};
+    use PushOutcome::{Fell, Halted, Missing, Survived};
     // The brief's case: a fall at 20 N s and a pass at 30 N s give 10, not 30 (in any order).
-    assert_eq!(max_impulse_survived(&[(10.0, Passed), (20.0, Fell), (30.0, Passed)]), Some(10.0));
-    assert_eq!(max_impulse_survived(&[(30.0, Passed), (10.0, Passed), (20.0, Fell)]), Some(10.0));
-    assert_eq!(max_impulse_survived(&[(10.0, Fell), (20.0, Passed)]), Some(0.0), "the smallest fell: 0");
-    assert_eq!(max_impulse_survived(&[(10.0, Failed), (20.0, Passed)]), Some(0.0), "a failed verdict is no pass");
-    assert_eq!(max_impulse_survived(&[(10.0, Passed), (20.0, Passed)]), Some(20.0));
+    assert_eq!(max_impulse_survived(&[(10.0, Survived), (20.0, Fell), (30.0, Survived)]), Some(10.0));
+    assert_eq!(max_impulse_survived(&[(30.0, Survived), (10.0, Survived), (20.0, Fell)]), Some(10.0));
+    assert_eq!(max_impulse_survived(&[(10.0, Fell), (20.0, Survived)]), Some(0.0), "the smallest fell: 0");
+    assert_eq!(max_impulse_survived(&[(10.0, Halted), (20.0, Survived)]), Some(0.0), "a halted trial did not survive");
+    assert_eq!(max_impulse_survived(&[(10.0, Survived), (20.0, Survived)]), Some(20.0));
     // A missing trial below the first failure leaves the maximum open; above it, it does not matter.
-    assert_eq!(max_impulse_survived(&[(10.0, Passed), (20.0, Missing), (30.0, Passed)]), None);
-    assert_eq!(max_impulse_survived(&[(10.0, Passed), (20.0, Fell), (30.0, Missing)]), Some(10.0));
+    assert_eq!(max_impulse_survived(&[(10.0, Survived), (20.0, Missing), (30.0, Survived)]), None);
+    assert_eq!(max_impulse_survived(&[(10.0, Survived), (20.0, Fell), (30.0, Missing)]), Some(10.0));
 
     // The same through the rows of a sweep: 2 directions x 2 onsets x 3 impulses (10, 20, 30).
     let text = "base = \"b\"\n[push_map]\ndirections_deg = [0.0, 180.0]\nonsets = [1.0, 2.0]\n\
@@ -118,7 +118,7 @@ fn the_largest_impulse_survived_needs_every_smaller_one_to_pass() {
         row(0, 0, false, Some(true)),
         row(1, 1, true, Some(false)),
         row(2, 0, false, Some(true)),
-        // 0 deg at 2 s: pass, pass, verdict failed without a fall -> 20
+        // 0 deg at 2 s: pass, pass, verdict failed without a fall (survived: a slide) -> 30
         row(3, 0, false, Some(true)),
         row(4, 0, false, Some(true)),
         row(5, 0, false, Some(false)),
@@ -137,20 +137,20 @@ fn the_largest_impulse_survived_needs_every_smaller_one_to_pass() {
         got,
         [
             (0.0, 1.0, Some(10.0), Some(10.0)),
-            (0.0, 2.0, Some(20.0), Some(10.0)),
+            (0.0, 2.0, Some(30.0), Some(10.0)),
             (180.0, 1.0, Some(0.0), None),
             (180.0, 2.0, None, None)
         ]
     );
     assert_eq!(rows[0].first_failure, Some((20.0, PushOutcome::Fell)));
-    assert_eq!(rows[1].first_failure, Some((30.0, PushOutcome::Failed)));
-    assert_eq!(rows[2].first_failure, Some((10.0, PushOutcome::Failed)));
+    assert_eq!(rows[1].first_failure, None);
+    assert_eq!(rows[2].first_failure, Some((10.0, PushOutcome::Halted)));
     assert_eq!((rows[3].first_failure, rows[3].missing.clone()), (None, vec![10, 11]));
     let csv = push_map_csv(&sw, &rows);
     assert_eq!(
         csv,
         "direction_deg,onset_s,max_impulse_survived_ns,all_onsets_ns,first_failure_ns,first_failure,missing\n\
-         0,1,10,10,20,fell,\n0,2,20,10,30,failed,\n180,1,0,,10,failed,\n180,2,,,,,010 011\n"
+         0,1,10,10,20,fell,\n0,2,30,10,,,\n180,1,0,,10,halted,\n180,2,,,,,010 011\n"
     );
 }
 
@@ -266,14 +266,14 @@ fn every_shipped_sweep_loads_with_its_independent_trial_count() {
     }
 }
 
-/// A trial's outcome from its results.csv row, as the brief defines a pass.
+/// A trial's outcome from its results.csv row: survived when it ran to its end without a fall.
 fn outcome(row: Option<&HashMap<String, String>>) -> PushOutcome {
     match row {
         None => PushOutcome::Missing,
         Some(r) if r["fell"].is_empty() => PushOutcome::Missing,
         Some(r) if r["fell"] == "true" => PushOutcome::Fell,
-        Some(r) if r["exit_status"] == "0" && r["passed"] == "true" => PushOutcome::Passed,
-        Some(_) => PushOutcome::Failed,
+        Some(r) if r["exit_status"] == "0" => PushOutcome::Survived,
+        Some(_) => PushOutcome::Halted,
     }
 }
 
@@ -317,15 +317,15 @@ fn a_tiny_push_map_direct_and_in_shards_gives_the_same_map() {
             assert_ne!(o[i], PushOutcome::Missing, "{r:?}");
         }
         let want = match (o[0], o[1]) {
-            (PushOutcome::Passed, PushOutcome::Passed) => 60.0,
-            (PushOutcome::Passed, _) => 5.0,
+            (PushOutcome::Survived, PushOutcome::Survived) => 60.0,
+            (PushOutcome::Survived, _) => 5.0,
             _ => 0.0,
         };
         assert_eq!(num(&row["max_impulse_survived_ns"]), want, "{row:?} {o:?}");
         // One onset: the least over the onsets is the onset's maximum.
         assert_eq!(row["all_onsets_ns"], row["max_impulse_survived_ns"]);
         assert_eq!(row["missing"], "");
-        let first_fail = o.iter().position(|x| *x != PushOutcome::Passed);
+        let first_fail = o.iter().position(|x| *x != PushOutcome::Survived);
         assert_eq!(row["first_failure_ns"], first_fail.map(|i| ["5", "60"][i]).unwrap_or(""));
         assert_eq!(row["first_failure"], first_fail.map(|i| o[i].as_str()).unwrap_or(""));
     }
@@ -353,7 +353,7 @@ fn a_tiny_push_map_direct_and_in_shards_gives_the_same_map() {
     let map_half = read_csv(&half.join("push_map.csv"));
     for (d, (row, full)) in map_half.iter().zip(&map).enumerate() {
         assert_eq!(row["missing"], format!("{:03}", 2 * d + 1));
-        let smallest_passed = outcome(results.get(2 * d)) == PushOutcome::Passed;
+        let smallest_passed = outcome(results.get(2 * d)) == PushOutcome::Survived;
         // Unknown when the 5 N s push passed (the 60 N s one might have too), else what the direct run said.
         let want = if smallest_passed { String::new() } else { full["max_impulse_survived_ns"].clone() };
         assert_eq!(row["max_impulse_survived_ns"], want, "{row:?}");
