@@ -113,6 +113,8 @@ pub struct WbcLog {
     pub failures: usize,
     /// Active-set iterations summed over the steps.
     pub iterations: usize,
+    /// The first failed step: time (s) and the error.
+    pub first_failure: Option<(f64, String)>,
 }
 
 impl WalkController {
@@ -340,8 +342,11 @@ impl Controller for WalkController {
                 }
                 Ok(Some(out.tau))
             }
-            Err(_) => {
+            Err(e) => {
                 self.wbc_log.failures += 1;
+                if self.wbc_log.first_failure.is_none() {
+                    self.wbc_log.first_failure = Some((st.time, e.to_string()));
+                }
                 Ok(None)
             }
         }

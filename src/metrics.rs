@@ -329,8 +329,11 @@ pub struct WbcMetrics {
     pub fallback_steps: usize,
     /// Steps whose QP failed (the joint PD law ran instead).
     pub failures: usize,
+
     /// Mean active-set iterations per step.
     pub mean_iterations: f64,
+    /// The first failed step, "at T s: error".
+    pub first_failure: Option<String>,
 }
 
 impl WbcMetrics {
@@ -343,6 +346,7 @@ impl WbcMetrics {
             fallback_steps: l.fallback_steps,
             failures: l.failures,
             mean_iterations: if steps > 0 { l.iterations as f64 / steps as f64 } else { 0.0 },
+            first_failure: l.first_failure.as_ref().map(|(t, e)| format!("at {t:.3} s: {e}")),
         }
     }
 }
