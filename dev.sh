@@ -51,7 +51,7 @@ case "$cmd" in
     install_missing "${APT_PACKAGES[@]}" "${TEST_PACKAGES[@]}"; need_cargo
     cargo test --release --workspace --no-fail-fast
     # Only quadgait-dart (and the application) may know C++: the other crates build without libdart.
-    for c in quadgait-scenario quadgait-footplan quadgait-ismpc quadgait-planner quadgait-robot quadgait-control quadgait-qp quadgait-viz; do
+    for c in quadgait-scenario quadgait-footplan quadgait-ismpc quadgait-planner quadgait-robot quadgait-control quadgait-qp quadgait-terrain quadgait-viz; do
       if cargo tree -q -p "$c" -e normal,build --prefix none | grep -qE '^(quadgait-dart|cxx|cxx-build) '; then
         echo "dev.sh: $c depends on quadgait-dart or cxx" >&2
         exit 1

@@ -2,10 +2,9 @@
 //! schedule, and passes only if the robot walked it: no fall, the verdict's criteria, and the
 //! figures checked here again from the raw summary (the yaw by hand from the realized command).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
 use serde_json::Value;
+
+mod common;
 
 fn trial(name: &str, sets: &[&str]) -> (i32, Value) {
     let (c, s, _) = trial_err(name, sets);
@@ -14,20 +13,7 @@ fn trial(name: &str, sets: &[&str]) -> (i32, Value) {
 
 /// [`trial`] with the child's stderr.
 fn trial_err(name: &str, sets: &[&str]) -> (i32, Value, String) {
-    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("steering").join(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
-    cmd.arg("trial").arg(&scenario).arg("--out").arg(&out).arg("--set").arg("runtime.spin_wait=false");
-    for s in sets {
-        cmd.arg("--set").arg(s);
-    }
-    let o = cmd.output().expect("run quadgait");
-    let code = o.status.code().unwrap_or(-1);
-    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
-        panic!("{name}: no summary.json ({e}); exit {code}; stderr: {}", String::from_utf8_lossy(&o.stderr))
-    });
-    (code, serde_json::from_str(&text).expect("summary.json is JSON"), String::from_utf8_lossy(&o.stderr).to_string())
+    common::trial("steering", name, sets)
 }
 
 fn f(v: &Value, key: &str) -> f64 {
