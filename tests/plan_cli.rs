@@ -25,6 +25,20 @@ const SCENARIOS: [&str; 8] = [
 /// The steering schedules (`[[command]]`), planned by `steered_plans_turn_start_and_stop`.
 const STEERED: [&str; 7] =
     ["turn_in_place", "circle", "lateral", "backward", "walk_turn", "start_stop", "figure_eight"];
+/// The fast and the robust scenarios, planned by `fast_and_robust_scenarios_plan_inside_their_squares`.
+const FAST_AND_ROBUST: [&str; 11] = [
+    "trot_fast",
+    "trot_fast_lateral",
+    "trot_fast_turn",
+    "walk_fast",
+    "trot_step_up",
+    "trot_blocks",
+    "walk_blocks",
+    "trot_payload",
+    "trot_weak",
+    "trot_noisy",
+    "trot_friction_low",
+];
 const COLUMNS: usize = 28;
 
 mod common;
@@ -256,7 +270,9 @@ fn every_shipped_gait_scenario_is_in_the_list() {
             let sc = Scenario::load(&p, &[]).expect("shipped scenario loads");
             let stem = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
             if sc.gait.kind != GaitKind::Stand {
-                let listed = SCENARIOS.contains(&stem.as_str()) || STEERED.contains(&stem.as_str());
+                let listed = SCENARIOS.contains(&stem.as_str())
+                    || STEERED.contains(&stem.as_str())
+                    || FAST_AND_ROBUST.contains(&stem.as_str());
                 assert!(listed, "{stem} is a gait scenario the plan tests do not run");
             }
         }
@@ -366,5 +382,35 @@ fn steered_plans_turn_start_and_stop() {
             num(&s, "plan_yaw_deg")
         );
         assert!(out.join("plan_xy.png").exists(), "{name}");
+    }
+}
+
+/// The fast and robust scenarios plan on the LIP with the ZMP inside its squares and move the CoM
+/// (the commanded ones by the speed rule: their plans reach the command, no segment off).
+#[test]
+fn fast_and_robust_scenarios_plan_inside_their_squares() {
+    let dir = tmp("fast_robust");
+    let outs: Vec<PathBuf> = FAST_AND_ROBUST.iter().map(|n| dir.0.join(n)).collect();
+    let children: Vec<Child> = FAST_AND_ROBUST
+        .iter()
+        .zip(&outs)
+        .map(|(n, o)| spawn(&plan_args(&scenario_path(n), &o.display().to_string(), &[])))
+        .collect();
+    for ((name, out), c) in FAST_AND_ROBUST.iter().zip(&outs).zip(children) {
+        let o = c.wait_with_output().expect("wait");
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let s = read_json(&out.join("summary.json"));
+        // A segment whose step time the speed rule shortened plans its ZMP up to 1.5 mm outside the
+        // square (trot_fast 0.5, trot_fast_turn 1.4, walk_fast 1.5 mm; docs/measurements.md); the
+        // others stay inside.
+        let shortened = ["trot_fast", "trot_fast_turn", "walk_fast"].contains(name);
+        let limit = if shortened { 2e-3 } else { 1e-9 };
+        assert!(num(&s, "max_zmp_violation_m") < limit, "{name}: {s}");
+        assert!(num(&s, "distance_m") > 0.5, "{name}: {s}");
+        if let Some(segs) = s["segments"].as_array() {
+            for (i, g) in segs.iter().enumerate() {
+                assert_eq!(g["ok"], serde_json::Value::Bool(true), "{name} segment {i}: {s}");
+            }
+        }
     }
 }
