@@ -151,6 +151,7 @@ pub fn gait_timing(s: &Scenario) -> GaitTiming {
         trot: (trot_step, g.swing_time.unwrap_or(TROT_SWING_TIME)),
         walk: (walk_step, g.swing_time.unwrap_or(WALK_SWING_TIME)),
         min_step: (g.min_step_time.unwrap_or(trot_step), g.min_step_time.unwrap_or(walk_step)),
+        tick: s.mpc.timestep,
         max_step: (
             g.max_step_length.unwrap_or(quadgait_scenario::TROT_MAX_STEP_LENGTH),
             g.max_step_length.unwrap_or(quadgait_scenario::WALK_MAX_STEP_LENGTH),

@@ -386,7 +386,7 @@ fn steered_plans_turn_start_and_stop() {
 }
 
 /// The fast and robust scenarios plan on the LIP with the ZMP inside its squares and move the CoM
-/// (the commanded ones by the speed rule: their plans reach the command, no segment off).
+/// (the commanded ones by the speed rule, its periods on the MPC's grid: no segment off).
 #[test]
 fn fast_and_robust_scenarios_plan_inside_their_squares() {
     let dir = tmp("fast_robust");
@@ -400,12 +400,9 @@ fn fast_and_robust_scenarios_plan_inside_their_squares() {
         let o = c.wait_with_output().expect("wait");
         assert_eq!(o.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         let s = read_json(&out.join("summary.json"));
-        // A segment whose step time the speed rule shortened plans its ZMP up to 1.5 mm outside the
-        // square (trot_fast 0.5, trot_fast_turn 1.4, walk_fast 1.5 mm; docs/measurements.md); the
-        // others stay inside.
-        let shortened = ["trot_fast", "trot_fast_turn", "walk_fast"].contains(name);
-        let limit = if shortened { 2e-3 } else { 1e-9 };
-        assert!(num(&s, "max_zmp_violation_m") < limit, "{name}: {s}");
+        // The regression of the speed rule's off-grid periods (0.259 s, 0.333 s): the ZMP left its
+        // square by up to 1.5 mm between two MPC samples.
+        assert!(num(&s, "max_zmp_violation_m") < 1e-9, "{name}: {s}");
         assert!(num(&s, "distance_m") > 0.5, "{name}: {s}");
         if let Some(segs) = s["segments"].as_array() {
             for (i, g) in segs.iter().enumerate() {

@@ -188,6 +188,7 @@ impl PlannerConfig {
                 walk: (WALK_STEP_TIME, WALK_SWING_TIME),
                 max_step: (0.20, 0.15),
                 min_step: (TROT_STEP_TIME, WALK_STEP_TIME),
+                tick: 0.01,
             },
             max_acceleration: f64::INFINITY,
             ground: None,

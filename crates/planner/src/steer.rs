@@ -77,6 +77,10 @@ pub struct GaitTiming {
     /// Shortest step period a segment may choose, s: trot, walk (equal to the step period: every
     /// segment steps at the gait's period).
     pub min_step: (f64, f64),
+    /// The MPC's sampling period, s: a period the speed rule chooses, and its swing, are whole
+    /// numbers of it (the ZMP constraints hold at the samples; a phase ending between two lets the
+    /// ZMP leave its square there). 0: no rounding.
+    pub tick: f64,
 }
 
 impl GaitTiming {
@@ -106,16 +110,26 @@ impl GaitTiming {
 
     /// (step period, swing) of `gait` for a foot velocity of `foot_speed` m/s: the longest period
     /// `T` in [min step, step period] whose step `n T foot_speed` (`n` steps a cycle) stays within
-    /// the longest step, and the swing scaled with it (`swing T / step period`), s.
+    /// the longest step, and the swing scaled with it (`swing T / step period`), s; both on the
+    /// [`GaitTiming::tick`] grid when it is set.
     pub fn for_speed(&self, gait: Gait, foot_speed: f64) -> (f64, f64) {
         let (step, swing) = self.of(gait);
         let reach = self.max_step_of(gait) / (group_count(gait) as f64 * foot_speed);
-        let t = if reach.is_finite() && reach < step { reach.max(self.min_step_of(gait).min(step)) } else { step };
+        let min = self.min_step_of(gait).min(step);
+        let mut t = if reach.is_finite() && reach < step { reach.max(min) } else { step };
         if t == step {
-            (step, swing)
-        } else {
-            (t, swing * t / step)
+            return (step, swing);
         }
+        let q = self.tick;
+        if q > 0.0 {
+            // Down to the sample grid (the step stays within reach), not below the shortest period.
+            t = ((t / q + 1e-9).floor() * q).max((min / q - 1e-9).ceil() * q).min(step);
+            if t == step {
+                return (step, swing);
+            }
+            return (t, ((swing * t / step / q).round() * q).clamp(q, t));
+        }
+        (t, swing * t / step)
     }
 }
 
@@ -494,7 +508,7 @@ mod tests {
     use super::*;
 
     const TIMING: GaitTiming =
-        GaitTiming { trot: (0.8, 0.5), walk: (0.5, 0.35), max_step: (0.2, 0.15), min_step: (0.8, 0.5) };
+        GaitTiming { trot: (0.8, 0.5), walk: (0.5, 0.35), max_step: (0.2, 0.15), min_step: (0.8, 0.5), tick: 0.0 };
     const KIN: fp::KinematicBox = fp::KinematicBox { forward: 0.5, backward: 0.5, inside: 0.4, outside: 0.4 };
 
     fn seg(at: f64, gait: Gait, vx: f64, vy: f64, deg: f64) -> CommandSegment {
@@ -603,7 +617,8 @@ mod tests {
     /// shortest period; the swing keeps its share of the period; a slow command keeps the gait's.
     #[test]
     fn a_fast_command_shortens_the_steps_down_to_the_shortest_period() {
-        let t = GaitTiming { trot: (0.6, 0.5), walk: (0.5, 0.35), max_step: (0.3, 0.15), min_step: (0.25, 0.5) };
+        let t =
+            GaitTiming { trot: (0.6, 0.5), walk: (0.5, 0.35), max_step: (0.3, 0.15), min_step: (0.25, 0.5), tick: 0.0 };
         assert_eq!(t.for_speed(Gait::Trot, 0.1), (0.6, 0.5));
         let (step, swing) = t.for_speed(Gait::Trot, 0.5);
         assert!((step - 0.3).abs() < 1e-12 && (swing - 0.25).abs() < 1e-12, "{step} {swing}");
@@ -616,6 +631,11 @@ mod tests {
         assert_eq!(t.for_speed(Gait::Walk, 0.5), (0.5, 0.35));
         let steps = plan_steps(&s, initial(), &KIN, 0.88, 0.259, 5.0);
         assert!(steps.iter().all(|st| (st.period - 0.25).abs() < 1e-12 && st.swing > 0.0));
+        // On a 10 ms grid: 0.3 / (2 * 0.4) = 0.375 s becomes 0.37 s with a 0.308 -> 0.31 s swing.
+        let g = GaitTiming { tick: 0.01, ..t };
+        let (step, swing) = g.for_speed(Gait::Trot, 0.4);
+        assert!((step - 0.37).abs() < 1e-12 && (swing - 0.31).abs() < 1e-12, "{step} {swing}");
+        assert_eq!(g.for_speed(Gait::Trot, 0.1), (0.6, 0.5));
     }
 
     /// The ramp: the body velocity climbs at the acceleration limit from the first step, and the
