@@ -194,11 +194,9 @@ pub fn steer_metrics(track: &Track<'_>, steering: &Steering, commanded: &[Comman
     let mut segments = Vec::new();
     for (i, (c, r)) in commanded.iter().zip(&steering.segments).enumerate() {
         let until = commanded.get(i + 1).map_or(end, |n| n.at).min(end);
-        // Measured from the end of the segment's ramp (which starts with the first step at the latest).
-        let ramp_start = if c.at < steering.start { steering.start } else { c.at };
-        let settle = verdict.settle_s
-            + steering.ramp_time(i)
-            + if steering.ramp_time(i) > 0.0 { ramp_start - c.at } else { 0.0 };
+        // Measured from the end of the segment's ramp, which starts at the first step at the earliest.
+        let ramp = steering.ramp_time(i);
+        let settle = verdict.settle_s + if ramp > 0.0 { ramp + (steering.start - c.at).max(0.0) } else { 0.0 };
         let from = c.at + settle;
         let idx: Vec<usize> =
             (0..track.t.len()).filter(|&k| track.t[k] >= from - 1e-9 && track.t[k] <= until + 1e-9).collect();

@@ -449,18 +449,16 @@ pub fn run(
         }
         // A torque-level controller computes its own; else the PD law on DART's h and foot
         // Jacobians, read only then.
-        let tau = match model.as_deref_mut() {
-            None => match controller.step_torques(view, sim)? {
-                Some(tau) => tau,
-                None => joint_torques(&reference.at(st.time - t_tick), view, &sim.control_terms()?, &cfg.gains),
-            },
+        let terms: &Sim = match model.as_deref_mut() {
+            None => sim,
             Some(m) => {
                 m.set_qv(&view.q, &view.v)?;
-                match controller.step_torques(view, m)? {
-                    Some(tau) => tau,
-                    None => joint_torques(&reference.at(st.time - t_tick), view, &m.control_terms()?, &cfg.gains),
-                }
+                m
             }
+        };
+        let tau = match controller.step_torques(view, terms)? {
+            Some(tau) => tau,
+            None => joint_torques(&reference.at(st.time - t_tick), view, &terms.control_terms()?, &cfg.gains),
         };
         let applied = sim.set_joint_torques(&tau)?;
         for (j, t) in applied.iter().enumerate() {
@@ -580,12 +578,10 @@ pub fn stance_targets_on(
         let (x, y) = (fx * length / 2.0, sy * half_width);
         [x, y, r + ground.footprint_height(x, y, crate::setup::FOOTPRINT_RADIUS)]
     });
-    let support = feet.iter().map(|f| f[2] - r).sum::<f64>() / 4.0;
     let h: [f64; 4] = std::array::from_fn(|leg| feet[leg][2] - r);
-    let pitch = -((0.5 * (h[0] + h[2]) - 0.5 * (h[1] + h[3])) / length).atan();
-    let roll = ((0.5 * (h[0] + h[1]) - 0.5 * (h[2] + h[3])) / (2.0 * half_width)).atan();
-    let base_rotation = rpy_to_rotation([follow * roll, follow * pitch, 0.0]);
-    IkTargets { com: [0.0, 0.0, com_height + support], base_rotation, feet }
+    let support = h.iter().sum::<f64>() / 4.0;
+    let [roll, pitch] = quadgait_terrain::feet_plane_attitude(h, length, half_width, follow);
+    IkTargets { com: [0.0, 0.0, com_height + support], base_rotation: rpy_to_rotation([roll, pitch, 0.0]), feet }
 }
 
 /// Knee joints whose sign differs from [`STANDING_POSE`] (a flipped knee).

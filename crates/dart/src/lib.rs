@@ -171,35 +171,28 @@ impl Default for SimConfig {
 /// (row-major, orthonormal within 1e-6, determinant +1).
 pub use quadgait_terrain::Block as GroundBox;
 
-/// Checks of a [`GroundBox`] before DART sees it.
-trait CheckBox {
-    fn check(&self, key: &str) -> Result<(), DartError>;
-}
-
-impl CheckBox for GroundBox {
-    /// An error naming (`key`.field) what is wrong: a non-finite value, a half extent not > 0, a
-    /// rotation not orthonormal within 1e-6 or a reflection.
-    fn check(&self, key: &str) -> Result<(), DartError> {
-        let bad = |field: &str, reason: String| DartError::Input { key: format!("{key}.{field}"), reason };
-        if !self.center.iter().all(|x| x.is_finite()) {
-            return Err(bad("center", format!("{:?} m is not finite", self.center)));
-        }
-        if !self.half_extents.iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err(bad("half_extents", format!("{:?} m: each must be finite and > 0", self.half_extents)));
-        }
-        if !self.rotation.iter().flatten().all(|x| x.is_finite()) {
-            return Err(bad("rotation", "non-finite value".to_string()));
-        }
-        let r = Matrix3::from_fn(|i, j| self.rotation[i][j]);
-        let err = (r.transpose() * r - Matrix3::identity()).amax();
-        if err > 1e-6 {
-            return Err(bad("rotation", format!("not orthonormal: |RᵀR - I| = {err:e} > 1e-6")));
-        }
-        if r.determinant() < 0.0 {
-            return Err(bad("rotation", "a reflection (determinant -1), not a rotation".to_string()));
-        }
-        Ok(())
+/// An error naming (`key`.field) what is wrong with a [`GroundBox`] before DART sees it: a
+/// non-finite value, a half extent not > 0, a rotation not orthonormal within 1e-6 or a reflection.
+fn check_box(b: &GroundBox, key: &str) -> Result<(), DartError> {
+    let bad = |field: &str, reason: String| DartError::Input { key: format!("{key}.{field}"), reason };
+    if !b.center.iter().all(|x| x.is_finite()) {
+        return Err(bad("center", format!("{:?} m is not finite", b.center)));
     }
+    if !b.half_extents.iter().all(|x| x.is_finite() && *x > 0.0) {
+        return Err(bad("half_extents", format!("{:?} m: each must be finite and > 0", b.half_extents)));
+    }
+    if !b.rotation.iter().flatten().all(|x| x.is_finite()) {
+        return Err(bad("rotation", "non-finite value".to_string()));
+    }
+    let r = Matrix3::from_fn(|i, j| b.rotation[i][j]);
+    let err = (r.transpose() * r - Matrix3::identity()).amax();
+    if err > 1e-6 {
+        return Err(bad("rotation", format!("not orthonormal: |RᵀR - I| = {err:e} > 1e-6")));
+    }
+    if r.determinant() < 0.0 {
+        return Err(bad("rotation", "a reflection (determinant -1), not a rotation".to_string()));
+    }
+    Ok(())
 }
 
 /// How the simulated robot differs from its URDF ([`Sim::apply_plant`]): the scenario's
@@ -491,7 +484,7 @@ impl Sim {
     /// adds none).
     pub fn add_ground_boxes(&mut self, boxes: &[GroundBox]) -> Result<(), DartError> {
         for (i, b) in boxes.iter().enumerate() {
-            b.check(&format!("ground_boxes[{i}]"))?;
+            check_box(b, &format!("ground_boxes[{i}]"))?;
         }
         if boxes.is_empty() {
             return Ok(());

@@ -644,14 +644,15 @@ impl Planner {
         c[2] = self.cfg.mpc.com_height;
         let mut attitude = [0.0; 2];
         if let Some(g) = &self.cfg.ground {
-            // The CoM height over the support, its rate by a central difference (1 ms).
-            let mean = |t: f64| -> Result<f64, PlannerError> {
-                Ok(self.timeline.support_heights(t, &|x, y| g.height(x, y))?.iter().sum::<f64>() / 4.0)
-            };
-            c[2] += mean(t)?;
+            // The CoM height over the support, its rate by a central difference (1 ms), and the base
+            // following the plane of the feet.
+            let heights = |t: f64| self.timeline.support_heights(t, &|x, y| g.height(x, y));
+            let mean = |h: [f64; 4]| h.iter().sum::<f64>() / 4.0;
+            let now = heights(t)?;
+            c[2] += mean(now);
             let (lo, hi) = ((t - 5e-4).max(0.0), t + 5e-4);
-            cv[2] = (mean(hi)? - mean(lo)?) / (hi - lo);
-            attitude = self.terrain_attitude(t, g)?;
+            cv[2] = (mean(heights(hi)?) - mean(heights(lo)?)) / (hi - lo);
+            attitude = quadgait_terrain::feet_plane_attitude(now, self.cfg.length, self.cfg.half_width, g.follow);
         }
         let feet = self.feet_at(t)?;
         Ok(Reference {
@@ -670,18 +671,6 @@ impl Planner {
             yaw_rate: self.steering.as_ref().map_or(0.0, |s| s.yaw_rate_at(t)),
             attitude,
         })
-    }
-
-    /// Base (roll, pitch) that follows `g.follow` of the plane under the feet at `t`, rad: with
-    /// the front and hind pairs' ground heights `h_F`, `h_H` `length` apart and the left and right
-    /// pairs' `h_L`, `h_R` `2 half_width` apart, `pitch = -atan((h_F - h_H) / length)` (nose up on
-    /// a climb) and `roll = atan((h_L - h_R) / (2 half_width))`, both times the fraction.
-    fn terrain_attitude(&self, t: f64, g: &KnownGround) -> Result<[f64; 2], PlannerError> {
-        let h = self.timeline.support_heights(t, &|x, y| g.height(x, y))?;
-        let (lf, lh, rf, rh) = (h[Leg::LF.index()], h[Leg::LH.index()], h[Leg::RF.index()], h[Leg::RH.index()]);
-        let pitch = -((0.5 * (lf + rf) - 0.5 * (lh + rh)) / self.cfg.length).atan();
-        let roll = ((0.5 * (lf + lh) - 0.5 * (rf + rh)) / (2.0 * self.cfg.half_width)).atan();
-        Ok([g.follow * roll, g.follow * pitch])
     }
 
     /// Foot ground points, velocities and contact flags at `t` from the current footplan.

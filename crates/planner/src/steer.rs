@@ -306,13 +306,7 @@ impl Steering {
         let i = self.index_at(t);
         let seg = &self.segments[i];
         let target = Vector2::new(seg.vx, seg.vy);
-        if seg.gait == Gait::Stand || self.max_acceleration.is_infinite() {
-            return target;
-        }
-        let prev = match i.checked_sub(1).map(|k| &self.segments[k]) {
-            Some(p) if p.gait != Gait::Stand => Vector2::new(p.vx, p.vy),
-            _ => Vector2::zeros(),
-        };
+        let Some(prev) = self.ramp_from(i) else { return target };
         let dv = target - prev;
         let elapsed = t - seg.at.max(from);
         let reach = dv.norm() / self.max_acceleration;
@@ -325,15 +319,10 @@ impl Steering {
 
     /// How long segment `i` ramps to its velocity, s (0 without a ramp).
     pub fn ramp_time(&self, i: usize) -> f64 {
-        let Some(seg) = self.segments.get(i) else { return 0.0 };
-        if seg.gait == Gait::Stand || self.max_acceleration.is_infinite() {
-            return 0.0;
+        match (self.segments.get(i), self.ramp_from(i)) {
+            (Some(seg), Some(prev)) => (Vector2::new(seg.vx, seg.vy) - prev).norm() / self.max_acceleration,
+            _ => 0.0,
         }
-        let prev = match i.checked_sub(1).map(|k| &self.segments[k]) {
-            Some(p) if p.gait != Gait::Stand => Vector2::new(p.vx, p.vy),
-            _ => Vector2::zeros(),
-        };
-        (Vector2::new(seg.vx, seg.vy) - prev).norm() / self.max_acceleration
     }
 
     /// `∫_{t0}^{t1} R(θ) v dt`, m (midpoint rule on 10 ms intervals).
@@ -344,6 +333,19 @@ impl Steering {
         let n = ((t1 - t0) / 0.01).ceil().max(1.0) as usize;
         let h = (t1 - t0) / n as f64;
         (0..n).map(|i| self.velocity_at(t0 + (i as f64 + 0.5) * h) * h).sum()
+    }
+
+    /// The body-frame velocity segment `i` ramps from, m/s: the previous moving segment's, zero
+    /// after a stand or at the start; None when it does not ramp (a stand, no acceleration limit).
+    fn ramp_from(&self, i: usize) -> Option<Vector2<f64>> {
+        let seg = self.segments.get(i)?;
+        if seg.gait == Gait::Stand || self.max_acceleration.is_infinite() {
+            return None;
+        }
+        Some(match i.checked_sub(1).map(|k| &self.segments[k]) {
+            Some(p) if p.gait != Gait::Stand => Vector2::new(p.vx, p.vy),
+            _ => Vector2::zeros(),
+        })
     }
 
     /// (step period, swing) of a step of `gait` in segment `i`, s: the segment's own when it steps

@@ -154,6 +154,19 @@ impl SplitMix64 {
     }
 }
 
+/// Base (roll, pitch) parallel to the plane of the feet, rad, from the ground heights under the
+/// feet `h` (m, LEGS order: LF, LH, RF, RH) of a stance `length` long and `2 half_width` wide (m):
+/// with the front and hind pairs' mean heights `h_F`, `h_H` and the left and right ones' `h_L`,
+/// `h_R`, `pitch = -atan((h_F - h_H) / length)` (nose up on a climb) and
+/// `roll = atan((h_L - h_R) / (2 half_width))`, both times `follow` (in [0, 1]; 0: level). The
+/// stance and the planner's attitude reference both read it.
+pub fn feet_plane_attitude(h: [f64; 4], length: f64, half_width: f64, follow: f64) -> [f64; 2] {
+    let (lf, lh, rf, rh) = (h[0], h[1], h[2], h[3]);
+    let pitch = -((0.5 * (lf + rf) - 0.5 * (lh + rh)) / length).atan();
+    let roll = ((0.5 * (lf + lh) - 0.5 * (rf + rh)) / (2.0 * half_width)).atan();
+    [follow * roll, follow * pitch]
+}
+
 /// The ground of a trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ground {
@@ -373,6 +386,16 @@ mod tests {
         let down = Ground::new(&Terrain { slope_deg: 10.0, slope_heading_deg: 180.0, ..spec(TerrainKind::Slope) });
         assert!((down.height_at(1.0, 0.0) + 10f64.to_radians().tan()).abs() < 1e-12);
         assert_eq!(up.height_at(0.0, 0.0), 0.0);
+    }
+
+    /// A climb of 0.1 m over the 0.88 m stance pitches the nose up by atan(0.1 / 0.88); a left side
+    /// 0.05 m higher rolls it by atan(0.05 / 0.518); `follow` scales both.
+    #[test]
+    fn the_feet_plane_tilts_the_base() {
+        let [roll, pitch] = feet_plane_attitude([0.1, 0.0, 0.1, 0.0], 0.88, 0.259, 1.0);
+        assert!((pitch + (0.1f64 / 0.88).atan()).abs() < 1e-15 && roll == 0.0);
+        let [roll, pitch] = feet_plane_attitude([0.05, 0.05, 0.0, 0.0], 0.88, 0.259, 0.5);
+        assert!((roll - 0.5 * (0.05f64 / 0.518).atan()).abs() < 1e-15 && pitch == 0.0);
     }
 
     /// Steps rise at their edges and hold on the treads.

@@ -804,10 +804,6 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("dir");
         let png = dir.join("push_map.png");
         plot_push_map(&png, &map).expect("plot");
-        // To look at the picture: QUADGAIT_KEEP_PUSH_MAP=/tmp/push_map.png cargo test -p quadgait-viz push_map
-        if let Some(keep) = std::env::var_os("QUADGAIT_KEEP_PUSH_MAP") {
-            let _ = std::fs::copy(&png, keep);
-        }
         let bytes = std::fs::read(&png).expect("png");
         assert!(bytes.len() > 10_000 && bytes[1..4] == *b"PNG", "{} bytes", bytes.len());
         let (w, h) = (
