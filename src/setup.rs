@@ -242,6 +242,8 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
                 follow: s.terrain.base_follow,
                 origin: [-s.robot.length / 2.0, 0.0],
                 footprint: FOOTPRINT_RADIUS,
+                foothold_shift: s.terrain.foothold_shift,
+                edge_margin: s.terrain.edge_margin,
             }
         }),
     })

@@ -230,6 +230,42 @@ impl Footplan {
         Ok(())
     }
 
+    /// Moves the landing of `leg` in step `k` to `to` (m), and the foot's later standing
+    /// positions with it until its next step, which then starts there and keeps its landing (e.g.
+    /// a foothold moved clear of a terrain edge). No kinematic box is checked: the caller keeps
+    /// the move small. Errors if `k` is past the end, `leg` does not move in step `k`, or `to` is
+    /// not finite.
+    pub fn move_foothold(&mut self, k: usize, leg: Leg, to: Vector2<f64>) -> Result<(), FootplanError> {
+        crate::error::finite_point("to", &to)?;
+        match self.steps.get(k) {
+            None => {
+                return Err(FootplanError::InvalidParam {
+                    name: "k",
+                    value: k as f64,
+                    reason: "must be a step index of the plan",
+                })
+            }
+            Some(step) if !step.moving.contains(&leg) => {
+                return Err(FootplanError::InvalidMovingLegs {
+                    kind: step.kind,
+                    legs: vec![leg],
+                    reason: "only a leg that moves in the step has a landing to move",
+                })
+            }
+            Some(_) => {}
+        }
+        let i = leg.index();
+        self.steps[k].feet_after[i] = to;
+        for s in &mut self.steps[k + 1..] {
+            s.feet_before[i] = to;
+            if s.moving.contains(&leg) {
+                break;
+            }
+            s.feet_after[i] = to;
+        }
+        Ok(())
+    }
+
     /// The parameters the plan was built from.
     pub fn params(&self) -> &FootplanParams {
         &self.params

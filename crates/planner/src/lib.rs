@@ -144,6 +144,10 @@ pub struct KnownGround {
     pub origin: [f64; 2],
     /// Radius of the foot's footprint, m: a foot stands on the highest ground within it.
     pub footprint: f64,
+    /// Farthest a planned foothold moves to stand clear of an edge, m (0: never).
+    pub foothold_shift: f64,
+    /// Clearance between the footprint and an edge, m.
+    pub edge_margin: f64,
 }
 
 impl KnownGround {
@@ -151,6 +155,39 @@ impl KnownGround {
     /// ([`quadgait_terrain::Ground::footprint_height`]).
     pub fn height(&self, x: f64, y: f64) -> f64 {
         self.ground.footprint_height(x + self.origin[0], y + self.origin[1], self.footprint)
+    }
+
+    /// The planner-frame foothold nearest (x, y), within `foothold_shift`, whose footprint and
+    /// margin stand on one face of the ground ([`quadgait_terrain::Ground::clear_of_edges`]).
+    pub fn foothold(&self, x: f64, y: f64) -> [f64; 2] {
+        let [o0, o1] = self.origin;
+        let r = self.footprint + self.edge_margin;
+        let [wx, wy] = self.ground.clear_of_edges(x + o0, y + o1, r, self.foothold_shift);
+        [wx - o0, wy - o1]
+    }
+
+    /// `plan` with every landing moved to its [`KnownGround::foothold`] (seed plans and steered
+    /// ones alike: before the ideal biped and the MPC are made from it).
+    fn clear_footholds(&self, mut plan: fp::Footplan) -> Result<fp::Footplan, PlannerError> {
+        if self.foothold_shift <= 0.0 {
+            return Ok(plan);
+        }
+        for k in 0..plan.steps().len() {
+            let step = &plan.steps()[k];
+            let moves: Vec<(fp::Leg, Vector2<f64>)> = step
+                .moving
+                .iter()
+                .filter_map(|&leg| {
+                    let p = step.feet_after[leg.index()];
+                    let q = self.foothold(p.x, p.y);
+                    (q != [p.x, p.y]).then(|| (leg, Vector2::from(q)))
+                })
+                .collect();
+            for (leg, q) in moves {
+                plan.move_foothold(k, leg, q)?;
+            }
+        }
+        Ok(plan)
     }
 }
 
@@ -392,6 +429,10 @@ impl Planner {
                 let steps = steer::plan_steps(s, params.initial_feet(), &cfg.kin, l, b, until);
                 fp::Footplan::from_steps(&params, params.initial_feet(), steps)?
             }
+        };
+        let plan = match &cfg.ground {
+            Some(g) => g.clear_footholds(plan)?,
+            None => plan,
         };
         let margin = cfg.mpc.foot_size / std::f64::consts::SQRT_2 + cfg.walk_zmp_clearance;
         let timeline = fp::Timeline::with_walk_zmp(plan, cfg.timing, cfg.walk_zmp, margin)?;

@@ -71,6 +71,15 @@ pub struct Terrain {
     /// plan is the flat-ground one; a swing foot that meets the ground early stops there
     /// (`control.early_touchdown`).
     pub known: bool,
+    /// With `known`: how far a planned foothold may move to stand clear of an edge (a step's or a
+    /// block's), m (0.07; 0 leaves footholds where the plan put them). A foot across an edge rests
+    /// on its corner, lower than the higher side and ready to roll off; the nearest spot whose
+    /// footprint plus `edge_margin` is on one face is taken instead ([`Ground::clear_of_edges`]).
+    /// Default 0.07: just over the farthest a point of a 0.2 m block lies from the block's central
+    /// square clear of its edges (0.045 m along each axis).
+    pub foothold_shift: f64,
+    /// With `known`: clearance kept between a foot's footprint and an edge, m (0.01).
+    pub edge_margin: f64,
     /// With `known`: how much of the ground's inclination under the feet the base follows, in
     /// [0, 1] (1: parallel to the plane of the feet; 0: level). Default 1: on a 10 deg slope a level
     /// base leaves the downhill legs out of reach.
@@ -91,6 +100,8 @@ impl Default for Terrain {
             block_height: 0.02,
             seed: 0,
             known: true,
+            foothold_shift: 0.07,
+            edge_margin: 0.01,
             base_follow: 1.0,
         }
     }
@@ -276,6 +287,43 @@ impl Ground {
         h
     }
 
+    /// Whether the disc of `radius` (m) around (x, y) lies on one face of the ground: always on the
+    /// plane and the slope; for steps and blocks, the centre's height at 16 points of the circle
+    /// (an edge that crosses the disc crosses its circle, and between two of the points it cuts
+    /// off less than 2 % of the radius).
+    pub fn on_one_face(&self, x: f64, y: f64, radius: f64) -> bool {
+        if !matches!(self.spec.kind, TerrainKind::Steps | TerrainKind::Blocks) {
+            return true;
+        }
+        let h = self.height_at(x, y);
+        (0..16).all(|k| {
+            let (s, c) = (k as f64 * std::f64::consts::PI / 8.0).sin_cos();
+            self.height_at(x + radius * c, y + radius * s) == h
+        })
+    }
+
+    /// The spot nearest (x, y), within `max_shift` (m), where a footprint of `radius` (m) stands
+    /// on one face ([`Ground::on_one_face`]); (x, y) itself when it does, or when no spot within
+    /// reach does. Searched on rings 5 mm apart, 24 directions each, nearest ring first, the
+    /// first direction (from +x, counter-clockwise) on the ring winning a tie.
+    pub fn clear_of_edges(&self, x: f64, y: f64, radius: f64, max_shift: f64) -> [f64; 2] {
+        if self.on_one_face(x, y, radius) {
+            return [x, y];
+        }
+        let rings = (max_shift / 0.005).floor() as usize;
+        for ring in 1..=rings {
+            let d = ring as f64 * 0.005;
+            for k in 0..24 {
+                let (s, c) = (k as f64 * std::f64::consts::PI / 12.0).sin_cos();
+                let (px, py) = (x + d * c, y + d * s);
+                if self.on_one_face(px, py, radius) {
+                    return [px, py];
+                }
+            }
+        }
+        [x, y]
+    }
+
     /// The static boxes that make it in DART (on top of the ground plane at [`Ground::plane_z`]).
     pub fn boxes(&self) -> Vec<Block> {
         let s = &self.spec;
@@ -396,6 +444,30 @@ mod tests {
         assert!((pitch + (0.1f64 / 0.88).atan()).abs() < 1e-15 && roll == 0.0);
         let [roll, pitch] = feet_plane_attitude([0.05, 0.05, 0.0, 0.0], 0.88, 0.259, 0.5);
         assert!((roll - 0.5 * (0.05f64 / 0.518).atan()).abs() < 1e-15 && pitch == 0.0);
+    }
+
+    /// A footprint across a block's edge moves to the nearest spot on one block, within reach;
+    /// one already on a face, on a slope or out of reach stays.
+    #[test]
+    fn footholds_move_clear_of_edges() {
+        let g = Ground::new(&Terrain { block_height: 0.02, seed: 3, ..spec(TerrainKind::Blocks) });
+        // The cell edge x = 1.0 (cells are 0.2 m from -1.2), y well inside a cell's row.
+        let (x, y) = (1.0 - 0.01, 0.5);
+        assert_ne!(g.height_at(1.0 - 0.001, y), g.height_at(1.0 + 0.001, y), "seed 3 has a rise at x = 1");
+        assert!(!g.on_one_face(x, y, 0.045));
+        let [cx, cy] = g.clear_of_edges(x, y, 0.045, 0.07);
+        assert!(g.on_one_face(cx, cy, 0.045), "({cx}, {cy})");
+        let moved = ((cx - x).powi(2) + (cy - y).powi(2)).sqrt();
+        // 3.5 cm back from the edge is the least move; the search's rings are 5 mm apart.
+        assert!((0.035..0.045).contains(&moved), "moved {moved}");
+        assert_eq!(g.clear_of_edges(cx, cy, 0.045, 0.07), [cx, cy]);
+        assert_eq!(g.clear_of_edges(x, y, 0.045, 0.02), [x, y], "out of reach: unchanged");
+        let slope = Ground::new(&Terrain { slope_deg: 10.0, ..spec(TerrainKind::Slope) });
+        assert!(slope.on_one_face(0.3, 0.2, 0.045));
+        let steps = Ground::new(&spec(TerrainKind::Steps));
+        // On the step's edge: 4.5 cm either way, the first direction (+x, onto the tread) wins.
+        let [sx, sy] = steps.clear_of_edges(0.5, 0.0, 0.045, 0.07);
+        assert!((sx - 0.545).abs() < 1e-12 && sy == 0.0, "({sx}, {sy})");
     }
 
     /// Steps rise at their edges and hold on the treads.
