@@ -272,7 +272,7 @@ impl Controller for WalkController {
                     attitude: r.attitude,
                     feet: feet.pos,
                     feet_vel,
-                    feet_acc: [[0.0; 3]; 4],
+                    feet_acc: feet.acc,
                     posture: joint_q,
                 },
                 st.time,

@@ -23,6 +23,17 @@ fn trot_step_up_climbs_five_centimetres() {
 }
 
 #[test]
+fn trot_slope_up_climbs_ten_degrees() {
+    let (code, s, _) = trial("robust", "trot_slope_up", &[]);
+    walked("trot_slope_up", code, &s);
+    assert_eq!(f(&s["options"]["terrain"], "slope_deg"), 10.0);
+    // 1.8 m up a 10 deg plane: the CoM ends about 0.3 m higher.
+    let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
+    let dx = s["com_end"][0].as_f64().unwrap() - s["com_start"][0].as_f64().unwrap();
+    assert!(dx > 1.5 && (z1 - z0 - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, {z0} -> {z1}");
+}
+
+#[test]
 fn trot_blocks_walks_blind_over_two_centimetre_blocks() {
     let (code, s, _) = trial("robust", "trot_blocks", &[]);
     walked("trot_blocks", code, &s);

@@ -32,6 +32,9 @@ pub struct FootTargets {
     pub pos: [[f64; 3]; 4],
     /// Task velocities, m/s (0 for a stance foot, and horizontally for a foot landed early).
     pub vel: [[f64; 3]; 4],
+    /// Task accelerations, m/s²: the swing profile's (0 for a stance foot, and horizontally for
+    /// a foot landed early; the lift-off offset's blend adds none).
+    pub acc: [[f64; 3]; 4],
 }
 
 /// Per-leg state between ticks.
@@ -109,7 +112,18 @@ impl LegTracker {
                 |k| if self.early[leg].is_some() && k < 2 { 0.0 } else { r.feet_vel[leg][k] + dw * o[k] },
             )
         });
-        FootTargets { pos, vel }
+        let acc = std::array::from_fn(|leg| {
+            if r.contact[leg] {
+                return [0.0; 3];
+            }
+            let a = r.feet_acc[leg];
+            if self.early[leg].is_some() {
+                [0.0, 0.0, a[2]]
+            } else {
+                a
+            }
+        });
+        FootTargets { pos, vel, acc }
     }
 }
 
@@ -142,6 +156,7 @@ mod tests {
             zmp_center: [0.44, 0.0],
             feet,
             feet_vel: [[0.1, 0.0, 0.2]; 4],
+            feet_acc: [[0.0, 0.0, -1.0]; 4],
             contact,
             swing_time: 0.5,
             gait: quadgait_planner::Gait::Trot,

@@ -11,7 +11,7 @@
 //!   limits are `quadgait_ismpc::BipedLimits::of_foot_box`.
 //! - [`Timeline`], [`fictitious_feet`]: timing, fictitious ZMP feet and their moving constraint,
 //!   phase queries, foot references.
-//! - [`swing_point`]: swing-foot trajectory.
+//! - [`swing_point`], [`swing_acceleration`]: swing-foot trajectory.
 //! - [`needs_replacement`], [`replace_feet`]: disturbance check and foot-replacement QP (clarabel).
 //!
 //! ```
@@ -55,7 +55,7 @@ pub use replace::{
     needs_replacement, replace_feet, replace_feet_yawed, replace_for_triangle, replace_for_triangle_yawed,
     SUPPORT_WEIGHT,
 };
-pub use swing::swing_point;
+pub use swing::{swing_acceleration, swing_point};
 pub use timeline::{
     fictitious_feet, fictitious_feet_with, FictitiousFoot, FootState, Phase, PhaseKind, Replacement, Timeline, Timing,
     WalkZmp, TIME_EPS,

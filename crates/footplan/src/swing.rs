@@ -50,6 +50,20 @@ pub fn swing_point(
     Ok((pos, vel))
 }
 
+/// Foot acceleration (m/s²) at swing fraction `s` of [`swing_point`]'s profile: horizontally
+/// `h''(s) (to_xy - from_xy) / T²` with `h''(s) = 6 - 12 s`, vertically the quadratic bump's
+/// constant `-8 apex / T²`; zero outside (0, 1). The whole-body controller feeds it forward so
+/// a swing foot does not lag its profile (and land late). Inputs as [`swing_point`], which
+/// checks them; here non-finite inputs give non-finite output.
+pub fn swing_acceleration(from: Vector3<f64>, to: Vector3<f64>, s: f64, apex: f64, duration: f64) -> Vector3<f64> {
+    if !(s > 0.0 && s < 1.0) {
+        return Vector3::zeros();
+    }
+    let d = to - from;
+    let ddh = 6.0 - 12.0 * s;
+    Vector3::new(ddh * d.x, ddh * d.y, -8.0 * apex) / (duration * duration)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,6 +106,24 @@ mod tests {
             let fd = (pp - pm) / (2.0 * h * dur);
             assert!((fd - v).norm() < 1e-6, "s = {s}: {fd:?} vs {v:?}");
         }
+    }
+
+    #[test]
+    fn acceleration_matches_central_difference_of_the_velocity() {
+        let a = Vector3::new(0.1, 0.3, 0.01);
+        let b = Vector3::new(0.3, 0.2, 0.04);
+        let (apex, dur) = (0.05, 0.3);
+        let h = 1e-6;
+        for i in 1..20 {
+            let s = i as f64 / 20.0;
+            let acc = swing_acceleration(a, b, s, apex, dur);
+            let (_, vp) = swing_point(a, b, s + h, apex, dur).expect("valid");
+            let (_, vm) = swing_point(a, b, s - h, apex, dur).expect("valid");
+            let fd = (vp - vm) / (2.0 * h * dur);
+            assert!((fd - acc).norm() < 1e-5 * (1.0 + acc.norm()), "s = {s}: {fd:?} vs {acc:?}");
+        }
+        assert_eq!(swing_acceleration(a, b, 0.0, apex, dur), Vector3::zeros());
+        assert_eq!(swing_acceleration(a, b, 1.0, apex, dur), Vector3::zeros());
     }
 
     #[test]

@@ -7,7 +7,7 @@ use crate::biped::{cross, support_point, walk_swing_point};
 use crate::error::{finite, positive, FootplanError};
 use crate::leg::{GaitKind, Leg};
 use crate::plan::Footplan;
-use crate::swing::swing_point;
+use crate::swing::{swing_acceleration, swing_point};
 
 /// Tolerance (s) with which [`Timeline::phase_at`] snaps times to phase boundaries.
 pub const TIME_EPS: f64 = 1e-9;
@@ -257,6 +257,8 @@ pub struct FootState {
     pub pos: Vector3<f64>,
     /// Velocity, m/s.
     pub vel: Vector3<f64>,
+    /// Acceleration, m/s² ([`crate::swing::swing_acceleration`]; 0 standing).
+    pub acc: Vector3<f64>,
 }
 
 /// A footplan with its timing: the phase, ZMP box centre and foot trajectories at any time.
@@ -487,11 +489,11 @@ impl Timeline {
         let phase = self.phase_at(t)?;
         let stance = self.plan.stance(phase.completed).unwrap_or_else(|| self.plan.final_feet());
         let lift = |p: &Vector2<f64>| Vector3::new(p.x, p.y, ground(p.x, p.y));
-        let mut out = [FootState { pos: Vector3::zeros(), vel: Vector3::zeros() }; 4];
+        let mut out = [FootState { pos: Vector3::zeros(), vel: Vector3::zeros(), acc: Vector3::zeros() }; 4];
         for leg in Leg::ALL {
             let pos = lift(&stance[leg.index()]);
             finite("ground_z", pos.z)?;
-            out[leg.index()] = FootState { pos, vel: Vector3::zeros() };
+            out[leg.index()] = FootState { pos, vel: Vector3::zeros(), acc: Vector3::zeros() };
         }
         if let (PhaseKind::Swing, Some(k)) = (phase.kind, phase.step) {
             let step = &self.plan.steps()[k];
@@ -507,7 +509,8 @@ impl Timeline {
                     .fold(f64::NEG_INFINITY, f64::max);
                 let raise = highest - from.z.min(to.z);
                 let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + raise, step.swing)?;
-                out[i] = FootState { pos, vel };
+                let acc = swing_acceleration(from, to, phase.swing_fraction, apex + raise, step.swing);
+                out[i] = FootState { pos, vel, acc };
             }
         }
         Ok(out)

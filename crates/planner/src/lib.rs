@@ -259,6 +259,8 @@ pub struct Reference {
     pub feet: [[f64; 3]; 4],
     /// m/s.
     pub feet_vel: [[f64; 3]; 4],
+    /// m/s² (the swing profile's; 0 standing).
+    pub feet_acc: [[f64; 3]; 4],
     /// True for a foot on the ground.
     pub contact: [bool; 4],
     /// Duration of the current (or last) step's swing, s.
@@ -323,6 +325,7 @@ pub struct Foothold {
 struct FeetAt {
     pos: [[f64; 3]; 4],
     vel: [[f64; 3]; 4],
+    acc: [[f64; 3]; 4],
     contact: [bool; 4],
     swing_time: f64,
     gait: Gait,
@@ -705,6 +708,7 @@ impl Planner {
             zmp_center: self.zmp_center(t),
             feet: feet.pos,
             feet_vel: feet.vel,
+            feet_acc: feet.acc,
             contact: feet.contact,
             swing_time: feet.swing_time,
             gait: feet.gait,
@@ -731,6 +735,7 @@ impl Planner {
         Ok(FeetAt {
             pos: states.map(|f| [f.pos.x, f.pos.y, f.pos.z]),
             vel: states.map(|f| [f.vel.x, f.vel.y, f.vel.z]),
+            acc: states.map(|f| [f.acc.x, f.acc.y, f.acc.z]),
             contact: Leg::ALL.map(|leg| !phase.in_air(leg)),
             swing_time: step.map_or(self.cfg.timing.swing_time, |s| s.swing),
             gait: match (self.cfg.gait, step.map(|s| s.kind)) {

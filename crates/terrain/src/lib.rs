@@ -273,11 +273,18 @@ impl Ground {
         }
     }
 
-    /// The ground a foot of footprint `radius` (m) stands on at (x, y), m: the highest of the
-    /// point's height and 8 points' on the footprint's circle (a foot at a block's edge rests on
-    /// the higher block).
+    /// The ground a foot of footprint `radius` (m) stands on at (x, y), m: where a sphere of that
+    /// radius centred over (x, y) has its lowest point when it rests on the ground. On steps and
+    /// blocks, the highest of the point's height and 8 points' on the footprint's circle (a foot
+    /// at a block's edge rests on the higher block); on the slope of inclination `a`, the plane's
+    /// height plus `radius (1 / cos a - 1)` (the sphere touches uphill of its centre, which
+    /// stands `radius / cos a` over the plane; the circle's highest point would put it
+    /// `radius tan a` too high, a foot that lands late at every step).
     pub fn footprint_height(&self, x: f64, y: f64, radius: f64) -> f64 {
         let mut h = self.height_at(x, y);
+        if self.spec.kind == TerrainKind::Slope {
+            return h + radius * (1.0 / self.spec.slope_deg.to_radians().cos() - 1.0);
+        }
         if radius > 0.0 && !self.is_flat() {
             for k in 0..8 {
                 let (s, c) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
@@ -468,6 +475,23 @@ mod tests {
         // On the step's edge: 4.5 cm either way, the first direction (+x, onto the tread) wins.
         let [sx, sy] = steps.clear_of_edges(0.5, 0.0, 0.045, 0.07);
         assert!((sx - 0.545).abs() < 1e-12 && sy == 0.0, "({sx}, {sy})");
+    }
+
+    /// A foot sphere placed at the slope's footprint height touches the plane: its centre is one
+    /// radius from it (the regression of feet planned 6 mm over a 10 deg slope, late at every step).
+    #[test]
+    fn a_foot_on_the_slope_touches_it() {
+        for (deg, heading) in [(10.0f64, 0.0f64), (10.0, 180.0), (15.0, 30.0)] {
+            let g = Ground::new(&Terrain { slope_deg: deg, slope_heading_deg: heading, ..spec(TerrainKind::Slope) });
+            let r = 0.031;
+            let (x, y) = (0.7, -0.2);
+            let zc = g.footprint_height(x, y, r) + r;
+            // Plane: n . p = 0 with the unit normal n = (-sin a cos psi, -sin a sin psi, cos a).
+            let (a, psi) = (deg.to_radians(), heading.to_radians());
+            let n = [-a.sin() * psi.cos(), -a.sin() * psi.sin(), a.cos()];
+            let dist = n[0] * x + n[1] * y + n[2] * zc;
+            assert!((dist - r).abs() < 1e-12, "{deg} deg towards {heading}: centre {dist} m from the plane");
+        }
     }
 
     /// Steps rise at their edges and hold on the treads.
