@@ -920,3 +920,36 @@ fn invalid_terrain_plant_and_scale_are_errors() {
     };
     assert_eq!(fall(&mut s), fall(&mut sim(&SimConfig::default())));
 }
+
+/// The tall-box bug: terrain boxes reaching 0.5 m below the ground plane let ODE hold a foot at
+/// z = 0 on a block whose top is 1.8 cm higher (seed 0's cell at x 0.8-1.0, y 0.2-0.4; 0.4 m deep
+/// boxes were right). Standing on the blocks terrain, every foot rests on the height field's
+/// footprint height (ODE, the default detector; DART's own took minutes over the 360 boxes).
+#[test]
+fn feet_rest_on_the_blocks_tops() {
+    let g = quadgait_terrain::Ground::new(&quadgait_terrain::Terrain {
+        kind: quadgait_terrain::TerrainKind::Blocks,
+        ..Default::default()
+    });
+    for c in [Collision::Ode] {
+        for (bx, by) in [(0.5, 0.1), (0.9, 0.1), (1.3, -0.1)] {
+            let mut s = sim(&SimConfig { collision: c, ..SimConfig::default() });
+            s.set_ground_height(g.plane_z()).expect("ground");
+            s.add_ground_boxes(&g.boxes()).expect("boxes");
+            let r = s.robot().foot_radius;
+            let mut rs = standing_state(stance_height(&mut s, 0.05 + r));
+            rs.base.position[0] = bx;
+            rs.base.position[1] = by;
+            s.set_state(&rs).expect("set");
+            let st = hold_stand(&mut s, 800);
+            for (leg, f) in st.feet.iter().enumerate() {
+                let want = g.footprint_height(f[0], f[1], r);
+                assert!(
+                    (f[2] - r - want).abs() < 3e-3,
+                    "{c:?}, base at ({bx}, {by}): foot {leg} at {f:?}, its bottom {:.4} m over ground {want:.4} m",
+                    f[2] - r
+                );
+            }
+        }
+    }
+}

@@ -121,8 +121,9 @@ pub const BLOCKS_X: (f64, f64) = (-1.2, 6.0);
 pub const BLOCKS_Y: (f64, f64) = (-1.0, 1.0);
 /// The flat start area of `blocks`: |x| and |y| below these, m (the robot's initial stance).
 pub const START_AREA: (f64, f64) = (0.7, 0.45);
-/// How far a box reaches below the ground it stands on, m (so no gap opens at its foot).
-const SUNK: f64 = 0.5;
+/// How far a box reaches below the ground it stands on, m (so no gap opens at its foot). Not more:
+/// with 0.5 m, ODE held a foot at z = 0 on a block 1.8 cm higher (`feet_rest_on_the_blocks_tops`).
+const SUNK: f64 = 0.1;
 
 /// One static box: centre (m, world), half extents along its own axes (m), rotation box -> world
 /// (row-major).
