@@ -4,7 +4,8 @@ use thiserror::Error;
 
 use crate::QpStatus;
 
-/// Everything the crate refuses: malformed problem data, dimension changes through the
+/// Everything the crate refuses: malformed problem data (dense [`crate::QpProblem`], bordered
+/// [`crate::BorderedQp`] or sparse [`crate::ClarabelQp`]), dimension changes through the
 /// `update_*` methods, bad settings, an out-of-range warm-start set, clarabel refusing its
 /// setup, and (through [`crate::QpResult::into_solution`]) a solve that did not end solved.
 ///
@@ -85,6 +86,21 @@ pub enum QpError {
         row: usize,
         /// Number of inequality rows.
         rows: usize,
+    },
+    /// An entry written into a [`crate::ClarabelQp`]'s pattern, or one of the patterns it is
+    /// built from, lies outside its matrix (`"P"` is `n x n`, `"A"` is `(m_eq + m_in) x n`).
+    #[error("entry ({row}, {col}) of {matrix} lies outside its {rows}x{cols} shape")]
+    EntryOutOfRange {
+        /// Which matrix.
+        matrix: &'static str,
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Rows of the matrix.
+        rows: usize,
+        /// Columns of the matrix.
+        cols: usize,
     },
     /// clarabel refused to set up the problem (should not happen for validated data).
     #[error("clarabel setup failed: {reason}")]

@@ -1,20 +1,22 @@
-//! The QP handed to clarabel.
+//! The dense QP handed to clarabel (the fallback of [`crate::Solver`], and the reference the
+//! tests compare both active sets with).
 //!
 //! clarabel solves `min ½ xᵀPx + qᵀx  s.t.  A x + s = b, s ∈ K` with `P` given by its upper
 //! triangle in CSC form. The QP maps to `P` = the upper triangle of the symmetric part of `H`,
 //! `q = g`, `A = [A_eq; A_in]`, `b = [b_eq; b_in]` and `K` = the zero cone of dimension `m_eq`
 //! (`s = 0`: the equalities) times the nonnegative cone of dimension `m_in` (`s = b_in - A_in x
 //! >= 0`). clarabel's dual `z` satisfies `Px + q + Aᵀz = 0`, the sign convention of this crate:
-//! `z = (λ, μ)` with `μ >= 0`.
+//! `z = (λ, μ)` with `μ >= 0`. The conversion is this module's; setting clarabel up, its solve
+//! and the reading of its status are [`ClarabelQp`]'s, shared with the IS-MPC.
 
 use std::time::{Duration, Instant};
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSettings, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 
 use crate::problem::kkt_holds;
-use crate::{ActiveSet, Iterations, Method, QpError, QpProblem, QpResult, QpSolution, QpStatus, SolveInfo};
+use crate::{ActiveSet, ClarabelQp, Iterations, Method, QpError, QpProblem, QpResult, QpSolution, QpStatus, SolveInfo};
 
 /// clarabel's defaults with its printout off.
 pub fn default_clarabel_settings() -> DefaultSettings<f64> {
@@ -84,48 +86,27 @@ impl ClarabelRun {
     }
 }
 
-/// Solves the (validated) problem with clarabel.
+/// Solves the (validated) problem with clarabel: a [`ClarabelQp`] set up once and dropped.
 pub(crate) fn run_clarabel(p: &QpProblem, settings: &DefaultSettings<f64>) -> Result<ClarabelRun, QpError> {
     let t0 = Instant::now();
-    let (me, mi) = (p.n_eq(), p.n_in());
-    let pm = csc_upper(p.h());
-    let am = csc_stacked(p.a_eq(), p.a_in());
+    let (n, me, rows) = (p.n(), p.n_eq(), p.n_eq() + p.n_in());
     let q: Vec<f64> = p.g().iter().copied().collect();
     let b: Vec<f64> = p.b_eq().iter().chain(p.b_in().iter()).copied().collect();
-    let mut cones = Vec::with_capacity(2);
-    if me > 0 {
-        cones.push(SupportedConeT::ZeroConeT(me));
-    }
-    if mi > 0 {
-        cones.push(SupportedConeT::NonnegativeConeT(mi));
-    }
-    let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings.clone())
-        .map_err(|e| QpError::Clarabel { reason: e.to_string() })?;
-    solver.solve();
-    let sol = &solver.solution;
+    let mut qp = ClarabelQp::from_csc(csc_upper(p.h()), q, csc_stacked(p.a_eq(), p.a_in()), b, me, settings.clone())?;
+    let out = qp.solve()?;
+    // The point, multipliers and slacks only exist for a solution; a failure's are zeros.
+    let kept = |v: Option<&[f64]>| v.filter(|v| v.len() == rows).map_or_else(|| vec![0.0; rows], <[f64]>::to_vec);
+    let (z, s) = (kept(qp.multipliers()), kept(qp.slacks()));
+    let x = if out.x.len() == n { out.x } else { vec![0.0; n] };
     Ok(ClarabelRun {
-        status: sol.status,
-        x: DVector::from_column_slice(&sol.x),
-        lambda: DVector::from_column_slice(&sol.z[..me]),
-        mu: DVector::from_column_slice(&sol.z[me..]),
-        slack: sol.s[me..].to_vec(),
-        iterations: sol.iterations,
+        status: out.clarabel_status,
+        x: DVector::from_vec(x),
+        lambda: DVector::from_column_slice(&z[..me]),
+        mu: DVector::from_column_slice(&z[me..]),
+        slack: s[me..].to_vec(),
+        iterations: out.iterations,
         time: t0.elapsed(),
     })
-}
-
-/// The status a clarabel status maps to (`Solved` for a solution, to be checked by the caller).
-pub(crate) fn clarabel_status(status: SolverStatus) -> QpStatus {
-    match status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => QpStatus::Solved,
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => QpStatus::Infeasible,
-        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => QpStatus::Unbounded,
-        SolverStatus::MaxIterations | SolverStatus::MaxTime => QpStatus::IterationLimit,
-        SolverStatus::NumericalError
-        | SolverStatus::InsufficientProgress
-        | SolverStatus::CallbackTerminated
-        | SolverStatus::Unsolved => QpStatus::NumericalError,
-    }
 }
 
 /// clarabel alone, without the active set: the reference the active set is tested against, and
@@ -170,7 +151,7 @@ impl ClarabelSolver {
         info.clarabel_status = Some(res.status);
         info.clarabel_time = res.time;
         let iterations = Iterations { active_set: 0, clarabel: res.iterations };
-        let status = clarabel_status(res.status);
+        let status = QpStatus::from_clarabel(res.status);
         let out = if status.is_solved() {
             match checked_solution(problem, &res, self.kkt_tolerance, &mut info) {
                 Some(sol) => QpResult { status, solution: Some(sol), method: Method::Clarabel, iterations, info },

@@ -88,6 +88,7 @@ pub mod fallback;
 mod problem;
 mod result;
 mod solver;
+pub mod sparse;
 
 pub use active_set::{ActiveSet, ActiveSetSettings, ActiveSetSolver};
 pub use error::QpError;
@@ -95,6 +96,7 @@ pub use fallback::{default_clarabel_settings, ClarabelSolver};
 pub use problem::{KktResiduals, QpProblem, SYMMETRY_TOLERANCE};
 pub use result::{ActiveSetExit, Iterations, Method, QpResult, QpSolution, QpStatus, SolveInfo};
 pub use solver::{SolveCounters, Solver, SolverSettings};
+pub use sparse::{ClarabelOutcome, ClarabelQp};
 
 /// clarabel's solver status, as reported in [`SolveInfo::clarabel_status`].
 pub use clarabel::solver::SolverStatus;

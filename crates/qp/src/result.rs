@@ -3,6 +3,7 @@
 
 use std::time::Duration;
 
+use clarabel::solver::SolverStatus;
 use nalgebra::DVector;
 
 use crate::{ActiveSet, KktResiduals, QpError};
@@ -36,6 +37,31 @@ pub enum QpStatus {
 }
 
 impl QpStatus {
+    /// The status a clarabel status maps to: `Solved` and `AlmostSolved` to [`QpStatus::Solved`]
+    /// (a point the caller still checks), `PrimalInfeasible`/`AlmostPrimalInfeasible` to
+    /// [`QpStatus::Infeasible`], `DualInfeasible`/`AlmostDualInfeasible` to
+    /// [`QpStatus::Unbounded`], `MaxIterations`/`MaxTime` to [`QpStatus::IterationLimit`], the
+    /// rest to [`QpStatus::NumericalError`]. The one place both clarabel paths (the dense
+    /// fallback and [`crate::ClarabelQp`]) read clarabel's verdict.
+    pub fn from_clarabel(status: SolverStatus) -> QpStatus {
+        match status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => QpStatus::Solved,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => QpStatus::Infeasible,
+            SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => QpStatus::Unbounded,
+            SolverStatus::MaxIterations | SolverStatus::MaxTime => QpStatus::IterationLimit,
+            SolverStatus::NumericalError
+            | SolverStatus::InsufficientProgress
+            | SolverStatus::CallbackTerminated
+            | SolverStatus::Unsolved => QpStatus::NumericalError,
+        }
+    }
+
+    /// `Infeasible` or `Unbounded`: clarabel proved the QP has no solution (no retry with
+    /// other settings can help).
+    pub fn is_proven_unsolvable(self) -> bool {
+        matches!(self, QpStatus::Infeasible | QpStatus::Unbounded)
+    }
+
     /// `Solved` or `SolvedByFallback`: a verified solution is attached.
     pub fn is_solved(self) -> bool {
         matches!(self, QpStatus::Solved | QpStatus::SolvedByFallback)
@@ -125,7 +151,7 @@ pub struct SolveInfo {
     /// Why the polish after clarabel stopped (`None`: no polish).
     pub polish_exit: Option<ActiveSetExit>,
     /// clarabel's own status (`None`: clarabel did not run).
-    pub clarabel_status: Option<clarabel::solver::SolverStatus>,
+    pub clarabel_status: Option<SolverStatus>,
     /// KKT residuals of the returned point (`None` without one).
     pub kkt: Option<KktResiduals>,
     /// Why the data was refused ([`QpStatus::InvalidData`]) or clarabel's setup failed.

@@ -5,7 +5,7 @@ use std::time::Instant;
 use clarabel::solver::DefaultSettings;
 
 use crate::active_set::run;
-use crate::fallback::{checked_solution, clarabel_status, default_clarabel_settings, run_clarabel};
+use crate::fallback::{checked_solution, default_clarabel_settings, run_clarabel};
 use crate::{
     ActiveSet, ActiveSetExit, ActiveSetSettings, Iterations, Method, QpError, QpProblem, QpResult, QpStatus, SolveInfo,
 };
@@ -198,7 +198,7 @@ impl Solver {
         info.clarabel_status = Some(run_c.status);
         info.clarabel_time = run_c.time;
         iterations.clarabel = run_c.iterations;
-        let status = clarabel_status(run_c.status);
+        let status = QpStatus::from_clarabel(run_c.status);
         if !status.is_solved() {
             // clarabel's verdict, not the active set's (e.g. its iteration limit when clarabel
             // finds the problem infeasible).
