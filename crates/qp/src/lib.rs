@@ -82,6 +82,7 @@
 #![warn(missing_docs)]
 
 pub mod active_set;
+pub mod bordered;
 mod dense;
 mod error;
 pub mod fallback;
@@ -91,6 +92,7 @@ mod solver;
 pub mod sparse;
 
 pub use active_set::{ActiveSet, ActiveSetSettings, ActiveSetSolver};
+pub use bordered::{BorderedQp, BorderedRow, BorderedSet, BorderedSettings, BorderedSolution, HeldRow, Side};
 pub use error::QpError;
 pub use fallback::{default_clarabel_settings, ClarabelSolver};
 pub use problem::{KktResiduals, QpProblem, SYMMETRY_TOLERANCE};

@@ -1,0 +1,725 @@
+//! The bordered-tridiagonal QP and its primal-dual active set: long, banded problems with a few
+//! dense variables (the IS-MPC's axis QP, about 160 + 3 variables), solved in `O(n)` per step
+//! where a dense method needs `O(n³)` once and `O(n²)` per step.
+//!
+//! # Problem
+//!
+//! ```text
+//! minimize    ½ xᵀ P x + qᵀ x,              x = (u, v),  u ∈ Rⁿ (banded), v ∈ Rᵐ (border)
+//!
+//!             P = [ T   B ]                 T: n x n symmetric tridiagonal,
+//!                 [ Bᵀ  D ]                 B: n x m, D: m x m symmetric (m small)
+//!
+//! subject to  gᵀu + hᵀv = r                 one dense equality row
+//!             lo_i <= u_i <= hi_i           box rows, i = 0..n
+//!             lo_k <= (K v)_k <= hi_k       border rows, K: p x m, k = 0..p
+//! ```
+//!
+//! `P` positive definite, with `T` (and `T` restricted to any subset of the banded variables,
+//! which follows) positive definite. Handed to a general solver ([`BorderedQp::to_dense`]) the
+//! equality row comes first, then per box row `i` the pair `u_i <= hi_i`, `-u_i <= -lo_i`, then
+//! per border row the pair `K_k v <= hi_k`, `-K_k v <= -lo_k`: the row order of
+//! [`BorderedSet::from_multipliers_and_slacks`].
+//!
+//! # One working set
+//!
+//! With a set of box and border rows held with equality ([`BorderedSet`]) the QP is equality
+//! constrained. With `F` the free banded variables and `A` the held ones (at their bound
+//! `u_A`), `T_FF` (tridiagonal: the rows and columns of `F`), `y_0 = T_FF⁻¹ (q_F + T_FA u_A)`,
+//! `Y = T_FF⁻¹ B_F`, `y_g = T_FF⁻¹ g_F`, `γ = g_Fᵀ y_g`, `K_W` the held border rows (sign `±`
+//! by their side) with bounds `b_W`, its KKT conditions reduce to the small system
+//!
+//! ```text
+//! [ D - B_FᵀY        K_Wᵀ  h - B_Fᵀy_g ] [v]   [ -q_v - B_Aᵀu_A + B_Fᵀy_0 ]
+//! [ K_W              0     0           ] [μ] = [ b_W                      ]
+//! [ (h - B_Fᵀy_g)ᵀ   0     -γ          ] [λ]   [ r - g_Aᵀu_A + g_Fᵀy_0    ]
+//! ```
+//!
+//! (`m + |W| + 1` unknowns, solved by LU) with `u_F = -(y_0 + Y v + y_g λ)`; the `T_FF⁻¹`
+//! products are `m + 2` tridiagonal solves (Thomas' algorithm, `O(n)` each). The held box rows'
+//! multipliers follow from the stationarity of their variables. The same matrix with
+//! right-hand side `(0, 0, 1)` gives the derivative of the solution and of the multipliers with
+//! respect to `r`, the working set held ([`BorderedSolution::dx`]): while that set stays
+//! optimal the solution is affine in `r` (used to move a solution computed ahead to a changed
+//! right-hand side without solving again).
+//!
+//! # Steps
+//!
+//! From a guessed set ([`BorderedQp::solve`]): solve the working set; when a free row is
+//! violated (beyond [`BorderedSettings::primal_tolerance`]) it joins the set, when a held row's
+//! multiplier is negative (beyond [`BorderedSettings::dual_tolerance`], relative) it leaves,
+//! all at once; repeat, at most [`BorderedSettings::max_steps`] times. This primal-dual active
+//! set has no convergence guarantee from a poor guess (unlike the dense solver's dual method),
+//! and is not meant to: started from the last control tick's set it is mostly right at once,
+//! and when it does not get there the caller solves the QP with clarabel and takes the set
+//! clarabel's point holds. A point is returned only when it passes the KKT conditions on the
+//! full data ([`BorderedQp::kkt_holds`]), so no wrong point is handed out, whatever the guess:
+//! an infeasible problem never passes.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::{ActiveSet, ActiveSetExit, QpError, QpProblem};
+
+/// Which bound of a two-sided row holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// `lo <= row`.
+    Lower,
+    /// `row <= hi`.
+    Upper,
+}
+
+impl Side {
+    /// `+1` for the upper row (`row <= hi`), `-1` for the lower (`-row <= -lo`).
+    fn sign(self) -> f64 {
+        match self {
+            Side::Upper => 1.0,
+            Side::Lower => -1.0,
+        }
+    }
+
+    /// The bound of `[lo, hi]` this side holds at.
+    fn of(self, bounds: [f64; 2]) -> f64 {
+        match self {
+            Side::Upper => bounds[1],
+            Side::Lower => bounds[0],
+        }
+    }
+
+    /// The right-hand side of the row in `≤` form: `hi`, or `-lo`.
+    fn rhs(self, bounds: [f64; 2]) -> f64 {
+        match self {
+            Side::Upper => bounds[1],
+            Side::Lower => -bounds[0],
+        }
+    }
+}
+
+/// An inequality row of a [`BorderedQp`], at one side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BorderedRow {
+    /// The box row of banded variable `u_i`.
+    Box {
+        /// Index of the banded variable.
+        i: usize,
+        /// Which bound.
+        side: Side,
+    },
+    /// Border row `k`, `(K v)_k`.
+    Border {
+        /// Index of the border row.
+        k: usize,
+        /// Which bound.
+        side: Side,
+    },
+}
+
+/// A bordered-tridiagonal QP (module docs). The fields are public so that a caller solving one
+/// such QP every control tick can refill them in place; [`BorderedQp::validate`] checks them,
+/// and every solve checks the sizes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BorderedQp {
+    /// Diagonal of `T` (`n`).
+    pub t_diag: Vec<f64>,
+    /// Off-diagonal of `T`, `t_off[i] = T[i][i + 1]` (`n - 1`).
+    pub t_off: Vec<f64>,
+    /// `B`, the coupling of the banded and the border variables in `P` (`n x m`).
+    pub b: DMatrix<f64>,
+    /// `D`, the border variables' block of `P` (`m x m`, symmetric).
+    pub d: DMatrix<f64>,
+    /// Linear cost `q = (q_u, q_v)` (`n + m`).
+    pub q: Vec<f64>,
+    /// Banded part `g` of the equality row (`n`).
+    pub g: Vec<f64>,
+    /// Border part `h` of the equality row (`m`).
+    pub h: Vec<f64>,
+    /// Right-hand side `r` of the equality row.
+    pub r: f64,
+    /// Box `[lo_i, hi_i]` of each banded variable (`n`).
+    pub u_bounds: Vec<[f64; 2]>,
+    /// `K`, the border rows (`p x m`).
+    pub k: DMatrix<f64>,
+    /// Bounds `[lo_k, hi_k]` of each border row (`p`).
+    pub k_bounds: Vec<[f64; 2]>,
+}
+
+/// Which rows of a [`BorderedQp`] a working set holds: `None` free, `Some(side)` held at that
+/// bound; one entry per box row (`n`) and per border row (`p`).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Default)]
+pub struct BorderedSet {
+    /// Per banded variable.
+    pub boxes: Vec<Option<Side>>,
+    /// Per border row.
+    pub border: Vec<Option<Side>>,
+}
+
+impl BorderedSet {
+    /// Nothing held (a cold start), for `n` box and `p` border rows.
+    pub fn free(n: usize, p: usize) -> BorderedSet {
+        BorderedSet { boxes: vec![None; n], border: vec![None; p] }
+    }
+
+    /// The set an interior-point solution points at, from the multipliers `mu` and slacks
+    /// `slack` of the inequality rows in the order of [`BorderedQp::to_dense`] (extra rows
+    /// after the `2n + 2p` ignored): a row holds when its multiplier exceeds its slack
+    /// ([`ActiveSet::from_multipliers_and_slacks`], the rule of the dense solver). Both rows of
+    /// a pair cannot hold (unless `lo = hi`); when the inactive one's multiplier has not yet
+    /// decayed below its slack, the row with the smaller slack is the held one.
+    /// [`QpError::DimensionMismatch`] for slices of unequal or too short length.
+    pub fn from_multipliers_and_slacks(n: usize, p: usize, mu: &[f64], slack: &[f64]) -> Result<BorderedSet, QpError> {
+        let rows = 2 * (n + p);
+        if slack.len() < rows {
+            return Err(QpError::DimensionMismatch {
+                matrix: "slacks",
+                expected_rows: rows,
+                expected_cols: 1,
+                rows: slack.len(),
+                cols: 1,
+            });
+        }
+        let held = ActiveSet::from_multipliers_and_slacks(mu, slack)?;
+        let mut set = BorderedSet::free(n, p);
+        let mut pair = vec![(false, false); n + p];
+        for &row in held.rows().iter().filter(|&&r| r < rows) {
+            let (up, lo) = &mut pair[row / 2];
+            *(if row % 2 == 0 { up } else { lo }) = true;
+        }
+        for (j, &(up, lo)) in pair.iter().enumerate() {
+            let side = match (up, lo) {
+                (false, false) => None,
+                (true, false) => Some(Side::Upper),
+                (false, true) => Some(Side::Lower),
+                (true, true) => Some(if slack[2 * j] <= slack[2 * j + 1] { Side::Upper } else { Side::Lower }),
+            };
+            if j < n {
+                set.boxes[j] = side;
+            } else {
+                set.border[j - n] = side;
+            }
+        }
+        Ok(set)
+    }
+}
+
+/// A held row's multiplier (`>= 0` at the optimum; `P x + q + gλ + Σ sign μ a = 0`) and its
+/// derivative with respect to `r`, the working set held.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldRow {
+    /// The row and its side.
+    pub row: BorderedRow,
+    /// Its multiplier `μ`, objective units per row unit.
+    pub multiplier: f64,
+    /// `dμ / dr`.
+    pub d_multiplier: f64,
+}
+
+/// The solution of a [`BorderedQp`] with a working set held as equalities.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BorderedSolution {
+    /// `x = (u, v)` (`n + m`).
+    pub x: Vec<f64>,
+    /// `dx / dr`, the set held (`n + m`).
+    pub dx: Vec<f64>,
+    /// The held rows, box rows by increasing `i` first, then border rows by increasing `k`.
+    pub held: Vec<HeldRow>,
+    /// The equality row's multiplier `λ`.
+    pub lambda: f64,
+    /// `dλ / dr`.
+    pub d_lambda: f64,
+}
+
+/// Settings of [`BorderedQp::solve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BorderedSettings {
+    /// Working sets tried before giving up ([`ActiveSetExit::IterationLimit`]), the guess
+    /// included. Default 16: enough for the few rows a control tick's set changes by; a guess
+    /// that needs more is poor and clarabel is the better tool for it.
+    pub max_steps: usize,
+    /// A free row counts as violated beyond this, absolute, in the row's units. Default `1e-9`.
+    pub primal_tolerance: f64,
+    /// A held row's multiplier counts as negative below `-dual_tolerance · max(1, max |μ|)`.
+    /// Default `1e-9`.
+    pub dual_tolerance: f64,
+    /// Tolerance of the final check ([`BorderedQp::kkt_holds`]): every row within it (absolute,
+    /// row units) and the Lagrangian's gradient within it relative to each variable's
+    /// `1 + |q_j| + Σ_l |P_jl x_l|`. Default `1e-8`.
+    pub kkt_tolerance: f64,
+}
+
+impl Default for BorderedSettings {
+    fn default() -> BorderedSettings {
+        BorderedSettings { max_steps: 16, primal_tolerance: 1e-9, dual_tolerance: 1e-9, kkt_tolerance: 1e-8 }
+    }
+}
+
+impl BorderedSettings {
+    /// Checks every field: `max_steps >= 1`, tolerances finite and in `(0, 1)`.
+    pub fn validate(&self) -> Result<(), QpError> {
+        if self.max_steps == 0 {
+            return Err(QpError::InvalidSettings { name: "max_steps", value: 0.0, reason: "must be at least 1" });
+        }
+        for (name, value) in [
+            ("primal_tolerance", self.primal_tolerance),
+            ("dual_tolerance", self.dual_tolerance),
+            ("kkt_tolerance", self.kkt_tolerance),
+        ] {
+            if !(value > 0.0 && value < 1.0) {
+                return Err(QpError::InvalidSettings { name, value, reason: "must be in (0, 1)" });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn shape(matrix: &'static str, got: (usize, usize), expected: (usize, usize)) -> Result<(), QpError> {
+    if got == expected {
+        return Ok(());
+    }
+    Err(QpError::DimensionMismatch {
+        matrix,
+        expected_rows: expected.0,
+        expected_cols: expected.1,
+        rows: got.0,
+        cols: got.1,
+    })
+}
+
+/// `aᵀb`, summed in order.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
+}
+
+impl BorderedQp {
+    /// Banded variables `n`.
+    pub fn n(&self) -> usize {
+        self.t_diag.len()
+    }
+
+    /// Border variables `m`.
+    pub fn m(&self) -> usize {
+        self.h.len()
+    }
+
+    /// Border rows `p`.
+    pub fn p(&self) -> usize {
+        self.k_bounds.len()
+    }
+
+    /// Checks that the sizes agree (`n` from `t_diag`, `m` from `h`, `p` from `k_bounds`).
+    pub fn check_sizes(&self) -> Result<(), QpError> {
+        let (n, m, p) = (self.n(), self.m(), self.p());
+        shape("t_off", (self.t_off.len(), 1), (n.saturating_sub(1), 1))?;
+        shape("B", self.b.shape(), (n, m))?;
+        shape("D", self.d.shape(), (m, m))?;
+        shape("q", (self.q.len(), 1), (n + m, 1))?;
+        shape("g", (self.g.len(), 1), (n, 1))?;
+        shape("u_bounds", (self.u_bounds.len(), 1), (n, 1))?;
+        shape("K", self.k.shape(), (p, m))
+    }
+
+    /// [`BorderedQp::check_sizes`], every entry finite (the first offending one named, vectors
+    /// as columns), `D` symmetric to [`crate::SYMMETRY_TOLERANCE`]. Not called by the solve
+    /// (a non-finite entry fails its final check instead).
+    pub fn validate(&self) -> Result<(), QpError> {
+        self.check_sizes()?;
+        let finite = |matrix: &'static str, v: &mut dyn Iterator<Item = f64>, rows: usize| match v
+            .enumerate()
+            .find(|(_, x)| !x.is_finite())
+        {
+            Some((i, value)) => Err(QpError::NonFinite { matrix, row: i % rows.max(1), col: i / rows.max(1), value }),
+            None => Ok(()),
+        };
+        finite("t_diag", &mut self.t_diag.iter().copied(), self.n())?;
+        finite("t_off", &mut self.t_off.iter().copied(), self.t_off.len())?;
+        finite("B", &mut self.b.iter().copied(), self.n())?;
+        finite("D", &mut self.d.iter().copied(), self.m())?;
+        finite("q", &mut self.q.iter().copied(), self.q.len())?;
+        finite("g", &mut self.g.iter().copied(), self.n())?;
+        finite("h", &mut self.h.iter().copied(), self.m())?;
+        finite("r", &mut std::iter::once(self.r), 1)?;
+        finite("u_bounds", &mut self.u_bounds.iter().flatten().copied(), 2)?;
+        finite("K", &mut self.k.iter().copied(), self.p())?;
+        finite("k_bounds", &mut self.k_bounds.iter().flatten().copied(), 2)?;
+        let tol = crate::SYMMETRY_TOLERANCE * 1f64.max(self.d.amax());
+        for c in 0..self.m() {
+            for r in c + 1..self.m() {
+                let (value, transposed) = (self.d[(r, c)], self.d[(c, r)]);
+                if (value - transposed).abs() > tol {
+                    return Err(QpError::NotSymmetric { row: r, col: c, value, transposed });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The same QP in the dense general form, rows in the order of the module docs (for
+    /// clarabel and the dense solver, and to compare them).
+    pub fn to_dense(&self) -> Result<QpProblem, QpError> {
+        self.check_sizes()?;
+        let (n, m) = (self.n(), self.m());
+        let mut h = DMatrix::zeros(n + m, n + m);
+        self.p_entries(|r, c, v| {
+            h[(r, c)] = v;
+            h[(c, r)] = v;
+        });
+        let rows = 1 + 2 * (n + self.p());
+        let mut a = DMatrix::zeros(rows, n + m);
+        self.a_entries(|r, c, v| a[(r, c)] = v);
+        let b = self.row_rhs();
+        let a_eq = a.rows(0, 1).into_owned();
+        let a_in = a.rows(1, rows - 1).into_owned();
+        QpProblem::new(
+            h,
+            DVector::from_column_slice(&self.q),
+            a_eq,
+            DVector::from_element(1, b[0]),
+            a_in,
+            DVector::from_column_slice(&b[1..]),
+        )
+    }
+
+    /// `½ xᵀPx + qᵀx`.
+    pub fn objective(&self, x: &[f64]) -> f64 {
+        let mut px = vec![0.0; x.len()];
+        self.p_entries(|r, c, v| {
+            px[r] += v * x[c];
+            if r != c {
+                px[c] += v * x[r];
+            }
+        });
+        0.5 * dot(x, &px) + dot(&self.q, x)
+    }
+
+    /// Emits the upper triangle of `P` in a fixed order: per banded variable `j` the entry
+    /// `(j - 1, j)` of `T` then `(j, j)`; then per border variable `k` its column of `B` and the
+    /// entries `(k2, k)`, `k2 <= k`, of `D` (indices into `x`).
+    fn p_entries(&self, mut emit: impl FnMut(usize, usize, f64)) {
+        let (n, m) = (self.n(), self.m());
+        for j in 0..n {
+            if j > 0 {
+                emit(j - 1, j, self.t_off[j - 1]);
+            }
+            emit(j, j, self.t_diag[j]);
+        }
+        for k in 0..m {
+            for j in 0..n {
+                emit(j, n + k, self.b[(j, k)]);
+            }
+            for k2 in 0..=k {
+                emit(n + k2, n + k, self.d[(k2, k)]);
+            }
+        }
+    }
+
+    /// Emits the rows' nonzero entries `(row, col, value)` in the order of the module docs: the
+    /// equality row (0), the box pairs (`1 + 2i`, `2 + 2i`), the border pairs.
+    fn a_entries(&self, mut emit: impl FnMut(usize, usize, f64)) {
+        let (n, m) = (self.n(), self.m());
+        for i in 0..n {
+            emit(0, i, self.g[i]);
+        }
+        for k in 0..m {
+            emit(0, n + k, self.h[k]);
+        }
+        for i in 0..n {
+            emit(1 + 2 * i, i, 1.0);
+            emit(2 + 2 * i, i, -1.0);
+        }
+        for r in 0..self.p() {
+            let (ru, rl) = (1 + 2 * n + 2 * r, 2 + 2 * n + 2 * r);
+            for j in 0..m {
+                let v = self.k[(r, j)];
+                if v != 0.0 {
+                    emit(ru, n + j, v);
+                    emit(rl, n + j, -v);
+                }
+            }
+        }
+    }
+
+    /// The rows' right-hand sides in the order of [`BorderedQp::a_entries`] (`≤` form).
+    fn row_rhs(&self) -> Vec<f64> {
+        let mut b = Vec::with_capacity(1 + 2 * (self.n() + self.p()));
+        b.push(self.r);
+        for &bounds in self.u_bounds.iter().chain(&self.k_bounds) {
+            b.extend([Side::Upper.rhs(bounds), Side::Lower.rhs(bounds)]);
+        }
+        b
+    }
+
+    /// `(K v)_k` of `x = (u, v)`.
+    fn border_value(&self, x: &[f64], k: usize) -> f64 {
+        let n = self.n();
+        let mut v = 0.0;
+        for j in 0..self.m() {
+            let c = self.k[(k, j)];
+            if c != 0.0 {
+                v += c * x[n + j];
+            }
+        }
+        v
+    }
+
+    /// Largest violation of the rows at `x`: `|gᵀu + hᵀv - r|` and every row's excess over its
+    /// bound (0 when all hold), row units.
+    pub fn violation(&self, x: &[f64]) -> f64 {
+        let b = self.row_rhs();
+        let mut ax = vec![0.0; b.len()];
+        self.a_entries(|r, col, v| ax[r] += v * x[col]);
+        let eq = (ax[0] - b[0]).abs();
+        ax[1..].iter().zip(&b[1..]).map(|(v, b)| v - b).fold(eq.max(0.0), f64::max)
+    }
+
+    /// Whether `sol` meets the KKT conditions on the full data, however it was found: every
+    /// row within `tol` (absolute, row units) and the Lagrangian's gradient
+    /// `P x + q + gλ + Σ ±μ a` within `tol` of each variable's `1 + |q_j| + Σ_l |P_jl x_l|`
+    /// (a near-singular reduced system passes its own residual check with huge multipliers but
+    /// fails this one). Multiplier signs are [`BorderedQp::next_set`]'s.
+    pub fn kkt_holds(&self, sol: &BorderedSolution, tol: f64) -> bool {
+        let x = &sol.x;
+        if x.len() != self.n() + self.m() || self.violation(x) > tol {
+            return false;
+        }
+        let mut grad = self.q.clone();
+        let mut scale: Vec<f64> = self.q.iter().map(|v| 1.0 + v.abs()).collect();
+        self.p_entries(|r, col, v| {
+            grad[r] += v * x[col];
+            scale[r] += (v * x[col]).abs();
+            if r != col {
+                grad[col] += v * x[r];
+                scale[col] += (v * x[r]).abs();
+            }
+        });
+        // Multipliers by row in the order of `a_entries`.
+        let n = self.n();
+        let mut y = vec![0.0; 1 + 2 * (n + self.p())];
+        y[0] = sol.lambda;
+        for held in &sol.held {
+            let (pair, side) = match held.row {
+                BorderedRow::Box { i, side } => (i, side),
+                BorderedRow::Border { k, side } => (n + k, side),
+            };
+            y[1 + 2 * pair + usize::from(side == Side::Lower)] = held.multiplier;
+        }
+        self.a_entries(|r, col, v| grad[col] += v * y[r]);
+        grad.iter().zip(&scale).all(|(g, s)| g.abs() <= tol * s)
+    }
+
+    /// Checks the point `x` with the held rows' multipliers `held` against the QP for the
+    /// working set `set`: `None` when it is optimal for it (free rows inside their bounds,
+    /// multipliers non-negative, to `s`'s tolerances), else `set` with the violated free rows
+    /// added (at the side they cross) and the negative held rows released.
+    pub fn next_set(
+        &self,
+        set: &BorderedSet,
+        x: &[f64],
+        held: impl Iterator<Item = (BorderedRow, f64)> + Clone,
+        s: &BorderedSettings,
+    ) -> Option<BorderedSet> {
+        let tol = s.primal_tolerance;
+        let zmax = held.clone().fold(0.0f64, |acc, (_, z)| acc.max(z.abs()));
+        let dual_tol = s.dual_tolerance * zmax.max(1.0);
+        let mut next = set.clone();
+        let mut changed = false;
+        for (row, z) in held {
+            if z < -dual_tol {
+                match row {
+                    BorderedRow::Box { i, .. } => next.boxes[i] = None,
+                    BorderedRow::Border { k, .. } => next.border[k] = None,
+                }
+                changed = true;
+            }
+        }
+        let crossed = |v: f64, [lo, hi]: [f64; 2]| {
+            (v > hi + tol || v < lo - tol).then_some(if v > hi { Side::Upper } else { Side::Lower })
+        };
+        for (i, held) in set.boxes.iter().enumerate() {
+            if let (None, Some(side)) = (held, crossed(x[i], self.u_bounds[i])) {
+                next.boxes[i] = Some(side);
+                changed = true;
+            }
+        }
+        for (k, held) in set.border.iter().enumerate() {
+            if held.is_none() {
+                if let Some(side) = crossed(self.border_value(x, k), self.k_bounds[k]) {
+                    next.border[k] = Some(side);
+                    changed = true;
+                }
+            }
+        }
+        changed.then_some(next)
+    }
+
+    /// The QP from the working set `guess` by active-set steps (module docs): the solution and
+    /// the set it holds, or why it stopped (sizes that disagree: [`ActiveSetExit::InvalidData`];
+    /// a singular working-set system or a `T_FF` that is not positive definite:
+    /// [`ActiveSetExit::NotPositiveDefinite`]; the final check failed:
+    /// [`ActiveSetExit::KktCheckFailed`]; [`BorderedSettings::max_steps`] sets tried:
+    /// [`ActiveSetExit::IterationLimit`]).
+    pub fn solve(
+        &self,
+        guess: BorderedSet,
+        s: &BorderedSettings,
+    ) -> Result<(BorderedSolution, BorderedSet), ActiveSetExit> {
+        if self.check_sizes().is_err() || guess.boxes.len() != self.n() || guess.border.len() != self.p() {
+            return Err(ActiveSetExit::InvalidData);
+        }
+        let mut set = guess;
+        for _ in 0..s.max_steps {
+            let sol = self.solve_set(&set).ok_or(ActiveSetExit::NotPositiveDefinite)?;
+            match self.next_set(&set, &sol.x, sol.held.iter().map(|h| (h.row, h.multiplier)), s) {
+                None if self.kkt_holds(&sol, s.kkt_tolerance) => return Ok((sol, set)),
+                None => return Err(ActiveSetExit::KktCheckFailed),
+                Some(next) => set = next,
+            }
+        }
+        Err(ActiveSetExit::IterationLimit)
+    }
+
+    /// The QP with the rows of `set` held as equalities (module docs): its solution, the held
+    /// rows' multipliers and their derivatives with respect to `r`. `None` when the sizes
+    /// disagree, `T_FF` is not positive definite, or the reduced system is singular or badly
+    /// solved. Not checked against the other rows (see [`BorderedQp::solve`]).
+    pub fn solve_set(&self, set: &BorderedSet) -> Option<BorderedSolution> {
+        let (n, m) = (self.n(), self.m());
+        if set.boxes.len() != n || set.border.len() != self.p() || self.check_sizes().is_err() {
+            return None;
+        }
+        let q = &self.q;
+        let fixed = |i: usize| set.boxes[i].map(|side| side.of(self.u_bounds[i]));
+        let free: Vec<usize> = (0..n).filter(|&i| set.boxes[i].is_none()).collect();
+        let nfr = free.len();
+        let diag: Vec<f64> = free.iter().map(|&j| self.t_diag[j]).collect();
+        let off: Vec<f64> =
+            (1..nfr).map(|l| if free[l] == free[l - 1] + 1 { self.t_off[free[l - 1]] } else { 0.0 }).collect();
+        // Right-hand sides: columns B_F,k, g_F and q_F + T_FA u_A.
+        let mut cols: Vec<Vec<f64>> = (0..m).map(|k| free.iter().map(|&j| self.b[(j, k)]).collect()).collect();
+        cols.push(free.iter().map(|&j| self.g[j]).collect());
+        cols.push(
+            free.iter()
+                .map(|&j| {
+                    let left = if j > 0 { fixed(j - 1).map_or(0.0, |u| self.t_off[j - 1] * u) } else { 0.0 };
+                    let right = if j + 1 < n { fixed(j + 1).map_or(0.0, |u| self.t_off[j] * u) } else { 0.0 };
+                    q[j] + (left + right)
+                })
+                .collect(),
+        );
+        let sol = thomas(&diag, &off, &cols)?;
+        let (y, yg, y0) = (&sol[..m], &sol[m], &sol[m + 1]);
+        let gf = &cols[m];
+        let held_u: Vec<(usize, f64, Side)> =
+            (0..n).filter_map(|i| set.boxes[i].map(|side| (i, side.of(self.u_bounds[i]), side))).collect();
+        let kin: Vec<(usize, Side)> =
+            set.border.iter().enumerate().filter_map(|(k, s)| s.map(|side| (k, side))).collect();
+        let nn = m + kin.len() + 1;
+        let mut mat = DMatrix::<f64>::zeros(nn, nn);
+        let mut rhs = DVector::<f64>::zeros(nn);
+        for k in 0..m {
+            for k2 in 0..m {
+                mat[(k, k2)] = self.d[(k, k2)] - dot(&cols[k], &y[k2]);
+            }
+            let v = self.h[k] - dot(&cols[k], yg);
+            mat[(k, nn - 1)] = v;
+            mat[(nn - 1, k)] = v;
+            rhs[k] = -q[n + k] - held_u.iter().map(|&(i, u, _)| self.b[(i, k)] * u).sum::<f64>() + dot(&cols[k], y0);
+        }
+        for (r, &(k, side)) in kin.iter().enumerate() {
+            let sgn = side.sign();
+            for j in 0..m {
+                let c = self.k[(k, j)];
+                if c != 0.0 {
+                    mat[(m + r, j)] = sgn * c;
+                    mat[(j, m + r)] = sgn * c;
+                }
+            }
+            rhs[m + r] = side.rhs(self.k_bounds[k]);
+        }
+        mat[(nn - 1, nn - 1)] = -dot(gf, yg);
+        rhs[nn - 1] = self.r - held_u.iter().map(|&(i, u, _)| self.g[i] * u).sum::<f64>() + dot(gf, y0);
+        let mut unit = DVector::<f64>::zeros(nn);
+        unit[nn - 1] = 1.0;
+        let lu = mat.clone().lu();
+        let (w, dw) = (lu.solve(&rhs)?, lu.solve(&unit)?);
+        let scale = 1.0 + mat.amax() * w.amax().max(dw.amax());
+        let bad = |w: &DVector<f64>, b: &DVector<f64>| {
+            w.iter().any(|v| !v.is_finite()) || (&mat * w - b).amax() > 1e-8 * (scale + b.amax())
+        };
+        if bad(&w, &rhs) || bad(&dw, &unit) {
+            return None;
+        }
+        let (lam, dlam) = (w[nn - 1], dw[nn - 1]);
+        let mut x = vec![0.0; n + m];
+        let mut dx = vec![0.0; n + m];
+        for &(i, u, _) in &held_u {
+            x[i] = u;
+        }
+        for (l, &j) in free.iter().enumerate() {
+            x[j] = -(y0[l] + (0..m).map(|k| w[k] * y[k][l]).sum::<f64>() + yg[l] * lam);
+            dx[j] = -((0..m).map(|k| dw[k] * y[k][l]).sum::<f64>() + yg[l] * dlam);
+        }
+        for k in 0..m {
+            x[n + k] = w[k];
+            dx[n + k] = dw[k];
+        }
+        // Held box rows' multipliers from the stationarity of their variable,
+        // (P x)_i + q_i + g_i λ ± μ_i = 0; the border rows' are the system's μ.
+        let px = |v: &[f64], i: usize| {
+            let mut s = self.t_diag[i] * v[i];
+            if i > 0 {
+                s += self.t_off[i - 1] * v[i - 1];
+            }
+            if i + 1 < n {
+                s += self.t_off[i] * v[i + 1];
+            }
+            s + (0..m).map(|k| self.b[(i, k)] * v[n + k]).sum::<f64>()
+        };
+        let mut held = Vec::with_capacity(held_u.len() + kin.len());
+        for &(i, _, side) in &held_u {
+            let sgn = side.sign();
+            let multiplier = -sgn * (px(&x, i) + q[i] + self.g[i] * lam);
+            let d_multiplier = -sgn * (px(&dx, i) + self.g[i] * dlam);
+            held.push(HeldRow { row: BorderedRow::Box { i, side }, multiplier, d_multiplier });
+        }
+        for (r, &(k, side)) in kin.iter().enumerate() {
+            held.push(HeldRow { row: BorderedRow::Border { k, side }, multiplier: w[m + r], d_multiplier: dw[m + r] });
+        }
+        Some(BorderedSolution { x, dx, held, lambda: lam, d_lambda: dlam })
+    }
+}
+
+/// Solves `T y = b` for every column `b` of `cols`, `T` symmetric tridiagonal (`diag`, `off`
+/// the sub/super-diagonal) and positive definite, by its `L D Lᵀ` factor (Thomas' algorithm);
+/// `None` on a non-positive pivot.
+fn thomas(diag: &[f64], off: &[f64], cols: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = diag.len();
+    // LDL': l_i = off_{i-1} / d_{i-1}, d_i = diag_i - l_i off_{i-1}.
+    let mut d = vec![0.0; n];
+    let mut l = vec![0.0; n];
+    for i in 0..n {
+        d[i] = diag[i];
+        if i > 0 {
+            l[i] = off[i - 1] / d[i - 1];
+            d[i] -= l[i] * off[i - 1];
+        }
+        if d[i] <= 0.0 || !d[i].is_finite() {
+            return None;
+        }
+    }
+    Some(
+        cols.iter()
+            .map(|b| {
+                let mut y = b.clone();
+                for i in 1..n {
+                    y[i] -= l[i] * y[i - 1];
+                }
+                for i in 0..n {
+                    y[i] /= d[i];
+                }
+                for i in (0..n.saturating_sub(1)).rev() {
+                    y[i] -= l[i + 1] * y[i + 1];
+                }
+                y
+            })
+            .collect(),
+    )
+}
