@@ -1,6 +1,7 @@
 //! The one error type of the crate.
 
 use clarabel::solver::SolverStatus;
+use quadgait_qp::QpStatus;
 use thiserror::Error;
 
 /// Everything that can go wrong when configuring or running the IS-MPC.
@@ -43,7 +44,7 @@ pub enum MpcError {
     /// (e.g. `PrimalInfeasible` when the CoM state cannot be captured with the ZMP in its squares).
     #[error(
         "QP at t = {t} s not solved: clarabel status {status:?}{}",
-        if status_is_infeasible(*status) {
+        if QpStatus::from_clarabel(*status).is_proven_unsolvable() {
             " (no ZMP trajectory inside the squares satisfies the stability and kinematic constraints: \
              the CoM state is out of reach of the plan)"
         } else {
@@ -64,14 +65,4 @@ pub enum MpcError {
         /// MPC time, s.
         t: f64,
     },
-}
-
-fn status_is_infeasible(s: SolverStatus) -> bool {
-    matches!(
-        s,
-        SolverStatus::PrimalInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostDualInfeasible
-    )
 }

@@ -2,8 +2,9 @@
 //! of the "ideal biped" whose fictitious feet are the ZMP squares of a quadruped gait.
 //!
 //! LIP model `x'' = eta^2 (x - z) + d`, ZMP piecewise linear, decision variables the ZMP over
-//! the control horizon and up to `F'` footsteps, solved with clarabel every `dt`; x and y are
-//! independent (feet never rotate). See [`mpc`] for the QP and the discrete stability constraint.
+//! the control horizon and up to `F'` footsteps, solved every `dt` by `quadgait-qp` (its
+//! bordered-tridiagonal active set from the last tick's set, clarabel when that fails); x and y
+//! are independent (feet never rotate). See [`mpc`] for the QP and the discrete stability constraint.
 
 mod config;
 mod error;

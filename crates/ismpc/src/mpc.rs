@@ -1,6 +1,10 @@
 //! The IS-MPC tick: QP assembly (ZMP offsets and footstep deviations as variables) and its
-//! solution: exactly from the last tick's active set when that (shifted by one sample, repaired
-//! by a few active-set steps) meets the KKT conditions ([`active`]), else with clarabel.
+//! solution, both solvers from `quadgait-qp`: exactly from the last tick's active set when that
+//! (shifted by one sample, repaired by a few active-set steps of [`quadgait_qp::BorderedQp`])
+//! meets the KKT conditions (module `active`), else with clarabel on the sparse problem of a
+//! block of one or both axes ([`quadgait_qp::ClarabelQp`]: solver reused, status typed and
+//! checked, one retry with robust settings), whose slacks and multipliers give the next tick's
+//! active set.
 //!
 //! # Formulation (per axis; x and y are independent since feet never rotate)
 //!
@@ -42,8 +46,8 @@
 
 use std::time::Instant;
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSettings, SolverStatus};
+use quadgait_qp::{BorderedSet, BorderedSettings, ClarabelQp, QpError};
 
 use crate::config::{MpcConfig, QpLayout, Tail};
 use crate::plan::{square_center, validate_plan, weight, FictitiousFoot};
@@ -165,24 +169,25 @@ type BlockResult = Result<(SolverStatus, u32, Vec<f64>), MpcError>;
 /// moving square's centre (a ramp's start or end, fixed in time) then keeps its column while it
 /// crosses the horizon, so the cost's `u`-`e` coupling, nonzero only at kinks, has a sparsity
 /// that changes only when a kink enters the horizon at a column it never used. Such an entry
-/// widens the pattern (union of all seen) and rebuilds the solver; a periodic gait stops adding
-/// entries after a few steps if its step period divides `C dt` (the seed's `C` is two steps; see
-/// [`Mpc::pattern_rebuilds`]).
+/// widens the pattern (union of all seen) and rebuilds the solver ([`ClarabelQp::widen`]); a
+/// periodic gait stops adding entries after a few steps if its step period divides `C dt` (the
+/// seed's `C` is two steps; see [`Mpc::pattern_rebuilds`]).
 struct Block {
     axes: Vec<usize>,
-    p: CscMatrix<f64>,
-    a: CscMatrix<f64>,
-    q: Vec<f64>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    solver: Option<DefaultSolver<f64>>,
-    /// Physical column of each logical variable, and row of each logical constraint, this tick.
+    /// The problem in the ring order and its clarabel solver (kept when
+    /// [`crate::config::SolverOptions::reuse_solver`]).
+    qp: ClarabelQp,
+    maps: RingMaps,
+}
+
+/// Where a block's logical variables and constraints sit in its clarabel problem this tick.
+#[derive(Debug, Default)]
+struct RingMaps {
+    /// Physical column of each logical variable, and row of each logical constraint.
     colmap: Vec<usize>,
     rowmap: Vec<usize>,
-    /// Ring column of each axis's padding variable this tick.
+    /// Ring column of each axis's padding variable.
     pad: Vec<usize>,
-    /// Times the sparsity pattern was widened (solver rebuilt).
-    rebuilds: usize,
 }
 
 /// The IS-MPC: holds the QP structure of one configuration; call [`Mpc::solve`] every `dt`.
@@ -196,8 +201,6 @@ pub struct Mpc {
     blocks: Vec<Block>,
     /// The QP solved ahead by [`Mpc::speculate`], used by the next [`Mpc::solve`] if it applies.
     spec: Option<speculate::Spec>,
-    /// QPs solved by [`Mpc::solve_robust`] after the tuned settings failed.
-    robust_solves: std::sync::atomic::AtomicUsize,
     /// Per axis, the last active set found (the next tick's guess).
     warm: [Option<active::Warm>; 2],
     /// Axis QPs solved so far.
@@ -239,7 +242,6 @@ impl Mpc {
             tick: Tick::default(),
             blocks: Vec::new(),
             spec: None,
-            robust_solves: std::sync::atomic::AtomicUsize::new(0),
             warm: [None, None],
             counts: QpCounts::default(),
         };
@@ -251,16 +253,17 @@ impl Mpc {
         mpc.tick.h = vec![0.0; config.footsteps];
         mpc.tick.wd = vec![vec![0.0; config.control_horizon]; config.footsteps];
         for axes in groups {
-            let block = mpc.new_block(axes);
+            let block = mpc.new_block(axes).map_err(|e| setup_error(e, 0.0))?;
             mpc.blocks.push(block);
         }
         Ok(mpc)
     }
 
     /// QPs (one per axis block) that clarabel's tuned settings failed numerically and a second
-    /// solve with equilibration and iterative refinement solved, since [`Mpc::new`].
+    /// solve with equilibration and iterative refinement on solved,
+    /// since [`Mpc::new`].
     pub fn robust_solves(&self) -> usize {
-        self.robust_solves.load(std::sync::atomic::Ordering::Relaxed)
+        self.blocks.iter().map(|b| b.qp.retries()).sum()
     }
 
     /// Axis QPs solved since [`Mpc::new`], by method.
@@ -276,11 +279,7 @@ impl Mpc {
     /// Diagnostics: `(nnz of the KKT matrix, nnz of its LDL factor)` of each clarabel problem
     /// (empty before the first [`Mpc::solve`] or when the solver is not reused).
     pub fn kkt_nnz(&self) -> Vec<(usize, usize)> {
-        self.blocks
-            .iter()
-            .filter_map(|b| b.solver.as_ref())
-            .map(|s| (s.info.linsolver.nnzA, s.info.linsolver.nnzL))
-            .collect()
+        self.blocks.iter().filter_map(|b| b.qp.kkt_nnz()).collect()
     }
 
     /// LIP natural frequency `eta = sqrt(g / h_c)`, 1/s.
@@ -300,46 +299,32 @@ impl Mpc {
         }
     }
 
-    fn new_block(&self, axes: Vec<usize>) -> Block {
+    /// The clarabel problem of the `axes`, its pattern every entry of the logical pattern except
+    /// the data-dependent `u`-`e` coupling, at every ring offset (the `u` and `e` rings are
+    /// independent: offsets `(n0, 0)` and `(0, j0)` cover all).
+    fn new_block(&self, axes: Vec<usize>) -> Result<Block, QpError> {
         let n = axes.len() * self.n_phys_axis();
-        let m = self.n_eq(axes.len()) + axes.len() * self.n_ineq_phys_axis();
-        let mut cones = Vec::new();
-        if self.n_eq(axes.len()) > 0 {
-            cones.push(SupportedConeT::ZeroConeT(self.n_eq(axes.len())));
-        }
-        cones.push(SupportedConeT::NonnegativeConeT(m - self.n_eq(axes.len())));
-        let mut blk = Block {
-            axes,
-            p: CscMatrix::new(n, n, vec![0; n + 1], Vec::new(), Vec::new()),
-            a: CscMatrix::new(m, n, vec![0; n + 1], Vec::new(), Vec::new()),
-            q: vec![0.0; n],
-            b: vec![0.0; m],
-            cones,
-            solver: None,
-            colmap: Vec::new(),
-            rowmap: Vec::new(),
-            pad: Vec::new(),
-            rebuilds: 0,
-        };
-        // Every entry of the logical pattern except the data-dependent `u`-`e` coupling, at every
-        // ring offset (the `u` and `e` rings are independent: offsets (n0, 0) and (0, j0) cover all).
+        let n_eq = self.n_eq(axes.len());
+        let n_in = axes.len() * self.n_ineq_phys_axis();
+        let mut maps = RingMaps::default();
         let (mut pe, mut ae) = (Vec::new(), Vec::new());
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let offsets = (0..c).map(|n0| (n0, 0)).chain((1..nf).map(|j0| (0, j0)));
         for (n0, j0) in offsets {
-            self.set_maps(&mut blk, n0, j0);
-            let (cm, rm) = (&blk.colmap, &blk.rowmap);
-            self.p_entries(&blk.axes, |r, c, _| {
+            self.set_maps(&mut maps, axes.len(), n0, j0);
+            let (cm, rm) = (&maps.colmap, &maps.rowmap);
+            self.p_entries(&axes, |r, c, _| {
                 if self.is_u(r) == self.is_u(c) {
-                    pe.push(triu(cm[r], cm[c]));
+                    pe.push((cm[r], cm[c]));
                 }
             });
-            self.a_entries(&blk.axes, |r, c, _| ae.push((rm[r], cm[c])));
-            self.pad_entries(&blk.pad, |r, c, _| pe.push((r, c)), |r, c, _| ae.push((r, c)));
+            self.a_entries(&axes, |r, c, _| ae.push((rm[r], cm[c])));
+            self.pad_entries(&maps.pad, |in_p, r, c, _| if in_p { pe.push((r, c)) } else { ae.push((r, c)) });
         }
-        blk.p = csc_pattern(n, n, pe);
-        blk.a = csc_pattern(m, n, ae);
-        blk
+        let qp = ClarabelQp::new(n, n_eq, n_in, pe, ae, self.settings())?
+            .with_retry(self.robust_settings())
+            .with_reuse(self.cfg.solver.reuse_solver);
+        Ok(Block { axes, qp, maps })
     }
 
     /// Whether logical column `col` of a block is a ZMP offset `u` (else a footstep `e`).
@@ -368,43 +353,43 @@ impl Mpc {
         (l * self.n_phys_axis() + d, self.n_eq(axes) + l * self.n_ineq_phys_axis() + 2 * d)
     }
 
-    /// Emits the padding variables' entries: `(d, d) = wz` of `P` to `ep`, their bound rows
-    /// `±d` of `A` to `ea` (physical indices).
-    fn pad_entries(&self, pad: &[usize], mut ep: impl FnMut(usize, usize, f64), mut ea: impl FnMut(usize, usize, f64)) {
+    /// Emits the padding variables' entries `(in_p, row, col, value)` (physical indices): `(d, d)
+    /// = wz` of `P` (`in_p`), their bound rows `±d` of `A`.
+    fn pad_entries(&self, pad: &[usize], mut emit: impl FnMut(bool, usize, usize, f64)) {
         for (l, &d) in pad.iter().enumerate() {
             let (col, row) = self.pad_index(pad.len(), l, d);
-            ep(col, col, self.wz());
-            ea(row, col, 1.0);
-            ea(row + 1, col, -1.0);
+            emit(true, col, col, self.wz());
+            emit(false, row, col, 1.0);
+            emit(false, row + 1, col, -1.0);
         }
     }
 
-    /// The ring order of the block (see [`Block`]) for absolute sample index `n0` and first
-    /// decision foot `j0`.
-    fn set_maps(&self, blk: &mut Block, n0: usize, j0: usize) {
+    /// The ring order (see [`Block`]) of a block of `axes` axes for absolute sample index `n0`
+    /// and first decision foot `j0`.
+    fn set_maps(&self, maps: &mut RingMaps, axes: usize, n0: usize, j0: usize) {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let (nax, nin) = (self.n_phys_axis(), self.n_ineq_phys_axis());
-        let n_eq = self.n_eq(blk.axes.len());
+        let n_eq = self.n_eq(axes);
         let uc = |i: usize| if i + 1 == c { c } else { (n0 + i) % c };
         let ec = |k: usize| c + 1 + (j0 + k) % nf;
-        blk.colmap.clear();
-        blk.rowmap.clear();
-        blk.pad.clear();
-        blk.rowmap.extend(0..n_eq);
-        for l in 0..blk.axes.len() {
-            blk.colmap.extend((0..c).map(|i| l * nax + uc(i)));
-            blk.colmap.extend((0..nf).map(|k| l * nax + ec(k)));
-            blk.pad.push((n0 + c - 1) % c);
+        maps.colmap.clear();
+        maps.rowmap.clear();
+        maps.pad.clear();
+        maps.rowmap.extend(0..n_eq);
+        for l in 0..axes {
+            maps.colmap.extend((0..c).map(|i| l * nax + uc(i)));
+            maps.colmap.extend((0..nf).map(|k| l * nax + ec(k)));
+            maps.pad.push((n0 + c - 1) % c);
             let base = n_eq + l * nin;
-            blk.rowmap.extend((0..2 * c).map(|r| base + 2 * uc(r / 2) + r % 2));
-            blk.rowmap.extend((0..2 * nf).map(|r| base + 2 * ec(r / 2) + r % 2));
+            maps.rowmap.extend((0..2 * c).map(|r| base + 2 * uc(r / 2) + r % 2));
+            maps.rowmap.extend((0..2 * nf).map(|r| base + 2 * ec(r / 2) + r % 2));
         }
     }
 
     /// Diagnostics: times a QP's sparsity pattern was widened and its solver rebuilt (a kink
     /// of the square's centre at a ring column not used before), since [`Mpc::new`].
     pub fn pattern_rebuilds(&self) -> usize {
-        self.blocks.iter().map(|b| b.rebuilds).sum()
+        self.blocks.iter().map(|b| b.qp.rebuilds()).sum()
     }
 
     /// Emits `(row, col, value)` of the constraint matrix in a fixed order (same pattern every
@@ -709,7 +694,7 @@ impl Mpc {
         let mut need = [true; 2];
         if self.active_set_applies() {
             for (a, x) in x_all.iter_mut().enumerate() {
-                if let Some((sol, set)) = self.solve_active(a, self.guess(a)) {
+                if let Ok((sol, set)) = self.axis_qp(a).solve(self.guess(a), &BorderedSettings::default()) {
                     self.counts.active_set += 1;
                     self.remember(a, set);
                     *x = sol.x;
@@ -732,12 +717,16 @@ impl Mpc {
     }
 
     /// The active set of axis `a`'s last clarabel solution (None without one: a block holding
-    /// both axes, a solver not kept).
-    fn clarabel_set(&self, a: usize) -> Option<active::ActiveSet> {
+    /// both axes, a solver not kept): its slacks and multipliers in logical row order, read by
+    /// [`BorderedSet::from_multipliers_and_slacks`] (the ZMP and kinematic rows are the axis
+    /// QP's box and border rows in that function's order, see [`active`]).
+    fn clarabel_set(&self, a: usize) -> Option<BorderedSet> {
         let blk = self.blocks.iter().find(|b| b.axes == [a])?;
-        let sol = &blk.solver.as_ref()?.solution;
-        let (s, z) = (gather(&sol.s, &blk.rowmap), gather(&sol.z, &blk.rowmap));
-        active::ActiveSet::from_clarabel(self.cfg.control_horizon, self.tick.dec.len(), &s, &z)
+        let rowmap = &blk.maps.rowmap;
+        let (s, z) = (gather(blk.qp.slacks()?, rowmap), gather(blk.qp.multipliers()?, rowmap));
+        let ne = self.n_eq(1);
+        let (c, m) = (self.cfg.control_horizon, self.tick.dec.len());
+        BorderedSet::from_multipliers_and_slacks(c, m, z.get(ne..)?, s.get(ne..)?).ok()
     }
 
     /// Solves the prepared tick's blocks holding an axis of `need` with clarabel:
@@ -852,80 +841,61 @@ impl Mpc {
 
     /// Fills, solves and reads back one block: `(status, iterations, x)`.
     fn process_block(&self, blk: &mut Block, t: f64) -> BlockResult {
-        self.fill_block(blk);
-        let (status, iters, x) = match self.run_block(blk, t) {
-            Ok((status, iters)) => {
-                let x = blk.solver.as_ref().map(|s| gather(&s.solution.x, &blk.colmap)).unwrap_or_default();
-                (status, iters, x)
-            }
-            Err(MpcError::Solver { status, .. }) if !is_infeasible(status) => {
-                let (status, iters, x) = self.solve_robust(blk, t)?;
-                (status, iters, gather(&x, &blk.colmap))
-            }
-            Err(e) => return Err(e),
-        };
-        if !self.cfg.solver.reuse_solver {
-            blk.solver = None;
+        self.fill_block(blk).map_err(|e| setup_error(e, t))?;
+        let out = blk.qp.solve().map_err(|e| setup_error(e, t))?;
+        if !out.status.is_solved() {
+            return Err(MpcError::Solver { status: out.clarabel_status, t });
         }
-        if x.len() != blk.axes.len() * self.n_axis() || x.iter().any(|v| !v.is_finite()) {
+        let x = gather(&out.x, &blk.maps.colmap);
+        if x.len() != blk.axes.len() * self.n_axis() {
             return Err(MpcError::Solver { status: SolverStatus::NumericalError, t });
         }
-        Ok((status, iters, x))
+        Ok((out.clarabel_status, out.iterations, x))
     }
 
     /// Writes this tick's `P` and `A` values, `q` and `b` into the block in its ring order
-    /// (widening the sparsity pattern and dropping the solver if a nonzero falls outside it).
-    fn fill_block(&self, blk: &mut Block) {
+    /// (widening the sparsity pattern, which drops the solver, if a nonzero falls outside it).
+    fn fill_block(&self, blk: &mut Block) -> Result<(), QpError> {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let n0 = self.tick.n.rem_euclid(c as i64) as usize;
         let j0 = self.tick.dec.first().map_or(0, |&j| j % nf);
-        self.set_maps(blk, n0, j0);
-        let mut missing: [Vec<(usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        self.set_maps(&mut blk.maps, blk.axes.len(), n0, j0);
+        let (cm, rm, qp) = (&blk.maps.colmap, &blk.maps.rowmap, &mut blk.qp);
         for pass in 0..2 {
-            blk.p.nzval.iter_mut().for_each(|v| *v = 0.0);
-            blk.a.nzval.iter_mut().for_each(|v| *v = 0.0);
-            let (cm, rm) = (&blk.colmap, &blk.rowmap);
-            let (p, a) = (&mut blk.p, &mut blk.a);
-            self.p_entries(&blk.axes, |r, col, v| {
-                let (r, col) = triu(cm[r], cm[col]);
-                put(p, r, col, v, &mut missing[0]);
-            });
-            self.a_entries(&blk.axes, |r, col, v| put(a, rm[r], cm[col], v, &mut missing[1]));
-            let (mp, ma) = missing.split_at_mut(1);
+            qp.clear_values();
+            self.p_entries(&blk.axes, |r, col, v| qp.set_p(cm[r], cm[col], v));
+            self.a_entries(&blk.axes, |r, col, v| qp.set_a(rm[r], cm[col], v));
             self.pad_entries(
-                &blk.pad,
-                |r, col, v| put(p, r, col, v, &mut mp[0]),
-                |r, col, v| put(a, r, col, v, &mut ma[0]),
+                &blk.maps.pad,
+                |in_p, r, col, v| if in_p { qp.set_p(r, col, v) } else { qp.set_a(r, col, v) },
             );
-            if pass == 1 || missing.iter().all(Vec::is_empty) {
+            if pass == 1 || !qp.widen()? {
                 break;
             }
-            let (n, m) = (blk.p.n, blk.a.m);
-            blk.p = csc_pattern(n, n, entries(&blk.p).chain(missing[0].drain(..)).collect());
-            blk.a = csc_pattern(m, n, entries(&blk.a).chain(missing[1].drain(..)).collect());
-            blk.solver = None;
-            blk.rebuilds += 1;
         }
         let n_eq = self.n_eq(blk.axes.len());
         let half = 0.5 * self.cfg.foot_size;
         for (l, &a) in blk.axes.iter().enumerate() {
             let co = l * self.n_axis();
+            let q = qp.q_mut();
             for (j, v) in self.q_axis(a).into_iter().enumerate() {
-                blk.q[blk.colmap[co + j]] = v;
+                q[cm[co + j]] = v;
             }
+            let (col, row) = self.pad_index(blk.axes.len(), l, blk.maps.pad[l]);
+            q[col] = 0.0;
             let [stab, ineq] = self.b_axis(a);
+            let b = qp.b_mut();
             if n_eq > 0 {
-                blk.b[l] = stab[0];
+                b[l] = stab[0];
             }
             let base = n_eq + l * self.n_ineq_axis();
             for (i, v) in ineq.into_iter().enumerate() {
-                blk.b[blk.rowmap[base + i]] = v;
+                b[rm[base + i]] = v;
             }
-            let (col, row) = self.pad_index(blk.axes.len(), l, blk.pad[l]);
-            blk.q[col] = 0.0;
-            blk.b[row] = half;
-            blk.b[row + 1] = half;
+            b[row] = half;
+            b[row + 1] = half;
         }
+        Ok(())
     }
 
     /// The cost's linear term of axis `a` in logical order `[u_1..u_C, e_0..e_{F'-1}]`: with
@@ -963,18 +933,6 @@ impl Mpc {
         [stab, ineq]
     }
 
-    /// Largest violation of axis `a`'s constraints at `x` (logical order), m: `|A_eq x - b_eq|`
-    /// and `A_in x - b_in` over the rows of [`Mpc::a_entries`].
-    fn violation(&self, a: usize, x: &[f64]) -> f64 {
-        let [stab, ineq] = self.b_axis(a);
-        let n_eq = stab.len();
-        let mut ax = vec![0.0; n_eq + ineq.len()];
-        self.a_entries(&[a], |r, col, v| ax[r] += v * x[col]);
-        let eq = stab.iter().zip(&ax).map(|(b, v)| (v - b).abs());
-        let inq = ineq.iter().zip(&ax[n_eq..]).map(|(b, v)| v - b);
-        eq.chain(inq).fold(0.0, f64::max)
-    }
-
     fn settings(&self) -> DefaultSettings<f64> {
         let o = self.cfg.solver;
         DefaultSettings {
@@ -994,71 +952,28 @@ impl Mpc {
         }
     }
 
-    /// A numerical failure of the tuned settings (no equilibration, no refinement; e.g.
-    /// `InsufficientProgress` on the walk's beta = 1e9 cost) solved again by a fresh clarabel
-    /// solver with its default equilibration and iterative refinement; the block's reused solver
-    /// is rebuilt on the next tick.
-    fn solve_robust(&self, blk: &Block, t: f64) -> Result<(SolverStatus, u32, Vec<f64>), MpcError> {
-        let settings = DefaultSettings {
+    /// The settings of a fresh solve after a numerical failure of the tuned ones (no
+    /// equilibration, no refinement; e.g. `InsufficientProgress` on the walk's beta = 1e9 cost):
+    /// clarabel's default equilibration and iterative refinement. The block's reused solver is
+    /// rebuilt on the next tick ([`ClarabelQp::with_retry`]).
+    fn robust_settings(&self) -> DefaultSettings<f64> {
+        DefaultSettings {
             equilibrate_enable: true,
             iterative_refinement_enable: true,
             iterative_refinement_max_iter: 10,
             ..self.settings()
-        };
-        let mut s = DefaultSolver::new(&blk.p, &blk.q, &blk.a, &blk.b, &blk.cones, settings)
-            .map_err(|e| MpcError::Setup { reason: e.to_string(), t })?;
-        s.solve();
-        match s.solution.status {
-            st @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => {
-                self.robust_solves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                Ok((st, s.solution.iterations, s.solution.x))
-            }
-            status => Err(MpcError::Solver { status, t }),
-        }
-    }
-
-    /// Solves the block (creating the clarabel solver on first use or when not reused).
-    fn run_block(&self, blk: &mut Block, t: f64) -> Result<(SolverStatus, u32), MpcError> {
-        let setup = |e: String| MpcError::Setup { reason: e, t };
-        match blk.solver.as_mut() {
-            Some(s) => {
-                s.update_P(&blk.p).map_err(|e| setup(e.to_string()))?;
-                s.update_q(&blk.q).map_err(|e| setup(e.to_string()))?;
-                s.update_A(&blk.a).map_err(|e| setup(e.to_string()))?;
-                s.update_b(&blk.b).map_err(|e| setup(e.to_string()))?;
-            }
-            None => {
-                let s = DefaultSolver::new(&blk.p, &blk.q, &blk.a, &blk.b, &blk.cones, self.settings())
-                    .map_err(|e| setup(e.to_string()))?;
-                blk.solver = Some(s);
-            }
-        }
-        let Some(s) = blk.solver.as_mut() else {
-            return Err(setup("solver missing".to_string()));
-        };
-        s.solve();
-        let status = s.solution.status;
-        let iters = s.solution.iterations;
-        match status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((status, iters)),
-            _ => {
-                // A failed solve may leave the internal state poor; start afresh next tick.
-                blk.solver = None;
-                Err(MpcError::Solver { status, t })
-            }
         }
     }
 }
 
-/// A status that proves the QP infeasible (no retry can help).
-fn is_infeasible(status: SolverStatus) -> bool {
-    matches!(
-        status,
-        SolverStatus::PrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::AlmostDualInfeasible
-    )
+/// The MPC's error for a failure of the QP crate: clarabel refused the data (its message), or
+/// a pattern entry fell outside its matrix (a bug), at MPC time `t` (s; 0 before the first tick).
+fn setup_error(e: QpError, t: f64) -> MpcError {
+    let reason = match e {
+        QpError::Clarabel { reason } => reason,
+        other => other.to_string(),
+    };
+    MpcError::Setup { reason, t }
 }
 
 /// The logical vector of a physical one: `out[i] = v[map[i]]` (empty if `v` is too short).
@@ -1067,42 +982,4 @@ fn gather(v: &[f64], map: &[usize]) -> Vec<f64> {
         return Vec::new();
     }
     map.iter().map(|&p| v[p]).collect()
-}
-
-/// `(row, col)` of a symmetric matrix's entry in its upper triangle.
-fn triu(r: usize, c: usize) -> (usize, usize) {
-    (r.min(c), r.max(c))
-}
-
-/// Writes `v` at `(r, c)` of `m`'s pattern; a nonzero outside the pattern is pushed to `missing`.
-fn put(m: &mut CscMatrix<f64>, r: usize, c: usize, v: f64, missing: &mut Vec<(usize, usize)>) {
-    if v == 0.0 {
-        return;
-    }
-    let (lo, hi) = (m.colptr[c], m.colptr[c + 1]);
-    match m.rowval[lo..hi].binary_search(&r) {
-        Ok(k) => m.nzval[lo + k] = v,
-        Err(_) => missing.push((r, c)),
-    }
-}
-
-/// `(row, col)` of every stored entry of `m`.
-fn entries(m: &CscMatrix<f64>) -> impl Iterator<Item = (usize, usize)> + '_ {
-    (0..m.n).flat_map(move |c| (m.colptr[c]..m.colptr[c + 1]).map(move |k| (m.rowval[k], c)))
-}
-
-/// CSC pattern (zero values) of the `(row, col)` entries (duplicates merged).
-fn csc_pattern(m: usize, n: usize, mut ent: Vec<(usize, usize)>) -> CscMatrix<f64> {
-    ent.sort_unstable_by_key(|&(r, c)| (c, r));
-    ent.dedup();
-    let mut colptr = vec![0; n + 1];
-    for &(_, c) in &ent {
-        colptr[c + 1] += 1;
-    }
-    for j in 0..n {
-        colptr[j + 1] += colptr[j];
-    }
-    let rowval: Vec<usize> = ent.iter().map(|&(r, _)| r).collect();
-    let nnz = rowval.len();
-    CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz])
 }

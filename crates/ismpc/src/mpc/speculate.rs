@@ -5,29 +5,27 @@
 //! (affine in `x_u`). [`Mpc::speculate`] solves the QP for a predicted state (on another thread
 //! while the robot moves) and, per axis, the sensitivity of the solution to `r` with the active
 //! set of that solution held (the KKT conditions `P dx + A' dz = 0`, `A_act dx = 0`,
-//! `g' du + h' de = dr`, reduced as in [`super::active`]). The next
+//! `g' du + h' de = dr`, reduced as in [`quadgait_qp::bordered`]: [`BorderedSolution::dx`]). The next
 //! [`Mpc::solve`] with the same prepared data but another `r` takes `x = x̂ + (r - r̂) dx`
 //! when that point is still optimal: the free rows stay inside their bounds and the active
 //! rows' multipliers `ẑ + (r - r̂) dz` stay non-negative. Otherwise it solves afresh, so the
 //! result is the QP's solution either way (to clarabel's tolerance).
 
-use super::active::{ActiveSet, Row};
+use quadgait_qp::{BorderedQp, BorderedSet, BorderedSettings, BorderedSolution};
+
 use super::{Mpc, MpcInput, SolverStatus, Tick};
 use crate::config::QpLayout;
 
 /// One axis solved ahead.
 #[derive(Debug, Clone)]
 pub(super) struct AxisSpec {
-    /// Solution `[u_1..u_C, e_0..e_{F'-1}]` at the predicted right-hand side.
-    x: Vec<f64>,
-    /// `dx / dr` with the active set held.
-    dx: Vec<f64>,
-    /// Predicted stability right-hand side `r̂`.
-    r: f64,
-    /// Held inequality rows: `(row, multiplier ẑ, dz/dr)`.
-    held: Vec<(Row, f64, f64)>,
+    /// The axis QP solved, its right-hand side `r̂` the predicted one ([`Mpc::axis_qp`]).
+    qp: BorderedQp,
+    /// Its solution `[u_1..u_C, e_0..e_{m-1}]`, `dx / dr` and the held rows' multipliers `ẑ`
+    /// and `dz / dr`, the active set held.
+    sol: BorderedSolution,
     /// The active set.
-    pub(super) set: ActiveSet,
+    pub(super) set: BorderedSet,
 }
 
 /// A tick solved ahead (see the module docs).
@@ -61,36 +59,34 @@ impl Mpc {
                 return false;
             }
         }
-        let mut axes: [Option<AxisSpec>; 2] = [None, None];
-        let mut need = [true; 2];
+        let qps = [self.axis_qp(0), self.axis_qp(1)];
+        let settings = BorderedSettings::default();
+        let mut solved: [Option<(BorderedSolution, BorderedSet)>; 2] = [None, None];
         if self.active_set_applies() {
-            for (a, ax) in axes.iter_mut().enumerate() {
-                *ax = self.solve_active(a, self.guess(a)).map(|(sol, set)| self.axis_spec(a, sol, set));
-                need[a] = ax.is_none();
-                self.counts.active_set += usize::from(ax.is_some());
+            for (a, s) in solved.iter_mut().enumerate() {
+                *s = qps[a].solve(self.guess(a), &settings).ok();
+                self.counts.active_set += usize::from(s.is_some());
             }
         }
+        let need = [solved[0].is_none(), solved[1].is_none()];
         let (mut iterations, mut status) = (0, SolverStatus::Solved);
         if need.contains(&true) {
             let Ok((it, st, _)) = self.solve_blocks(input.t, need) else {
                 return false;
             };
             (iterations, status) = (it, st);
-            for (a, ax) in axes.iter_mut().enumerate().filter(|(a, _)| need[*a]) {
+            for (a, s) in solved.iter_mut().enumerate().filter(|(a, _)| need[*a]) {
                 // clarabel's active set, polished to the exact optimum of that set.
                 let Some(set) = self.clarabel_set(a) else { return false };
-                let Some((sol, set)) = self.solve_active(a, set) else { return false };
-                *ax = Some(self.axis_spec(a, sol, set));
+                let Ok(polished) = qps[a].solve(set, &settings) else { return false };
+                *s = Some(polished);
             }
         }
-        let [Some(x), Some(y)] = axes else { return false };
+        let ([qx, qy], [Some((sx, wx)), Some((sy, wy))]) = (qps, solved) else { return false };
+        let axes = [AxisSpec { qp: qx, sol: sx, set: wx }, AxisSpec { qp: qy, sol: sy, set: wy }];
         let solve_us = start.elapsed().as_secs_f64() * 1e6;
-        self.spec = Some(Spec { tick: self.tick.clone(), axes: [x, y], iterations, status, solve_us });
+        self.spec = Some(Spec { tick: self.tick.clone(), axes, iterations, status, solve_us });
         true
-    }
-
-    fn axis_spec(&self, a: usize, sol: super::active::EqSolution, set: ActiveSet) -> AxisSpec {
-        AxisSpec { x: sol.x, dx: sol.dx, r: self.tick.stab_rhs[a], held: sol.held, set }
     }
 
     /// The variables of the prepared tick moved from `spec` to its right-hand sides, or None
@@ -109,12 +105,13 @@ impl Mpc {
         if !same {
             return None;
         }
+        let settings = BorderedSettings::default();
         let mut out: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         for (a, ax) in spec.axes.iter().enumerate() {
-            let d = tk.stab_rhs[a] - ax.r;
-            let x: Vec<f64> = ax.x.iter().zip(&ax.dx).map(|(x, dx)| x + d * dx).collect();
-            let held = ax.held.iter().map(|&(row, z, dz)| (row, z + d * dz));
-            if self.repair(a, &ax.set, &x, held).is_some() {
+            let d = tk.stab_rhs[a] - ax.qp.r;
+            let x: Vec<f64> = ax.sol.x.iter().zip(&ax.sol.dx).map(|(x, dx)| x + d * dx).collect();
+            let held = ax.sol.held.iter().map(|h| (h.row, h.multiplier + d * h.d_multiplier));
+            if ax.qp.next_set(&ax.set, &x, held, &settings).is_some() {
                 return None;
             }
             out[a] = x;
