@@ -1,9 +1,25 @@
-//! The small dense QP solver of the torque-level whole-body controller (WBC), called every
-//! 1 ms physics step, with the discipline of the project's IS-MPC: warm-started active set on
-//! the last solve's working set, clarabel when that fails, a typed status checked after every
-//! solve.
+//! The project's QP solvers, with one discipline: a warm-started active set on the last
+//! solve's working set, clarabel when that does not reach a verified optimum, a typed status
+//! ([`QpStatus`]) checked after every solve. Two active sets, one per problem shape, share the
+//! clarabel side ([`ClarabelQp`]: setup, reuse, retry, [`QpStatus::from_clarabel`]) and the
+//! rule that reads a working set off clarabel's point (multiplier above slack,
+//! [`ActiveSet::from_multipliers_and_slacks`]):
 //!
-//! # Problem
+//! - **Dense**: [`Solver`] on a [`QpProblem`] (general, `n` up to about 60 variables, about 100
+//!   inequality and 30 equality rows): the dual active set of Goldfarb and Idnani
+//!   ([`ActiveSetSolver`]), the clarabel fallback ([`ClarabelSolver`]) and the polish of its point
+//!   built in. Used by the torque-level whole-body controller (`quadgait-control::wbc`) every
+//!   1 ms physics step. The sections below are this solver's.
+//! - **Bordered tridiagonal**: [`BorderedQp::solve`] on a [`BorderedQp`] (a long tridiagonal
+//!   block with boxes, a few dense border variables with their own rows, one equality row;
+//!   `O(n)` per step where a dense method is `O(n²)`): a primal-dual active set from a guessed
+//!   [`BorderedSet`] with its sensitivity to the equality row's right-hand side ([`bordered`]).
+//!   Used by the IS-MPC (`quadgait-ismpc`) for each axis's QP (160 ZMP offsets and 3 footsteps)
+//!   every 10 ms tick; when it fails the IS-MPC solves its own sparse problem (one or both
+//!   axes, in a ring order that keeps the sparsity pattern fixed as the horizon slides) with a
+//!   [`ClarabelQp`] ([`sparse`]) and polishes from [`BorderedSet::from_multipliers_and_slacks`].
+//!
+//! # Problem (dense)
 //!
 //! ```text
 //! minimize    ½ xᵀ H x + gᵀ x
@@ -18,7 +34,7 @@
 //! the active set's factorization ([`ActiveSetExit::NotPositiveDefinite`]) and clarabel solves
 //! it (an interior-point method, indifferent to a singular `H`).
 //!
-//! # Method
+//! # Method (dense)
 //!
 //! Optimality (KKT) conditions, with `λ` the equality and `μ` the inequality multipliers:
 //!
@@ -53,7 +69,7 @@
 //! from one step to the next. Started on the last set, the active set usually needs one KKT
 //! solve (the check that the guess holds) instead of one per active row.
 //!
-//! # Fallback
+//! # Fallback (dense)
 //!
 //! [`Solver`] is the entry point: when the active set does not reach a verified optimum, it
 //! hands the QP to clarabel (equalities as a zero cone, inequalities as a nonnegative cone, see
