@@ -724,9 +724,11 @@ impl Mpc {
         let blk = self.blocks.iter().find(|b| b.axes == [a])?;
         let rowmap = &blk.maps.rowmap;
         let (s, z) = (gather(blk.qp.slacks()?, rowmap), gather(blk.qp.multipliers()?, rowmap));
-        let ne = self.n_eq(1);
         let (c, m) = (self.cfg.control_horizon, self.tick.dec.len());
-        BorderedSet::from_multipliers_and_slacks(c, m, z.get(ne..)?, s.get(ne..)?).ok()
+        // The stability row, then the ZMP pairs and the decision feet's kinematic pairs (the
+        // idle slots' rows after them are not the axis QP's).
+        let rows = self.n_eq(1)..self.n_eq(1) + 2 * (c + m);
+        BorderedSet::from_multipliers_and_slacks(c, m, z.get(rows.clone())?, s.get(rows)?).ok()
     }
 
     /// Solves the prepared tick's blocks holding an axis of `need` with clarabel:

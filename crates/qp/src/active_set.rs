@@ -74,7 +74,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use crate::dense::{GrowingCholesky, PivotedQr};
-use crate::problem::kkt_holds;
+use crate::problem::{kkt_holds, shape_check};
 use crate::{
     ActiveSetExit, Iterations, KktResiduals, Method, QpError, QpProblem, QpResult, QpSolution, QpStatus, SolveInfo,
 };
@@ -174,15 +174,7 @@ impl ActiveSet {
     /// slack `b_i - a_iᵀx` (clarabel's `z_i > s_i`). Both slices have one entry per
     /// inequality row, else [`QpError::DimensionMismatch`].
     pub fn from_multipliers_and_slacks(multipliers: &[f64], slacks: &[f64]) -> Result<ActiveSet, QpError> {
-        if multipliers.len() != slacks.len() {
-            return Err(QpError::DimensionMismatch {
-                matrix: "slacks",
-                expected_rows: multipliers.len(),
-                expected_cols: 1,
-                rows: slacks.len(),
-                cols: 1,
-            });
-        }
+        shape_check("slacks", (slacks.len(), 1), (multipliers.len(), 1))?;
         let rows = multipliers.iter().zip(slacks).enumerate().filter(|(_, (z, s))| z > s).map(|(i, _)| i).collect();
         Ok(ActiveSet { rows, n_in: slacks.len() })
     }

@@ -58,6 +58,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::problem::{finite_check, finite_check_s, shape_check, symmetry_check};
 use crate::{ActiveSet, ActiveSetExit, QpError, QpProblem};
 
 /// Which bound of a two-sided row holds.
@@ -160,27 +161,18 @@ impl BorderedSet {
     }
 
     /// The set an interior-point solution points at, from the multipliers `mu` and slacks
-    /// `slack` of the inequality rows in the order of [`BorderedQp::to_dense`] (extra rows
-    /// after the `2n + 2p` ignored): a row holds when its multiplier exceeds its slack
+    /// `slack` of the `2n + 2p` inequality rows in the order of [`BorderedQp::to_dense`]: a row
+    /// holds when its multiplier exceeds its slack
     /// ([`ActiveSet::from_multipliers_and_slacks`], the rule of the dense solver). Both rows of
     /// a pair cannot hold (unless `lo = hi`); when the inactive one's multiplier has not yet
     /// decayed below its slack, the row with the smaller slack is the held one.
-    /// [`QpError::DimensionMismatch`] for slices of unequal or too short length.
+    /// [`QpError::DimensionMismatch`] for slices of another length.
     pub fn from_multipliers_and_slacks(n: usize, p: usize, mu: &[f64], slack: &[f64]) -> Result<BorderedSet, QpError> {
-        let rows = 2 * (n + p);
-        if slack.len() < rows {
-            return Err(QpError::DimensionMismatch {
-                matrix: "slacks",
-                expected_rows: rows,
-                expected_cols: 1,
-                rows: slack.len(),
-                cols: 1,
-            });
-        }
+        shape_check("slacks", (slack.len(), 1), (2 * (n + p), 1))?;
         let held = ActiveSet::from_multipliers_and_slacks(mu, slack)?;
         let mut set = BorderedSet::free(n, p);
         let mut pair = vec![(false, false); n + p];
-        for &row in held.rows().iter().filter(|&&r| r < rows) {
+        for &row in held.rows() {
             let (up, lo) = &mut pair[row / 2];
             *(if row % 2 == 0 { up } else { lo }) = true;
         }
@@ -271,19 +263,6 @@ impl BorderedSettings {
     }
 }
 
-fn shape(matrix: &'static str, got: (usize, usize), expected: (usize, usize)) -> Result<(), QpError> {
-    if got == expected {
-        return Ok(());
-    }
-    Err(QpError::DimensionMismatch {
-        matrix,
-        expected_rows: expected.0,
-        expected_cols: expected.1,
-        rows: got.0,
-        cols: got.1,
-    })
-}
-
 /// `aᵀb`, summed in order.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>()
@@ -308,13 +287,13 @@ impl BorderedQp {
     /// Checks that the sizes agree (`n` from `t_diag`, `m` from `h`, `p` from `k_bounds`).
     pub fn check_sizes(&self) -> Result<(), QpError> {
         let (n, m, p) = (self.n(), self.m(), self.p());
-        shape("t_off", (self.t_off.len(), 1), (n.saturating_sub(1), 1))?;
-        shape("B", self.b.shape(), (n, m))?;
-        shape("D", self.d.shape(), (m, m))?;
-        shape("q", (self.q.len(), 1), (n + m, 1))?;
-        shape("g", (self.g.len(), 1), (n, 1))?;
-        shape("u_bounds", (self.u_bounds.len(), 1), (n, 1))?;
-        shape("K", self.k.shape(), (p, m))
+        shape_check("t_off", (self.t_off.len(), 1), (n.saturating_sub(1), 1))?;
+        shape_check("B", self.b.shape(), (n, m))?;
+        shape_check("D", self.d.shape(), (m, m))?;
+        shape_check("q", (self.q.len(), 1), (n + m, 1))?;
+        shape_check("g", (self.g.len(), 1), (n, 1))?;
+        shape_check("u_bounds", (self.u_bounds.len(), 1), (n, 1))?;
+        shape_check("K", self.k.shape(), (p, m))
     }
 
     /// [`BorderedQp::check_sizes`], every entry finite (the first offending one named, vectors
@@ -322,34 +301,19 @@ impl BorderedQp {
     /// (a non-finite entry fails its final check instead).
     pub fn validate(&self) -> Result<(), QpError> {
         self.check_sizes()?;
-        let finite = |matrix: &'static str, v: &mut dyn Iterator<Item = f64>, rows: usize| match v
-            .enumerate()
-            .find(|(_, x)| !x.is_finite())
-        {
-            Some((i, value)) => Err(QpError::NonFinite { matrix, row: i % rows.max(1), col: i / rows.max(1), value }),
-            None => Ok(()),
-        };
-        finite("t_diag", &mut self.t_diag.iter().copied(), self.n())?;
-        finite("t_off", &mut self.t_off.iter().copied(), self.t_off.len())?;
-        finite("B", &mut self.b.iter().copied(), self.n())?;
-        finite("D", &mut self.d.iter().copied(), self.m())?;
-        finite("q", &mut self.q.iter().copied(), self.q.len())?;
-        finite("g", &mut self.g.iter().copied(), self.n())?;
-        finite("h", &mut self.h.iter().copied(), self.m())?;
-        finite("r", &mut std::iter::once(self.r), 1)?;
-        finite("u_bounds", &mut self.u_bounds.iter().flatten().copied(), 2)?;
-        finite("K", &mut self.k.iter().copied(), self.p())?;
-        finite("k_bounds", &mut self.k_bounds.iter().flatten().copied(), 2)?;
-        let tol = crate::SYMMETRY_TOLERANCE * 1f64.max(self.d.amax());
-        for c in 0..self.m() {
-            for r in c + 1..self.m() {
-                let (value, transposed) = (self.d[(r, c)], self.d[(c, r)]);
-                if (value - transposed).abs() > tol {
-                    return Err(QpError::NotSymmetric { row: r, col: c, value, transposed });
-                }
-            }
-        }
-        Ok(())
+        let bounds = |b: &[[f64; 2]]| DMatrix::from_row_slice(b.len(), 2, b.as_flattened());
+        finite_check_s("t_diag", &self.t_diag)?;
+        finite_check_s("t_off", &self.t_off)?;
+        finite_check("B", &self.b)?;
+        finite_check("D", &self.d)?;
+        finite_check_s("q", &self.q)?;
+        finite_check_s("g", &self.g)?;
+        finite_check_s("h", &self.h)?;
+        finite_check_s("r", &[self.r])?;
+        finite_check("u_bounds", &bounds(&self.u_bounds))?;
+        finite_check("K", &self.k)?;
+        finite_check("k_bounds", &bounds(&self.k_bounds))?;
+        symmetry_check(&self.d)
     }
 
     /// The same QP in the dense general form, rows in the order of the module docs (for

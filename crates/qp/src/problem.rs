@@ -96,7 +96,8 @@ pub(crate) fn kkt_holds(
     (res, ok)
 }
 
-fn shape_check(matrix: &'static str, m: (usize, usize), expected: (usize, usize)) -> Result<(), QpError> {
+/// [`QpError::DimensionMismatch`] naming `matrix` unless its shape `m` is `expected`.
+pub(crate) fn shape_check(matrix: &'static str, m: (usize, usize), expected: (usize, usize)) -> Result<(), QpError> {
     if m == expected {
         Ok(())
     } else {
@@ -110,7 +111,8 @@ fn shape_check(matrix: &'static str, m: (usize, usize), expected: (usize, usize)
     }
 }
 
-fn finite_check(matrix: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
+/// [`QpError::NonFinite`] naming `matrix` and its first NaN or infinite entry.
+pub(crate) fn finite_check(matrix: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
     // Column-major scan; report the first non-finite entry.
     for c in 0..m.ncols() {
         for r in 0..m.nrows() {
@@ -124,10 +126,31 @@ fn finite_check(matrix: &'static str, m: &DMatrix<f64>) -> Result<(), QpError> {
 }
 
 fn finite_check_v(matrix: &'static str, v: &DVector<f64>) -> Result<(), QpError> {
+    finite_check_s(matrix, v.as_slice())
+}
+
+/// [`finite_check`] of a vector held as a slice (`col` 0).
+pub(crate) fn finite_check_s(matrix: &'static str, v: &[f64]) -> Result<(), QpError> {
     match v.iter().position(|t| !t.is_finite()) {
         Some(row) => Err(QpError::NonFinite { matrix, row, col: 0, value: v[row] }),
         None => Ok(()),
     }
+}
+
+/// [`QpError::NotSymmetric`] for the first pair of `h` (square) differing by more than
+/// [`SYMMETRY_TOLERANCE`] times `max(1, max |h_ij|)`.
+pub(crate) fn symmetry_check(h: &DMatrix<f64>) -> Result<(), QpError> {
+    let n = h.nrows();
+    let tol = SYMMETRY_TOLERANCE * 1f64.max(h.amax());
+    for c in 0..n {
+        for r in c + 1..n {
+            let (value, transposed) = (h[(r, c)], h[(c, r)]);
+            if (value - transposed).abs() > tol {
+                return Err(QpError::NotSymmetric { row: r, col: c, value, transposed });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn same_shape(matrix: &'static str, old: (usize, usize), new: (usize, usize)) -> Result<(), QpError> {
@@ -185,16 +208,7 @@ impl QpProblem {
         finite_check_v("b_eq", &self.b_eq)?;
         finite_check("A_in", &self.a_in)?;
         finite_check_v("b_in", &self.b_in)?;
-        let tol = SYMMETRY_TOLERANCE * 1f64.max(self.h.amax());
-        for c in 0..n {
-            for r in c + 1..n {
-                let (value, transposed) = (self.h[(r, c)], self.h[(c, r)]);
-                if (value - transposed).abs() > tol {
-                    return Err(QpError::NotSymmetric { row: r, col: c, value, transposed });
-                }
-            }
-        }
-        Ok(())
+        symmetry_check(&self.h)
     }
 
     /// Overwrites `H` (same `n x n` size, else [`QpError::DimensionChanged`] and no change).

@@ -25,6 +25,7 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
+use crate::problem::shape_check;
 use crate::{QpError, QpStatus};
 
 /// What one [`ClarabelQp::solve`] gave.
@@ -143,16 +144,6 @@ fn out_of_range(matrix: &'static str, m: usize, n: usize, ent: &[(usize, usize)]
     }
 }
 
-fn mismatch(matrix: &'static str, expected: (usize, usize), got: (usize, usize)) -> QpError {
-    QpError::DimensionMismatch {
-        matrix,
-        expected_rows: expected.0,
-        expected_cols: expected.1,
-        rows: got.0,
-        cols: got.1,
-    }
-}
-
 fn setup_error(e: impl std::fmt::Display) -> QpError {
     QpError::Clarabel { reason: e.to_string() }
 }
@@ -191,14 +182,11 @@ impl ClarabelQp {
         settings: DefaultSettings<f64>,
     ) -> Result<ClarabelQp, QpError> {
         let n = q.len();
-        if (p.m, p.n) != (n, n) {
-            return Err(mismatch("P", (n, n), (p.m, p.n)));
-        }
-        if (a.m, a.n) != (b.len(), n) {
-            return Err(mismatch("A", (b.len(), n), (a.m, a.n)));
-        }
+        shape_check("P", (p.m, p.n), (n, n))?;
+        shape_check("A", (a.m, a.n), (b.len(), n))?;
         if n_eq > b.len() {
-            return Err(mismatch("b", (n_eq, 1), (b.len(), 1)));
+            // Fewer rows than equalities.
+            shape_check("b", (b.len(), 1), (n_eq, 1))?;
         }
         Ok(ClarabelQp {
             p,
