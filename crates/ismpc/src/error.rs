@@ -57,7 +57,9 @@ pub enum MpcError {
         /// MPC time of the failing tick, s.
         t: f64,
     },
-    /// clarabel rejected the problem data (should not happen once the config is validated).
+    /// clarabel rejected the problem data, or `quadgait-qp` an entry outside its matrices
+    /// (should not happen once the config is validated; `t = 0` when building the QP in
+    /// [`crate::Mpc::new`]).
     #[error("clarabel setup failed at t = {t} s: {reason}")]
     Setup {
         /// clarabel's message.

@@ -5,8 +5,8 @@
 //! (affine in `x_u`). [`Mpc::speculate`] solves the QP for a predicted state (on another thread
 //! while the robot moves) and, per axis, the sensitivity of the solution to `r` with the active
 //! set of that solution held (the KKT conditions `P dx + A' dz = 0`, `A_act dx = 0`,
-//! `g' du + h' de = dr`, reduced as in [`quadgait_qp::bordered`]: [`BorderedSolution::dx`]). The next
-//! [`Mpc::solve`] with the same prepared data but another `r` takes `x = x̂ + (r - r̂) dx`
+//! `g' du + h' de = dr`, reduced as in [`quadgait_qp::bordered`]: [`BorderedSolution::dx`]).
+//! The next [`Mpc::solve`] with the same prepared data but another `r` takes `x = x̂ + (r - r̂) dx`
 //! when that point is still optimal: the free rows stay inside their bounds and the active
 //! rows' multipliers `ẑ + (r - r̂) dz` stay non-negative. Otherwise it solves afresh, so the
 //! result is the QP's solution either way (to clarabel's tolerance).
