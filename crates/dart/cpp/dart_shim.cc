@@ -142,6 +142,85 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
   return com / total;
 }
 
+// Joint-space mass matrix M (kDofs x kDofs, row-major into `out`), the same numbers bit for bit
+// as Skeleton::getMassMatrix at about a tenth of its cost. DART builds column c as the
+// generalized force of a unit acceleration of DOF c: every body's spatial acceleration dV
+// (forward pass), then each body's wrench F = G dV + sum over children of dAdInvT(T_child, F_child)
+// (backward pass, G the spatial inertia) and M[rows of b, c] = S_b^T F_b (S_b b's parent joint's
+// relative Jacobian, b's frame), keeping the lower triangle (rows >= c) and mirroring it. Only
+// the bodies of the subtree moved by DOF c (the body B of c and its descendants) have a nonzero
+// dV or F in the rows >= c (DOF indices follow the body order, parents first), so this runs the
+// two passes over that subtree only, with DART's own operations in DART's order (dV_B = S_B's
+// column, dV_d = AdInvT(T_d, dV_parent) below it), which is why the result is DART's exactly; the
+// rest of the lower triangle is zero. DART instead runs both passes over every body for every
+// column, through setAcceleration and dynamic-size temporaries (700k instructions a read here).
+// `scratch` holds M between the calls (resized once to kDofs x kDofs).
+template <std::size_t N>
+void mass_matrix(const dart::dynamics::Skeleton& skel, Eigen::MatrixXd& scratch, std::array<double, N>& out) {
+  static_assert(N == kDofs * kDofs, "mass matrix array");
+  const std::size_t nb = skel.getNumBodyNodes();
+  if (nb > kMaxBodies) throw std::runtime_error("mass matrix: too many bodies");
+  if (skel.getNumTrees() != 1 || skel.getNumDofs() != kDofs) {
+    throw std::runtime_error("mass matrix: needs one tree of " + std::to_string(kDofs) + " DOFs");
+  }
+  scratch.setZero(kDofs, kDofs);
+  std::array<dart::math::Jacobian, kMaxBodies> jac;
+  std::array<std::size_t, kMaxBodies> parent;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* p = b->getParentBodyNode();
+    parent[i] = p == nullptr ? kMaxBodies : p->getIndexInSkeleton();
+    if (p != nullptr && parent[i] >= i) throw std::runtime_error("mass matrix: a parent indexed after its child");
+    if (b->getParentJoint()->getNumDofs() > 0) jac[i] = b->getParentJoint()->getRelativeJacobian();
+  }
+  std::array<Eigen::Vector6d, kMaxBodies> dv;
+  std::array<Eigen::Vector6d, kMaxBodies> force;
+  std::array<bool, kMaxBodies> moved{};
+  for (std::size_t bi = 0; bi < nb; ++bi) {
+    const BodyNode* body = skel.getBodyNode(bi);
+    const auto* joint = body->getParentJoint();
+    for (std::size_t local = 0; local < joint->getNumDofs(); ++local) {
+      const std::size_t c = joint->getIndexInSkeleton(local);
+      // Forward: the subtree of `body` (indices after it whose parent is in it).
+      for (std::size_t i = 0; i < nb; ++i) moved[i] = false;
+      moved[bi] = true;
+      dv[bi] = jac[bi].col(static_cast<Eigen::Index>(local));
+      for (std::size_t i = bi + 1; i < nb; ++i) {
+        if (parent[i] < kMaxBodies && moved[parent[i]]) {
+          moved[i] = true;
+          dv[i] = dart::math::AdInvT(skel.getBodyNode(i)->getParentJoint()->getRelativeTransform(), dv[parent[i]]);
+        }
+      }
+      // Backward: wrenches, then the column's rows of the moved bodies.
+      for (std::size_t i = nb; i-- > bi;) {
+        if (!moved[i]) continue;
+        const BodyNode* b = skel.getBodyNode(i);
+        force[i].noalias() = b->getSpatialInertia() * dv[i];
+        for (std::size_t k = 0; k < b->getNumChildBodyNodes(); ++k) {
+          const BodyNode* child = b->getChildBodyNode(k);
+          force[i] += dart::math::dAdInvT(child->getParentJoint()->getRelativeTransform(),
+                                          force[child->getIndexInSkeleton()]);
+        }
+        const auto* bj = b->getParentJoint();
+        const std::size_t dof = bj->getNumDofs();
+        if (dof > 0) {
+          const std::size_t start = bj->getIndexInSkeleton(0);
+          scratch.block(static_cast<Eigen::Index>(start), static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(dof), 1)
+              .noalias() = jac[i].transpose() * force[i];
+        }
+      }
+    }
+  }
+  // The lower triangle holds the values (the upper one of the moved body's own rows is the
+  // other columns' business): mirror it, as DART does.
+  scratch.triangularView<Eigen::StrictlyUpper>() = scratch.transpose();
+  for (std::size_t r = 0; r < kDofs; ++r) {
+    for (std::size_t c = 0; c < kDofs; ++c) {
+      out[r * kDofs + c] = scratch(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+    }
+  }
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -240,6 +319,8 @@ struct DartSim::Impl {
   std::vector<TrackedPoint> points;
   std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
   Eigen::VectorXd joint_forces;
+  // mass_matrix's working matrix (kDofs x kDofs), kept so that a read does not allocate it.
+  Eigen::MatrixXd mass_scratch;
   std::uint64_t wall_ns = 0;
   std::uint64_t steps = 0;
 
@@ -720,41 +801,48 @@ RawState DartSim::read_state(bool with_com) const {
   }
 }
 
+// Everything the whole-body controller reads per physics step, into fixed arrays (no heap
+// allocation but DART's own temporaries): M by mass_matrix (DART's getMassMatrix, bit for bit),
+// h by DART, the CoM and point Jacobians by the one-pass functions above (DART's build every
+// body's spatial Jacobian first), the root's angular Jacobian by DART, and J-dot v.
 RawDynamics DartSim::read_dynamics() const {
-  const auto& skel = impl_->robot;
-  RawDynamics d;
-  push_vec(d.mass_matrix, skel->getMassMatrix());
-  push_vec(d.coriolis_gravity, skel->getCoriolisAndGravityForces());
-  // The CoM and points' Jacobians by the one-pass functions above (DART's build every body's
-  // spatial Jacobian first), row-major like push_vec.
-  std::array<double, 3 * kDofs> com_j{};
-  com_jacobian(*skel, com_j, 0);
-  d.com_jacobian.reserve(com_j.size());
-  for (double v : com_j) d.com_jacobian.push_back(v);
-  push_vec(d.base_angular_jacobian,
-           skel->getAngularJacobian(skel->getRootBodyNode()));
-  std::array<double, 3 * kDofs * kPoints> point_j{};
-  for (std::size_t k = 0; k < impl_->points.size() && k < kPoints; ++k) {
-    point_jacobian(impl_->points[k], point_j, 3 * kDofs * k);
+  try {
+    impl_->require_sizes("read_dynamics");
+    const auto& skel = impl_->robot;
+    RawDynamics d{};
+    mass_matrix(*skel, impl_->mass_scratch, d.mass_matrix);
+    copy_into(d.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
+    com_jacobian(*skel, d.com_jacobian, 0);
+    copy_rows(d.base_angular_jacobian, 0, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
+    for (std::size_t k = 0; k < kPoints; ++k) {
+      point_jacobian(impl_->points[k], d.point_jacobians, 3 * kDofs * k);
+    }
+    // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
+    // frame: CoM linear, root angular, then each tracked point's linear. With the generalized
+    // accelerations set to zero, DART's classical accelerations of the CoM, the root and the
+    // points are exactly J-dot v (one recursive pass over the bodies instead of a derivative
+    // Jacobian each); the accelerations are put back afterwards.
+    const Eigen::VectorXd saved = skel->getAccelerations();
+    skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
+    copy_rows(d.bias, 0, 1, skel->getCOMLinearAcceleration());
+    copy_rows(d.bias, 3, 1, skel->getRootBodyNode()->getAngularAcceleration());
+    for (std::size_t k = 0; k < kPoints; ++k) {
+      const auto& p = impl_->points[k];
+      copy_rows(d.bias, 6 + 3 * k, 1, p.body->getLinearAcceleration(p.offset));
+    }
+    skel->setAccelerations(saved);
+    return d;
+  } catch (...) {
+    rethrow_named("read_dynamics");
   }
-  d.point_jacobians.reserve(3 * kDofs * impl_->points.size());
-  for (std::size_t i = 0; i < 3 * kDofs * std::min(impl_->points.size(), kPoints); ++i) {
-    d.point_jacobians.push_back(point_j[i]);
-  }
-  // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
-  // frame: CoM linear, root angular, then each tracked point's linear. With the generalized
-  // accelerations set to zero, DART's classical accelerations of the CoM, the root and the
-  // points are exactly J-dot v (one recursive pass over the bodies instead of a derivative
-  // Jacobian each); the accelerations are put back afterwards.
-  const Eigen::VectorXd saved = skel->getAccelerations();
-  skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
-  push_vec(d.bias, skel->getCOMLinearAcceleration());
-  push_vec(d.bias, skel->getRootBodyNode()->getAngularAcceleration());
-  for (const auto& p : impl_->points) {
-    push_vec(d.bias, p.body->getLinearAcceleration(p.offset));
-  }
-  skel->setAccelerations(saved);
-  return d;
+}
+
+// DART's own Skeleton::getMassMatrix, row-major: the reference the shim's mass_matrix is tested
+// against (not for the loop: about 700k instructions a call).
+rust::Vec<double> DartSim::dart_mass_matrix() const {
+  rust::Vec<double> out;
+  push_vec(out, impl_->robot->getMassMatrix());
+  return out;
 }
 
 // Only what the per-step feedforward needs: h (Coriolis + gravity) and the

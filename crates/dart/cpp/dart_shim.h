@@ -45,6 +45,7 @@ class DartSim {
   void step(std::uint32_t n);
   RawState read_state(bool with_com) const;
   RawDynamics read_dynamics() const;
+  rust::Vec<double> dart_mass_matrix() const;
   RawControl read_control() const;
   RawKinematics read_kinematics() const;
   RawPositions read_positions() const;

@@ -50,15 +50,20 @@ mod ffi {
         contact_bodies: u64,
     }
 
-    /// Dynamics terms, DART DOF order; matrices row-major.
+    /// Dynamics terms, DART DOF order; matrices row-major. Fixed arrays: the per-step read
+    /// allocates nothing on the Rust side.
     struct RawDynamics {
-        mass_matrix: Vec<f64>,
-        coriolis_gravity: Vec<f64>,
-        com_jacobian: Vec<f64>,
-        base_angular_jacobian: Vec<f64>,
-        point_jacobians: Vec<f64>,
+        /// M, 18 x 18.
+        mass_matrix: [f64; 324],
+        coriolis_gravity: [f64; 18],
+        /// 3 x 18.
+        com_jacobian: [f64; 54],
+        /// 3 x 18.
+        base_angular_jacobian: [f64; 54],
+        /// 4 x 3 x 18.
+        point_jacobians: [f64; 216],
         /// J-dot v, world frame: CoM linear (3), base angular (3), tracked points' linear (4 x 3).
-        bias: Vec<f64>,
+        bias: [f64; 18],
     }
 
     /// The per-step feedforward's terms only, DART DOF order; Jacobians row-major (4 x 3 x 18).
@@ -122,6 +127,7 @@ mod ffi {
         fn step(self: Pin<&mut DartSim>, n: u32) -> Result<()>;
         fn read_state(self: &DartSim, with_com: bool) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
+        fn dart_mass_matrix(self: &DartSim) -> Vec<f64>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
         fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
         fn read_positions(self: &DartSim) -> Result<RawPositions>;
@@ -712,6 +718,15 @@ impl Sim {
             base_angular_bias: bias3(&raw.bias, 1),
             feet_bias: std::array::from_fn(|l| bias3(&raw.bias, 2 + l)),
         })
+    }
+
+    /// DART's own `Skeleton::getMassMatrix` at the current state (quadgait's layout): the
+    /// reference [`Sim::dynamics`]'s mass matrix is tested against (the shim computes that one
+    /// itself, the same numbers at about a tenth of DART's cost). Not for a loop.
+    pub fn dart_mass_matrix(&self) -> SMatrix<f64, NDOF, NDOF> {
+        let m = self.inner.dart_mass_matrix();
+        let p = self.perm;
+        SMatrix::from_fn(|r, c| m.get(p[r] * NDOF + p[c]).copied().unwrap_or(f64::NAN))
     }
 
     /// h and the four foot Jacobians only (one call into DART; no mass matrix, no CoM

@@ -438,6 +438,37 @@ fn per_step_reads_match_dart_at_random_states() {
     }
 }
 
+/// The shim's mass matrix (two passes over the subtree each DOF moves, DART's operations in
+/// DART's order) is DART's `getMassMatrix` bit for bit (`==`, so a zero's sign aside) at random
+/// rotated, moving states, for the URDF plant and for one with a payload and scaled masses.
+#[test]
+fn mass_matrix_is_darts_bit_for_bit() {
+    let mut s = sim(&SimConfig::default());
+    let plants = [
+        PlantSpec::default(),
+        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
+    ];
+    for plant in &plants {
+        s.apply_plant(plant).expect("plant");
+        for seed in [5u64, 17, 123, 4242] {
+            s.set_state(&random_state(seed)).expect("set");
+            let ours = s.dynamics().expect("dynamics").mass_matrix;
+            let dart = s.dart_mass_matrix();
+            for r in 0..NDOF {
+                for c in 0..NDOF {
+                    assert!(
+                        ours[(r, c)] == dart[(r, c)],
+                        "seed {seed} ({r}, {c}): {} vs {}",
+                        ours[(r, c)],
+                        dart[(r, c)]
+                    );
+                }
+            }
+            assert!(ours.amax() > 1.0 && ours[(6, 6)] > 0.0, "seed {seed}: not a mass matrix");
+        }
+    }
+}
+
 /// The contact read (a bit mask of DART body indices since the per-step read allocates nothing)
 /// must name the right feet: a standing robot pressed 2 mm into the ground touches with all four,
 /// one with LF's knee bent up touches with the other three, one 5 cm up with none.
