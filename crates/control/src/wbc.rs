@@ -12,26 +12,42 @@
 //! M q̈ + h = Sᵀ τ + J_cᵀ f
 //! ```
 //!
-//! The QP's variables are `x = [q̈ (18), f (3 per stance foot, N, world frame, LEGS order)]`;
-//! torques are not variables, the 12 joint rows give them:
+//! The problem's unknowns are `q̈ (18)` and `f (3 per stance foot, N, world frame, LEGS order)`;
+//! torques are not unknowns, the 12 joint rows give them:
 //! `τ = M_j q̈ + h_j − J_c,jᵀ f` (`_b` are rows/columns 0..6, `_j` rows/columns 6..18).
 //!
 //! # Constraints
 //!
-//! Equalities (`6 + 3k` rows):
+//! The problem, over `(q̈, f)`: equalities (`6 + 3k` rows)
 //!
 //! ```text
 //! M_b q̈ − J_c,bᵀ f = −h_b              (the 6 unactuated base rows)
 //! J_c q̈            = −J̇_c v            (stance feet do not accelerate)
 //! ```
 //!
-//! Inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
+//! and inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
 //!
 //! ```text
 //! ±f_x − μ/√2 f_z <= 0,  ±f_y − μ/√2 f_z <= 0     (4-face friction pyramid inside the cone)
 //! −f_z <= −f_min                                   (minimum normal force)
 //! ±(M_j q̈ − J_c,jᵀ f) <= τ_max ∓ h_j               (torque limits, 12 joints × 2)
 //! ```
+//!
+//! # The base rows eliminated
+//!
+//! `M_bb` (the whole robot's composite inertia seen from the base, 6 × 6) is symmetric positive
+//! definite, so the base rows give the base accelerations outright:
+//!
+//! ```text
+//! q̈_b = −X q̈_j + Y f + y₀,   X = M_bb⁻¹ M_bj,  Y = M_bb⁻¹ J_c,bᵀ,  y₀ = −M_bb⁻¹ h_b
+//! ```
+//!
+//! (one 6 × 6 Cholesky factor). The QP the solver sees is the same problem over
+//! `z = [q̈_j (12), f (3k)]`, `q̈ = P z + p₀`: every row `A q̈` above becomes
+//! `[A_j − A_b X, A_b Y] z + A_b y₀`, and only the `3k` stance rows remain equalities. It has
+//! the same optimum (a unit test solves both forms), with 6 variables and 6 equality rows fewer
+//! for the solver's null-space reduction (a QR of the equality rows and products with its basis,
+//! the bulk of a warm-started solve).
 //!
 //! # Cost
 //!
@@ -365,11 +381,65 @@ pub struct WbcOutput {
     pub iterations: usize,
 }
 
-/// The QP's matrices for one stance set (see the module docs for the row layout).
+/// The base rows solved for the base accelerations ([module docs](self)):
+/// `q̈_b = −X q̈_j + Σ_i Y_i f_i + y₀` with `X = M_bb⁻¹ M_bj`, `Y_i = M_bb⁻¹ J_i,bᵀ` (stance foot
+/// `i`, in the order of [`Workspace::legs`]) and `y₀ = −M_bb⁻¹ h_b`.
+#[derive(Debug, Clone, Default)]
+struct Elimination {
+    x: SMatrix<f64, NB, NJ>,
+    y: [SMatrix<f64, NB, 3>; 4],
+    y0: SVector<f64, NB>,
+}
+
+impl Elimination {
+    /// From `M` and `h` (`None` when `M_bb` is not numerically positive definite, e.g. NaN data).
+    fn new(terms: &WbcTerms, legs: &[usize]) -> Option<Elimination> {
+        let m = &terms.mass_matrix;
+        let chol = m.fixed_view::<NB, NB>(0, 0).into_owned().cholesky()?;
+        let mut e = Elimination {
+            x: chol.solve(&m.fixed_view::<NB, NJ>(0, NB).into_owned()),
+            y0: -chol.solve(&terms.coriolis_gravity.fixed_rows::<NB>(0).into_owned()),
+            ..Elimination::default()
+        };
+        for (i, &leg) in legs.iter().enumerate() {
+            e.y[i] = chol.solve(&terms.feet[leg].fixed_columns::<NB>(0).transpose());
+        }
+        Some(e)
+    }
+
+    /// `A P` of a block `A = [A_b, A_j]` of rows over `q̈` (`q̈ = P z + p₀`, `z = [q̈_j, f]`):
+    /// `[A_j − A_b X, A_b Y_0, …]`, written into `out` from row `row`.
+    fn rows<const R: usize>(
+        &self,
+        a_b: &SMatrix<f64, R, NB>,
+        a_j: &SMatrix<f64, R, NJ>,
+        k: usize,
+        out: &mut DMatrix<f64>,
+        row: usize,
+    ) {
+        out.fixed_view_mut::<R, NJ>(row, 0).copy_from(&(a_j - a_b * self.x));
+        for i in 0..k {
+            out.fixed_view_mut::<R, 3>(row, NJ + 3 * i).copy_from(&(a_b * self.y[i]));
+        }
+    }
+
+    /// `q̈ = P z + p₀` of a solution `z = [q̈_j, f]`.
+    fn qdd(&self, z: &DVector<f64>, k: usize) -> SVector<f64, NDOF> {
+        let qj = SVector::<f64, NJ>::from_fn(|r, _| z[r]);
+        let mut qb = self.y0 - self.x * qj;
+        for i in 0..k {
+            qb += self.y[i] * Vector3::new(z[NJ + 3 * i], z[NJ + 3 * i + 1], z[NJ + 3 * i + 2]);
+        }
+        SVector::<f64, NDOF>::from_fn(|r, _| if r < NB { qb[r] } else { qj[r - NB] })
+    }
+}
+
+/// The QP's matrices for one stance set (see the module docs for the row layout), over
+/// `z = [q̈_j (12), f (3 per stance foot)]`.
 #[derive(Debug, Clone)]
 struct Workspace {
     stance: [bool; 4],
-    /// The stance legs, in LEGS order; force of `legs[i]` at columns `18 + 3i ..`.
+    /// The stance legs, in LEGS order; force of `legs[i]` at columns `12 + 3i ..`.
     legs: Vec<usize>,
     h: DMatrix<f64>,
     g: DVector<f64>,
@@ -377,6 +447,10 @@ struct Workspace {
     b_eq: DVector<f64>,
     a_in: DMatrix<f64>,
     b_in: DVector<f64>,
+    /// One task's rows `A P` (3 x n), reused.
+    task_rows: DMatrix<f64>,
+    /// The base rows solved for `q̈_b` at this step's data.
+    elim: Elimination,
     problem: Option<QpProblem>,
 }
 
@@ -384,8 +458,8 @@ impl Workspace {
     fn new(stance: [bool; 4]) -> Workspace {
         let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
         let k = legs.len();
-        let n = NDOF + 3 * k;
-        let (m_eq, m_in) = (NB + 3 * k, 5 * k + 2 * NJ);
+        let n = NJ + 3 * k;
+        let (m_eq, m_in) = (3 * k, 5 * k + 2 * NJ);
         Workspace {
             stance,
             legs,
@@ -395,25 +469,29 @@ impl Workspace {
             b_eq: DVector::zeros(m_eq),
             a_in: DMatrix::zeros(m_in, n),
             b_in: DVector::zeros(m_in),
+            task_rows: DMatrix::zeros(3, n),
+            elim: Elimination::default(),
             problem: None,
         }
     }
 
-    /// Adds `½ w ‖J q̈ − b‖²` to the cost.
+    /// Adds `½ w ‖J q̈ − b‖² = ½ w ‖J P z − (b − J p₀)‖²` to the cost.
     fn add_task(&mut self, task: &Task, w: f64) {
         if w == 0.0 {
             return;
         }
-        let jtj = task.jacobian.transpose() * task.jacobian;
-        let jtb = task.jacobian.transpose() * task.target;
-        let mut hq = self.h.fixed_view_mut::<NDOF, NDOF>(0, 0);
-        hq += w * jtj;
-        let mut gq = self.g.fixed_rows_mut::<NDOF>(0);
-        gq -= w * jtb;
+        let a_b = task.jacobian.fixed_columns::<NB>(0).into_owned();
+        let a_j = task.jacobian.fixed_columns::<NJ>(NB).into_owned();
+        self.elim.rows(&a_b, &a_j, self.legs.len(), &mut self.task_rows, 0);
+        let rhs = task.target - a_b * self.elim.y0;
+        self.h.gemm_tr(w, &self.task_rows, &self.task_rows, 1.0);
+        self.g.gemv_tr(-w, &self.task_rows, &rhs, 1.0);
     }
 
-    /// Fills cost, equalities and inequalities in place.
-    fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) {
+    /// Fills cost, equalities and inequalities in place; false when `M_bb` does not factor.
+    fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> bool {
+        let Some(elim) = Elimination::new(terms, &self.legs) else { return false };
+        self.elim = elim;
         let m = &terms.mass_matrix;
         let hv = &terms.coriolis_gravity;
         let k = self.legs.len();
@@ -430,40 +508,29 @@ impl Workspace {
         }
         let qdd_post = posture_acceleration(opt, state, targets);
         for (i, a) in qdd_post.iter().enumerate() {
-            self.h[(NB + i, NB + i)] += opt.w_posture;
-            self.g[NB + i] -= opt.w_posture * a;
+            self.h[(i, i)] += opt.w_posture;
+            self.g[i] -= opt.w_posture * a;
         }
-        for c in NDOF..NDOF + 3 * k {
+        for c in NJ..NJ + 3 * k {
             self.h[(c, c)] += opt.w_force;
         }
 
-        // Equalities: base rows, then 3 no-acceleration rows per stance foot.
-        self.a_eq.fill(0.0);
-        self.a_eq.view_mut((0, 0), (NB, NDOF)).copy_from(&m.fixed_rows::<NB>(0));
-        for r in 0..NB {
-            self.b_eq[r] = -hv[r];
-        }
+        // Equalities: 3 no-acceleration rows per stance foot, J_i P z = −J̇_i v − J_i p₀.
         for (i, &leg) in self.legs.iter().enumerate() {
             let j = &terms.feet[leg];
-            let col = NDOF + 3 * i;
-            for r in 0..NB {
-                for a in 0..3 {
-                    self.a_eq[(r, col + a)] = -j[(a, r)];
-                }
-            }
-            let row = NB + 3 * i;
-            self.a_eq.view_mut((row, 0), (3, NDOF)).copy_from(j);
-            for a in 0..3 {
-                self.b_eq[row + a] = -terms.feet_bias[leg][a];
-            }
+            let j_b = j.fixed_columns::<NB>(0).into_owned();
+            self.elim.rows(&j_b, &j.fixed_columns::<NJ>(NB).into_owned(), k, &mut self.a_eq, 3 * i);
+            let rhs = -terms.feet_bias[leg] - j_b * self.elim.y0;
+            self.b_eq.fixed_rows_mut::<3>(3 * i).copy_from(&rhs);
         }
 
-        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows.
+        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows
+        // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f.
         self.a_in.fill(0.0);
         self.b_in.fill(0.0);
         let c = opt.friction / std::f64::consts::SQRT_2;
         for i in 0..k {
-            let (row, col) = (5 * i, NDOF + 3 * i);
+            let (row, col) = (5 * i, NJ + 3 * i);
             for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
                 self.a_in[(row + face, col + axis)] = sign;
                 self.a_in[(row + face, col + 2)] = -c;
@@ -472,23 +539,22 @@ impl Workspace {
             self.b_in[row + 4] = -opt.min_normal_force;
         }
         let t0 = 5 * k;
+        let m_jb = m.fixed_view::<NJ, NB>(NB, 0).into_owned();
+        self.elim.rows(&m_jb, &m.fixed_view::<NJ, NJ>(NB, NB).into_owned(), k, &mut self.a_in, t0);
+        for (i, &leg) in self.legs.iter().enumerate() {
+            let mut block = self.a_in.fixed_view_mut::<NJ, 3>(t0, NJ + 3 * i);
+            block -= terms.feet[leg].fixed_columns::<NJ>(NB).transpose();
+        }
+        let offset = m_jb * self.elim.y0 + hv.fixed_rows::<NJ>(NB);
         for jt in 0..NJ {
             let (up, lo) = (t0 + jt, t0 + NJ + jt);
-            for cq in 0..NDOF {
-                let v = m[(NB + jt, cq)];
-                self.a_in[(up, cq)] = v;
-                self.a_in[(lo, cq)] = -v;
+            for cz in 0..NJ + 3 * k {
+                self.a_in[(lo, cz)] = -self.a_in[(up, cz)];
             }
-            for (i, &leg) in self.legs.iter().enumerate() {
-                for a in 0..3 {
-                    let v = terms.feet[leg][(a, NB + jt)];
-                    self.a_in[(up, NDOF + 3 * i + a)] = -v;
-                    self.a_in[(lo, NDOF + 3 * i + a)] = v;
-                }
-            }
-            self.b_in[up] = opt.torque_limits[jt] - hv[NB + jt];
-            self.b_in[lo] = opt.torque_limits[jt] + hv[NB + jt];
+            self.b_in[up] = opt.torque_limits[jt] - offset[jt];
+            self.b_in[lo] = opt.torque_limits[jt] + offset[jt];
         }
+        true
     }
 
     /// Hands the filled matrices to the problem (built on the first call of a stance set).
@@ -570,7 +636,12 @@ impl Wbc {
             self.solver.clear_warm_start();
         }
         let ws = self.workspace.as_mut().expect("workspace set above");
-        ws.fill(&self.options, terms, state, targets);
+        if !ws.fill(&self.options, terms, state, targets) {
+            let m_bb = terms.mass_matrix.fixed_view::<NB, NB>(0, 0);
+            let status =
+                if m_bb.iter().all(|v| v.is_finite()) { QpStatus::NumericalError } else { QpStatus::InvalidData };
+            return Err(WbcError::NotSolved { status, stance, warm_started: false });
+        }
         let result = match ws.sync() {
             Ok(problem) => self.solver.solve(problem),
             Err(QpError::NonFinite { .. }) => {
@@ -584,11 +655,11 @@ impl Wbc {
         let Some(sol) = result.solution else {
             return Err(WbcError::NotSolved { status: result.status, stance, warm_started });
         };
-        let x = &sol.x;
-        let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+        let z = &sol.x;
+        let qdd = ws.elim.qdd(z, ws.legs.len());
         let mut forces = [[0.0; 3]; 4];
         for (i, &leg) in ws.legs.iter().enumerate() {
-            forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+            forces[leg] = [z[NJ + 3 * i], z[NJ + 3 * i + 1], z[NJ + 3 * i + 2]];
         }
         let tau = joint_torques(terms, &qdd, &forces, &stance, &self.options.torque_limits);
         Ok(WbcOutput {
@@ -615,4 +686,223 @@ fn joint_torques(
         gen -= terms.feet[leg].transpose() * Vector3::from(forces[leg]);
     }
     std::array::from_fn(|j| gen[NB + j].clamp(-limits[j], limits[j]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadgait_qp::QpStatus;
+
+    /// The QP before the elimination, over `x = [q̈ (18), f (3k)]`, with the 6 base rows and the
+    /// stance feet's no-acceleration rows as equalities and the torque rows on `(q̈, f)`: the
+    /// reference the eliminated QP must reproduce (same optimum).
+    fn full_problem(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> QpProblem {
+        let legs: Vec<usize> = (0..4).filter(|&l| targets.stance[l]).collect();
+        let k = legs.len();
+        let n = NDOF + 3 * k;
+        let (m, hv) = (&terms.mass_matrix, &terms.coriolis_gravity);
+        let mut h = DMatrix::zeros(n, n);
+        let mut g = DVector::zeros(n);
+        let mut tasks = vec![(com_task(opt, terms, state, targets), opt.w_com)];
+        tasks.push((base_task(opt, terms, state, targets), opt.w_base));
+        for leg in (0..4).filter(|&l| !targets.stance[l]) {
+            tasks.push((swing_task(opt, terms, state, targets, leg), opt.w_swing));
+        }
+        for (t, w) in &tasks {
+            let mut hq = h.fixed_view_mut::<NDOF, NDOF>(0, 0);
+            hq += *w * t.jacobian.transpose() * t.jacobian;
+            let mut gq = g.fixed_rows_mut::<NDOF>(0);
+            gq -= *w * t.jacobian.transpose() * t.target;
+        }
+        for (i, a) in posture_acceleration(opt, state, targets).iter().enumerate() {
+            h[(NB + i, NB + i)] += opt.w_posture;
+            g[NB + i] -= opt.w_posture * a;
+        }
+        for c in NDOF..n {
+            h[(c, c)] += opt.w_force;
+        }
+        let mut a_eq = DMatrix::zeros(NB + 3 * k, n);
+        let mut b_eq = DVector::zeros(NB + 3 * k);
+        a_eq.view_mut((0, 0), (NB, NDOF)).copy_from(&m.fixed_rows::<NB>(0));
+        for r in 0..NB {
+            b_eq[r] = -hv[r];
+        }
+        for (i, &leg) in legs.iter().enumerate() {
+            let j = &terms.feet[leg];
+            for r in 0..NB {
+                for a in 0..3 {
+                    a_eq[(r, NDOF + 3 * i + a)] = -j[(a, r)];
+                }
+            }
+            a_eq.view_mut((NB + 3 * i, 0), (3, NDOF)).copy_from(j);
+            for a in 0..3 {
+                b_eq[NB + 3 * i + a] = -terms.feet_bias[leg][a];
+            }
+        }
+        let mut a_in = DMatrix::zeros(5 * k + 2 * NJ, n);
+        let mut b_in = DVector::zeros(5 * k + 2 * NJ);
+        let c = opt.friction / std::f64::consts::SQRT_2;
+        for i in 0..k {
+            let (row, col) = (5 * i, NDOF + 3 * i);
+            for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
+                a_in[(row + face, col + axis)] = sign;
+                a_in[(row + face, col + 2)] = -c;
+            }
+            a_in[(row + 4, col + 2)] = -1.0;
+            b_in[row + 4] = -opt.min_normal_force;
+        }
+        for jt in 0..NJ {
+            let (up, lo) = (5 * k + jt, 5 * k + NJ + jt);
+            for cq in 0..NDOF {
+                a_in[(up, cq)] = m[(NB + jt, cq)];
+                a_in[(lo, cq)] = -m[(NB + jt, cq)];
+            }
+            for (i, &leg) in legs.iter().enumerate() {
+                for a in 0..3 {
+                    a_in[(up, NDOF + 3 * i + a)] = -terms.feet[leg][(a, NB + jt)];
+                    a_in[(lo, NDOF + 3 * i + a)] = terms.feet[leg][(a, NB + jt)];
+                }
+            }
+            b_in[up] = opt.torque_limits[jt] - hv[NB + jt];
+            b_in[lo] = opt.torque_limits[jt] + hv[NB + jt];
+        }
+        QpProblem::new(h, g, a_eq, b_eq, a_in, b_in).expect("valid full problem")
+    }
+
+    /// A pseudo-random number in [-1, 1) (LCG).
+    fn rand(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+
+    /// A random robot-like instance: a 30 kg base with feet under its corners (base Jacobian
+    /// columns `[−[r]×, I]`), random well-conditioned leg blocks, a random symmetric positive
+    /// definite mass matrix coupling everything, gravity and random biases.
+    fn instance(seed: u64) -> (WbcTerms, WbcState, WbcTargets) {
+        let mut s = seed;
+        let mut r = || rand(&mut s);
+        let mass = 30.0;
+        let coupling = SMatrix::<f64, NDOF, NDOF>::from_fn(|_, _| 0.3 * r());
+        let mut mass_matrix = coupling * coupling.transpose();
+        for i in 0..NDOF {
+            mass_matrix[(i, i)] += match i {
+                0..3 => 1.0 + 0.5 * r(),
+                3..6 => mass,
+                _ => 0.05 + 0.02 * r(),
+            };
+        }
+        let feet_at = [[0.35, 0.2, -0.45], [-0.35, 0.2, -0.45], [0.35, -0.2, -0.45], [-0.35, -0.2, -0.45]];
+        let feet = std::array::from_fn(|leg| {
+            let p: [f64; 3] = feet_at[leg];
+            let mut j = Jac::zeros();
+            let skew = Matrix3::new(0.0, -p[2], p[1], p[2], 0.0, -p[0], -p[1], p[0], 0.0);
+            j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew));
+            j.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+            for a in 0..3 {
+                for b in 0..3 {
+                    j[(a, NB + 3 * leg + b)] = if a == b { 0.4 } else { 0.0 } + 0.1 * r();
+                }
+            }
+            j
+        });
+        let com_off = Vector3::new(0.05 * r(), 0.05 * r(), 0.0);
+        let weight = Vector3::new(0.0, 0.0, mass * 9.81);
+        let mut coriolis_gravity = SVector::<f64, NDOF>::from_fn(|i, _| if i >= NB { 0.5 * r() } else { 0.0 });
+        coriolis_gravity.fixed_rows_mut::<3>(0).copy_from(&com_off.cross(&weight));
+        coriolis_gravity.fixed_rows_mut::<3>(3).copy_from(&weight);
+        let mut com = Jac::zeros();
+        com.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        for a in 0..3 {
+            for c in 0..NDOF {
+                com[(a, c)] += 0.02 * r();
+            }
+        }
+        let mut base_angular = Jac::zeros();
+        base_angular.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        let bias = |r: &mut dyn FnMut() -> f64| Vector3::new(0.05 * r(), 0.05 * r(), 0.05 * r());
+        let terms = WbcTerms {
+            mass_matrix,
+            coriolis_gravity,
+            feet,
+            feet_bias: std::array::from_fn(|_| bias(&mut r)),
+            com,
+            com_bias: bias(&mut r),
+            base_angular,
+            base_angular_bias: bias(&mut r),
+        };
+        let state = WbcState {
+            com: [0.01 * r(), 0.01 * r(), 0.45 + 0.01 * r()],
+            com_vel: [0.1 * r(), 0.1 * r(), 0.02 * r()],
+            base_rotation: *Rotation3::from_euler_angles(0.02 * r(), 0.02 * r(), 0.1 * r()).matrix(),
+            base_angular_velocity: [0.1 * r(), 0.1 * r(), 0.1 * r()],
+            feet: std::array::from_fn(|leg| [feet_at[leg][0], feet_at[leg][1], 0.0]),
+            feet_vel: std::array::from_fn(|_| [0.1 * r(), 0.1 * r(), 0.1 * r()]),
+            joint_q: std::array::from_fn(|_| 0.5 * r()),
+            joint_dq: std::array::from_fn(|_| r()),
+        };
+        let targets = WbcTargets {
+            stance: [true; 4],
+            com: [0.0, 0.0, 0.45],
+            com_vel: [0.2, 0.0, 0.0],
+            com_acc: [0.5 * r(), 0.5 * r(), 0.0],
+            yaw: 0.05 * r(),
+            yaw_rate: 0.1 * r(),
+            attitude: [0.0; 2],
+            feet: std::array::from_fn(|leg| [feet_at[leg][0] + 0.02 * r(), feet_at[leg][1], 0.03]),
+            feet_vel: std::array::from_fn(|_| [0.3 * r(), 0.0, 0.2 * r()]),
+            feet_acc: [[0.0; 3]; 4],
+            posture: std::array::from_fn(|_| 0.5 * r()),
+        };
+        (terms, state, targets)
+    }
+
+    /// The eliminated QP (base rows solved for `q̈_b`) has the optimum of the full one: the same
+    /// accelerations, forces and torques on random instances, for four, two (a trot's diagonal)
+    /// and three stance feet, with the torque limits loose and binding.
+    #[test]
+    fn eliminated_qp_has_the_full_qps_optimum() {
+        let stances = [[true; 4], [true, false, false, true], [false, true, true, false], [true, true, true, false]];
+        let (mut binding, mut solved) = (0, 0);
+        for seed in 1..=6u64 {
+            for stance in stances {
+                for limit in [80.0, 12.0] {
+                    let (terms, state, targets) = instance(seed);
+                    let targets = WbcTargets { stance, ..targets };
+                    let opt = WbcOptions { torque_limits: [limit; 12], ..WbcOptions::default() };
+                    let full = Solver::default().solve(&full_problem(&opt, &terms, &state, &targets));
+                    let Ok(out) = Wbc::new(opt).expect("options").step(&terms, &state, &targets) else {
+                        assert!(!full.status.is_solved(), "seed {seed} {stance:?}: only the full QP solved");
+                        continue;
+                    };
+                    assert_eq!(full.status, QpStatus::Solved, "seed {seed} {stance:?} {limit}");
+                    solved += 1;
+                    let x = full.x().expect("solved");
+                    let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+                    let scale = 1.0 + qdd.amax();
+                    assert!(
+                        (out.qdd - qdd).amax() < 1e-7 * scale,
+                        "seed {seed} {stance:?}: {}",
+                        (out.qdd - qdd).amax()
+                    );
+                    let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+                    let mut forces = [[0.0; 3]; 4];
+                    for (i, &leg) in legs.iter().enumerate() {
+                        forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+                    }
+                    for (leg, (got, want)) in out.forces.iter().zip(&forces).enumerate() {
+                        for (a, b) in got.iter().zip(want) {
+                            assert!(
+                                (a - b).abs() < 1e-6 * (1.0 + b.abs()),
+                                "seed {seed} {stance:?} foot {leg}: {a} vs {b}"
+                            );
+                        }
+                    }
+                    let tau = joint_torques(&terms, &qdd, &forces, &stance, &opt.torque_limits);
+                    assert!(out.tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-6), "seed {seed} {stance:?}");
+                    binding += usize::from(tau.iter().any(|t| (t.abs() - limit).abs() < 1e-6));
+                }
+            }
+        }
+        assert!(solved >= 40 && binding >= 4, "{solved} of 48 cases solved, {binding} with a binding torque limit");
+    }
 }
