@@ -42,12 +42,21 @@
 //! q̈_b = −X q̈_j + Y f + y₀,   X = M_bb⁻¹ M_bj,  Y = M_bb⁻¹ J_c,bᵀ,  y₀ = −M_bb⁻¹ h_b
 //! ```
 //!
-//! (one 6 × 6 Cholesky factor). The QP the solver sees is the same problem over
-//! `z = [q̈_j (12), f (3k)]`, `q̈ = P z + p₀`: every row `A q̈` above becomes
-//! `[A_j − A_b X, A_b Y] z + A_b y₀`, and only the `3k` stance rows remain equalities. It has
-//! the same optimum (a unit test solves both forms), with 6 variables and 6 equality rows fewer
-//! for the solver's null-space reduction (a QR of the equality rows and products with its basis,
-//! the bulk of a warm-started solve).
+//! (one 6 × 6 Cholesky factor), and the problem is one over `z = [q̈_j (12), f (3k)]`,
+//! `q̈ = P z + p₀`: every row `A q̈` above becomes `[A_j − A_b X, A_b Y] z + A_b y₀`, and only
+//! the `3k` stance rows `E z = r` remain equalities.
+//!
+//! # The stance rows eliminated
+//!
+//! Gauss–Jordan elimination with complete pivoting solves the stance rows for `3k` of the
+//! variables (normally the stance legs' joint accelerations): `z = Z w + ẑ₀` over the other 12,
+//! `w`. The QP the solver sees has those 12 variables and inequality rows
+//! only: `H_w = Zᵀ H Z`, `g_w = Zᵀ (H ẑ₀ + g)`, `A_w = A_in Z`, `b_w = b_in − A_in ẑ₀`. Both
+//! eliminations are exact substitutions, so it is the same problem with the same optimum (unit
+//! tests solve both forms), without the solver's null-space reduction (a QR of the equality rows
+//! and products with its orthonormal basis, most of a warm-started solve). Stance rows that do
+//! not eliminate (a pivot below 1e-6 of the largest entry: nearly dependent rows)
+//! go to the solver as equalities, whose rank-revealing QR handles them.
 //!
 //! # Cost
 //!
@@ -334,7 +343,8 @@ pub fn com_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &
 /// rotation matrices.
 pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64, attitude: [f64; 2]) -> Vector3<f64> {
     let r_ref = Rotation3::from_euler_angles(attitude[0], attitude[1], yaw);
-    let r = Rotation3::from_matrix(base_rotation);
+    // `base_rotation` is orthonormal to rounding (DART's): no re-orthonormalization.
+    let r = Rotation3::from_matrix_unchecked(*base_rotation);
     (r_ref * r.inverse()).scaled_axis()
 }
 
@@ -434,6 +444,227 @@ impl Elimination {
     }
 }
 
+/// Smallest pivot of [`StanceElimination`], relative to the largest `|E_ij|`: a smaller one means
+/// the stance rows are (nearly) dependent, and the QP solver gets them as equalities instead
+/// (its rank-revealing QR handles that case).
+const PIVOT_TOLERANCE: f64 = 1e-6;
+
+/// The stance rows `E z = r` (`3k` rows over `n = 12 + 3k` variables) solved for `3k` of the
+/// variables by Gauss–Jordan elimination with complete pivoting: with `d` the pivot (dependent)
+/// variables and `w` the other `12`, `z_d = M w + z₀`, i.e. `z = Z w + ẑ₀` with `Z` holding the
+/// identity in the free rows and `M` in the dependent ones. The QP over `w` (inequalities only),
+///
+/// ```text
+/// H_w = Zᵀ H Z,  g_w = Zᵀ (H ẑ₀ + g),  A_w = A_in Z,  b_w = b_in − A_in ẑ₀,
+/// ```
+///
+/// is the same problem (every `z` on the rows is `Z w + ẑ₀` for exactly one `w`) with no
+/// null-space reduction left for the solver, and `Z` costs `O(3k · n)` to apply against the
+/// solver's QR and orthonormal basis.
+#[derive(Debug, Clone)]
+struct StanceElimination {
+    /// `[E | r]`, row-major, overwritten by the elimination.
+    work: Vec<f64>,
+    /// Dependent variable of each row.
+    dep: Vec<usize>,
+    /// Whether each variable is dependent.
+    is_dep: Vec<bool>,
+    /// The free variables, increasing.
+    free: Vec<usize>,
+    /// `M`, `3k x 12`.
+    m: DMatrix<f64>,
+    /// `z₀` of the dependent variables, `3k`.
+    z0: DVector<f64>,
+    /// `H Z`, `n x 12`.
+    hz: DMatrix<f64>,
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    a_in: DMatrix<f64>,
+    b_in: DVector<f64>,
+    problem: Option<QpProblem>,
+}
+
+impl StanceElimination {
+    fn new(n: usize, m_eq: usize, m_in: usize) -> StanceElimination {
+        let nf = n - m_eq;
+        StanceElimination {
+            work: vec![0.0; m_eq * (n + 1)],
+            dep: Vec::with_capacity(m_eq),
+            is_dep: Vec::with_capacity(n),
+            free: Vec::with_capacity(nf),
+            m: DMatrix::zeros(m_eq, nf),
+            z0: DVector::zeros(m_eq),
+            hz: DMatrix::zeros(n, nf),
+            h: DMatrix::zeros(nf, nf),
+            g: DVector::zeros(nf),
+            a_in: DMatrix::zeros(m_in, nf),
+            b_in: DVector::zeros(m_in),
+            problem: None,
+        }
+    }
+
+    /// Solves `a_eq z = b_eq` for the pivot variables; false (nothing usable) when a pivot falls
+    /// below [`PIVOT_TOLERANCE`] or the data is not finite.
+    fn factor(&mut self, a_eq: &DMatrix<f64>, b_eq: &DVector<f64>) -> bool {
+        let (me, n) = a_eq.shape();
+        let w = n + 1;
+        let (mut largest, mut finite) = (0f64, true);
+        for r in 0..me {
+            let row = &mut self.work[r * w..(r + 1) * w];
+            for (c, v) in row[..n].iter_mut().enumerate() {
+                *v = a_eq[(r, c)];
+                largest = largest.max(v.abs());
+                finite &= v.is_finite();
+            }
+            row[n] = b_eq[r];
+            finite &= row[n].is_finite();
+        }
+        if !finite || largest == 0.0 {
+            return false;
+        }
+        self.is_dep.clear();
+        self.is_dep.resize(n, false);
+        self.dep.clear();
+        for p in 0..me {
+            // The largest remaining entry (rows p.., columns not yet pivots).
+            let (mut best, mut at) = (0f64, (p, 0));
+            for (r, row) in self.work.chunks_exact(w).enumerate().skip(p) {
+                for (c, (v, &d)) in row[..n].iter().zip(&self.is_dep).enumerate() {
+                    if !d && v.abs() > best {
+                        (best, at) = (v.abs(), (r, c));
+                    }
+                }
+            }
+            if best <= PIVOT_TOLERANCE * largest {
+                return false;
+            }
+            let (r, c) = at;
+            if r != p {
+                let (low, high) = self.work.split_at_mut(r * w);
+                low[p * w..(p + 1) * w].swap_with_slice(&mut high[..w]);
+            }
+            let (before, rest) = self.work.split_at_mut(p * w);
+            let (prow, after) = rest.split_at_mut(w);
+            let inv = 1.0 / prow[c];
+            prow.iter_mut().for_each(|v| *v *= inv);
+            for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+                let f = row[c];
+                if f != 0.0 {
+                    row.iter_mut().zip(prow.iter()).for_each(|(a, b)| *a -= f * b);
+                }
+            }
+            self.is_dep[c] = true;
+            self.dep.push(c);
+        }
+        self.free.clear();
+        self.free.extend((0..n).filter(|&c| !self.is_dep[c]));
+        for (r, row) in self.work.chunks_exact(w).enumerate() {
+            for (f, &c) in self.free.iter().enumerate() {
+                self.m[(r, f)] = -row[c];
+            }
+            self.z0[r] = row[n];
+        }
+        true
+    }
+
+    /// The reduced QP's data from the full one's cost and inequalities (the struct's docs).
+    fn reduce(&mut self, h: &DMatrix<f64>, g: &DVector<f64>, a_in: &DMatrix<f64>, b_in: &DVector<f64>) {
+        let n = h.nrows();
+        let (me, nf) = self.m.shape();
+        let mi = a_in.nrows();
+        let m = self.m.as_slice();
+        // Column f of `B Z` for a column-major `B` with `rows` rows: B[:, free f] + Σ_r M[r, f] B[:, dep r].
+        let times_z = |b: &[f64], rows: usize, f: usize, out: &mut [f64]| {
+            out.copy_from_slice(&b[self.free[f] * rows..(self.free[f] + 1) * rows]);
+            for (r, &d) in self.dep.iter().enumerate() {
+                let k = m[f * me + r];
+                if k != 0.0 {
+                    out.iter_mut().zip(&b[d * rows..(d + 1) * rows]).for_each(|(o, v)| *o += k * v);
+                }
+            }
+        };
+        // `Zᵀ v` for a vector `v` over `z`: v[free f] + Σ_r M[r, f] v[dep r].
+        let tr_z = |v: &[f64], gathered: &mut [f64], f: usize| -> f64 {
+            for (x, &d) in gathered.iter_mut().zip(&self.dep) {
+                *x = v[d];
+            }
+            v[self.free[f]] + gathered.iter().zip(&m[f * me..(f + 1) * me]).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let mut gathered = [0.0; 12];
+        let gathered = &mut gathered[..me];
+        for f in 0..nf {
+            times_z(h.as_slice(), n, f, &mut self.hz.as_mut_slice()[f * n..(f + 1) * n]);
+        }
+        for f2 in 0..nf {
+            let col = &self.hz.as_slice()[f2 * n..(f2 + 1) * n];
+            for f1 in 0..nf {
+                self.h[(f1, f2)] = tr_z(col, gathered, f1);
+            }
+        }
+        for f2 in 0..nf {
+            for f1 in f2 + 1..nf {
+                let v = 0.5 * (self.h[(f1, f2)] + self.h[(f2, f1)]);
+                self.h[(f1, f2)] = v;
+                self.h[(f2, f1)] = v;
+            }
+        }
+        // g_w = Zᵀ (H ẑ₀ + g).
+        let mut grad = g.clone();
+        for (r, &d) in self.dep.iter().enumerate() {
+            grad.axpy(self.z0[r], &h.column(d), 1.0);
+        }
+        for f in 0..nf {
+            self.g[f] = tr_z(grad.as_slice(), gathered, f);
+        }
+        // A_w = A_in Z, b_w = b_in − A_in ẑ₀.
+        for f in 0..nf {
+            times_z(a_in.as_slice(), mi, f, &mut self.a_in.as_mut_slice()[f * mi..(f + 1) * mi]);
+        }
+        self.b_in.copy_from(b_in);
+        for (r, &d) in self.dep.iter().enumerate() {
+            self.b_in.axpy(-self.z0[r], &a_in.column(d), 1.0);
+        }
+    }
+
+    /// `z = Z w + ẑ₀` of a reduced solution `w`.
+    fn expand(&self, w: &DVector<f64>, n: usize) -> DVector<f64> {
+        let mut z = DVector::zeros(n);
+        for (f, &c) in self.free.iter().enumerate() {
+            z[c] = w[f];
+        }
+        for (r, &d) in self.dep.iter().enumerate() {
+            z[d] = self.z0[r] + self.m.row(r).transpose().dot(w);
+        }
+        z
+    }
+}
+
+/// The problem in `slot` with this data: overwritten in place, or built (and validated) on the
+/// first call of a stance set.
+fn put<'a>(
+    slot: &'a mut Option<QpProblem>,
+    (h, g): (&DMatrix<f64>, &DVector<f64>),
+    (a_eq, b_eq): (&DMatrix<f64>, &DVector<f64>),
+    (a_in, b_in): (&DMatrix<f64>, &DVector<f64>),
+) -> Result<&'a QpProblem, QpError> {
+    match slot {
+        Some(p) => {
+            p.update_h(h)?;
+            p.update_g(g)?;
+            p.update_a_eq(a_eq)?;
+            p.update_b_eq(b_eq)?;
+            p.update_a_in(a_in)?;
+            p.update_b_in(b_in)?;
+        }
+        None => {
+            // `new` validates (non-finite data is refused here on a first build); the
+            // in-place updates above do not, and the solve reports it as `InvalidData`.
+            *slot = Some(QpProblem::new(h.clone(), g.clone(), a_eq.clone(), b_eq.clone(), a_in.clone(), b_in.clone())?);
+        }
+    }
+    Ok(slot.as_ref().expect("problem set above"))
+}
+
 /// The QP's matrices for one stance set (see the module docs for the row layout), over
 /// `z = [q̈_j (12), f (3 per stance foot)]`.
 #[derive(Debug, Clone)]
@@ -451,7 +682,12 @@ struct Workspace {
     task_rows: DMatrix<f64>,
     /// The base rows solved for `q̈_b` at this step's data.
     elim: Elimination,
+    /// The stance rows solved for `3k` variables, and the QP over the other 12.
+    stance_rows: StanceElimination,
+    /// The QP with the stance rows as equalities: when they do not eliminate well.
     problem: Option<QpProblem>,
+    /// Last step solved the reduced QP (`stance_rows`).
+    reduced: bool,
 }
 
 impl Workspace {
@@ -471,7 +707,9 @@ impl Workspace {
             b_in: DVector::zeros(m_in),
             task_rows: DMatrix::zeros(3, n),
             elim: Elimination::default(),
+            stance_rows: StanceElimination::new(n, m_eq, m_in),
             problem: None,
+            reduced: false,
         }
     }
 
@@ -484,8 +722,18 @@ impl Workspace {
         let a_j = task.jacobian.fixed_columns::<NJ>(NB).into_owned();
         self.elim.rows(&a_b, &a_j, self.legs.len(), &mut self.task_rows, 0);
         let rhs = task.target - a_b * self.elim.y0;
-        self.h.gemm_tr(w, &self.task_rows, &self.task_rows, 1.0);
-        self.g.gemv_tr(-w, &self.task_rows, &rhs, 1.0);
+        // The lower triangle of H += w (A P)ᵀ (A P) (mirrored once the cost is complete) and
+        // g −= w (A P)ᵀ rhs; `task_rows` is column-major, 3 values a column.
+        let n = self.g.len();
+        let t = self.task_rows.as_slice();
+        let h = self.h.as_mut_slice();
+        for (c, tc) in t.chunks_exact(3).enumerate() {
+            let wc = [w * tc[0], w * tc[1], w * tc[2]];
+            for (hv, tr) in h[c * n + c..(c + 1) * n].iter_mut().zip(t[3 * c..].chunks_exact(3)) {
+                *hv += wc[0] * tr[0] + wc[1] * tr[1] + wc[2] * tr[2];
+            }
+            self.g[c] -= wc[0] * rhs[0] + wc[1] * rhs[1] + wc[2] * rhs[2];
+        }
     }
 
     /// Fills cost, equalities and inequalities in place; false when `M_bb` does not factor.
@@ -514,6 +762,7 @@ impl Workspace {
         for c in NJ..NJ + 3 * k {
             self.h[(c, c)] += opt.w_force;
         }
+        self.h.fill_upper_triangle_with_lower_triangle();
 
         // Equalities: 3 no-acceleration rows per stance foot, J_i P z = −J̇_i v − J_i p₀.
         for (i, &leg) in self.legs.iter().enumerate() {
@@ -546,43 +795,39 @@ impl Workspace {
             block -= terms.feet[leg].fixed_columns::<NJ>(NB).transpose();
         }
         let offset = m_jb * self.elim.y0 + hv.fixed_rows::<NJ>(NB);
+        let m_in = self.b_in.len();
+        for col in self.a_in.as_mut_slice().chunks_exact_mut(m_in) {
+            let (up, lo) = col[t0..].split_at_mut(NJ);
+            lo.iter_mut().zip(up.iter()).for_each(|(l, u)| *l = -*u);
+        }
         for jt in 0..NJ {
-            let (up, lo) = (t0 + jt, t0 + NJ + jt);
-            for cz in 0..NJ + 3 * k {
-                self.a_in[(lo, cz)] = -self.a_in[(up, cz)];
-            }
-            self.b_in[up] = opt.torque_limits[jt] - offset[jt];
-            self.b_in[lo] = opt.torque_limits[jt] + offset[jt];
+            self.b_in[t0 + jt] = opt.torque_limits[jt] - offset[jt];
+            self.b_in[t0 + NJ + jt] = opt.torque_limits[jt] + offset[jt];
         }
         true
     }
 
-    /// Hands the filled matrices to the problem (built on the first call of a stance set).
+    /// The QP of this step: over the free variables when the stance rows eliminate (the usual
+    /// case), else with them as equalities.
     fn sync(&mut self) -> Result<&QpProblem, QpError> {
-        match &mut self.problem {
-            Some(p) => {
-                p.update_h(&self.h)?;
-                p.update_g(&self.g)?;
-                p.update_a_eq(&self.a_eq)?;
-                p.update_b_eq(&self.b_eq)?;
-                p.update_a_in(&self.a_in)?;
-                p.update_b_in(&self.b_in)?;
-            }
-            None => {
-                // `new` validates (non-finite data is refused here on a first build); the
-                // in-place updates above do not, and the solve reports it as `InvalidData`.
-                let p = QpProblem::new(
-                    self.h.clone(),
-                    self.g.clone(),
-                    self.a_eq.clone(),
-                    self.b_eq.clone(),
-                    self.a_in.clone(),
-                    self.b_in.clone(),
-                )?;
-                self.problem = Some(p);
-            }
+        self.reduced = self.stance_rows.factor(&self.a_eq, &self.b_eq);
+        if self.reduced {
+            let e = &mut self.stance_rows;
+            e.reduce(&self.h, &self.g, &self.a_in, &self.b_in);
+            let none = (DMatrix::zeros(0, e.free.len()), DVector::zeros(0));
+            put(&mut e.problem, (&e.h, &e.g), (&none.0, &none.1), (&e.a_in, &e.b_in))
+        } else {
+            put(&mut self.problem, (&self.h, &self.g), (&self.a_eq, &self.b_eq), (&self.a_in, &self.b_in))
         }
-        Ok(self.problem.as_ref().expect("problem built above"))
+    }
+
+    /// `z = [q̈_j, f]` of the solver's solution.
+    fn z(&self, x: &DVector<f64>) -> DVector<f64> {
+        if self.reduced {
+            self.stance_rows.expand(x, self.g.len())
+        } else {
+            x.clone()
+        }
     }
 }
 
@@ -647,6 +892,7 @@ impl Wbc {
             Err(QpError::NonFinite { .. }) => {
                 // Non-finite data on a first build: no problem exists to solve.
                 ws.problem = None;
+                ws.stance_rows.problem = None;
                 return Err(WbcError::NotSolved { status: QpStatus::InvalidData, stance, warm_started: false });
             }
             Err(e) => return Err(e.into()),
@@ -655,7 +901,7 @@ impl Wbc {
         let Some(sol) = result.solution else {
             return Err(WbcError::NotSolved { status: result.status, stance, warm_started });
         };
-        let z = &sol.x;
+        let z = &ws.z(&sol.x);
         let qdd = ws.elim.qdd(z, ws.legs.len());
         let mut forces = [[0.0; 3]; 4];
         for (i, &leg) in ws.legs.iter().enumerate() {
@@ -856,9 +1102,48 @@ mod tests {
         (terms, state, targets)
     }
 
-    /// The eliminated QP (base rows solved for `q̈_b`) has the optimum of the full one: the same
-    /// accelerations, forces and torques on random instances, for four, two (a trot's diagonal)
-    /// and three stance feet, with the torque limits loose and binding.
+    /// Solves `(terms, state, targets)` with the WBC and the full form; false when neither solves
+    /// (a random instance may be infeasible), else asserts they agree (accelerations, forces,
+    /// torques) and returns whether a torque limit binds. `reduced`: the path the WBC must take.
+    fn same_optimum(
+        opt: &WbcOptions,
+        terms: &WbcTerms,
+        state: &WbcState,
+        targets: &WbcTargets,
+        reduced: bool,
+    ) -> Option<bool> {
+        let stance = targets.stance;
+        let full = Solver::default().solve(&full_problem(opt, terms, state, targets));
+        let mut wbc = Wbc::new(*opt).expect("options");
+        let Ok(out) = wbc.step(terms, state, targets) else {
+            assert!(!full.status.is_solved(), "{stance:?}: only the full QP solved");
+            return None;
+        };
+        assert_eq!(wbc.workspace.as_ref().map(|w| w.reduced), Some(reduced), "{stance:?}: the other path ran");
+        assert_eq!(full.status, QpStatus::Solved, "{stance:?}");
+        let x = full.x().expect("solved");
+        let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+        let scale = 1.0 + qdd.amax();
+        assert!((out.qdd - qdd).amax() < 1e-7 * scale, "{stance:?}: q̈ {}", (out.qdd - qdd).amax());
+        let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+        let mut forces = [[0.0; 3]; 4];
+        for (i, &leg) in legs.iter().enumerate() {
+            forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+        }
+        for (leg, (got, want)) in out.forces.iter().zip(&forces).enumerate() {
+            for (a, b) in got.iter().zip(want) {
+                assert!((a - b).abs() < 1e-6 * (1.0 + b.abs()), "{stance:?} foot {leg}: {a} vs {b}");
+            }
+        }
+        let tau = joint_torques(terms, &qdd, &forces, &stance, &opt.torque_limits);
+        assert!(out.tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-6), "{stance:?}: {:?} vs {tau:?}", out.tau);
+        Some(tau.iter().zip(&opt.torque_limits).any(|(t, l)| (t.abs() - l).abs() < 1e-6))
+    }
+
+    /// The QP the solver gets (base rows solved for `q̈_b`, stance rows for `3k` variables) has
+    /// the optimum of the full one: the same accelerations, forces and torques on random
+    /// instances, for four, two (a trot's diagonals) and three stance feet, with the torque
+    /// limits loose and binding.
     #[test]
     fn eliminated_qp_has_the_full_qps_optimum() {
         let stances = [[true; 4], [true, false, false, true], [false, true, true, false], [true, true, true, false]];
@@ -869,40 +1154,29 @@ mod tests {
                     let (terms, state, targets) = instance(seed);
                     let targets = WbcTargets { stance, ..targets };
                     let opt = WbcOptions { torque_limits: [limit; 12], ..WbcOptions::default() };
-                    let full = Solver::default().solve(&full_problem(&opt, &terms, &state, &targets));
-                    let Ok(out) = Wbc::new(opt).expect("options").step(&terms, &state, &targets) else {
-                        assert!(!full.status.is_solved(), "seed {seed} {stance:?}: only the full QP solved");
-                        continue;
-                    };
-                    assert_eq!(full.status, QpStatus::Solved, "seed {seed} {stance:?} {limit}");
-                    solved += 1;
-                    let x = full.x().expect("solved");
-                    let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
-                    let scale = 1.0 + qdd.amax();
-                    assert!(
-                        (out.qdd - qdd).amax() < 1e-7 * scale,
-                        "seed {seed} {stance:?}: {}",
-                        (out.qdd - qdd).amax()
-                    );
-                    let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
-                    let mut forces = [[0.0; 3]; 4];
-                    for (i, &leg) in legs.iter().enumerate() {
-                        forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+                    if let Some(b) = same_optimum(&opt, &terms, &state, &targets, true) {
+                        solved += 1;
+                        binding += usize::from(b);
                     }
-                    for (leg, (got, want)) in out.forces.iter().zip(&forces).enumerate() {
-                        for (a, b) in got.iter().zip(want) {
-                            assert!(
-                                (a - b).abs() < 1e-6 * (1.0 + b.abs()),
-                                "seed {seed} {stance:?} foot {leg}: {a} vs {b}"
-                            );
-                        }
-                    }
-                    let tau = joint_torques(&terms, &qdd, &forces, &stance, &opt.torque_limits);
-                    assert!(out.tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-6), "seed {seed} {stance:?}");
-                    binding += usize::from(tau.iter().any(|t| (t.abs() - limit).abs() < 1e-6));
                 }
             }
         }
         assert!(solved >= 40 && binding >= 4, "{solved} of 48 cases solved, {binding} with a binding torque limit");
+    }
+
+    /// Stance rows that do not eliminate (two stance feet with the same rows: rank 3 of 6) go to
+    /// the solver as equalities, whose QR drops the repeated rows: still the full form's optimum.
+    #[test]
+    fn dependent_stance_rows_go_to_the_solver_as_equalities() {
+        let (mut terms, state, targets) = instance(3);
+        let stance = [true, false, false, true];
+        for leg in [0, 3] {
+            terms.feet[leg].fixed_columns_mut::<NJ>(NB).fill(0.0);
+        }
+        terms.feet[3] = terms.feet[0];
+        terms.feet_bias[3] = terms.feet_bias[0];
+        let targets = WbcTargets { stance, ..targets };
+        let solved = same_optimum(&WbcOptions::default(), &terms, &state, &targets, false);
+        assert!(solved.is_some(), "the degenerate instance did not solve");
     }
 }
