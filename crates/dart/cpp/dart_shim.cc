@@ -142,81 +142,111 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
   return com / total;
 }
 
-// Joint-space mass matrix M (kDofs x kDofs, row-major into `out`), the same numbers bit for bit
-// as Skeleton::getMassMatrix at about a tenth of its cost. DART builds column c as the
-// generalized force of a unit acceleration of DOF c: every body's spatial acceleration dV
-// (forward pass), then each body's wrench F = G dV + sum over children of dAdInvT(T_child, F_child)
-// (backward pass, G the spatial inertia) and M[rows of b, c] = S_b^T F_b (S_b b's parent joint's
-// relative Jacobian, b's frame), keeping the lower triangle (rows >= c) and mirroring it. Only
-// the bodies of the subtree moved by DOF c (the body B of c and its descendants) have a nonzero
-// dV or F in the rows >= c (DOF indices follow the body order, parents first), so this runs the
-// two passes over that subtree only, with DART's own operations in DART's order (dV_B = S_B's
-// column, dV_d = AdInvT(T_d, dV_parent) below it), which is why the result is DART's exactly; the
-// rest of the lower triangle is zero. DART instead runs both passes over every body for every
-// column, through setAcceleration and dynamic-size temporaries (700k instructions a read here).
-// `scratch` holds M between the calls (resized once to kDofs x kDofs).
+// [a]x, the cross-product matrix: [a]x b = a x b.
+Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d m;
+  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return m;
+}
+
+// Joint-space mass matrix M (kDofs x kDofs, row-major into `out`) by the composite-rigid-body
+// algorithm (Featherstone, Rigid Body Dynamics Algorithms, ch. 6). A body's inertia about its
+// frame's origin is kept as (m, h = m c, J): mass, first moment and rotational inertia about
+// the origin, in the body's frame; its spatial inertia ([angular; linear], DART's order) is
+//   G = [J, [h]x; -[h]x, m I].
+// The composite of a body's subtree moves to its parent's frame (child pose R, p there) as
+//   m' = m,  h' = R h + m p,  J' = R J R^T - [R h]x [p]x - [p]x [R h]x - m [p]x [p]x
+// (the shifted-origin form of the parallel-axis theorem). With S_b the relative Jacobian of
+// body b's parent joint (b's frame) and C_b its subtree's composite,
+//   M[dofs b, dofs b] = S_b^T C_b S_b,  M[dofs a, dofs b] = S_a^T F_a,
+// F_b = C_b S_b carried up the chain to each ancestor a as a wrench (f' = R f,
+// n' = R n + p x f'). Skeleton::getMassMatrix gives the same matrix to rounding (a test
+// compares them, 1e-12 relative) through one inverse-dynamics pass per DOF, about 700k
+// instructions a call here against some 20k. Needs parents indexed before their children
+// (DART's skeleton order).
 template <std::size_t N>
-void mass_matrix(const dart::dynamics::Skeleton& skel, Eigen::MatrixXd& scratch, std::array<double, N>& out) {
+void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& out) {
   static_assert(N == kDofs * kDofs, "mass matrix array");
   const std::size_t nb = skel.getNumBodyNodes();
   if (nb > kMaxBodies) throw std::runtime_error("mass matrix: too many bodies");
-  if (skel.getNumTrees() != 1 || skel.getNumDofs() != kDofs) {
-    throw std::runtime_error("mass matrix: needs one tree of " + std::to_string(kDofs) + " DOFs");
+  if (skel.getNumDofs() != kDofs) throw std::runtime_error("mass matrix: needs " + std::to_string(kDofs) + " DOFs");
+  std::array<double, kMaxBodies> mass;
+  std::array<Eigen::Vector3d, kMaxBodies> moment;
+  std::array<Eigen::Matrix3d, kMaxBodies> rot;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const double m = b->getMass();
+    const Eigen::Vector3d c = b->getLocalCOM();
+    mass[i] = m;
+    moment[i] = m * c;
+    // About the origin: the moment about the CoM plus m (|c|^2 I - c c^T).
+    rot[i] = b->getInertia().getMoment() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
   }
-  scratch.setZero(kDofs, kDofs);
-  std::array<dart::math::Jacobian, kMaxBodies> jac;
+  for (std::size_t i = nb; i-- > 0;) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* parent = b->getParentBodyNode();
+    if (parent == nullptr) continue;
+    const std::size_t p = parent->getIndexInSkeleton();
+    if (p >= i) throw std::runtime_error("mass matrix: a parent indexed after its child");
+    const Eigen::Isometry3d& t = b->getRelativeTransform();
+    const Eigen::Matrix3d& r = t.linear();
+    const Eigen::Vector3d rh = r * moment[i];
+    const Eigen::Matrix3d px = skew(t.translation());
+    const Eigen::Matrix3d hx = skew(rh);
+    mass[p] += mass[i];
+    moment[p] += rh + mass[i] * t.translation();
+    rot[p] += r * rot[i] * r.transpose() - hx * px - px * hx - mass[i] * px * px;
+  }
+  out.fill(0.0);
+  // A joint has at most 6 DOFs (the free joint): fixed-capacity blocks, no heap. DOFs of a joint
+  // are consecutive in the skeleton (checked).
+  using Block = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, 6>;
+  std::array<Block, kMaxBodies> jac;
+  std::array<std::size_t, kMaxBodies> first;
   std::array<std::size_t, kMaxBodies> parent;
   for (std::size_t i = 0; i < nb; ++i) {
     const BodyNode* b = skel.getBodyNode(i);
     const BodyNode* p = b->getParentBodyNode();
     parent[i] = p == nullptr ? kMaxBodies : p->getIndexInSkeleton();
-    if (p != nullptr && parent[i] >= i) throw std::runtime_error("mass matrix: a parent indexed after its child");
-    if (b->getParentJoint()->getNumDofs() > 0) jac[i] = b->getParentJoint()->getRelativeJacobian();
-  }
-  std::array<Eigen::Vector6d, kMaxBodies> dv;
-  std::array<Eigen::Vector6d, kMaxBodies> force;
-  std::array<bool, kMaxBodies> moved{};
-  for (std::size_t bi = 0; bi < nb; ++bi) {
-    const BodyNode* body = skel.getBodyNode(bi);
-    const auto* joint = body->getParentJoint();
-    for (std::size_t local = 0; local < joint->getNumDofs(); ++local) {
-      const std::size_t c = joint->getIndexInSkeleton(local);
-      // Forward: the subtree of `body` (indices after it whose parent is in it).
-      for (std::size_t i = 0; i < nb; ++i) moved[i] = false;
-      moved[bi] = true;
-      dv[bi] = jac[bi].col(static_cast<Eigen::Index>(local));
-      for (std::size_t i = bi + 1; i < nb; ++i) {
-        if (parent[i] < kMaxBodies && moved[parent[i]]) {
-          moved[i] = true;
-          dv[i] = dart::math::AdInvT(skel.getBodyNode(i)->getParentJoint()->getRelativeTransform(), dv[parent[i]]);
-        }
-      }
-      // Backward: wrenches, then the column's rows of the moved bodies.
-      for (std::size_t i = nb; i-- > bi;) {
-        if (!moved[i]) continue;
-        const BodyNode* b = skel.getBodyNode(i);
-        force[i].noalias() = b->getSpatialInertia() * dv[i];
-        for (std::size_t k = 0; k < b->getNumChildBodyNodes(); ++k) {
-          const BodyNode* child = b->getChildBodyNode(k);
-          force[i] += dart::math::dAdInvT(child->getParentJoint()->getRelativeTransform(),
-                                          force[child->getIndexInSkeleton()]);
-        }
-        const auto* bj = b->getParentJoint();
-        const std::size_t dof = bj->getNumDofs();
-        if (dof > 0) {
-          const std::size_t start = bj->getIndexInSkeleton(0);
-          scratch.block(static_cast<Eigen::Index>(start), static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(dof), 1)
-              .noalias() = jac[i].transpose() * force[i];
-        }
-      }
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n == 0) {
+      jac[i].resize(6, 0);
+      continue;
+    }
+    jac[i] = joint->getRelativeJacobian();
+    first[i] = joint->getIndexInSkeleton(0);
+    if (first[i] + n > kDofs || joint->getIndexInSkeleton(n - 1) != first[i] + n - 1) {
+      throw std::runtime_error("mass matrix: a joint's DOFs are not consecutive in the skeleton");
     }
   }
-  // The lower triangle holds the values (the upper one of the moved body's own rows is the
-  // other columns' business): mirror it, as DART does.
-  scratch.triangularView<Eigen::StrictlyUpper>() = scratch.transpose();
-  for (std::size_t r = 0; r < kDofs; ++r) {
-    for (std::size_t c = 0; c < kDofs; ++c) {
-      out[r * kDofs + c] = scratch(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+  for (std::size_t i = 0; i < nb; ++i) {
+    const Block& s = jac[i];
+    const Eigen::Index n = s.cols();
+    if (n == 0) continue;
+    const Eigen::Matrix3d hx = skew(moment[i]);
+    Block f(6, n);
+    f.topRows<3>().noalias() = rot[i] * s.topRows<3>() + hx * s.bottomRows<3>();
+    f.bottomRows<3>().noalias() = mass[i] * s.bottomRows<3>() - hx * s.topRows<3>();
+    for (std::size_t a = i;;) {
+      const Block& sa = jac[a];
+      for (Eigen::Index r = 0; r < sa.cols(); ++r) {
+        for (Eigen::Index c = 0; c < n; ++c) {
+          const std::size_t row = first[a] + static_cast<std::size_t>(r);
+          const std::size_t col = first[i] + static_cast<std::size_t>(c);
+          const double v = sa.col(r).dot(f.col(c));
+          out[row * kDofs + col] = v;
+          out[col * kDofs + row] = v;
+        }
+      }
+      if (parent[a] == kMaxBodies) break;
+      const Eigen::Isometry3d& t = skel.getBodyNode(a)->getRelativeTransform();
+      for (Eigen::Index c = 0; c < n; ++c) {
+        const Eigen::Vector3d force = t.linear() * f.col(c).tail<3>();
+        const Eigen::Vector3d torque = t.linear() * f.col(c).head<3>() + t.translation().cross(force);
+        f.col(c) << torque, force;
+      }
+      a = parent[a];
     }
   }
 }
@@ -319,8 +349,6 @@ struct DartSim::Impl {
   std::vector<TrackedPoint> points;
   std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
   Eigen::VectorXd joint_forces;
-  // mass_matrix's working matrix (kDofs x kDofs), kept so that a read does not allocate it.
-  Eigen::MatrixXd mass_scratch;
   std::uint64_t wall_ns = 0;
   std::uint64_t steps = 0;
 
@@ -802,7 +830,7 @@ RawState DartSim::read_state(bool with_com) const {
 }
 
 // Everything the whole-body controller reads per physics step, into fixed arrays (no heap
-// allocation but DART's own temporaries): M by mass_matrix (DART's getMassMatrix, bit for bit),
+// allocation but DART's own temporaries): M by mass_matrix (DART's getMassMatrix to rounding),
 // h by DART, the CoM and point Jacobians by the one-pass functions above (DART's build every
 // body's spatial Jacobian first), the root's angular Jacobian by DART, and J-dot v.
 RawDynamics DartSim::read_dynamics() const {
@@ -810,7 +838,7 @@ RawDynamics DartSim::read_dynamics() const {
     impl_->require_sizes("read_dynamics");
     const auto& skel = impl_->robot;
     RawDynamics d{};
-    mass_matrix(*skel, impl_->mass_scratch, d.mass_matrix);
+    mass_matrix(*skel, d.mass_matrix);
     copy_into(d.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
     com_jacobian(*skel, d.com_jacobian, 0);
     copy_rows(d.base_angular_jacobian, 0, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));

@@ -722,7 +722,8 @@ impl Sim {
 
     /// DART's own `Skeleton::getMassMatrix` at the current state (quadgait's layout): the
     /// reference [`Sim::dynamics`]'s mass matrix is tested against (the shim computes that one
-    /// itself, the same numbers at about a tenth of DART's cost). Not for a loop.
+    /// itself by composite rigid bodies, the same matrix to rounding at about a thirtieth of
+    /// DART's cost). Not for a loop.
     pub fn dart_mass_matrix(&self) -> SMatrix<f64, NDOF, NDOF> {
         let m = self.inner.dart_mass_matrix();
         let p = self.perm;

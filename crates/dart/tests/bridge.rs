@@ -438,11 +438,11 @@ fn per_step_reads_match_dart_at_random_states() {
     }
 }
 
-/// The shim's mass matrix (two passes over the subtree each DOF moves, DART's operations in
-/// DART's order) is DART's `getMassMatrix` bit for bit (`==`, so a zero's sign aside) at random
-/// rotated, moving states, for the URDF plant and for one with a payload and scaled masses.
+/// The shim's mass matrix (composite rigid bodies) is DART's `getMassMatrix` to rounding
+/// (1e-12 relative to its largest entry) at random rotated, moving states, for the URDF plant and
+/// for one with a payload and scaled masses.
 #[test]
-fn mass_matrix_is_darts_bit_for_bit() {
+fn mass_matrix_is_darts_to_rounding() {
     let mut s = sim(&SimConfig::default());
     let plants = [
         PlantSpec::default(),
@@ -454,16 +454,9 @@ fn mass_matrix_is_darts_bit_for_bit() {
             s.set_state(&random_state(seed)).expect("set");
             let ours = s.dynamics().expect("dynamics").mass_matrix;
             let dart = s.dart_mass_matrix();
-            for r in 0..NDOF {
-                for c in 0..NDOF {
-                    assert!(
-                        ours[(r, c)] == dart[(r, c)],
-                        "seed {seed} ({r}, {c}): {} vs {}",
-                        ours[(r, c)],
-                        dart[(r, c)]
-                    );
-                }
-            }
+            let diff = (ours - dart).amax();
+            assert!(diff <= 1e-12 * dart.amax(), "seed {seed}: |M - M_dart| = {diff:e}");
+            assert_eq!(ours, ours.transpose(), "seed {seed}: not symmetric");
             assert!(ours.amax() > 1.0 && ours[(6, 6)] > 0.0, "seed {seed}: not a mass matrix");
         }
     }
