@@ -444,70 +444,50 @@ impl Elimination {
     }
 }
 
-/// Smallest pivot of [`StanceElimination`], relative to the largest `|E_ij|`: a smaller one means
-/// the stance rows are (nearly) dependent, and the QP solver gets them as equalities instead
-/// (its rank-revealing QR handles that case).
+/// Smallest pivot of [`StanceElimination::factor`], relative to the largest `|E_ij|`: a smaller
+/// one means the stance rows are (nearly) dependent, and the QP solver gets them as equalities
+/// instead (its rank-revealing QR handles that case).
 const PIVOT_TOLERANCE: f64 = 1e-6;
 
-/// The stance rows `E z = r` (`3k` rows over `n = 12 + 3k` variables) solved for `3k` of the
-/// variables by Gauss–Jordan elimination with complete pivoting: with `d` the pivot (dependent)
-/// variables and `w` the other `12`, `z_d = M w + z₀`, i.e. `z = Z w + ẑ₀` with `Z` holding the
-/// identity in the free rows and `M` in the dependent ones. The QP over `w` (inequalities only),
-///
-/// ```text
-/// H_w = Zᵀ H Z,  g_w = Zᵀ (H ẑ₀ + g),  A_w = A_in Z,  b_w = b_in − A_in ẑ₀,
-/// ```
-///
-/// is the same problem (every `z` on the rows is `Z w + ẑ₀` for exactly one `w`) with no
-/// null-space reduction left for the solver, and `Z` costs `O(3k · n)` to apply against the
-/// solver's QR and orthonormal basis.
-#[derive(Debug, Clone)]
+/// The map `z = Z w + ẑ₀` from the solver's variables `w` to `z = [q̈_j, f]`: the stance rows
+/// `E z = r` (`3k` rows over `n = 12 + 3k` variables) solved for `3k` of the variables by
+/// Gauss–Jordan elimination with complete pivoting ([`StanceElimination::factor`]): with `d` the
+/// pivot (dependent) variables and `w` the other 12, `z_d = M w + z₀`, so `Z` holds the identity
+/// in the free rows and `M` in the dependent ones. Every `z` on the rows is `Z w + ẑ₀` for
+/// exactly one `w`, so the QP over `w` with inequalities only is the same problem. Or `Z = I`,
+/// `ẑ₀ = 0` ([`StanceElimination::identity`]): the solver gets `z` and the rows as equalities.
+#[derive(Debug, Clone, Default)]
 struct StanceElimination {
     /// `[E | r]`, row-major, overwritten by the elimination.
     work: Vec<f64>,
-    /// Dependent variable of each row.
+    /// Dependent variable of each eliminated row.
     dep: Vec<usize>,
     /// Whether each variable is dependent.
     is_dep: Vec<bool>,
-    /// The free variables, increasing.
+    /// The free variables (the solver's), increasing.
     free: Vec<usize>,
-    /// `M`, `3k x 12`.
-    m: DMatrix<f64>,
-    /// `z₀` of the dependent variables, `3k`.
-    z0: DVector<f64>,
-    /// `H Z`, `n x 12`.
-    hz: DMatrix<f64>,
-    h: DMatrix<f64>,
-    g: DVector<f64>,
-    a_in: DMatrix<f64>,
-    b_in: DVector<f64>,
-    problem: Option<QpProblem>,
+    /// `M`, column-major, `dep.len() x free.len()`.
+    m: Vec<f64>,
+    /// `z₀` of the dependent variables.
+    z0: Vec<f64>,
 }
 
 impl StanceElimination {
-    fn new(n: usize, m_eq: usize, m_in: usize) -> StanceElimination {
-        let nf = n - m_eq;
-        StanceElimination {
-            work: vec![0.0; m_eq * (n + 1)],
-            dep: Vec::with_capacity(m_eq),
-            is_dep: Vec::with_capacity(n),
-            free: Vec::with_capacity(nf),
-            m: DMatrix::zeros(m_eq, nf),
-            z0: DVector::zeros(m_eq),
-            hz: DMatrix::zeros(n, nf),
-            h: DMatrix::zeros(nf, nf),
-            g: DVector::zeros(nf),
-            a_in: DMatrix::zeros(m_in, nf),
-            b_in: DVector::zeros(m_in),
-            problem: None,
-        }
+    /// `Z = I`, `ẑ₀ = 0` over `n` variables.
+    fn identity(&mut self, n: usize) {
+        self.dep.clear();
+        self.free.clear();
+        self.free.extend(0..n);
+        self.m.clear();
+        self.z0.clear();
     }
 
-    /// Solves `a_eq z = b_eq` for the pivot variables; false (nothing usable) when a pivot falls
-    /// below [`PIVOT_TOLERANCE`] or the data is not finite.
+    /// Solves `a_eq z = b_eq` for the pivot variables; false (and `Z` left unusable) when a pivot
+    /// falls below [`PIVOT_TOLERANCE`] or the data is not finite.
     fn factor(&mut self, a_eq: &DMatrix<f64>, b_eq: &DVector<f64>) -> bool {
         let (me, n) = a_eq.shape();
         let w = n + 1;
+        self.work.resize(me * w, 0.0);
         let (mut largest, mut finite) = (0f64, true);
         for r in 0..me {
             let row = &mut self.work[r * w..(r + 1) * w];
@@ -558,135 +538,144 @@ impl StanceElimination {
         }
         self.free.clear();
         self.free.extend((0..n).filter(|&c| !self.is_dep[c]));
-        for (r, row) in self.work.chunks_exact(w).enumerate() {
-            for (f, &c) in self.free.iter().enumerate() {
-                self.m[(r, f)] = -row[c];
-            }
-            self.z0[r] = row[n];
+        self.m.clear();
+        for &c in &self.free {
+            self.m.extend(self.work.chunks_exact(w).map(|row| -row[c]));
         }
+        self.z0.clear();
+        self.z0.extend(self.work.chunks_exact(w).map(|row| row[n]));
         true
     }
 
-    /// The reduced QP's data from the full one's cost and inequalities (the struct's docs).
-    fn reduce(&mut self, h: &DMatrix<f64>, g: &DVector<f64>, a_in: &DMatrix<f64>, b_in: &DVector<f64>) {
-        let n = h.nrows();
-        let (me, nf) = self.m.shape();
-        let mi = a_in.nrows();
-        let m = self.m.as_slice();
-        // Column f of `B Z` for a column-major `B` with `rows` rows: B[:, free f] + Σ_r M[r, f] B[:, dep r].
-        let times_z = |b: &[f64], rows: usize, f: usize, out: &mut [f64]| {
-            out.copy_from_slice(&b[self.free[f] * rows..(self.free[f] + 1) * rows]);
-            for (r, &d) in self.dep.iter().enumerate() {
-                let k = m[f * me + r];
+    /// `B Z` for a column-major `B` (`rows` rows, `z`'s columns), its first `used` rows, into the
+    /// column-major `out` (`out_rows` rows, `w`'s columns): `B[:, free f] + Σ_r M[r, f] B[:, dep r]`.
+    fn times_z(&self, b: &[f64], rows: usize, used: usize, out: &mut [f64], out_rows: usize) {
+        let me = self.dep.len();
+        for (f, &c) in self.free.iter().enumerate() {
+            let o = &mut out[f * out_rows..f * out_rows + used];
+            o.copy_from_slice(&b[c * rows..c * rows + used]);
+            for (&k, &d) in self.m[f * me..(f + 1) * me].iter().zip(&self.dep) {
                 if k != 0.0 {
-                    out.iter_mut().zip(&b[d * rows..(d + 1) * rows]).for_each(|(o, v)| *o += k * v);
+                    o.iter_mut().zip(&b[d * rows..d * rows + used]).for_each(|(o, v)| *o += k * v);
                 }
             }
-        };
-        // `Zᵀ v` for a vector `v` over `z`: v[free f] + Σ_r M[r, f] v[dep r].
-        let tr_z = |v: &[f64], gathered: &mut [f64], f: usize| -> f64 {
-            for (x, &d) in gathered.iter_mut().zip(&self.dep) {
-                *x = v[d];
-            }
-            v[self.free[f]] + gathered.iter().zip(&m[f * me..(f + 1) * me]).map(|(a, b)| a * b).sum::<f64>()
-        };
-        let mut gathered = [0.0; 12];
-        let gathered = &mut gathered[..me];
-        for f in 0..nf {
-            times_z(h.as_slice(), n, f, &mut self.hz.as_mut_slice()[f * n..(f + 1) * n]);
-        }
-        for f2 in 0..nf {
-            let col = &self.hz.as_slice()[f2 * n..(f2 + 1) * n];
-            for f1 in 0..nf {
-                self.h[(f1, f2)] = tr_z(col, gathered, f1);
-            }
-        }
-        for f2 in 0..nf {
-            for f1 in f2 + 1..nf {
-                let v = 0.5 * (self.h[(f1, f2)] + self.h[(f2, f1)]);
-                self.h[(f1, f2)] = v;
-                self.h[(f2, f1)] = v;
-            }
-        }
-        // g_w = Zᵀ (H ẑ₀ + g).
-        let mut grad = g.clone();
-        for (r, &d) in self.dep.iter().enumerate() {
-            grad.axpy(self.z0[r], &h.column(d), 1.0);
-        }
-        for f in 0..nf {
-            self.g[f] = tr_z(grad.as_slice(), gathered, f);
-        }
-        // A_w = A_in Z, b_w = b_in − A_in ẑ₀.
-        for f in 0..nf {
-            times_z(a_in.as_slice(), mi, f, &mut self.a_in.as_mut_slice()[f * mi..(f + 1) * mi]);
-        }
-        self.b_in.copy_from(b_in);
-        for (r, &d) in self.dep.iter().enumerate() {
-            self.b_in.axpy(-self.z0[r], &a_in.column(d), 1.0);
         }
     }
 
-    /// `z = Z w + ẑ₀` of a reduced solution `w`.
+    /// `B ẑ₀` (`rows` values) for a column-major `B` over `z`, subtracted from `out`.
+    fn sub_times_z0(&self, b: &[f64], rows: usize, out: &mut [f64]) {
+        for (&z, &d) in self.z0.iter().zip(&self.dep) {
+            out.iter_mut().zip(&b[d * rows..(d + 1) * rows]).for_each(|(o, v)| *o -= z * v);
+        }
+    }
+
+    /// `(Zᵀ v)[f] = v[free f] + Σ_r M[r, f] v[dep r]`.
+    fn tr_z(&self, v: &[f64], f: usize) -> f64 {
+        let me = self.dep.len();
+        v[self.free[f]] + self.m[f * me..(f + 1) * me].iter().zip(&self.dep).map(|(k, &d)| k * v[d]).sum::<f64>()
+    }
+
+    /// `z = Z w + ẑ₀` of the solver's solution `w`.
     fn expand(&self, w: &DVector<f64>, n: usize) -> DVector<f64> {
+        let me = self.dep.len();
         let mut z = DVector::zeros(n);
         for (f, &c) in self.free.iter().enumerate() {
             z[c] = w[f];
         }
         for (r, &d) in self.dep.iter().enumerate() {
-            z[d] = self.z0[r] + self.m.row(r).transpose().dot(w);
+            z[d] = self.z0[r] + (0..self.free.len()).map(|f| self.m[f * me + r] * w[f]).sum::<f64>();
         }
         z
     }
 }
 
-/// The problem in `slot` with this data: overwritten in place, or built (and validated) on the
-/// first call of a stance set.
-fn put<'a>(
-    slot: &'a mut Option<QpProblem>,
-    (h, g): (&DMatrix<f64>, &DVector<f64>),
-    (a_eq, b_eq): (&DMatrix<f64>, &DVector<f64>),
-    (a_in, b_in): (&DMatrix<f64>, &DVector<f64>),
-) -> Result<&'a QpProblem, QpError> {
-    match slot {
-        Some(p) => {
-            p.update_h(h)?;
-            p.update_g(g)?;
-            p.update_a_eq(a_eq)?;
-            p.update_b_eq(b_eq)?;
-            p.update_a_in(a_in)?;
-            p.update_b_in(b_in)?;
-        }
-        None => {
-            // `new` validates (non-finite data is refused here on a first build); the
-            // in-place updates above do not, and the solve reports it as `InvalidData`.
-            *slot = Some(QpProblem::new(h.clone(), g.clone(), a_eq.clone(), b_eq.clone(), a_in.clone(), b_in.clone())?);
-        }
-    }
-    Ok(slot.as_ref().expect("problem set above"))
-}
-
-/// The QP's matrices for one stance set (see the module docs for the row layout), over
-/// `z = [q̈_j (12), f (3 per stance foot)]`.
+/// The QP handed to the solver over its variables `w` (`z = Z w + ẑ₀`), and the problem it was
+/// handed in (built on the first step of a stance set, overwritten in place after).
 #[derive(Debug, Clone)]
-struct Workspace {
-    stance: [bool; 4],
-    /// The stance legs, in LEGS order; force of `legs[i]` at columns `12 + 3i ..`.
-    legs: Vec<usize>,
+struct SolverData {
     h: DMatrix<f64>,
     g: DVector<f64>,
     a_eq: DMatrix<f64>,
     b_eq: DVector<f64>,
     a_in: DMatrix<f64>,
     b_in: DVector<f64>,
-    /// One task's rows `A P` (3 x n), reused.
-    task_rows: DMatrix<f64>,
+    /// The task rows times `Z`, column-major.
+    rows: DMatrix<f64>,
+    problem: Option<QpProblem>,
+}
+
+impl SolverData {
+    fn new(nw: usize, m_eq: usize, m_in: usize, task_rows: usize) -> SolverData {
+        SolverData {
+            h: DMatrix::zeros(nw, nw),
+            g: DVector::zeros(nw),
+            a_eq: DMatrix::zeros(m_eq, nw),
+            b_eq: DVector::zeros(m_eq),
+            a_in: DMatrix::zeros(m_in, nw),
+            b_in: DVector::zeros(m_in),
+            rows: DMatrix::zeros(task_rows, nw),
+            problem: None,
+        }
+    }
+
+    /// The problem with this data: overwritten in place, or built (and validated) the first time.
+    fn problem(&mut self) -> Result<&QpProblem, QpError> {
+        match &mut self.problem {
+            Some(p) => {
+                p.update_h(&self.h)?;
+                p.update_g(&self.g)?;
+                p.update_a_eq(&self.a_eq)?;
+                p.update_b_eq(&self.b_eq)?;
+                p.update_a_in(&self.a_in)?;
+                p.update_b_in(&self.b_in)?;
+            }
+            None => {
+                // `new` validates (non-finite data is refused here on a first build); the
+                // in-place updates above do not, and the solve reports it as `InvalidData`.
+                let p = QpProblem::new(
+                    self.h.clone(),
+                    self.g.clone(),
+                    self.a_eq.clone(),
+                    self.b_eq.clone(),
+                    self.a_in.clone(),
+                    self.b_in.clone(),
+                )?;
+                self.problem = Some(p);
+            }
+        }
+        Ok(self.problem.as_ref().expect("problem built above"))
+    }
+}
+
+/// The QP's rows for one stance set (see the module docs for the row layout) over
+/// `z = [q̈_j (12), f (3 per stance foot)]`, and the solver's QP made from them.
+#[derive(Debug, Clone)]
+struct Workspace {
+    stance: [bool; 4],
+    /// The stance legs, in LEGS order; force of `legs[i]` at columns `12 + 3i ..`.
+    legs: Vec<usize>,
+    /// The tasks' rows `A P` (3 a task, column-major), their weights and right-hand sides
+    /// `b − A p₀`; `task_count` rows are used.
+    tasks: DMatrix<f64>,
+    task_weight: Vec<f64>,
+    task_rhs: Vec<f64>,
+    task_count: usize,
+    /// The regularizations `½ Σ_i d_i (z_i − t_i)²`: posture on the joints, force on `f`.
+    diag_weight: Vec<f64>,
+    diag_target: Vec<f64>,
+    a_eq: DMatrix<f64>,
+    b_eq: DVector<f64>,
+    a_in: DMatrix<f64>,
+    b_in: DVector<f64>,
     /// The base rows solved for `q̈_b` at this step's data.
     elim: Elimination,
-    /// The stance rows solved for `3k` variables, and the QP over the other 12.
+    /// `z = Z w + ẑ₀` of this step.
     stance_rows: StanceElimination,
-    /// The QP with the stance rows as equalities: when they do not eliminate well.
-    problem: Option<QpProblem>,
-    /// Last step solved the reduced QP (`stance_rows`).
+    /// The solver's QP over the 12 free variables (stance rows eliminated).
+    reduced_qp: SolverData,
+    /// The solver's QP over `z` with the stance rows as equalities, when they do not eliminate.
+    full_qp: SolverData,
+    /// This step's QP is `reduced_qp`.
     reduced: bool,
 }
 
@@ -696,47 +685,43 @@ impl Workspace {
         let k = legs.len();
         let n = NJ + 3 * k;
         let (m_eq, m_in) = (3 * k, 5 * k + 2 * NJ);
+        let task_rows = 3 * (2 + 4 - k);
         Workspace {
             stance,
             legs,
-            h: DMatrix::zeros(n, n),
-            g: DVector::zeros(n),
+            tasks: DMatrix::zeros(task_rows, n),
+            task_weight: vec![0.0; task_rows],
+            task_rhs: vec![0.0; task_rows],
+            task_count: 0,
+            diag_weight: vec![0.0; n],
+            diag_target: vec![0.0; n],
             a_eq: DMatrix::zeros(m_eq, n),
             b_eq: DVector::zeros(m_eq),
             a_in: DMatrix::zeros(m_in, n),
             b_in: DVector::zeros(m_in),
-            task_rows: DMatrix::zeros(3, n),
             elim: Elimination::default(),
-            stance_rows: StanceElimination::new(n, m_eq, m_in),
-            problem: None,
+            stance_rows: StanceElimination::default(),
+            reduced_qp: SolverData::new(n - m_eq, 0, m_in, task_rows),
+            full_qp: SolverData::new(n, m_eq, m_in, task_rows),
             reduced: false,
         }
     }
 
-    /// Adds `½ w ‖J q̈ − b‖² = ½ w ‖J P z − (b − J p₀)‖²` to the cost.
+    /// Adds `½ w ‖J q̈ − b‖² = ½ w ‖J P z − (b − J p₀)‖²` to the cost (its 3 rows).
     fn add_task(&mut self, task: &Task, w: f64) {
-        if w == 0.0 {
-            return;
-        }
         let a_b = task.jacobian.fixed_columns::<NB>(0).into_owned();
         let a_j = task.jacobian.fixed_columns::<NJ>(NB).into_owned();
-        self.elim.rows(&a_b, &a_j, self.legs.len(), &mut self.task_rows, 0);
+        let row = self.task_count;
+        self.elim.rows(&a_b, &a_j, self.legs.len(), &mut self.tasks, row);
         let rhs = task.target - a_b * self.elim.y0;
-        // The lower triangle of H += w (A P)ᵀ (A P) (mirrored once the cost is complete) and
-        // g −= w (A P)ᵀ rhs; `task_rows` is column-major, 3 values a column.
-        let n = self.g.len();
-        let t = self.task_rows.as_slice();
-        let h = self.h.as_mut_slice();
-        for (c, tc) in t.chunks_exact(3).enumerate() {
-            let wc = [w * tc[0], w * tc[1], w * tc[2]];
-            for (hv, tr) in h[c * n + c..(c + 1) * n].iter_mut().zip(t[3 * c..].chunks_exact(3)) {
-                *hv += wc[0] * tr[0] + wc[1] * tr[1] + wc[2] * tr[2];
-            }
-            self.g[c] -= wc[0] * rhs[0] + wc[1] * rhs[1] + wc[2] * rhs[2];
+        for a in 0..3 {
+            self.task_weight[row + a] = w;
+            self.task_rhs[row + a] = rhs[a];
         }
+        self.task_count += 3;
     }
 
-    /// Fills cost, equalities and inequalities in place; false when `M_bb` does not factor.
+    /// Fills the rows over `z` in place; false when `M_bb` does not factor.
     fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> bool {
         let Some(elim) = Elimination::new(terms, &self.legs) else { return false };
         self.elim = elim;
@@ -745,8 +730,7 @@ impl Workspace {
         let k = self.legs.len();
 
         // Cost.
-        self.h.fill(0.0);
-        self.g.fill(0.0);
+        self.task_count = 0;
         self.add_task(&com_task(opt, terms, state, targets), opt.w_com);
         self.add_task(&base_task(opt, terms, state, targets), opt.w_base);
         for leg in 0..4 {
@@ -756,13 +740,13 @@ impl Workspace {
         }
         let qdd_post = posture_acceleration(opt, state, targets);
         for (i, a) in qdd_post.iter().enumerate() {
-            self.h[(i, i)] += opt.w_posture;
-            self.g[i] -= opt.w_posture * a;
+            self.diag_weight[i] = opt.w_posture;
+            self.diag_target[i] = *a;
         }
         for c in NJ..NJ + 3 * k {
-            self.h[(c, c)] += opt.w_force;
+            self.diag_weight[c] = opt.w_force;
+            self.diag_target[c] = 0.0;
         }
-        self.h.fill_upper_triangle_with_lower_triangle();
 
         // Equalities: 3 no-acceleration rows per stance foot, J_i P z = −J̇_i v − J_i p₀.
         for (i, &leg) in self.legs.iter().enumerate() {
@@ -774,7 +758,8 @@ impl Workspace {
         }
 
         // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows
-        // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f.
+        // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f (the lower 12
+        // rows are the upper ones negated; the solver's rows are mirrored the same way).
         self.a_in.fill(0.0);
         self.b_in.fill(0.0);
         let c = opt.friction / std::f64::consts::SQRT_2;
@@ -807,27 +792,83 @@ impl Workspace {
         true
     }
 
-    /// The QP of this step: over the free variables when the stance rows eliminate (the usual
-    /// case), else with them as equalities.
+    /// The solver's QP of this step: over the 12 free variables when the stance rows eliminate
+    /// (the usual case), else over `z` with them as equalities. With `z = Z w + ẑ₀`:
+    /// `H = Σ_rows w (A Z)ᵀ (A Z) + Zᵀ D Z`, `g = −Σ_rows w (A Z)ᵀ (b − A ẑ₀) + Zᵀ D (ẑ₀ − t)`,
+    /// `A_w = A_in Z`, `b_w = b_in − A_in ẑ₀`.
     fn sync(&mut self) -> Result<&QpProblem, QpError> {
+        let n = self.diag_weight.len();
         self.reduced = self.stance_rows.factor(&self.a_eq, &self.b_eq);
-        if self.reduced {
-            let e = &mut self.stance_rows;
-            e.reduce(&self.h, &self.g, &self.a_in, &self.b_in);
-            let none = (DMatrix::zeros(0, e.free.len()), DVector::zeros(0));
-            put(&mut e.problem, (&e.h, &e.g), (&none.0, &none.1), (&e.a_in, &e.b_in))
-        } else {
-            put(&mut self.problem, (&self.h, &self.g), (&self.a_eq, &self.b_eq), (&self.a_in, &self.b_in))
+        if !self.reduced {
+            self.stance_rows.identity(n);
         }
+        let e = &self.stance_rows;
+        let qp = if self.reduced { &mut self.reduced_qp } else { &mut self.full_qp };
+        if !self.reduced {
+            qp.a_eq.copy_from(&self.a_eq);
+            qp.b_eq.copy_from(&self.b_eq);
+        }
+        let nw = e.free.len();
+        let (nt, tr) = (self.task_count, self.tasks.nrows());
+        // The tasks' rows: A Z and the right-hand sides b − A ẑ₀.
+        e.times_z(self.tasks.as_slice(), tr, nt, qp.rows.as_mut_slice(), tr);
+        let mut rhs = [0.0; 18];
+        let rhs = &mut rhs[..nt];
+        rhs.copy_from_slice(&self.task_rhs[..nt]);
+        for (&z, &d) in e.z0.iter().zip(&e.dep) {
+            rhs.iter_mut().zip(&self.tasks.as_slice()[d * tr..d * tr + nt]).for_each(|(o, v)| *o -= z * v);
+        }
+        // H's lower triangle and g from the task rows (column-major, `tr` values a column).
+        let rows = qp.rows.as_slice();
+        let mut weighted = [0.0; 18];
+        for c in 0..nw {
+            let col = &rows[c * tr..c * tr + nt];
+            for ((wt, v), w) in weighted.iter_mut().zip(col).zip(&self.task_weight) {
+                *wt = w * v;
+            }
+            for r in c..nw {
+                let other = &rows[r * tr..r * tr + nt];
+                qp.h[(r, c)] = weighted[..nt].iter().zip(other).map(|(a, b)| a * b).sum::<f64>();
+            }
+            qp.g[c] = -weighted[..nt].iter().zip(rhs.iter()).map(|(a, b)| a * b).sum::<f64>();
+        }
+        // + Zᵀ D Z (D diagonal) and Zᵀ D (ẑ₀ − t).
+        let me = e.dep.len();
+        let mut dz = [0.0; 30];
+        let dz = &mut dz[..n];
+        for ((v, w), t) in dz.iter_mut().zip(&self.diag_weight).zip(&self.diag_target) {
+            *v = -w * t;
+        }
+        for (&z, &d) in e.z0.iter().zip(&e.dep) {
+            dz[d] += self.diag_weight[d] * z;
+        }
+        for c in 0..nw {
+            qp.h[(c, c)] += self.diag_weight[e.free[c]];
+            let mc = &e.m[c * me..(c + 1) * me];
+            for r in c..nw {
+                let mr = &e.m[r * me..(r + 1) * me];
+                let v: f64 = mc.iter().zip(mr).zip(&e.dep).map(|((a, b), &d)| a * self.diag_weight[d] * b).sum();
+                qp.h[(r, c)] += v;
+            }
+            qp.g[c] += e.tr_z(dz, c);
+        }
+        qp.h.fill_upper_triangle_with_lower_triangle();
+        // The rows: friction and the upper torque rows through Z, the lower ones mirrored.
+        let m_in = self.b_in.len();
+        let t0 = 5 * self.legs.len();
+        e.times_z(self.a_in.as_slice(), m_in, t0 + NJ, qp.a_in.as_mut_slice(), m_in);
+        for col in qp.a_in.as_mut_slice().chunks_exact_mut(m_in) {
+            let (up, lo) = col[t0..].split_at_mut(NJ);
+            lo.iter_mut().zip(up.iter()).for_each(|(l, u)| *l = -*u);
+        }
+        qp.b_in.copy_from(&self.b_in);
+        e.sub_times_z0(self.a_in.as_slice(), m_in, qp.b_in.as_mut_slice());
+        qp.problem()
     }
 
     /// `z = [q̈_j, f]` of the solver's solution.
     fn z(&self, x: &DVector<f64>) -> DVector<f64> {
-        if self.reduced {
-            self.stance_rows.expand(x, self.g.len())
-        } else {
-            x.clone()
-        }
+        self.stance_rows.expand(x, self.diag_weight.len())
     }
 }
 
@@ -891,8 +932,8 @@ impl Wbc {
             Ok(problem) => self.solver.solve(problem),
             Err(QpError::NonFinite { .. }) => {
                 // Non-finite data on a first build: no problem exists to solve.
-                ws.problem = None;
-                ws.stance_rows.problem = None;
+                ws.reduced_qp.problem = None;
+                ws.full_qp.problem = None;
                 return Err(WbcError::NotSolved { status: QpStatus::InvalidData, stance, warm_started: false });
             }
             Err(e) => return Err(e.into()),
