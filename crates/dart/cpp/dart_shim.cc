@@ -251,6 +251,100 @@ void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& ou
   }
 }
 
+// Coriolis + gravity h (kDofs, into `h`) and the Jacobians' rates J-dot v (into `bias`: CoM
+// linear (3), root angular (3), each tracked point's linear (3 each); world frame) in one
+// recursion over the bodies. Forward: each body's spatial acceleration at zero generalized
+// acceleration, dV_b = AdInvT(T_b, dV_parent) + (its joint's partial acceleration, DART's
+// cached ad(V, S q-dot) + S-dot q-dot), body frame. Backward: DART's inverse dynamics of
+// Skeleton::getCoriolisAndGravityForces with the same operations in the same order,
+//   F_b = G_b dV_b - G_b g_b - dad(V_b, G_b V_b) + sum over children dAdInvT(T_c, F_c),
+//   h[dofs b] = S_b^T F_b
+// (g_b gravity in b's frame), so h is DART's bit for bit (a test checks). The rates are the
+// classical accelerations at zero generalized acceleration of the points (offset o on body b:
+// R_b (a + alpha x o + w x (v + w x o)) with V_b = (w, v), dV_b = (alpha, a)), of the bodies'
+// CoMs (mass-weighted, for the CoM's) and of the root (R alpha): DART's getLinearAcceleration
+// and getCOMLinearAcceleration at zero accelerations to rounding (tested), without setting
+// the accelerations (two passes through every DOF) and reading them back per point.
+template <std::size_t N, std::size_t B>
+void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedPoint>& points,
+                std::array<double, N>& h, std::array<double, B>& bias) {
+  static_assert(N == kDofs && B == 6 + 3 * kPoints, "bias arrays");
+  const std::size_t nb = skel.getNumBodyNodes();
+  if (nb > kMaxBodies) throw std::runtime_error("bias terms: too many bodies");
+  if (points.size() != kPoints) throw std::runtime_error("bias terms: needs the tracked points");
+  std::array<Eigen::Vector6d, kMaxBodies> dv;
+  std::array<Eigen::Vector6d, kMaxBodies> force;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* parent = b->getParentBodyNode();
+    if (parent != nullptr) {
+      const std::size_t p = parent->getIndexInSkeleton();
+      if (p >= i) throw std::runtime_error("bias terms: a parent indexed after its child");
+      dv[i] = dart::math::AdInvT(b->getParentJoint()->getRelativeTransform(), dv[p]) + b->getPartialAcceleration();
+    } else {
+      dv[i] = b->getPartialAcceleration();
+    }
+  }
+  const Eigen::Vector3d& gravity = skel.getGravity();
+  h.fill(0.0);
+  for (std::size_t i = nb; i-- > 0;) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const Eigen::Matrix6d& inertia = b->getSpatialInertia();
+    Eigen::Vector6d fgravity;
+    if (b->getGravityMode()) {
+      fgravity = inertia * dart::math::AdInvRLinear(b->getWorldTransform(), gravity);
+    } else {
+      fgravity.setZero();
+    }
+    const Eigen::Vector6d& v = b->getSpatialVelocity();
+    force[i] = inertia * dv[i];
+    force[i] -= fgravity;
+    force[i] -= dart::math::dad(v, inertia * v);
+    for (std::size_t k = 0; k < b->getNumChildBodyNodes(); ++k) {
+      const BodyNode* child = b->getChildBodyNode(k);
+      force[i] += dart::math::dAdInvT(child->getParentJoint()->getRelativeTransform(),
+                                      force[child->getIndexInSkeleton()]);
+    }
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n > 0) {
+      const Eigen::VectorXd cg = joint->getRelativeJacobian().transpose() * force[i];
+      for (std::size_t d = 0; d < n; ++d) {
+        const std::size_t at = joint->getIndexInSkeleton(d);
+        if (at >= kDofs) throw std::runtime_error("bias terms: DOF index out of range");
+        h[at] = cg[static_cast<Eigen::Index>(d)];
+      }
+    }
+  }
+  // Classical acceleration (world) of the point at offset o of body i.
+  const auto point_acc = [&](const BodyNode* b, const Eigen::Vector3d& o) -> Eigen::Vector3d {
+    const Eigen::Vector6d& v = b->getSpatialVelocity();
+    const Eigen::Vector6d& a = dv[b->getIndexInSkeleton()];
+    const Eigen::Vector3d w = v.head<3>();
+    const Eigen::Vector3d local = a.tail<3>() + a.head<3>().cross(o) + w.cross(v.tail<3>() + w.cross(o));
+    return b->getWorldTransform().linear() * local;
+  };
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    com += b->getMass() * point_acc(b, b->getLocalCOM());
+    total += b->getMass();
+  }
+  if (!(total > 0.0)) throw std::runtime_error("bias terms: the robot has no mass");
+  com /= total;
+  const BodyNode* root = skel.getRootBodyNode();
+  const Eigen::Vector3d root_w = root->getWorldTransform().linear() * dv[root->getIndexInSkeleton()].head<3>();
+  for (std::size_t r = 0; r < 3; ++r) {
+    bias[r] = com[static_cast<Eigen::Index>(r)];
+    bias[3 + r] = root_w[static_cast<Eigen::Index>(r)];
+  }
+  for (std::size_t k = 0; k < kPoints; ++k) {
+    const Eigen::Vector3d a = point_acc(points[k].body, points[k].offset);
+    for (std::size_t r = 0; r < 3; ++r) bias[6 + 3 * k + r] = a[static_cast<Eigen::Index>(r)];
+  }
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -831,34 +925,21 @@ RawState DartSim::read_state(bool with_com) const {
 
 // Everything the whole-body controller reads per physics step, into fixed arrays (no heap
 // allocation but DART's own temporaries): M by mass_matrix (DART's getMassMatrix to rounding),
-// h by DART, the CoM and point Jacobians by the one-pass functions above (DART's build every
-// body's spatial Jacobian first), the root's angular Jacobian by DART, and J-dot v.
+// h and J-dot v by bias_terms (one recursion), the CoM and point Jacobians by the one-pass
+// functions above (DART's build every body's spatial Jacobian first), the root's angular
+// Jacobian by DART.
 RawDynamics DartSim::read_dynamics() const {
   try {
     impl_->require_sizes("read_dynamics");
     const auto& skel = impl_->robot;
     RawDynamics d{};
     mass_matrix(*skel, d.mass_matrix);
-    copy_into(d.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
+    bias_terms(*skel, impl_->points, d.coriolis_gravity, d.bias);
     com_jacobian(*skel, d.com_jacobian, 0);
     copy_rows(d.base_angular_jacobian, 0, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
     for (std::size_t k = 0; k < kPoints; ++k) {
       point_jacobian(impl_->points[k], d.point_jacobians, 3 * kDofs * k);
     }
-    // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
-    // frame: CoM linear, root angular, then each tracked point's linear. With the generalized
-    // accelerations set to zero, DART's classical accelerations of the CoM, the root and the
-    // points are exactly J-dot v (one recursive pass over the bodies instead of a derivative
-    // Jacobian each); the accelerations are put back afterwards.
-    const Eigen::VectorXd saved = skel->getAccelerations();
-    skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
-    copy_rows(d.bias, 0, 1, skel->getCOMLinearAcceleration());
-    copy_rows(d.bias, 3, 1, skel->getRootBodyNode()->getAngularAcceleration());
-    for (std::size_t k = 0; k < kPoints; ++k) {
-      const auto& p = impl_->points[k];
-      copy_rows(d.bias, 6 + 3 * k, 1, p.body->getLinearAcceleration(p.offset));
-    }
-    skel->setAccelerations(saved);
     return d;
   } catch (...) {
     rethrow_named("read_dynamics");
@@ -870,6 +951,22 @@ RawDynamics DartSim::read_dynamics() const {
 rust::Vec<double> DartSim::dart_mass_matrix() const {
   rust::Vec<double> out;
   push_vec(out, impl_->robot->getMassMatrix());
+  return out;
+}
+
+// DART's own h (getCoriolisAndGravityForces, 18) and J-dot v (classical accelerations at zero
+// generalized accelerations, set and put back: CoM linear, root angular, the points' linear),
+// the references bias_terms is tested against.
+rust::Vec<double> DartSim::dart_bias_terms() const {
+  const auto& skel = impl_->robot;
+  rust::Vec<double> out;
+  push_vec(out, skel->getCoriolisAndGravityForces());
+  const Eigen::VectorXd saved = skel->getAccelerations();
+  skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
+  push_vec(out, skel->getCOMLinearAcceleration());
+  push_vec(out, skel->getRootBodyNode()->getAngularAcceleration());
+  for (const auto& p : impl_->points) push_vec(out, p.body->getLinearAcceleration(p.offset));
+  skel->setAccelerations(saved);
   return out;
 }
 

@@ -46,6 +46,7 @@ class DartSim {
   RawState read_state(bool with_com) const;
   RawDynamics read_dynamics() const;
   rust::Vec<double> dart_mass_matrix() const;
+  rust::Vec<double> dart_bias_terms() const;
   RawControl read_control() const;
   RawKinematics read_kinematics() const;
   RawPositions read_positions() const;

@@ -128,6 +128,7 @@ mod ffi {
         fn read_state(self: &DartSim, with_com: bool) -> Result<RawState>;
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
         fn dart_mass_matrix(self: &DartSim) -> Vec<f64>;
+        fn dart_bias_terms(self: &DartSim) -> Vec<f64>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
         fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
         fn read_positions(self: &DartSim) -> Result<RawPositions>;
@@ -728,6 +729,21 @@ impl Sim {
         let m = self.inner.dart_mass_matrix();
         let p = self.perm;
         SMatrix::from_fn(|r, c| m.get(p[r] * NDOF + p[c]).copied().unwrap_or(f64::NAN))
+    }
+
+    /// DART's own h (`getCoriolisAndGravityForces`) and J̇ v (its classical accelerations with the
+    /// generalized accelerations set to zero, and put back) at the current state, quadgait's
+    /// layout: the references of [`Sim::dynamics`]'s `coriolis_gravity`, `com_bias`,
+    /// `base_angular_bias` and `feet_bias` (computed by the shim in one recursion). Not for a loop.
+    pub fn dart_bias_terms(&self) -> (SVector<f64, NDOF>, Vector3<f64>, Vector3<f64>, [Vector3<f64>; 4]) {
+        let raw = self.inner.dart_bias_terms();
+        let b = |k: usize| bias3(&raw[NDOF.min(raw.len())..], k);
+        (
+            SVector::from_fn(|r, _| raw.get(self.perm[r]).copied().unwrap_or(f64::NAN)),
+            b(0),
+            b(1),
+            std::array::from_fn(|l| b(2 + l)),
+        )
     }
 
     /// h and the four foot Jacobians only (one call into DART; no mass matrix, no CoM

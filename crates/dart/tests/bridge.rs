@@ -462,6 +462,39 @@ fn mass_matrix_is_darts_to_rounding() {
     }
 }
 
+/// The shim's one recursion for h and J̇ v against DART's own: h bit for bit (`==`; DART's
+/// operations in DART's order), the rates to 1e-12 relative (DART's classical accelerations at
+/// zero generalized accelerations), at random rotated, moving states, with and without a
+/// payload and scaled masses.
+#[test]
+fn bias_terms_are_darts() {
+    let mut s = sim(&SimConfig::default());
+    let plants = [
+        PlantSpec::default(),
+        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
+    ];
+    for plant in &plants {
+        s.apply_plant(plant).expect("plant");
+        for seed in [2u64, 19, 321] {
+            s.set_state(&random_state(seed)).expect("set");
+            let d = s.dynamics().expect("dynamics");
+            let (h, com, base, feet) = s.dart_bias_terms();
+            for r in 0..NDOF {
+                assert!(d.coriolis_gravity[r] == h[r], "seed {seed} h[{r}]: {} vs {}", d.coriolis_gravity[r], h[r]);
+            }
+            let close = |a: &Vector3<f64>, b: &Vector3<f64>, what: &str| {
+                assert!((a - b).amax() <= 1e-12 * (1.0 + b.amax()), "seed {seed} {what}: {a} vs {b}");
+            };
+            close(&d.com_bias, &com, "CoM");
+            close(&d.base_angular_bias, &base, "base");
+            for leg in 0..4 {
+                close(&d.feet_bias[leg], &feet[leg], "foot");
+                assert!(feet[leg].norm() > 1e-3, "seed {seed}: a moving leg has a rate");
+            }
+        }
+    }
+}
+
 /// The contact read (a bit mask of DART body indices since the per-step read allocates nothing)
 /// must name the right feet: a standing robot pressed 2 mm into the ground touches with all four,
 /// one with LF's knee bent up touches with the other three, one 5 cm up with none.
