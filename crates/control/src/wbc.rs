@@ -12,26 +12,51 @@
 //! M q̈ + h = Sᵀ τ + J_cᵀ f
 //! ```
 //!
-//! The QP's variables are `x = [q̈ (18), f (3 per stance foot, N, world frame, LEGS order)]`;
-//! torques are not variables, the 12 joint rows give them:
+//! The problem's unknowns are `q̈ (18)` and `f (3 per stance foot, N, world frame, LEGS order)`;
+//! torques are not unknowns, the 12 joint rows give them:
 //! `τ = M_j q̈ + h_j − J_c,jᵀ f` (`_b` are rows/columns 0..6, `_j` rows/columns 6..18).
 //!
 //! # Constraints
 //!
-//! Equalities (`6 + 3k` rows):
+//! The problem, over `(q̈, f)`: equalities (`6 + 3k` rows)
 //!
 //! ```text
 //! M_b q̈ − J_c,bᵀ f = −h_b              (the 6 unactuated base rows)
 //! J_c q̈            = −J̇_c v            (stance feet do not accelerate)
 //! ```
 //!
-//! Inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
+//! and inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
 //!
 //! ```text
 //! ±f_x − μ/√2 f_z <= 0,  ±f_y − μ/√2 f_z <= 0     (4-face friction pyramid inside the cone)
 //! −f_z <= −f_min                                   (minimum normal force)
 //! ±(M_j q̈ − J_c,jᵀ f) <= τ_max ∓ h_j               (torque limits, 12 joints × 2)
 //! ```
+//!
+//! # The base rows eliminated
+//!
+//! `M_bb` (the whole robot's composite inertia seen from the base, 6 × 6) is symmetric positive
+//! definite, so the base rows give the base accelerations outright:
+//!
+//! ```text
+//! q̈_b = −X q̈_j + Y f + y₀,   X = M_bb⁻¹ M_bj,  Y = M_bb⁻¹ J_c,bᵀ,  y₀ = −M_bb⁻¹ h_b
+//! ```
+//!
+//! (one 6 × 6 Cholesky factor), and the problem is one over `z = [q̈_j (12), f (3k)]`,
+//! `q̈ = P z + p₀`: every row `A q̈` above becomes `[A_j − A_b X, A_b Y] z + A_b y₀`, and only
+//! the `3k` stance rows `E z = r` remain equalities.
+//!
+//! # The stance rows eliminated
+//!
+//! Gauss–Jordan elimination with complete pivoting solves the stance rows for `3k` of the
+//! variables (normally the stance legs' joint accelerations): `z = Z w + ẑ₀` over the other 12,
+//! `w`. The QP the solver sees has those 12 variables and inequality rows
+//! only: `H_w = Zᵀ H Z`, `g_w = Zᵀ (H ẑ₀ + g)`, `A_w = A_in Z`, `b_w = b_in − A_in ẑ₀`. Both
+//! eliminations are exact substitutions, so it is the same problem with the same optimum (unit
+//! tests solve both forms), without the solver's null-space reduction (a QR of the equality rows
+//! and products with its orthonormal basis, most of a warm-started solve). Stance rows that do
+//! not eliminate (a pivot below 1e-6 of the largest entry: nearly dependent rows)
+//! go to the solver as equalities, whose rank-revealing QR handles them.
 //!
 //! # Cost
 //!
@@ -318,7 +343,8 @@ pub fn com_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &
 /// rotation matrices.
 pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64, attitude: [f64; 2]) -> Vector3<f64> {
     let r_ref = Rotation3::from_euler_angles(attitude[0], attitude[1], yaw);
-    let r = Rotation3::from_matrix(base_rotation);
+    // `base_rotation` is orthonormal to rounding (DART's): no re-orthonormalization.
+    let r = Rotation3::from_matrix_unchecked(*base_rotation);
     (r_ref * r.inverse()).scaled_axis()
 }
 
@@ -365,134 +391,235 @@ pub struct WbcOutput {
     pub iterations: usize,
 }
 
-/// The QP's matrices for one stance set (see the module docs for the row layout).
+/// The base rows solved for the base accelerations ([module docs](self)):
+/// `q̈_b = −X q̈_j + Σ_i Y_i f_i + y₀` with `X = M_bb⁻¹ M_bj`, `Y_i = M_bb⁻¹ J_i,bᵀ` (stance foot
+/// `i`, in the order of [`Workspace::legs`]) and `y₀ = −M_bb⁻¹ h_b`.
+#[derive(Debug, Clone, Default)]
+struct Elimination {
+    x: SMatrix<f64, NB, NJ>,
+    y: [SMatrix<f64, NB, 3>; 4],
+    y0: SVector<f64, NB>,
+}
+
+impl Elimination {
+    /// From `M` and `h` (`None` when `M_bb` is not numerically positive definite, e.g. NaN data).
+    fn new(terms: &WbcTerms, legs: &[usize]) -> Option<Elimination> {
+        let m = &terms.mass_matrix;
+        let chol = m.fixed_view::<NB, NB>(0, 0).into_owned().cholesky()?;
+        let mut e = Elimination {
+            x: chol.solve(&m.fixed_view::<NB, NJ>(0, NB).into_owned()),
+            y0: -chol.solve(&terms.coriolis_gravity.fixed_rows::<NB>(0).into_owned()),
+            ..Elimination::default()
+        };
+        for (i, &leg) in legs.iter().enumerate() {
+            e.y[i] = chol.solve(&terms.feet[leg].fixed_columns::<NB>(0).transpose());
+        }
+        Some(e)
+    }
+
+    /// `A P` of a block `A = [A_b, A_j]` of rows over `q̈` (`q̈ = P z + p₀`, `z = [q̈_j, f]`):
+    /// `[A_j − A_b X, A_b Y_0, …]`, written into `out` from row `row`.
+    fn rows<const R: usize>(
+        &self,
+        a_b: &SMatrix<f64, R, NB>,
+        a_j: &SMatrix<f64, R, NJ>,
+        k: usize,
+        out: &mut DMatrix<f64>,
+        row: usize,
+    ) {
+        out.fixed_view_mut::<R, NJ>(row, 0).copy_from(&(a_j - a_b * self.x));
+        for i in 0..k {
+            out.fixed_view_mut::<R, 3>(row, NJ + 3 * i).copy_from(&(a_b * self.y[i]));
+        }
+    }
+
+    /// `q̈ = P z + p₀` of a solution `z = [q̈_j, f]`.
+    fn qdd(&self, z: &DVector<f64>, k: usize) -> SVector<f64, NDOF> {
+        let qj = SVector::<f64, NJ>::from_fn(|r, _| z[r]);
+        let mut qb = self.y0 - self.x * qj;
+        for i in 0..k {
+            qb += self.y[i] * Vector3::new(z[NJ + 3 * i], z[NJ + 3 * i + 1], z[NJ + 3 * i + 2]);
+        }
+        SVector::<f64, NDOF>::from_fn(|r, _| if r < NB { qb[r] } else { qj[r - NB] })
+    }
+}
+
+/// Smallest pivot of [`StanceElimination::factor`], relative to the largest `|E_ij|`: a smaller
+/// one means the stance rows are (nearly) dependent, and the QP solver gets them as equalities
+/// instead (its rank-revealing QR handles that case).
+const PIVOT_TOLERANCE: f64 = 1e-6;
+
+/// The map `z = Z w + ẑ₀` from the solver's variables `w` to `z = [q̈_j, f]`: the stance rows
+/// `E z = r` (`3k` rows over `n = 12 + 3k` variables) solved for `3k` of the variables by
+/// Gauss–Jordan elimination with complete pivoting ([`StanceElimination::factor`]): with `d` the
+/// pivot (dependent) variables and `w` the other 12, `z_d = M w + z₀`, so `Z` holds the identity
+/// in the free rows and `M` in the dependent ones. Every `z` on the rows is `Z w + ẑ₀` for
+/// exactly one `w`, so the QP over `w` with inequalities only is the same problem. Or `Z = I`,
+/// `ẑ₀ = 0` ([`StanceElimination::identity`]): the solver gets `z` and the rows as equalities.
+#[derive(Debug, Clone, Default)]
+struct StanceElimination {
+    /// `[E | r]`, row-major, overwritten by the elimination.
+    work: Vec<f64>,
+    /// Dependent variable of each eliminated row.
+    dep: Vec<usize>,
+    /// Whether each variable is dependent.
+    is_dep: Vec<bool>,
+    /// The free variables (the solver's), increasing.
+    free: Vec<usize>,
+    /// `M`, column-major, `dep.len() x free.len()`.
+    m: Vec<f64>,
+    /// `z₀` of the dependent variables.
+    z0: Vec<f64>,
+}
+
+impl StanceElimination {
+    /// `Z = I`, `ẑ₀ = 0` over `n` variables.
+    fn identity(&mut self, n: usize) {
+        self.dep.clear();
+        self.free.clear();
+        self.free.extend(0..n);
+        self.m.clear();
+        self.z0.clear();
+    }
+
+    /// Solves `a_eq z = b_eq` for the pivot variables; false (and `Z` left unusable) when a pivot
+    /// falls below [`PIVOT_TOLERANCE`] or the data is not finite.
+    fn factor(&mut self, a_eq: &DMatrix<f64>, b_eq: &DVector<f64>) -> bool {
+        let (me, n) = a_eq.shape();
+        let w = n + 1;
+        self.work.resize(me * w, 0.0);
+        let (mut largest, mut finite) = (0f64, true);
+        for r in 0..me {
+            let row = &mut self.work[r * w..(r + 1) * w];
+            for (c, v) in row[..n].iter_mut().enumerate() {
+                *v = a_eq[(r, c)];
+                largest = largest.max(v.abs());
+                finite &= v.is_finite();
+            }
+            row[n] = b_eq[r];
+            finite &= row[n].is_finite();
+        }
+        if !finite || largest == 0.0 {
+            return false;
+        }
+        self.is_dep.clear();
+        self.is_dep.resize(n, false);
+        self.dep.clear();
+        for p in 0..me {
+            // The largest remaining entry (rows p.., columns not yet pivots).
+            let (mut best, mut at) = (0f64, (p, 0));
+            for (r, row) in self.work.chunks_exact(w).enumerate().skip(p) {
+                for (c, (v, &d)) in row[..n].iter().zip(&self.is_dep).enumerate() {
+                    if !d && v.abs() > best {
+                        (best, at) = (v.abs(), (r, c));
+                    }
+                }
+            }
+            if best <= PIVOT_TOLERANCE * largest {
+                return false;
+            }
+            let (r, c) = at;
+            if r != p {
+                let (low, high) = self.work.split_at_mut(r * w);
+                low[p * w..(p + 1) * w].swap_with_slice(&mut high[..w]);
+            }
+            let (before, rest) = self.work.split_at_mut(p * w);
+            let (prow, after) = rest.split_at_mut(w);
+            let inv = 1.0 / prow[c];
+            prow.iter_mut().for_each(|v| *v *= inv);
+            for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+                let f = row[c];
+                if f != 0.0 {
+                    row.iter_mut().zip(prow.iter()).for_each(|(a, b)| *a -= f * b);
+                }
+            }
+            self.is_dep[c] = true;
+            self.dep.push(c);
+        }
+        self.free.clear();
+        self.free.extend((0..n).filter(|&c| !self.is_dep[c]));
+        self.m.clear();
+        for &c in &self.free {
+            self.m.extend(self.work.chunks_exact(w).map(|row| -row[c]));
+        }
+        self.z0.clear();
+        self.z0.extend(self.work.chunks_exact(w).map(|row| row[n]));
+        true
+    }
+
+    /// `B Z` for a column-major `B` (`rows` rows, `z`'s columns), its first `used` rows, into the
+    /// column-major `out` (`out_rows` rows, `w`'s columns): `B[:, free f] + Σ_r M[r, f] B[:, dep r]`.
+    fn times_z(&self, b: &[f64], rows: usize, used: usize, out: &mut [f64], out_rows: usize) {
+        let me = self.dep.len();
+        for (f, &c) in self.free.iter().enumerate() {
+            let o = &mut out[f * out_rows..f * out_rows + used];
+            o.copy_from_slice(&b[c * rows..c * rows + used]);
+            for (&k, &d) in self.m[f * me..(f + 1) * me].iter().zip(&self.dep) {
+                if k != 0.0 {
+                    o.iter_mut().zip(&b[d * rows..d * rows + used]).for_each(|(o, v)| *o += k * v);
+                }
+            }
+        }
+    }
+
+    /// `B ẑ₀` (`rows` values) for a column-major `B` over `z`, subtracted from `out`.
+    fn sub_times_z0(&self, b: &[f64], rows: usize, out: &mut [f64]) {
+        for (&z, &d) in self.z0.iter().zip(&self.dep) {
+            out.iter_mut().zip(&b[d * rows..(d + 1) * rows]).for_each(|(o, v)| *o -= z * v);
+        }
+    }
+
+    /// `(Zᵀ v)[f] = v[free f] + Σ_r M[r, f] v[dep r]`.
+    fn tr_z(&self, v: &[f64], f: usize) -> f64 {
+        let me = self.dep.len();
+        v[self.free[f]] + self.m[f * me..(f + 1) * me].iter().zip(&self.dep).map(|(k, &d)| k * v[d]).sum::<f64>()
+    }
+
+    /// `z = Z w + ẑ₀` of the solver's solution `w`.
+    fn expand(&self, w: &DVector<f64>, n: usize) -> DVector<f64> {
+        let me = self.dep.len();
+        let mut z = DVector::zeros(n);
+        for (f, &c) in self.free.iter().enumerate() {
+            z[c] = w[f];
+        }
+        for (r, &d) in self.dep.iter().enumerate() {
+            z[d] = self.z0[r] + (0..self.free.len()).map(|f| self.m[f * me + r] * w[f]).sum::<f64>();
+        }
+        z
+    }
+}
+
+/// The QP handed to the solver over its variables `w` (`z = Z w + ẑ₀`), and the problem it was
+/// handed in (built on the first step of a stance set, overwritten in place after).
 #[derive(Debug, Clone)]
-struct Workspace {
-    stance: [bool; 4],
-    /// The stance legs, in LEGS order; force of `legs[i]` at columns `18 + 3i ..`.
-    legs: Vec<usize>,
+struct SolverData {
     h: DMatrix<f64>,
     g: DVector<f64>,
     a_eq: DMatrix<f64>,
     b_eq: DVector<f64>,
     a_in: DMatrix<f64>,
     b_in: DVector<f64>,
+    /// The task rows times `Z`, column-major.
+    rows: DMatrix<f64>,
     problem: Option<QpProblem>,
 }
 
-impl Workspace {
-    fn new(stance: [bool; 4]) -> Workspace {
-        let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
-        let k = legs.len();
-        let n = NDOF + 3 * k;
-        let (m_eq, m_in) = (NB + 3 * k, 5 * k + 2 * NJ);
-        Workspace {
-            stance,
-            legs,
-            h: DMatrix::zeros(n, n),
-            g: DVector::zeros(n),
-            a_eq: DMatrix::zeros(m_eq, n),
+impl SolverData {
+    fn new(nw: usize, m_eq: usize, m_in: usize, task_rows: usize) -> SolverData {
+        SolverData {
+            h: DMatrix::zeros(nw, nw),
+            g: DVector::zeros(nw),
+            a_eq: DMatrix::zeros(m_eq, nw),
             b_eq: DVector::zeros(m_eq),
-            a_in: DMatrix::zeros(m_in, n),
+            a_in: DMatrix::zeros(m_in, nw),
             b_in: DVector::zeros(m_in),
+            rows: DMatrix::zeros(task_rows, nw),
             problem: None,
         }
     }
 
-    /// Adds `½ w ‖J q̈ − b‖²` to the cost.
-    fn add_task(&mut self, task: &Task, w: f64) {
-        if w == 0.0 {
-            return;
-        }
-        let jtj = task.jacobian.transpose() * task.jacobian;
-        let jtb = task.jacobian.transpose() * task.target;
-        let mut hq = self.h.fixed_view_mut::<NDOF, NDOF>(0, 0);
-        hq += w * jtj;
-        let mut gq = self.g.fixed_rows_mut::<NDOF>(0);
-        gq -= w * jtb;
-    }
-
-    /// Fills cost, equalities and inequalities in place.
-    fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) {
-        let m = &terms.mass_matrix;
-        let hv = &terms.coriolis_gravity;
-        let k = self.legs.len();
-
-        // Cost.
-        self.h.fill(0.0);
-        self.g.fill(0.0);
-        self.add_task(&com_task(opt, terms, state, targets), opt.w_com);
-        self.add_task(&base_task(opt, terms, state, targets), opt.w_base);
-        for leg in 0..4 {
-            if !self.stance[leg] {
-                self.add_task(&swing_task(opt, terms, state, targets, leg), opt.w_swing);
-            }
-        }
-        let qdd_post = posture_acceleration(opt, state, targets);
-        for (i, a) in qdd_post.iter().enumerate() {
-            self.h[(NB + i, NB + i)] += opt.w_posture;
-            self.g[NB + i] -= opt.w_posture * a;
-        }
-        for c in NDOF..NDOF + 3 * k {
-            self.h[(c, c)] += opt.w_force;
-        }
-
-        // Equalities: base rows, then 3 no-acceleration rows per stance foot.
-        self.a_eq.fill(0.0);
-        self.a_eq.view_mut((0, 0), (NB, NDOF)).copy_from(&m.fixed_rows::<NB>(0));
-        for r in 0..NB {
-            self.b_eq[r] = -hv[r];
-        }
-        for (i, &leg) in self.legs.iter().enumerate() {
-            let j = &terms.feet[leg];
-            let col = NDOF + 3 * i;
-            for r in 0..NB {
-                for a in 0..3 {
-                    self.a_eq[(r, col + a)] = -j[(a, r)];
-                }
-            }
-            let row = NB + 3 * i;
-            self.a_eq.view_mut((row, 0), (3, NDOF)).copy_from(j);
-            for a in 0..3 {
-                self.b_eq[row + a] = -terms.feet_bias[leg][a];
-            }
-        }
-
-        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows.
-        self.a_in.fill(0.0);
-        self.b_in.fill(0.0);
-        let c = opt.friction / std::f64::consts::SQRT_2;
-        for i in 0..k {
-            let (row, col) = (5 * i, NDOF + 3 * i);
-            for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
-                self.a_in[(row + face, col + axis)] = sign;
-                self.a_in[(row + face, col + 2)] = -c;
-            }
-            self.a_in[(row + 4, col + 2)] = -1.0;
-            self.b_in[row + 4] = -opt.min_normal_force;
-        }
-        let t0 = 5 * k;
-        for jt in 0..NJ {
-            let (up, lo) = (t0 + jt, t0 + NJ + jt);
-            for cq in 0..NDOF {
-                let v = m[(NB + jt, cq)];
-                self.a_in[(up, cq)] = v;
-                self.a_in[(lo, cq)] = -v;
-            }
-            for (i, &leg) in self.legs.iter().enumerate() {
-                for a in 0..3 {
-                    let v = terms.feet[leg][(a, NB + jt)];
-                    self.a_in[(up, NDOF + 3 * i + a)] = -v;
-                    self.a_in[(lo, NDOF + 3 * i + a)] = v;
-                }
-            }
-            self.b_in[up] = opt.torque_limits[jt] - hv[NB + jt];
-            self.b_in[lo] = opt.torque_limits[jt] + hv[NB + jt];
-        }
-    }
-
-    /// Hands the filled matrices to the problem (built on the first call of a stance set).
-    fn sync(&mut self) -> Result<&QpProblem, QpError> {
+    /// The problem with this data: overwritten in place, or built (and validated) the first time.
+    fn problem(&mut self) -> Result<&QpProblem, QpError> {
         match &mut self.problem {
             Some(p) => {
                 p.update_h(&self.h)?;
@@ -517,6 +644,231 @@ impl Workspace {
             }
         }
         Ok(self.problem.as_ref().expect("problem built above"))
+    }
+}
+
+/// The QP's rows for one stance set (see the module docs for the row layout) over
+/// `z = [q̈_j (12), f (3 per stance foot)]`, and the solver's QP made from them.
+#[derive(Debug, Clone)]
+struct Workspace {
+    stance: [bool; 4],
+    /// The stance legs, in LEGS order; force of `legs[i]` at columns `12 + 3i ..`.
+    legs: Vec<usize>,
+    /// The tasks' rows `A P` (3 a task, column-major), their weights and right-hand sides
+    /// `b − A p₀`; `task_count` rows are used.
+    tasks: DMatrix<f64>,
+    task_weight: Vec<f64>,
+    task_rhs: Vec<f64>,
+    task_count: usize,
+    /// The regularizations `½ Σ_i d_i (z_i − t_i)²`: posture on the joints, force on `f`.
+    diag_weight: Vec<f64>,
+    diag_target: Vec<f64>,
+    a_eq: DMatrix<f64>,
+    b_eq: DVector<f64>,
+    a_in: DMatrix<f64>,
+    b_in: DVector<f64>,
+    /// The base rows solved for `q̈_b` at this step's data.
+    elim: Elimination,
+    /// `z = Z w + ẑ₀` of this step.
+    stance_rows: StanceElimination,
+    /// The solver's QP over the 12 free variables (stance rows eliminated).
+    reduced_qp: SolverData,
+    /// The solver's QP over `z` with the stance rows as equalities, when they do not eliminate.
+    full_qp: SolverData,
+    /// This step's QP is `reduced_qp`.
+    reduced: bool,
+}
+
+impl Workspace {
+    fn new(stance: [bool; 4]) -> Workspace {
+        let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+        let k = legs.len();
+        let n = NJ + 3 * k;
+        let (m_eq, m_in) = (3 * k, 5 * k + 2 * NJ);
+        let task_rows = 3 * (2 + 4 - k);
+        Workspace {
+            stance,
+            legs,
+            tasks: DMatrix::zeros(task_rows, n),
+            task_weight: vec![0.0; task_rows],
+            task_rhs: vec![0.0; task_rows],
+            task_count: 0,
+            diag_weight: vec![0.0; n],
+            diag_target: vec![0.0; n],
+            a_eq: DMatrix::zeros(m_eq, n),
+            b_eq: DVector::zeros(m_eq),
+            a_in: DMatrix::zeros(m_in, n),
+            b_in: DVector::zeros(m_in),
+            elim: Elimination::default(),
+            stance_rows: StanceElimination::default(),
+            reduced_qp: SolverData::new(n - m_eq, 0, m_in, task_rows),
+            full_qp: SolverData::new(n, m_eq, m_in, task_rows),
+            reduced: false,
+        }
+    }
+
+    /// Adds `½ w ‖J q̈ − b‖² = ½ w ‖J P z − (b − J p₀)‖²` to the cost (its 3 rows).
+    fn add_task(&mut self, task: &Task, w: f64) {
+        let a_b = task.jacobian.fixed_columns::<NB>(0).into_owned();
+        let a_j = task.jacobian.fixed_columns::<NJ>(NB).into_owned();
+        let row = self.task_count;
+        self.elim.rows(&a_b, &a_j, self.legs.len(), &mut self.tasks, row);
+        let rhs = task.target - a_b * self.elim.y0;
+        for a in 0..3 {
+            self.task_weight[row + a] = w;
+            self.task_rhs[row + a] = rhs[a];
+        }
+        self.task_count += 3;
+    }
+
+    /// Fills the rows over `z` in place; false when `M_bb` does not factor.
+    fn fill(&mut self, opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> bool {
+        let Some(elim) = Elimination::new(terms, &self.legs) else { return false };
+        self.elim = elim;
+        let m = &terms.mass_matrix;
+        let hv = &terms.coriolis_gravity;
+        let k = self.legs.len();
+
+        // Cost.
+        self.task_count = 0;
+        self.add_task(&com_task(opt, terms, state, targets), opt.w_com);
+        self.add_task(&base_task(opt, terms, state, targets), opt.w_base);
+        for leg in 0..4 {
+            if !self.stance[leg] {
+                self.add_task(&swing_task(opt, terms, state, targets, leg), opt.w_swing);
+            }
+        }
+        let qdd_post = posture_acceleration(opt, state, targets);
+        for (i, a) in qdd_post.iter().enumerate() {
+            self.diag_weight[i] = opt.w_posture;
+            self.diag_target[i] = *a;
+        }
+        for c in NJ..NJ + 3 * k {
+            self.diag_weight[c] = opt.w_force;
+            self.diag_target[c] = 0.0;
+        }
+
+        // Equalities: 3 no-acceleration rows per stance foot, J_i P z = −J̇_i v − J_i p₀.
+        for (i, &leg) in self.legs.iter().enumerate() {
+            let j = &terms.feet[leg];
+            let j_b = j.fixed_columns::<NB>(0).into_owned();
+            self.elim.rows(&j_b, &j.fixed_columns::<NJ>(NB).into_owned(), k, &mut self.a_eq, 3 * i);
+            let rhs = -terms.feet_bias[leg] - j_b * self.elim.y0;
+            self.b_eq.fixed_rows_mut::<3>(3 * i).copy_from(&rhs);
+        }
+
+        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows
+        // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f (the lower 12
+        // rows are the upper ones negated; the solver's rows are mirrored the same way).
+        self.a_in.fill(0.0);
+        self.b_in.fill(0.0);
+        let c = opt.friction / std::f64::consts::SQRT_2;
+        for i in 0..k {
+            let (row, col) = (5 * i, NJ + 3 * i);
+            for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
+                self.a_in[(row + face, col + axis)] = sign;
+                self.a_in[(row + face, col + 2)] = -c;
+            }
+            self.a_in[(row + 4, col + 2)] = -1.0;
+            self.b_in[row + 4] = -opt.min_normal_force;
+        }
+        let t0 = 5 * k;
+        let m_jb = m.fixed_view::<NJ, NB>(NB, 0).into_owned();
+        self.elim.rows(&m_jb, &m.fixed_view::<NJ, NJ>(NB, NB).into_owned(), k, &mut self.a_in, t0);
+        for (i, &leg) in self.legs.iter().enumerate() {
+            let mut block = self.a_in.fixed_view_mut::<NJ, 3>(t0, NJ + 3 * i);
+            block -= terms.feet[leg].fixed_columns::<NJ>(NB).transpose();
+        }
+        let offset = m_jb * self.elim.y0 + hv.fixed_rows::<NJ>(NB);
+        let m_in = self.b_in.len();
+        for col in self.a_in.as_mut_slice().chunks_exact_mut(m_in) {
+            let (up, lo) = col[t0..].split_at_mut(NJ);
+            lo.iter_mut().zip(up.iter()).for_each(|(l, u)| *l = -*u);
+        }
+        for jt in 0..NJ {
+            self.b_in[t0 + jt] = opt.torque_limits[jt] - offset[jt];
+            self.b_in[t0 + NJ + jt] = opt.torque_limits[jt] + offset[jt];
+        }
+        true
+    }
+
+    /// The solver's QP of this step: over the 12 free variables when the stance rows eliminate
+    /// (the usual case), else over `z` with them as equalities. With `z = Z w + ẑ₀`:
+    /// `H = Σ_rows w (A Z)ᵀ (A Z) + Zᵀ D Z`, `g = −Σ_rows w (A Z)ᵀ (b − A ẑ₀) + Zᵀ D (ẑ₀ − t)`,
+    /// `A_w = A_in Z`, `b_w = b_in − A_in ẑ₀`.
+    fn sync(&mut self) -> Result<&QpProblem, QpError> {
+        let n = self.diag_weight.len();
+        self.reduced = self.stance_rows.factor(&self.a_eq, &self.b_eq);
+        if !self.reduced {
+            self.stance_rows.identity(n);
+        }
+        let e = &self.stance_rows;
+        let qp = if self.reduced { &mut self.reduced_qp } else { &mut self.full_qp };
+        if !self.reduced {
+            qp.a_eq.copy_from(&self.a_eq);
+            qp.b_eq.copy_from(&self.b_eq);
+        }
+        let nw = e.free.len();
+        let (nt, tr) = (self.task_count, self.tasks.nrows());
+        // The tasks' rows: A Z and the right-hand sides b − A ẑ₀.
+        e.times_z(self.tasks.as_slice(), tr, nt, qp.rows.as_mut_slice(), tr);
+        let mut rhs = [0.0; 18];
+        let rhs = &mut rhs[..nt];
+        rhs.copy_from_slice(&self.task_rhs[..nt]);
+        for (&z, &d) in e.z0.iter().zip(&e.dep) {
+            rhs.iter_mut().zip(&self.tasks.as_slice()[d * tr..d * tr + nt]).for_each(|(o, v)| *o -= z * v);
+        }
+        // H's lower triangle and g from the task rows (column-major, `tr` values a column).
+        let rows = qp.rows.as_slice();
+        let mut weighted = [0.0; 18];
+        for c in 0..nw {
+            let col = &rows[c * tr..c * tr + nt];
+            for ((wt, v), w) in weighted.iter_mut().zip(col).zip(&self.task_weight) {
+                *wt = w * v;
+            }
+            for r in c..nw {
+                let other = &rows[r * tr..r * tr + nt];
+                qp.h[(r, c)] = weighted[..nt].iter().zip(other).map(|(a, b)| a * b).sum::<f64>();
+            }
+            qp.g[c] = -weighted[..nt].iter().zip(rhs.iter()).map(|(a, b)| a * b).sum::<f64>();
+        }
+        // + Zᵀ D Z (D diagonal) and Zᵀ D (ẑ₀ − t).
+        let me = e.dep.len();
+        let mut dz = [0.0; 30];
+        let dz = &mut dz[..n];
+        for ((v, w), t) in dz.iter_mut().zip(&self.diag_weight).zip(&self.diag_target) {
+            *v = -w * t;
+        }
+        for (&z, &d) in e.z0.iter().zip(&e.dep) {
+            dz[d] += self.diag_weight[d] * z;
+        }
+        for c in 0..nw {
+            qp.h[(c, c)] += self.diag_weight[e.free[c]];
+            let mc = &e.m[c * me..(c + 1) * me];
+            for r in c..nw {
+                let mr = &e.m[r * me..(r + 1) * me];
+                let v: f64 = mc.iter().zip(mr).zip(&e.dep).map(|((a, b), &d)| a * self.diag_weight[d] * b).sum();
+                qp.h[(r, c)] += v;
+            }
+            qp.g[c] += e.tr_z(dz, c);
+        }
+        qp.h.fill_upper_triangle_with_lower_triangle();
+        // The rows: friction and the upper torque rows through Z, the lower ones mirrored.
+        let m_in = self.b_in.len();
+        let t0 = 5 * self.legs.len();
+        e.times_z(self.a_in.as_slice(), m_in, t0 + NJ, qp.a_in.as_mut_slice(), m_in);
+        for col in qp.a_in.as_mut_slice().chunks_exact_mut(m_in) {
+            let (up, lo) = col[t0..].split_at_mut(NJ);
+            lo.iter_mut().zip(up.iter()).for_each(|(l, u)| *l = -*u);
+        }
+        qp.b_in.copy_from(&self.b_in);
+        e.sub_times_z0(self.a_in.as_slice(), m_in, qp.b_in.as_mut_slice());
+        qp.problem()
+    }
+
+    /// `z = [q̈_j, f]` of the solver's solution.
+    fn z(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.stance_rows.expand(x, self.diag_weight.len())
     }
 }
 
@@ -570,12 +922,18 @@ impl Wbc {
             self.solver.clear_warm_start();
         }
         let ws = self.workspace.as_mut().expect("workspace set above");
-        ws.fill(&self.options, terms, state, targets);
+        if !ws.fill(&self.options, terms, state, targets) {
+            let m_bb = terms.mass_matrix.fixed_view::<NB, NB>(0, 0);
+            let status =
+                if m_bb.iter().all(|v| v.is_finite()) { QpStatus::NumericalError } else { QpStatus::InvalidData };
+            return Err(WbcError::NotSolved { status, stance, warm_started: false });
+        }
         let result = match ws.sync() {
             Ok(problem) => self.solver.solve(problem),
             Err(QpError::NonFinite { .. }) => {
                 // Non-finite data on a first build: no problem exists to solve.
-                ws.problem = None;
+                ws.reduced_qp.problem = None;
+                ws.full_qp.problem = None;
                 return Err(WbcError::NotSolved { status: QpStatus::InvalidData, stance, warm_started: false });
             }
             Err(e) => return Err(e.into()),
@@ -584,11 +942,11 @@ impl Wbc {
         let Some(sol) = result.solution else {
             return Err(WbcError::NotSolved { status: result.status, stance, warm_started });
         };
-        let x = &sol.x;
-        let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+        let z = &ws.z(&sol.x);
+        let qdd = ws.elim.qdd(z, ws.legs.len());
         let mut forces = [[0.0; 3]; 4];
         for (i, &leg) in ws.legs.iter().enumerate() {
-            forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+            forces[leg] = [z[NJ + 3 * i], z[NJ + 3 * i + 1], z[NJ + 3 * i + 2]];
         }
         let tau = joint_torques(terms, &qdd, &forces, &stance, &self.options.torque_limits);
         Ok(WbcOutput {
@@ -615,4 +973,251 @@ fn joint_torques(
         gen -= terms.feet[leg].transpose() * Vector3::from(forces[leg]);
     }
     std::array::from_fn(|j| gen[NB + j].clamp(-limits[j], limits[j]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadgait_qp::QpStatus;
+
+    /// The QP before the elimination, over `x = [q̈ (18), f (3k)]`, with the 6 base rows and the
+    /// stance feet's no-acceleration rows as equalities and the torque rows on `(q̈, f)`: the
+    /// reference the eliminated QP must reproduce (same optimum).
+    fn full_problem(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> QpProblem {
+        let legs: Vec<usize> = (0..4).filter(|&l| targets.stance[l]).collect();
+        let k = legs.len();
+        let n = NDOF + 3 * k;
+        let (m, hv) = (&terms.mass_matrix, &terms.coriolis_gravity);
+        let mut h = DMatrix::zeros(n, n);
+        let mut g = DVector::zeros(n);
+        let mut tasks = vec![(com_task(opt, terms, state, targets), opt.w_com)];
+        tasks.push((base_task(opt, terms, state, targets), opt.w_base));
+        for leg in (0..4).filter(|&l| !targets.stance[l]) {
+            tasks.push((swing_task(opt, terms, state, targets, leg), opt.w_swing));
+        }
+        for (t, w) in &tasks {
+            let mut hq = h.fixed_view_mut::<NDOF, NDOF>(0, 0);
+            hq += *w * t.jacobian.transpose() * t.jacobian;
+            let mut gq = g.fixed_rows_mut::<NDOF>(0);
+            gq -= *w * t.jacobian.transpose() * t.target;
+        }
+        for (i, a) in posture_acceleration(opt, state, targets).iter().enumerate() {
+            h[(NB + i, NB + i)] += opt.w_posture;
+            g[NB + i] -= opt.w_posture * a;
+        }
+        for c in NDOF..n {
+            h[(c, c)] += opt.w_force;
+        }
+        let mut a_eq = DMatrix::zeros(NB + 3 * k, n);
+        let mut b_eq = DVector::zeros(NB + 3 * k);
+        a_eq.view_mut((0, 0), (NB, NDOF)).copy_from(&m.fixed_rows::<NB>(0));
+        for r in 0..NB {
+            b_eq[r] = -hv[r];
+        }
+        for (i, &leg) in legs.iter().enumerate() {
+            let j = &terms.feet[leg];
+            for r in 0..NB {
+                for a in 0..3 {
+                    a_eq[(r, NDOF + 3 * i + a)] = -j[(a, r)];
+                }
+            }
+            a_eq.view_mut((NB + 3 * i, 0), (3, NDOF)).copy_from(j);
+            for a in 0..3 {
+                b_eq[NB + 3 * i + a] = -terms.feet_bias[leg][a];
+            }
+        }
+        let mut a_in = DMatrix::zeros(5 * k + 2 * NJ, n);
+        let mut b_in = DVector::zeros(5 * k + 2 * NJ);
+        let c = opt.friction / std::f64::consts::SQRT_2;
+        for i in 0..k {
+            let (row, col) = (5 * i, NDOF + 3 * i);
+            for (face, (axis, sign)) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)].into_iter().enumerate() {
+                a_in[(row + face, col + axis)] = sign;
+                a_in[(row + face, col + 2)] = -c;
+            }
+            a_in[(row + 4, col + 2)] = -1.0;
+            b_in[row + 4] = -opt.min_normal_force;
+        }
+        for jt in 0..NJ {
+            let (up, lo) = (5 * k + jt, 5 * k + NJ + jt);
+            for cq in 0..NDOF {
+                a_in[(up, cq)] = m[(NB + jt, cq)];
+                a_in[(lo, cq)] = -m[(NB + jt, cq)];
+            }
+            for (i, &leg) in legs.iter().enumerate() {
+                for a in 0..3 {
+                    a_in[(up, NDOF + 3 * i + a)] = -terms.feet[leg][(a, NB + jt)];
+                    a_in[(lo, NDOF + 3 * i + a)] = terms.feet[leg][(a, NB + jt)];
+                }
+            }
+            b_in[up] = opt.torque_limits[jt] - hv[NB + jt];
+            b_in[lo] = opt.torque_limits[jt] + hv[NB + jt];
+        }
+        QpProblem::new(h, g, a_eq, b_eq, a_in, b_in).expect("valid full problem")
+    }
+
+    /// A pseudo-random number in [-1, 1) (LCG).
+    fn rand(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+
+    /// A random robot-like instance: a 30 kg base with feet under its corners (base Jacobian
+    /// columns `[−[r]×, I]`), random well-conditioned leg blocks, a random symmetric positive
+    /// definite mass matrix coupling everything, gravity and random biases.
+    fn instance(seed: u64) -> (WbcTerms, WbcState, WbcTargets) {
+        let mut s = seed;
+        let mut r = || rand(&mut s);
+        let mass = 30.0;
+        let coupling = SMatrix::<f64, NDOF, NDOF>::from_fn(|_, _| 0.3 * r());
+        let mut mass_matrix = coupling * coupling.transpose();
+        for i in 0..NDOF {
+            mass_matrix[(i, i)] += match i {
+                0..3 => 1.0 + 0.5 * r(),
+                3..6 => mass,
+                _ => 0.05 + 0.02 * r(),
+            };
+        }
+        let feet_at = [[0.35, 0.2, -0.45], [-0.35, 0.2, -0.45], [0.35, -0.2, -0.45], [-0.35, -0.2, -0.45]];
+        let feet = std::array::from_fn(|leg| {
+            let p: [f64; 3] = feet_at[leg];
+            let mut j = Jac::zeros();
+            let skew = Matrix3::new(0.0, -p[2], p[1], p[2], 0.0, -p[0], -p[1], p[0], 0.0);
+            j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew));
+            j.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+            for a in 0..3 {
+                for b in 0..3 {
+                    j[(a, NB + 3 * leg + b)] = if a == b { 0.4 } else { 0.0 } + 0.1 * r();
+                }
+            }
+            j
+        });
+        let com_off = Vector3::new(0.05 * r(), 0.05 * r(), 0.0);
+        let weight = Vector3::new(0.0, 0.0, mass * 9.81);
+        let mut coriolis_gravity = SVector::<f64, NDOF>::from_fn(|i, _| if i >= NB { 0.5 * r() } else { 0.0 });
+        coriolis_gravity.fixed_rows_mut::<3>(0).copy_from(&com_off.cross(&weight));
+        coriolis_gravity.fixed_rows_mut::<3>(3).copy_from(&weight);
+        let mut com = Jac::zeros();
+        com.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+        for a in 0..3 {
+            for c in 0..NDOF {
+                com[(a, c)] += 0.02 * r();
+            }
+        }
+        let mut base_angular = Jac::zeros();
+        base_angular.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        let bias = |r: &mut dyn FnMut() -> f64| Vector3::new(0.05 * r(), 0.05 * r(), 0.05 * r());
+        let terms = WbcTerms {
+            mass_matrix,
+            coriolis_gravity,
+            feet,
+            feet_bias: std::array::from_fn(|_| bias(&mut r)),
+            com,
+            com_bias: bias(&mut r),
+            base_angular,
+            base_angular_bias: bias(&mut r),
+        };
+        let state = WbcState {
+            com: [0.01 * r(), 0.01 * r(), 0.45 + 0.01 * r()],
+            com_vel: [0.1 * r(), 0.1 * r(), 0.02 * r()],
+            base_rotation: *Rotation3::from_euler_angles(0.02 * r(), 0.02 * r(), 0.1 * r()).matrix(),
+            base_angular_velocity: [0.1 * r(), 0.1 * r(), 0.1 * r()],
+            feet: std::array::from_fn(|leg| [feet_at[leg][0], feet_at[leg][1], 0.0]),
+            feet_vel: std::array::from_fn(|_| [0.1 * r(), 0.1 * r(), 0.1 * r()]),
+            joint_q: std::array::from_fn(|_| 0.5 * r()),
+            joint_dq: std::array::from_fn(|_| r()),
+        };
+        let targets = WbcTargets {
+            stance: [true; 4],
+            com: [0.0, 0.0, 0.45],
+            com_vel: [0.2, 0.0, 0.0],
+            com_acc: [0.5 * r(), 0.5 * r(), 0.0],
+            yaw: 0.05 * r(),
+            yaw_rate: 0.1 * r(),
+            attitude: [0.0; 2],
+            feet: std::array::from_fn(|leg| [feet_at[leg][0] + 0.02 * r(), feet_at[leg][1], 0.03]),
+            feet_vel: std::array::from_fn(|_| [0.3 * r(), 0.0, 0.2 * r()]),
+            feet_acc: [[0.0; 3]; 4],
+            posture: std::array::from_fn(|_| 0.5 * r()),
+        };
+        (terms, state, targets)
+    }
+
+    /// Solves `(terms, state, targets)` with the WBC and the full form; false when neither solves
+    /// (a random instance may be infeasible), else asserts they agree (accelerations, forces,
+    /// torques) and returns whether a torque limit binds. `reduced`: the path the WBC must take.
+    fn same_optimum(
+        opt: &WbcOptions,
+        terms: &WbcTerms,
+        state: &WbcState,
+        targets: &WbcTargets,
+        reduced: bool,
+    ) -> Option<bool> {
+        let stance = targets.stance;
+        let full = Solver::default().solve(&full_problem(opt, terms, state, targets));
+        let mut wbc = Wbc::new(*opt).expect("options");
+        let Ok(out) = wbc.step(terms, state, targets) else {
+            assert!(!full.status.is_solved(), "{stance:?}: only the full QP solved");
+            return None;
+        };
+        assert_eq!(wbc.workspace.as_ref().map(|w| w.reduced), Some(reduced), "{stance:?}: the other path ran");
+        assert_eq!(full.status, QpStatus::Solved, "{stance:?}");
+        let x = full.x().expect("solved");
+        let qdd = SVector::<f64, NDOF>::from_fn(|r, _| x[r]);
+        let scale = 1.0 + qdd.amax();
+        assert!((out.qdd - qdd).amax() < 1e-7 * scale, "{stance:?}: q̈ {}", (out.qdd - qdd).amax());
+        let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
+        let mut forces = [[0.0; 3]; 4];
+        for (i, &leg) in legs.iter().enumerate() {
+            forces[leg] = [x[NDOF + 3 * i], x[NDOF + 3 * i + 1], x[NDOF + 3 * i + 2]];
+        }
+        for (leg, (got, want)) in out.forces.iter().zip(&forces).enumerate() {
+            for (a, b) in got.iter().zip(want) {
+                assert!((a - b).abs() < 1e-6 * (1.0 + b.abs()), "{stance:?} foot {leg}: {a} vs {b}");
+            }
+        }
+        let tau = joint_torques(terms, &qdd, &forces, &stance, &opt.torque_limits);
+        assert!(out.tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-6), "{stance:?}: {:?} vs {tau:?}", out.tau);
+        Some(tau.iter().zip(&opt.torque_limits).any(|(t, l)| (t.abs() - l).abs() < 1e-6))
+    }
+
+    /// The QP the solver gets (base rows solved for `q̈_b`, stance rows for `3k` variables) has
+    /// the optimum of the full one: the same accelerations, forces and torques on random
+    /// instances, for four, two (a trot's diagonals) and three stance feet, with the torque
+    /// limits loose and binding.
+    #[test]
+    fn eliminated_qp_has_the_full_qps_optimum() {
+        let stances = [[true; 4], [true, false, false, true], [false, true, true, false], [true, true, true, false]];
+        let (mut binding, mut solved) = (0, 0);
+        for seed in 1..=6u64 {
+            for stance in stances {
+                for limit in [80.0, 12.0] {
+                    let (terms, state, targets) = instance(seed);
+                    let targets = WbcTargets { stance, ..targets };
+                    let opt = WbcOptions { torque_limits: [limit; 12], ..WbcOptions::default() };
+                    if let Some(b) = same_optimum(&opt, &terms, &state, &targets, true) {
+                        solved += 1;
+                        binding += usize::from(b);
+                    }
+                }
+            }
+        }
+        assert!(solved >= 40 && binding >= 4, "{solved} of 48 cases solved, {binding} with a binding torque limit");
+    }
+
+    /// Stance rows that do not eliminate (two stance feet with the same rows: rank 3 of 6) go to
+    /// the solver as equalities, whose QR drops the repeated rows: still the full form's optimum.
+    #[test]
+    fn dependent_stance_rows_go_to_the_solver_as_equalities() {
+        let (mut terms, state, targets) = instance(3);
+        let stance = [true, false, false, true];
+        for leg in [0, 3] {
+            terms.feet[leg].fixed_columns_mut::<NJ>(NB).fill(0.0);
+        }
+        terms.feet[3] = terms.feet[0];
+        terms.feet_bias[3] = terms.feet_bias[0];
+        let targets = WbcTargets { stance, ..targets };
+        let solved = same_optimum(&WbcOptions::default(), &terms, &state, &targets, false);
+        assert!(solved.is_some(), "the degenerate instance did not solve");
+    }
 }

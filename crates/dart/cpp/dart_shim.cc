@@ -142,6 +142,209 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
   return com / total;
 }
 
+// [a]x, the cross-product matrix: [a]x b = a x b.
+Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d m;
+  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return m;
+}
+
+// Joint-space mass matrix M (kDofs x kDofs, row-major into `out`) by the composite-rigid-body
+// algorithm (Featherstone, Rigid Body Dynamics Algorithms, ch. 6). A body's inertia about its
+// frame's origin is kept as (m, h = m c, J): mass, first moment and rotational inertia about
+// the origin, in the body's frame; its spatial inertia ([angular; linear], DART's order) is
+//   G = [J, [h]x; -[h]x, m I].
+// The composite of a body's subtree moves to its parent's frame (child pose R, p there) as
+//   m' = m,  h' = R h + m p,  J' = R J R^T - [R h]x [p]x - [p]x [R h]x - m [p]x [p]x
+// (the shifted-origin form of the parallel-axis theorem). With S_b the relative Jacobian of
+// body b's parent joint (b's frame) and C_b its subtree's composite,
+//   M[dofs b, dofs b] = S_b^T C_b S_b,  M[dofs a, dofs b] = S_a^T F_a,
+// F_b = C_b S_b carried up the chain to each ancestor a as a wrench (f' = R f,
+// n' = R n + p x f'). Skeleton::getMassMatrix gives the same matrix to rounding (a test
+// compares them, 1e-12 relative) through one inverse-dynamics pass per DOF, about 700k
+// instructions a call here against some 20k. Needs parents indexed before their children
+// (DART's skeleton order).
+template <std::size_t N>
+void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& out) {
+  static_assert(N == kDofs * kDofs, "mass matrix array");
+  const std::size_t nb = skel.getNumBodyNodes();
+  if (nb > kMaxBodies) throw std::runtime_error("mass matrix: too many bodies");
+  if (skel.getNumDofs() != kDofs) throw std::runtime_error("mass matrix: needs " + std::to_string(kDofs) + " DOFs");
+  std::array<double, kMaxBodies> mass;
+  std::array<Eigen::Vector3d, kMaxBodies> moment;
+  std::array<Eigen::Matrix3d, kMaxBodies> rot;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const double m = b->getMass();
+    const Eigen::Vector3d c = b->getLocalCOM();
+    mass[i] = m;
+    moment[i] = m * c;
+    // About the origin: the moment about the CoM plus m (|c|^2 I - c c^T).
+    rot[i] = b->getInertia().getMoment() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+  }
+  for (std::size_t i = nb; i-- > 0;) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* parent = b->getParentBodyNode();
+    if (parent == nullptr) continue;
+    const std::size_t p = parent->getIndexInSkeleton();
+    if (p >= i) throw std::runtime_error("mass matrix: a parent indexed after its child");
+    const Eigen::Isometry3d& t = b->getRelativeTransform();
+    const Eigen::Matrix3d& r = t.linear();
+    const Eigen::Vector3d rh = r * moment[i];
+    const Eigen::Matrix3d px = skew(t.translation());
+    const Eigen::Matrix3d hx = skew(rh);
+    mass[p] += mass[i];
+    moment[p] += rh + mass[i] * t.translation();
+    rot[p] += r * rot[i] * r.transpose() - hx * px - px * hx - mass[i] * px * px;
+  }
+  out.fill(0.0);
+  // A joint has at most 6 DOFs (the free joint): fixed-capacity blocks, no heap. DOFs of a joint
+  // are consecutive in the skeleton (checked).
+  using Block = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, 6>;
+  std::array<Block, kMaxBodies> jac;
+  std::array<std::size_t, kMaxBodies> first;
+  std::array<std::size_t, kMaxBodies> parent;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* p = b->getParentBodyNode();
+    parent[i] = p == nullptr ? kMaxBodies : p->getIndexInSkeleton();
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n == 0) {
+      jac[i].resize(6, 0);
+      continue;
+    }
+    jac[i] = joint->getRelativeJacobian();
+    first[i] = joint->getIndexInSkeleton(0);
+    if (first[i] + n > kDofs || joint->getIndexInSkeleton(n - 1) != first[i] + n - 1) {
+      throw std::runtime_error("mass matrix: a joint's DOFs are not consecutive in the skeleton");
+    }
+  }
+  for (std::size_t i = 0; i < nb; ++i) {
+    const Block& s = jac[i];
+    const Eigen::Index n = s.cols();
+    if (n == 0) continue;
+    const Eigen::Matrix3d hx = skew(moment[i]);
+    Block f(6, n);
+    f.topRows<3>().noalias() = rot[i] * s.topRows<3>() + hx * s.bottomRows<3>();
+    f.bottomRows<3>().noalias() = mass[i] * s.bottomRows<3>() - hx * s.topRows<3>();
+    for (std::size_t a = i;;) {
+      const Block& sa = jac[a];
+      for (Eigen::Index r = 0; r < sa.cols(); ++r) {
+        for (Eigen::Index c = 0; c < n; ++c) {
+          const std::size_t row = first[a] + static_cast<std::size_t>(r);
+          const std::size_t col = first[i] + static_cast<std::size_t>(c);
+          const double v = sa.col(r).dot(f.col(c));
+          out[row * kDofs + col] = v;
+          out[col * kDofs + row] = v;
+        }
+      }
+      if (parent[a] == kMaxBodies) break;
+      const Eigen::Isometry3d& t = skel.getBodyNode(a)->getRelativeTransform();
+      for (Eigen::Index c = 0; c < n; ++c) {
+        const Eigen::Vector3d force = t.linear() * f.col(c).tail<3>();
+        const Eigen::Vector3d torque = t.linear() * f.col(c).head<3>() + t.translation().cross(force);
+        f.col(c) << torque, force;
+      }
+      a = parent[a];
+    }
+  }
+}
+
+// Coriolis + gravity h (kDofs, into `h`) and the Jacobians' rates J-dot v (into `bias`: CoM
+// linear (3), root angular (3), each tracked point's linear (3 each); world frame) in one
+// recursion over the bodies. Forward: each body's spatial acceleration at zero generalized
+// acceleration, dV_b = AdInvT(T_b, dV_parent) + (its joint's partial acceleration, DART's
+// cached ad(V, S q-dot) + S-dot q-dot), body frame. Backward: DART's inverse dynamics of
+// Skeleton::getCoriolisAndGravityForces with the same operations in the same order,
+//   F_b = G_b dV_b - G_b g_b - dad(V_b, G_b V_b) + sum over children dAdInvT(T_c, F_c),
+//   h[dofs b] = S_b^T F_b
+// (g_b gravity in b's frame), so h is DART's bit for bit (a test checks). The rates are the
+// classical accelerations at zero generalized acceleration of the points (offset o on body b:
+// R_b (a + alpha x o + w x (v + w x o)) with V_b = (w, v), dV_b = (alpha, a)), of the bodies'
+// CoMs (mass-weighted, for the CoM's) and of the root (R alpha): DART's getLinearAcceleration
+// and getCOMLinearAcceleration at zero accelerations to rounding (tested), without setting
+// the accelerations (two passes through every DOF) and reading them back per point.
+template <std::size_t N, std::size_t B>
+void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedPoint>& points,
+                std::array<double, N>& h, std::array<double, B>& bias) {
+  static_assert(N == kDofs && B == 6 + 3 * kPoints, "bias arrays");
+  const std::size_t nb = skel.getNumBodyNodes();
+  if (nb > kMaxBodies) throw std::runtime_error("bias terms: too many bodies");
+  if (points.size() != kPoints) throw std::runtime_error("bias terms: needs the tracked points");
+  std::array<Eigen::Vector6d, kMaxBodies> dv;
+  std::array<Eigen::Vector6d, kMaxBodies> force;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* parent = b->getParentBodyNode();
+    if (parent != nullptr) {
+      const std::size_t p = parent->getIndexInSkeleton();
+      if (p >= i) throw std::runtime_error("bias terms: a parent indexed after its child");
+      dv[i] = dart::math::AdInvT(b->getParentJoint()->getRelativeTransform(), dv[p]) + b->getPartialAcceleration();
+    } else {
+      dv[i] = b->getPartialAcceleration();
+    }
+  }
+  const Eigen::Vector3d& gravity = skel.getGravity();
+  h.fill(0.0);
+  for (std::size_t i = nb; i-- > 0;) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const Eigen::Matrix6d& inertia = b->getSpatialInertia();
+    Eigen::Vector6d fgravity;
+    if (b->getGravityMode()) {
+      fgravity = inertia * dart::math::AdInvRLinear(b->getWorldTransform(), gravity);
+    } else {
+      fgravity.setZero();
+    }
+    const Eigen::Vector6d& v = b->getSpatialVelocity();
+    force[i] = inertia * dv[i];
+    force[i] -= fgravity;
+    force[i] -= dart::math::dad(v, inertia * v);
+    for (std::size_t k = 0; k < b->getNumChildBodyNodes(); ++k) {
+      const BodyNode* child = b->getChildBodyNode(k);
+      force[i] += dart::math::dAdInvT(child->getParentJoint()->getRelativeTransform(),
+                                      force[child->getIndexInSkeleton()]);
+    }
+    const auto* joint = b->getParentJoint();
+    const std::size_t n = joint->getNumDofs();
+    if (n > 0) {
+      const Eigen::VectorXd cg = joint->getRelativeJacobian().transpose() * force[i];
+      for (std::size_t d = 0; d < n; ++d) {
+        const std::size_t at = joint->getIndexInSkeleton(d);
+        if (at >= kDofs) throw std::runtime_error("bias terms: DOF index out of range");
+        h[at] = cg[static_cast<Eigen::Index>(d)];
+      }
+    }
+  }
+  // Classical acceleration (world) of the point at offset o of body i.
+  const auto point_acc = [&](const BodyNode* b, const Eigen::Vector3d& o) -> Eigen::Vector3d {
+    const Eigen::Vector6d& v = b->getSpatialVelocity();
+    const Eigen::Vector6d& a = dv[b->getIndexInSkeleton()];
+    const Eigen::Vector3d w = v.head<3>();
+    const Eigen::Vector3d local = a.tail<3>() + a.head<3>().cross(o) + w.cross(v.tail<3>() + w.cross(o));
+    return b->getWorldTransform().linear() * local;
+  };
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    com += b->getMass() * point_acc(b, b->getLocalCOM());
+    total += b->getMass();
+  }
+  if (!(total > 0.0)) throw std::runtime_error("bias terms: the robot has no mass");
+  com /= total;
+  const BodyNode* root = skel.getRootBodyNode();
+  const Eigen::Vector3d root_w = root->getWorldTransform().linear() * dv[root->getIndexInSkeleton()].head<3>();
+  for (std::size_t r = 0; r < 3; ++r) {
+    bias[r] = com[static_cast<Eigen::Index>(r)];
+    bias[3 + r] = root_w[static_cast<Eigen::Index>(r)];
+  }
+  for (std::size_t k = 0; k < kPoints; ++k) {
+    const Eigen::Vector3d a = point_acc(points[k].body, points[k].offset);
+    for (std::size_t r = 0; r < 3; ++r) bias[6 + 3 * k + r] = a[static_cast<Eigen::Index>(r)];
+  }
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -720,41 +923,51 @@ RawState DartSim::read_state(bool with_com) const {
   }
 }
 
+// Everything the whole-body controller reads per physics step, into fixed arrays (no heap
+// allocation but DART's own temporaries): M by mass_matrix (DART's getMassMatrix to rounding),
+// h and J-dot v by bias_terms (one recursion), the CoM and point Jacobians by the one-pass
+// functions above (DART's build every body's spatial Jacobian first), the root's angular
+// Jacobian by DART.
 RawDynamics DartSim::read_dynamics() const {
+  try {
+    impl_->require_sizes("read_dynamics");
+    const auto& skel = impl_->robot;
+    RawDynamics d{};
+    mass_matrix(*skel, d.mass_matrix);
+    bias_terms(*skel, impl_->points, d.coriolis_gravity, d.bias);
+    com_jacobian(*skel, d.com_jacobian, 0);
+    copy_rows(d.base_angular_jacobian, 0, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
+    for (std::size_t k = 0; k < kPoints; ++k) {
+      point_jacobian(impl_->points[k], d.point_jacobians, 3 * kDofs * k);
+    }
+    return d;
+  } catch (...) {
+    rethrow_named("read_dynamics");
+  }
+}
+
+// DART's own Skeleton::getMassMatrix, row-major: the reference the shim's mass_matrix is tested
+// against (not for the loop: about 700k instructions a call).
+rust::Vec<double> DartSim::dart_mass_matrix() const {
+  rust::Vec<double> out;
+  push_vec(out, impl_->robot->getMassMatrix());
+  return out;
+}
+
+// DART's own h (getCoriolisAndGravityForces, 18) and J-dot v (classical accelerations at zero
+// generalized accelerations, set and put back: CoM linear, root angular, the points' linear),
+// the references bias_terms is tested against.
+rust::Vec<double> DartSim::dart_bias_terms() const {
   const auto& skel = impl_->robot;
-  RawDynamics d;
-  push_vec(d.mass_matrix, skel->getMassMatrix());
-  push_vec(d.coriolis_gravity, skel->getCoriolisAndGravityForces());
-  // The CoM and points' Jacobians by the one-pass functions above (DART's build every body's
-  // spatial Jacobian first), row-major like push_vec.
-  std::array<double, 3 * kDofs> com_j{};
-  com_jacobian(*skel, com_j, 0);
-  d.com_jacobian.reserve(com_j.size());
-  for (double v : com_j) d.com_jacobian.push_back(v);
-  push_vec(d.base_angular_jacobian,
-           skel->getAngularJacobian(skel->getRootBodyNode()));
-  std::array<double, 3 * kDofs * kPoints> point_j{};
-  for (std::size_t k = 0; k < impl_->points.size() && k < kPoints; ++k) {
-    point_jacobian(impl_->points[k], point_j, 3 * kDofs * k);
-  }
-  d.point_jacobians.reserve(3 * kDofs * impl_->points.size());
-  for (std::size_t i = 0; i < 3 * kDofs * std::min(impl_->points.size(), kPoints); ++i) {
-    d.point_jacobians.push_back(point_j[i]);
-  }
-  // The accelerations the Jacobians' rates give at the current velocities (J-dot v), world
-  // frame: CoM linear, root angular, then each tracked point's linear. With the generalized
-  // accelerations set to zero, DART's classical accelerations of the CoM, the root and the
-  // points are exactly J-dot v (one recursive pass over the bodies instead of a derivative
-  // Jacobian each); the accelerations are put back afterwards.
+  rust::Vec<double> out;
+  push_vec(out, skel->getCoriolisAndGravityForces());
   const Eigen::VectorXd saved = skel->getAccelerations();
   skel->setAccelerations(Eigen::VectorXd::Zero(saved.size()));
-  push_vec(d.bias, skel->getCOMLinearAcceleration());
-  push_vec(d.bias, skel->getRootBodyNode()->getAngularAcceleration());
-  for (const auto& p : impl_->points) {
-    push_vec(d.bias, p.body->getLinearAcceleration(p.offset));
-  }
+  push_vec(out, skel->getCOMLinearAcceleration());
+  push_vec(out, skel->getRootBodyNode()->getAngularAcceleration());
+  for (const auto& p : impl_->points) push_vec(out, p.body->getLinearAcceleration(p.offset));
   skel->setAccelerations(saved);
-  return d;
+  return out;
 }
 
 // Only what the per-step feedforward needs: h (Coriolis + gravity) and the
