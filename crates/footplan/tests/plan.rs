@@ -203,3 +203,35 @@ fn zero_steps_hold_the_initial_stance_and_bad_params_are_errors() {
     assert!(Footplan::new(&params(GaitKind::Walk, 0.1, f64::NEG_INFINITY, big_box(), 3)).is_err());
     assert!(Footplan::new(&params(GaitKind::Walk, 0.0, 0.0, big_box(), 3)).is_err());
 }
+
+/// A moved landing carries over the foot's standing steps and starts its next step, whose
+/// landing stays; the other feet and steps are untouched; a standing leg's move is an error.
+#[test]
+fn a_moved_foothold_carries_to_the_next_step_of_its_leg() {
+    let mut plan = Footplan::new(&params(GaitKind::Walk, 0.1, 0.0, big_box(), 8)).expect("valid");
+    let before = plan.clone();
+    let k = 1;
+    let leg = before.steps()[k].moving[0];
+    let i = leg.index();
+    let to = before.steps()[k].feet_after[i] + Vector2::new(0.03, -0.02);
+    plan.move_foothold(k, leg, to).expect("moves");
+    let next = (k + 1..before.steps().len()).find(|&j| before.steps()[j].moving.contains(&leg)).expect("a later step");
+    for (j, (a, b)) in before.steps().iter().zip(plan.steps()).enumerate() {
+        for l in Leg::ALL {
+            let n = l.index();
+            let moved_before = l == leg && j > k && j <= next;
+            let moved_after = l == leg && j >= k && j < next;
+            assert_eq!(
+                b.feet_before[n],
+                if moved_before { to } else { a.feet_before[n] },
+                "step {j} {} before",
+                l.name()
+            );
+            assert_eq!(b.feet_after[n], if moved_after { to } else { a.feet_after[n] }, "step {j} {} after", l.name());
+        }
+    }
+    let standing = Leg::ALL.into_iter().find(|l| !before.steps()[k].moving.contains(l)).expect("a standing leg");
+    assert!(plan.move_foothold(k, standing, to).is_err());
+    assert!(plan.move_foothold(99, leg, to).is_err());
+    assert!(plan.move_foothold(k, leg, Vector2::new(f64::NAN, 0.0)).is_err());
+}
