@@ -452,7 +452,8 @@ pub enum ControllerKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
-    /// `ik_pd` (default) or `wbc` (experimental: a torque-level whole-body QP every physics step).
+    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every physics step; its scenarios run
+    /// the MPC open loop, `mpc.feedback = false`).
     pub kind: ControllerKind,
     /// Joint stiffness, N m/rad.
     pub kp: f64,
