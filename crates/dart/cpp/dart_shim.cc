@@ -345,6 +345,29 @@ void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedP
   }
 }
 
+// The whole-body CoM (world, m) and its velocity (world, m/s) with the operations of DART's
+// Skeleton::getCOM and getCOMLinearVelocity in their order, so the same numbers bit for bit (a
+// test checks): sum over bodies of m_b (T_b c_b) and of m_b R_b (v_b + w_b x c_b) (c_b the
+// body's local CoM, (w_b, v_b) its spatial velocity), each over the total mass. DART reaches
+// each body's pose and velocity through its Frame API per body (about 40k instructions a call
+// of the two here, against some 4k).
+void com_and_velocity(const dart::dynamics::Skeleton& skel, Eigen::Vector3d& com, Eigen::Vector3d& vel) {
+  com.setZero();
+  vel.setZero();
+  for (std::size_t i = 0; i < skel.getNumBodyNodes(); ++i) {
+    const BodyNode* b = skel.getBodyNode(i);
+    const Eigen::Isometry3d t = b->getWorldTransform();
+    com += b->getMass() * (t * b->getLocalCOM());
+    Eigen::Vector6d v = b->getSpatialVelocity();
+    v.tail<3>().noalias() += v.head<3>().cross(b->getLocalCOM());
+    vel += b->getMass() * dart::math::AdR(t, v).tail<3>();
+  }
+  const double total = skel.getMass();
+  if (!(total > 0.0)) throw std::runtime_error("CoM: the robot has no mass");
+  com = com / total;
+  vel = vel / total;
+}
+
 void require_len(rust::Slice<const double> s, std::size_t n, const char* what) {
   if (s.size() != n) {
     throw std::runtime_error(std::string(what) + ": expected " +
@@ -885,8 +908,10 @@ RawState DartSim::read_state(bool with_com) const {
     copy_rows(s.base_lin_vel, 0, 1, root->getLinearVelocity());
     copy_rows(s.base_ang_vel, 0, 1, root->getAngularVelocity());
     if (with_com) {
-      copy_rows(s.com, 0, 1, skel->getCOM());
-      copy_rows(s.com_vel, 0, 1, skel->getCOMLinearVelocity());
+      Eigen::Vector3d com, vel;
+      com_and_velocity(*skel, com, vel);
+      copy_rows(s.com, 0, 1, com);
+      copy_rows(s.com_vel, 0, 1, vel);
     } else {
       s.com.fill(std::nan(""));
       s.com_vel.fill(std::nan(""));
@@ -951,6 +976,14 @@ RawDynamics DartSim::read_dynamics() const {
 rust::Vec<double> DartSim::dart_mass_matrix() const {
   rust::Vec<double> out;
   push_vec(out, impl_->robot->getMassMatrix());
+  return out;
+}
+
+// DART's own getCOM and getCOMLinearVelocity (6 values), the reference of com_and_velocity.
+rust::Vec<double> DartSim::dart_com() const {
+  rust::Vec<double> out;
+  push_vec(out, impl_->robot->getCOM());
+  push_vec(out, impl_->robot->getCOMLinearVelocity());
   return out;
 }
 

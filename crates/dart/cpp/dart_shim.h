@@ -47,6 +47,7 @@ class DartSim {
   RawDynamics read_dynamics() const;
   rust::Vec<double> dart_mass_matrix() const;
   rust::Vec<double> dart_bias_terms() const;
+  rust::Vec<double> dart_com() const;
   RawControl read_control() const;
   RawKinematics read_kinematics() const;
   RawPositions read_positions() const;

@@ -129,6 +129,7 @@ mod ffi {
         fn read_dynamics(self: &DartSim) -> Result<RawDynamics>;
         fn dart_mass_matrix(self: &DartSim) -> Vec<f64>;
         fn dart_bias_terms(self: &DartSim) -> Vec<f64>;
+        fn dart_com(self: &DartSim) -> Vec<f64>;
         fn read_control(self: &DartSim) -> Result<RawControl>;
         fn read_kinematics(self: &DartSim) -> Result<RawKinematics>;
         fn read_positions(self: &DartSim) -> Result<RawPositions>;
@@ -729,6 +730,15 @@ impl Sim {
         let m = self.inner.dart_mass_matrix();
         let p = self.perm;
         SMatrix::from_fn(|r, c| m.get(p[r] * NDOF + p[c]).copied().unwrap_or(f64::NAN))
+    }
+
+    /// DART's own whole-body CoM and CoM velocity (`getCOM`, `getCOMLinearVelocity`; m, m/s,
+    /// world): the reference of [`Sim::state`]'s `com` and `com_vel` (computed by the shim with
+    /// DART's operations in one pass). Not for a loop.
+    pub fn dart_com(&self) -> ([f64; 3], [f64; 3]) {
+        let raw = self.inner.dart_com();
+        let at = |i: usize| raw.get(i).copied().unwrap_or(f64::NAN);
+        ([at(0), at(1), at(2)], [at(3), at(4), at(5)])
     }
 
     /// DART's own h (`getCoriolisAndGravityForces`) and J̇ v (its classical accelerations with the

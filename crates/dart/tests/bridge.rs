@@ -462,6 +462,29 @@ fn mass_matrix_is_darts_to_rounding() {
     }
 }
 
+/// The state's CoM and CoM velocity (the shim's one pass) are DART's `getCOM` and
+/// `getCOMLinearVelocity` bit for bit at random rotated, moving states, with and without a
+/// payload and scaled masses.
+#[test]
+fn com_and_velocity_are_darts_bit_for_bit() {
+    let mut s = sim(&SimConfig::default());
+    let plants = [
+        PlantSpec::default(),
+        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
+    ];
+    for plant in &plants {
+        s.apply_plant(plant).expect("plant");
+        for seed in [4u64, 23, 777] {
+            s.set_state(&random_state(seed)).expect("set");
+            let st = s.state().expect("state");
+            let (com, vel) = s.dart_com();
+            assert_eq!(st.com, com, "seed {seed}");
+            assert_eq!(st.com_vel, vel, "seed {seed}");
+            assert!(vel.iter().any(|v| v.abs() > 0.01), "seed {seed}: the CoM moves");
+        }
+    }
+}
+
 /// The shim's one recursion for h and J̇ v against DART's own: h bit for bit (`==`; DART's
 /// operations in DART's order), the rates to 1e-12 relative (DART's classical accelerations at
 /// zero generalized accelerations), at random rotated, moving states, with and without a
