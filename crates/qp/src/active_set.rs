@@ -74,7 +74,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use crate::dense::{GrowingCholesky, PivotedQr};
-use crate::problem::kkt_holds;
+use crate::problem::kkt_holds_with;
 use crate::{
     ActiveSetExit, Iterations, KktResiduals, Method, QpError, QpProblem, QpResult, QpSolution, QpStatus, SolveInfo,
 };
@@ -224,7 +224,7 @@ struct Reduced {
     /// Point on the equality rows.
     xp: DVector<f64>,
     /// `ZᵀHZ = L Lᵀ`.
-    l: DMatrix<f64>,
+    chol: GrowingCholesky,
     /// `L⁻¹ (A_in Z)ᵀ`, `nr x m_in`.
     u: DMatrix<f64>,
     /// `L⁻¹ g_r`.
@@ -238,8 +238,9 @@ struct Reduced {
 impl Reduced {
     fn new(p: &QpProblem, s: &ActiveSetSettings) -> Result<Reduced, ActiveSetExit> {
         let h = p.h_sym();
+        // Without equality rows Z = I: the reduced Hessian is H itself and U's rows are A_in's.
         let (qr, z, xp, hr, gr, c, d) = if p.n_eq() == 0 {
-            (None, None, DVector::zeros(p.n()), h.clone(), p.g().clone(), p.a_in().clone(), p.b_in().clone())
+            (None, None, DVector::zeros(p.n()), None, p.g().clone(), None, p.b_in().clone())
         } else {
             let qr = PivotedQr::new(&p.a_eq().transpose(), s.dependency_tolerance);
             let r = qr.rank;
@@ -257,43 +258,46 @@ impl Reduced {
             let gr = z.tr_mul(&(&h * &xp + p.g()));
             let c = p.a_in() * &z;
             let d = p.b_in() - p.a_in() * &xp;
-            (Some(qr), Some(z), xp, hr, gr, c, d)
+            (Some(qr), Some(z), xp, Some(hr), gr, Some(c), d)
         };
-        let nr = hr.nrows();
-        let max_diag = hr.diagonal().amax();
-        let min_pivot = s.dependency_tolerance * s.dependency_tolerance * max_diag;
-        let mut chol = GrowingCholesky::new(nr);
-        let mut col = Vec::with_capacity(nr);
-        for j in 0..nr {
-            col.clear();
-            col.extend((0..j).map(|i| hr[(i, j)]));
-            chol.forward(&mut col);
-            let piv = GrowingCholesky::pivot(&col, hr[(j, j)]);
-            if !chol.push(&col, piv, min_pivot) {
-                return Err(ActiveSetExit::NotPositiveDefinite);
+        let chol = {
+            let hr = hr.as_ref().unwrap_or(&h);
+            let nr = hr.nrows();
+            let max_diag = hr.diagonal().amax();
+            let min_pivot = s.dependency_tolerance * s.dependency_tolerance * max_diag;
+            let mut chol = GrowingCholesky::new(nr);
+            let mut col = Vec::with_capacity(nr);
+            for j in 0..nr {
+                col.clear();
+                col.extend_from_slice(&hr.as_slice()[j * nr..j * nr + j]);
+                chol.forward(&mut col);
+                let piv = GrowingCholesky::pivot(&col, hr[(j, j)]);
+                if !chol.push(&col, piv, min_pivot) {
+                    return Err(ActiveSetExit::NotPositiveDefinite);
+                }
             }
-        }
-        let l = chol.factor();
-        // Uᵀ = C L⁻ᵀ column by column (contiguous in column-major storage), then U.
+            chol
+        };
+        // Uᵀ = C L⁻ᵀ column by column (contiguous in column-major storage, long axpys), then U.
         let mi = p.n_in();
-        let mut ut = c;
+        let nr = chol.len();
+        let mut ut = c.unwrap_or_else(|| p.a_in().clone());
         for j in 0..nr {
-            for k in 0..j {
-                let ljk = l[(j, k)];
-                let (done, rest) = ut.as_mut_slice().split_at_mut(j * mi);
-                rest[..mi].iter_mut().zip(&done[k * mi..(k + 1) * mi]).for_each(|(a, b)| *a -= ljk * b);
+            let lj = chol.row(j);
+            let (done, rest) = ut.as_mut_slice().split_at_mut(j * mi);
+            let col = &mut rest[..mi];
+            for (k, &ljk) in lj[..j].iter().enumerate() {
+                col.iter_mut().zip(&done[k * mi..(k + 1) * mi]).for_each(|(a, b)| *a -= ljk * b);
             }
-            let ljj = l[(j, j)];
-            ut.column_mut(j).iter_mut().for_each(|a| *a /= ljj);
+            let ljj = lj[j];
+            col.iter_mut().for_each(|a| *a /= ljj);
         }
         let u = ut.transpose();
         let mut uvec = gr;
-        if nr > 0 && !l.solve_lower_triangular_mut(&mut uvec) {
-            return Err(ActiveSetExit::NotPositiveDefinite);
-        }
+        chol.forward(uvec.as_mut_slice());
         let e = d + u.tr_mul(&uvec);
         let gdiag = u.column_iter().map(|c| c.norm_squared()).collect();
-        Ok(Reduced { h, qr, z, xp, l, u, uvec, e, gdiag })
+        Ok(Reduced { h, qr, z, xp, chol, u, uvec, e, gdiag })
     }
 
     fn gram(&self, i: usize, j: usize) -> f64 {
@@ -317,7 +321,8 @@ impl Reduced {
     /// `x = x_p + Z L⁻ᵀ (v - u)`.
     fn primal(&self, v: &DVector<f64>) -> Option<DVector<f64>> {
         let mut y = v - &self.uvec;
-        if !y.is_empty() && !self.l.tr_solve_lower_triangular_mut(&mut y) {
+        self.chol.backward(y.as_mut_slice());
+        if !y.iter().all(|v| v.is_finite()) {
             return None;
         }
         Some(match &self.z {
@@ -410,7 +415,7 @@ pub(crate) fn run(p: &QpProblem, guess: Option<&ActiveSet>, s: &ActiveSetSetting
         Ok(r) => r,
         Err(exit) => return Outcome::stop(exit, 0, warm_started),
     };
-    let (mi, nr) = (p.n_in(), red.l.nrows());
+    let (mi, nr) = (p.n_in(), red.chol.len());
     let dep2 = s.dependency_tolerance * s.dependency_tolerance;
     let mut ws = Working {
         rows: Vec::with_capacity(nr.min(mi)),
@@ -599,11 +604,14 @@ fn finish(
         for (&w, &m) in ws.rows.iter().zip(&mu_w) {
             mu[w] = m.max(0.0);
         }
-        let grad = &red.h * &x + p.g() + p.a_in().tr_mul(&mu);
+        // `red.h` is H's symmetric part (exactly symmetric): its product is the gradient of ½ xᵀHx.
+        let hx = &red.h * &x;
+        let ain_mu = p.a_in().tr_mul(&mu);
+        let grad = &hx + p.g() + &ain_mu;
         let Some(lam) = red.eq_multipliers(p, &grad) else {
             return Outcome::stop(ActiveSetExit::InconsistentEqualities, iterations, warm_started);
         };
-        let (kkt, ok) = kkt_holds(p, &x, &lam, &mu, s.primal_tolerance, s.dual_tolerance);
+        let (kkt, ok) = kkt_holds_with(p, &x, &lam, &mu, &hx, &ain_mu, s.primal_tolerance, s.dual_tolerance);
         if ok {
             let objective = p.objective(&x);
             let active_set = ActiveSet { rows: sorted(&ws.rows), n_in: p.n_in() };
@@ -631,9 +639,7 @@ fn finish(
             Some(z) => z.tr_mul(&grad),
             None => grad,
         };
-        if !rho.is_empty() && !red.l.solve_lower_triangular_mut(&mut rho) {
-            return Outcome::stop(ActiveSetExit::NotPositiveDefinite, iterations, warm_started);
-        }
+        red.chol.forward(rho.as_mut_slice());
         let mut dmu: Vec<f64> =
             ws.rows.iter().map(|&w| (p.a_in().row(w) * &x)[0] - p.b_in()[w] - red.u.column(w).dot(&rho)).collect();
         ws.chol.forward(&mut dmu);
@@ -642,9 +648,7 @@ fn finish(
         for (&w, &d) in ws.rows.iter().zip(&dmu) {
             dw.axpy(-d, &red.u.column(w), 1.0);
         }
-        if !dw.is_empty() && !red.l.tr_solve_lower_triangular_mut(&mut dw) {
-            return Outcome::stop(ActiveSetExit::NotPositiveDefinite, iterations, warm_started);
-        }
+        red.chol.backward(dw.as_mut_slice());
         match &red.z {
             Some(z) => x += z * dw,
             None => x += dw,

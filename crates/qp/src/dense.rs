@@ -178,7 +178,8 @@ impl GrowingCholesky {
         self.k = self.k.min(k);
     }
 
-    fn row(&self, i: usize) -> &[f64] {
+    /// Row `i` of `L` up to the diagonal (`i + 1` entries).
+    pub(crate) fn row(&self, i: usize) -> &[f64] {
         &self.l[i * self.cap..i * self.cap + i + 1]
     }
 
@@ -222,6 +223,7 @@ impl GrowingCholesky {
     }
 
     /// `L` as a dense `len x len` matrix.
+    #[cfg(test)]
     pub(crate) fn factor(&self) -> DMatrix<f64> {
         DMatrix::from_fn(self.k, self.k, |r, c| if c <= r { self.row(r)[c] } else { 0.0 })
     }

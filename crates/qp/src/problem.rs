@@ -66,6 +66,23 @@ pub(crate) fn kkt_holds(
     primal: f64,
     dual: f64,
 ) -> (KktResiduals, bool) {
+    kkt_holds_with(p, x, lam, mu, &p.hx(x), &p.a_in.tr_mul(mu), primal, dual)
+}
+
+/// [`kkt_holds`] with `hx` = the gradient of `½ xᵀHx` (`(H + Hᵀ) x / 2`, or `H x` for an exactly
+/// symmetric `H`) and `ain_mu` = `A_inᵀ μ` already at hand (the active set's final point has
+/// them from its own stationarity).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn kkt_holds_with(
+    p: &QpProblem,
+    x: &DVector<f64>,
+    lam: &DVector<f64>,
+    mu: &DVector<f64>,
+    hx: &DVector<f64>,
+    ain_mu: &DVector<f64>,
+    primal: f64,
+    dual: f64,
+) -> (KktResiduals, bool) {
     let mut res = KktResiduals::default();
     let mut ok = true;
     let mscale = 1f64.max(lam.amax()).max(mu.amax());
@@ -74,9 +91,9 @@ pub(crate) fn kkt_holds(
         res.equality = res.equality.max(r.abs());
         ok &= r.abs() <= primal * (1.0 + b.abs());
     }
-    let rin = &p.a_in * x - &p.b_in;
-    for i in 0..rin.len() {
-        let (r, b, m) = (rin[i], p.b_in[i], mu[i]);
+    let rin = &p.a_in * x;
+    for ((&ax, &b), &m) in rin.iter().zip(p.b_in.iter()).zip(mu.iter()) {
+        let r = ax - b;
         res.inequality = res.inequality.max(r.max(0.0));
         ok &= r <= primal * (1.0 + b.abs());
         res.dual_sign = res.dual_sign.max((-m).max(0.0));
@@ -85,12 +102,13 @@ pub(crate) fn kkt_holds(
         res.complementarity = res.complementarity.max(c);
         ok &= c <= primal * (1.0 + b.abs()) * mscale;
     }
-    let hx = p.hx(x);
     let aeq_l = p.a_eq.tr_mul(lam);
-    let ain_m = p.a_in.tr_mul(mu);
-    let r = &hx + &p.g + &aeq_l + &ain_m;
-    res.stationarity = r.amax();
-    let sscale = 1f64.max(hx.amax()).max(p.g.amax()).max(aeq_l.amax()).max(ain_m.amax());
+    let mut stationarity = 0f64;
+    for i in 0..x.len() {
+        stationarity = stationarity.max((hx[i] + p.g[i] + aeq_l[i] + ain_mu[i]).abs());
+    }
+    res.stationarity = stationarity;
+    let sscale = 1f64.max(hx.amax()).max(p.g.amax()).max(aeq_l.amax()).max(ain_mu.amax());
     ok &= res.stationarity <= dual * sscale;
     ok &= x.iter().chain(lam.iter()).chain(mu.iter()).all(|t| t.is_finite());
     (res, ok)
@@ -179,16 +197,28 @@ impl QpProblem {
         shape_check("H", self.h.shape(), (n, n))?;
         shape_check("A_eq", self.a_eq.shape(), (self.b_eq.len(), n))?;
         shape_check("A_in", self.a_in.shape(), (self.b_in.len(), n))?;
-        finite_check("H", &self.h)?;
-        finite_check_v("g", &self.g)?;
-        finite_check("A_eq", &self.a_eq)?;
-        finite_check_v("b_eq", &self.b_eq)?;
-        finite_check("A_in", &self.a_in)?;
-        finite_check_v("b_in", &self.b_in)?;
+        let finite = |v: &[f64]| v.iter().all(|t| t.is_finite());
+        let all_finite = finite(self.h.as_slice())
+            && finite(self.g.as_slice())
+            && finite(self.a_eq.as_slice())
+            && finite(self.b_eq.as_slice())
+            && finite(self.a_in.as_slice())
+            && finite(self.b_in.as_slice());
+        if !all_finite {
+            // The slow scans name the first non-finite entry.
+            finite_check("H", &self.h)?;
+            finite_check_v("g", &self.g)?;
+            finite_check("A_eq", &self.a_eq)?;
+            finite_check_v("b_eq", &self.b_eq)?;
+            finite_check("A_in", &self.a_in)?;
+            finite_check_v("b_in", &self.b_in)?;
+        }
         let tol = SYMMETRY_TOLERANCE * 1f64.max(self.h.amax());
+        let h = self.h.as_slice();
         for c in 0..n {
-            for r in c + 1..n {
-                let (value, transposed) = (self.h[(r, c)], self.h[(c, r)]);
+            // Column c below the diagonal (contiguous) against row c right of it.
+            for (r, &value) in h[c * n + c + 1..(c + 1) * n].iter().enumerate().map(|(i, v)| (c + 1 + i, v)) {
+                let transposed = h[r * n + c];
                 if (value - transposed).abs() > tol {
                     return Err(QpError::NotSymmetric { row: r, col: c, value, transposed });
                 }
