@@ -120,7 +120,9 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
   for (std::size_t i = 0; i < nb; ++i) {
     const BodyNode* b = skel.getBodyNode(i);
     const double m = b->getMass();
-    const Eigen::Vector3d mc = m * b->getCOM();
+    // BodyNode::getCOM()'s own product (world transform times the local CoM), without its
+    // virtual frame lookup.
+    const Eigen::Vector3d mc = m * (b->getWorldTransform() * b->getLocalCOM());
     total += m;
     for (const BodyNode* a = b; a != nullptr; a = a->getParentBodyNode()) {
       const std::size_t k = a->getIndexInSkeleton();
