@@ -549,23 +549,35 @@ impl StanceElimination {
 
     /// `B Z` for a column-major `B` (`rows` rows, `z`'s columns), its first `used` rows, into the
     /// column-major `out` (`out_rows` rows, `w`'s columns): `B[:, free f] + Σ_r M[r, f] B[:, dep r]`.
-    fn times_z(&self, b: &[f64], rows: usize, used: usize, out: &mut [f64], out_rows: usize) {
+    /// `zero_above(d)`: rows of column `d` above it are zero in `B` (structure), and skipped.
+    fn times_z(
+        &self,
+        b: &[f64],
+        rows: usize,
+        used: usize,
+        out: &mut [f64],
+        out_rows: usize,
+        zero_above: impl Fn(usize) -> usize,
+    ) {
         let me = self.dep.len();
         for (f, &c) in self.free.iter().enumerate() {
             let o = &mut out[f * out_rows..f * out_rows + used];
             o.copy_from_slice(&b[c * rows..c * rows + used]);
             for (&k, &d) in self.m[f * me..(f + 1) * me].iter().zip(&self.dep) {
+                let from = zero_above(d).min(used);
                 if k != 0.0 {
-                    o.iter_mut().zip(&b[d * rows..d * rows + used]).for_each(|(o, v)| *o += k * v);
+                    o[from..].iter_mut().zip(&b[d * rows + from..d * rows + used]).for_each(|(o, v)| *o += k * v);
                 }
             }
         }
     }
 
-    /// `B ẑ₀` (`rows` values) for a column-major `B` over `z`, subtracted from `out`.
-    fn sub_times_z0(&self, b: &[f64], rows: usize, out: &mut [f64]) {
+    /// `B ẑ₀` (`rows` values) for a column-major `B` over `z`, subtracted from `out`
+    /// (`zero_above` as in [`StanceElimination::times_z`]).
+    fn sub_times_z0(&self, b: &[f64], rows: usize, out: &mut [f64], zero_above: impl Fn(usize) -> usize) {
         for (&z, &d) in self.z0.iter().zip(&self.dep) {
-            out.iter_mut().zip(&b[d * rows..(d + 1) * rows]).for_each(|(o, v)| *o -= z * v);
+            let from = zero_above(d).min(rows);
+            out[from..].iter_mut().zip(&b[d * rows + from..(d + 1) * rows]).for_each(|(o, v)| *o -= z * v);
         }
     }
 
@@ -760,8 +772,12 @@ impl Workspace {
         // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows
         // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f (the lower 12
         // rows are the upper ones negated; the solver's rows are mirrored the same way).
-        self.a_in.fill(0.0);
-        self.b_in.fill(0.0);
+        // Every entry of the friction rows is written below (zeros included); the torque rows
+        // are overwritten in full.
+        let t0 = 5 * k;
+        for col in self.a_in.as_mut_slice().chunks_exact_mut(self.b_in.len()) {
+            col[..t0].fill(0.0);
+        }
         let c = opt.friction / std::f64::consts::SQRT_2;
         for i in 0..k {
             let (row, col) = (5 * i, NJ + 3 * i);
@@ -772,7 +788,6 @@ impl Workspace {
             self.a_in[(row + 4, col + 2)] = -1.0;
             self.b_in[row + 4] = -opt.min_normal_force;
         }
-        let t0 = 5 * k;
         let m_jb = m.fixed_view::<NJ, NB>(NB, 0).into_owned();
         self.elim.rows(&m_jb, &m.fixed_view::<NJ, NJ>(NB, NB).into_owned(), k, &mut self.a_in, t0);
         for (i, &leg) in self.legs.iter().enumerate() {
@@ -811,7 +826,7 @@ impl Workspace {
         let nw = e.free.len();
         let (nt, tr) = (self.task_count, self.tasks.nrows());
         // The tasks' rows: A Z and the right-hand sides b − A ẑ₀.
-        e.times_z(self.tasks.as_slice(), tr, nt, qp.rows.as_mut_slice(), tr);
+        e.times_z(self.tasks.as_slice(), tr, nt, qp.rows.as_mut_slice(), tr, |_| 0);
         let mut rhs = [0.0; 18];
         let rhs = &mut rhs[..nt];
         rhs.copy_from_slice(&self.task_rhs[..nt]);
@@ -853,16 +868,18 @@ impl Workspace {
             qp.g[c] += e.tr_z(dz, c);
         }
         qp.h.fill_upper_triangle_with_lower_triangle();
-        // The rows: friction and the upper torque rows through Z, the lower ones mirrored.
+        // The rows: friction and the upper torque rows through Z, the lower ones mirrored. The
+        // friction rows hold forces only: the joint columns are zero in them.
         let m_in = self.b_in.len();
         let t0 = 5 * self.legs.len();
-        e.times_z(self.a_in.as_slice(), m_in, t0 + NJ, qp.a_in.as_mut_slice(), m_in);
+        let zero_above = |d: usize| if d < NJ { t0 } else { 0 };
+        e.times_z(self.a_in.as_slice(), m_in, t0 + NJ, qp.a_in.as_mut_slice(), m_in, zero_above);
         for col in qp.a_in.as_mut_slice().chunks_exact_mut(m_in) {
             let (up, lo) = col[t0..].split_at_mut(NJ);
             lo.iter_mut().zip(up.iter()).for_each(|(l, u)| *l = -*u);
         }
         qp.b_in.copy_from(&self.b_in);
-        e.sub_times_z0(self.a_in.as_slice(), m_in, qp.b_in.as_mut_slice());
+        e.sub_times_z0(self.a_in.as_slice(), m_in, qp.b_in.as_mut_slice(), zero_above);
         qp.problem()
     }
 
