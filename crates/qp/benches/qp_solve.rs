@@ -8,7 +8,11 @@
 //! of the warm-started [`Solver`] (active set from the last step's set, clarabel if it fails),
 //! of a cold active set, and of clarabel alone (default settings, set up anew each solve), their
 //! ratio, the iteration counts and the fallbacks; then criterion measures the same three at
-//! drift 1e-3, cycling through the steps.
+//! drift 1e-3, cycling through the steps. Last, warm-started at drift 1e-3, the shapes of the
+//! whole-body controller's QP on a trot's two stance feet: `warm_wbc_full` as it was built first
+//! (24 variables: accelerations and forces, 12 equalities: base and stance rows, 34
+//! inequalities) and `warm_wbc_reduced` as the controller hands it over since it eliminates the
+//! equalities (12 variables, the same 34 inequalities).
 //!
 //! `cargo bench -p quadgait-qp --bench qp_solve`
 
@@ -28,8 +32,12 @@ const STEPS: usize = 1000;
 const DRIFT: f64 = 1e-3;
 
 fn steps(drift: f64) -> Vec<QpProblem> {
+    steps_of(drift, N, M_EQ, M_IN)
+}
+
+fn steps_of(drift: f64, n: usize, m_eq: usize, m_in: usize) -> Vec<QpProblem> {
     let mut rng = Lcg::new(2024);
-    let mut d = Drifting::random(&mut rng, N, M_EQ, M_IN);
+    let mut d = Drifting::random(&mut rng, n, m_eq, m_in);
     (0..STEPS)
         .map(|_| {
             let p = d.problem();
@@ -121,6 +129,26 @@ fn bench(c: &mut Criterion) {
             let r = clarabel.solve(&problems[k % STEPS]);
             k += 1;
             r.iterations.clarabel
+        })
+    });
+    let full = steps_of(DRIFT, 24, 12, 34);
+    let mut warm = Solver::default();
+    let mut k = 0;
+    c.bench_function("warm_wbc_full", |b| {
+        b.iter(|| {
+            let r = warm.solve(&full[k % STEPS]);
+            k += 1;
+            r.iterations.active_set
+        })
+    });
+    let reduced = steps_of(DRIFT, 12, 0, 34);
+    let mut warm = Solver::default();
+    let mut k = 0;
+    c.bench_function("warm_wbc_reduced", |b| {
+        b.iter(|| {
+            let r = warm.solve(&reduced[k % STEPS]);
+            k += 1;
+            r.iterations.active_set
         })
     });
 }
