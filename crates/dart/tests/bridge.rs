@@ -438,16 +438,21 @@ fn per_step_reads_match_dart_at_random_states() {
     }
 }
 
+/// The URDF plant and one with a payload and scaled masses (the dynamics tests' plants).
+fn two_plants() -> [PlantSpec; 2] {
+    [
+        PlantSpec::default(),
+        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
+    ]
+}
+
 /// The shim's mass matrix (composite rigid bodies) is DART's `getMassMatrix` to rounding
 /// (1e-12 relative to its largest entry) at random rotated, moving states, for the URDF plant and
 /// for one with a payload and scaled masses.
 #[test]
 fn mass_matrix_is_darts_to_rounding() {
     let mut s = sim(&SimConfig::default());
-    let plants = [
-        PlantSpec::default(),
-        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
-    ];
+    let plants = two_plants();
     for plant in &plants {
         s.apply_plant(plant).expect("plant");
         for seed in [5u64, 17, 123, 4242] {
@@ -468,10 +473,7 @@ fn mass_matrix_is_darts_to_rounding() {
 #[test]
 fn com_and_velocity_are_darts_bit_for_bit() {
     let mut s = sim(&SimConfig::default());
-    let plants = [
-        PlantSpec::default(),
-        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
-    ];
+    let plants = two_plants();
     for plant in &plants {
         s.apply_plant(plant).expect("plant");
         for seed in [4u64, 23, 777] {
@@ -492,10 +494,7 @@ fn com_and_velocity_are_darts_bit_for_bit() {
 #[test]
 fn bias_terms_are_darts() {
     let mut s = sim(&SimConfig::default());
-    let plants = [
-        PlantSpec::default(),
-        PlantSpec { payload_mass: 7.0, payload_offset: [0.1, 0.05, -0.02], mass_scale: 1.1, ..PlantSpec::default() },
-    ];
+    let plants = two_plants();
     for plant in &plants {
         s.apply_plant(plant).expect("plant");
         for seed in [2u64, 19, 321] {
