@@ -613,7 +613,8 @@ fn finish(
         };
         let (kkt, ok) = kkt_holds_with(p, &x, &lam, &mu, &hx, &ain_mu, s.primal_tolerance, s.dual_tolerance);
         if ok {
-            let objective = p.objective(&x);
+            // ½ xᵀHx + gᵀx from the gradient already at hand.
+            let objective = 0.5 * x.dot(&hx) + p.g().dot(&x);
             let active_set = ActiveSet { rows: sorted(&ws.rows), n_in: p.n_in() };
             return Outcome {
                 exit: ActiveSetExit::Optimal,

@@ -318,11 +318,13 @@ impl QpProblem {
     pub(crate) fn h_sym(&self) -> DMatrix<f64> {
         let mut h = self.h.clone();
         let n = h.nrows();
+        let a = h.as_mut_slice();
         for c in 0..n {
             for r in c + 1..n {
-                let s = 0.5 * (h[(r, c)] + h[(c, r)]);
-                h[(r, c)] = s;
-                h[(c, r)] = s;
+                // Column-major: (r, c) at c n + r, (c, r) at r n + c.
+                let s = 0.5 * (a[c * n + r] + a[r * n + c]);
+                a[c * n + r] = s;
+                a[r * n + c] = s;
             }
         }
         h
