@@ -183,12 +183,26 @@ fn a_copied_binary_runs_without_its_source_tree() {
     let exe = dir.join("quadgait");
     std::fs::copy(env!("CARGO_BIN_EXE_quadgait"), &exe).expect("copy the binary");
     std::fs::write(dir.join("s.toml"), "[trial]\nduration = 0.5\n").expect("write");
-    let o = Command::new(&exe)
-        .current_dir(&dir)
-        .args(["trial", "s.toml", "--out", "out"])
-        .env_remove("CARGO_MANIFEST_DIR")
-        .output()
-        .expect("run the copy");
+    // Another test thread's fork can briefly hold the fresh copy open for writing (ETXTBSY): the
+    // flaky-test regression of a loaded CI run; exec again after a pause.
+    let run = || {
+        Command::new(&exe)
+            .current_dir(&dir)
+            .args(["trial", "s.toml", "--out", "out"])
+            .env_remove("CARGO_MANIFEST_DIR")
+            .output()
+    };
+    let mut o = run();
+    for _ in 0..50 {
+        match &o {
+            Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                o = run();
+            }
+            _ => break,
+        }
+    }
+    let o = o.expect("run the copy");
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&dir.join("out"));
     assert_eq!(s["fell"], false);
