@@ -154,6 +154,8 @@ fn bad_input_exits_2_naming_file_and_key() {
         ("gait.min_step_time=0", "gait.min_step_time"),
         ("gait.max_acceleration=0", "gait.max_acceleration"),
         ("terrain.base_follow=2", "terrain.base_follow"),
+        ("terrain.foothold_shift=-0.01", "terrain.foothold_shift"),
+        ("terrain.edge_margin=nan", "terrain.edge_margin"),
     ] {
         expect_exit_2(&["trial", st, "--set", set, "--out", o], &["stand.toml", key]);
     }

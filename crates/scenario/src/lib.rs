@@ -954,8 +954,10 @@ impl Scenario {
             Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
         };
         let t = &self.terrain;
-        let finite_non_negative: [(&str, f64); 12] = [
+        let finite_non_negative: [(&str, f64); 14] = [
             ("terrain.slope_deg", t.slope_deg),
+            ("terrain.foothold_shift", t.foothold_shift),
+            ("terrain.edge_margin", t.edge_margin),
             ("terrain.step_height", t.step_height),
             ("terrain.block_height", t.block_height),
             ("plant.payload_mass", self.plant.payload_mass),

@@ -179,6 +179,14 @@ pub fn feet_plane_attitude(h: [f64; 4], length: f64, half_width: f64, follow: f6
     [follow * roll, follow * pitch]
 }
 
+/// `n` points evenly around the circle of `radius` (m) about (x, y), the first at +x.
+fn circle(x: f64, y: f64, radius: f64, n: usize) -> impl Iterator<Item = (f64, f64)> {
+    (0..n).map(move |k| {
+        let (s, c) = (k as f64 * (2.0 * std::f64::consts::PI / n as f64)).sin_cos();
+        (x + radius * c, y + radius * s)
+    })
+}
+
 /// The ground of a trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ground {
@@ -287,9 +295,8 @@ impl Ground {
             return h + radius * (1.0 / self.spec.slope_deg.to_radians().cos() - 1.0);
         }
         if radius > 0.0 && !self.is_flat() {
-            for k in 0..8 {
-                let (s, c) = (k as f64 * std::f64::consts::FRAC_PI_4).sin_cos();
-                h = h.max(self.height_at(x + radius * c, y + radius * s));
+            for (px, py) in circle(x, y, radius, 8) {
+                h = h.max(self.height_at(px, py));
             }
         }
         h
@@ -304,10 +311,7 @@ impl Ground {
             return true;
         }
         let h = self.height_at(x, y);
-        (0..16).all(|k| {
-            let (s, c) = (k as f64 * std::f64::consts::PI / 8.0).sin_cos();
-            self.height_at(x + radius * c, y + radius * s) == h
-        })
+        circle(x, y, radius, 16).all(|(px, py)| self.height_at(px, py) == h)
     }
 
     /// The spot nearest (x, y), within `max_shift` (m), where a footprint of `radius` (m) stands
