@@ -98,6 +98,8 @@ struct WalkController {
     wbc: Option<(Wbc, Option<(WbcTargets, f64)>)>,
     /// The whole-body controller's instrumentation.
     wbc_log: WbcLog,
+    /// The last whole-body torques and the steps they are still held for (`wbc.steps_per_solve`).
+    wbc_hold: Option<([f64; 12], u32)>,
 }
 
 /// What the torque-level whole-body controller did (instrumentation, summary.json's `wbc`).
@@ -152,6 +154,7 @@ impl WalkController {
                 None
             },
             wbc_log: WbcLog::default(),
+            wbc_hold: None,
         })
     }
 
@@ -277,6 +280,7 @@ impl Controller for WalkController {
                 },
                 st.time,
             ));
+            self.wbc_hold = None;
         }
         let record = RowReference {
             com_vel: [log.com_vel_measured[0], log.com_vel_measured[1]],
@@ -298,6 +302,10 @@ impl Controller for WalkController {
 
     fn step_torques(&mut self, st: &SimState, sim: &Sim) -> Result<Option<[f64; 12]>, AppError> {
         let Some((wbc, Some((targets, t_tick)))) = &mut self.wbc else { return Ok(None) };
+        if let Some((tau, left @ 1..)) = &mut self.wbc_hold {
+            *left -= 1;
+            return Ok(Some(*tau));
+        }
         // The tick's targets carried on by their velocities to this step.
         let dt = st.time - *t_tick;
         let mut t = *targets;
@@ -340,9 +348,11 @@ impl Controller for WalkController {
                 if out.status != quadgait_control::wbc::QpStatus::Solved {
                     self.wbc_log.fallback_steps += 1;
                 }
+                self.wbc_hold = Some((out.tau, self.opts.wbc_steps_per_solve.saturating_sub(1)));
                 Ok(Some(out.tau))
             }
             Err(e) => {
+                self.wbc_hold = None;
                 self.wbc_log.failures += 1;
                 if self.wbc_log.first_failure.is_none() {
                     self.wbc_log.first_failure = Some((st.time, e.to_string()));

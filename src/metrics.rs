@@ -317,8 +317,9 @@ pub struct GaitMetrics {
 /// summary.json's `wbc`: the torque-level controller's solves.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WbcMetrics {
-    /// Physics steps it computed the torques of.
-    pub steps: usize,
+    /// QP solves: one every `wbc.steps_per_solve` physics steps and one at each MPC tick (the
+    /// torques held in between).
+    pub solves: usize,
     /// Build-and-solve wall time per step, µs.
     pub solve_us: SolveStats,
     /// Reading the dynamics per step, µs.
@@ -328,7 +329,7 @@ pub struct WbcMetrics {
     /// Steps whose QP failed (the joint PD law ran instead).
     pub failures: usize,
 
-    /// Mean active-set iterations per step.
+    /// Mean active-set iterations per solve.
     pub mean_iterations: f64,
     /// The first failed step, "at T s: error".
     pub first_failure: Option<String>,
@@ -338,7 +339,7 @@ impl WbcMetrics {
     pub fn of(l: &crate::gait::WbcLog) -> WbcMetrics {
         let steps = l.solve_us.len();
         WbcMetrics {
-            steps,
+            solves: steps,
             solve_us: solve_stats(&l.solve_us),
             dynamics_us: solve_stats(&l.dynamics_us),
             fallback_steps: l.fallback_steps,

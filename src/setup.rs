@@ -98,6 +98,7 @@ pub fn control_options(s: &Scenario) -> ControlOptions {
                 ..Default::default()
             }
         }),
+        wbc_steps_per_solve: s.wbc.steps_per_solve,
         kp: c.kp,
         kd: c.kd,
     }

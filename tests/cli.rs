@@ -156,6 +156,7 @@ fn bad_input_exits_2_naming_file_and_key() {
         ("terrain.base_follow=2", "terrain.base_follow"),
         ("terrain.foothold_shift=-0.01", "terrain.foothold_shift"),
         ("terrain.edge_margin=nan", "terrain.edge_margin"),
+        ("wbc.steps_per_solve=0", "wbc.steps_per_solve"),
     ] {
         expect_exit_2(&["trial", st, "--set", set, "--out", o], &["stand.toml", key]);
     }

@@ -22,6 +22,10 @@ fn trot_fast_trots_at_half_a_metre_per_second() {
     assert!((vx - 0.5).abs() < 0.025 && vy.abs() < 0.025, "{vx} {vy}");
     // 0.5 m/s after a 2 s ramp from the 0.5 s stance: at least 9 m in 20 s.
     assert!(f(&s, "distance_m") > 9.0, "{}", f(&s, "distance_m"));
+    // The whole-body QP at 500 Hz (`wbc.steps_per_solve` 2, the ticks on even steps): one solve
+    // per two of the 20 000 physics steps, none failed.
+    let w = &s["wbc"];
+    assert_eq!((w["solves"].as_u64(), w["failures"].as_u64()), (Some(10_000), Some(0)), "{w:#}");
 }
 
 #[test]

@@ -75,9 +75,12 @@ pub struct ControlOptions {
     /// stands there (`control.early_touchdown`, default true); off, it is dragged along the rest of
     /// its swing path.
     pub early_touchdown: bool,
-    /// Torque-level whole-body control every physics step instead of the joint PD law
+    /// Torque-level whole-body control (a QP every `wbc_steps_per_solve` steps) instead of the joint PD law
     /// (`control.kind = "wbc"`, with the `[wbc]` settings; default `"ik_pd"`: None).
     pub wbc: Option<crate::wbc::WbcOptions>,
+    /// Physics steps per whole-body QP solve, the torques held in between; a tick's new targets
+    /// solve at once (`wbc.steps_per_solve`, default 2: 500 Hz with 1 ms steps).
+    pub wbc_steps_per_solve: u32,
     /// Joint stiffness, N m/rad (`control.kp`, default 300).
     pub kp: f64,
     /// Joint damping, N m s/rad (`control.kd`, default 10).
@@ -100,6 +103,7 @@ impl Default for ControlOptions {
             swing_from_measured: false,
             early_touchdown: true,
             wbc: None,
+            wbc_steps_per_solve: 2,
             kp: 300.0,
             kd: 10.0,
         }

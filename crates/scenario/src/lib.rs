@@ -452,7 +452,7 @@ pub enum ControllerKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
-    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every physics step; its scenarios run
+    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every `wbc.steps_per_solve` physics steps; its scenarios run
     /// the MPC open loop, `mpc.feedback = false`).
     pub kind: ControllerKind,
     /// Joint stiffness, N m/rad.
@@ -598,6 +598,11 @@ pub struct Wbc {
     pub friction: f64,
     /// smallest normal force of a stance foot, N. Default 5.0.
     pub min_normal_force: f64,
+    /// physics steps per QP solve, >= 1; the torques are held (zero-order hold) over the steps
+    /// in between, as a drive holds its last command, and a new MPC tick solves at once. 2 solves
+    /// at 500 Hz with 1 ms steps, as legged robots' whole-body controllers commonly run: half the
+    /// controller's cost per step for 1 ms more lag. Default 2.
+    pub steps_per_solve: u32,
 }
 
 impl Default for Wbc {
@@ -618,6 +623,7 @@ impl Default for Wbc {
             w_force: 1e-6,
             friction: 0.6,
             min_normal_force: 5.0,
+            steps_per_solve: 2,
         }
     }
 }
@@ -893,6 +899,9 @@ impl Scenario {
             if v <= 0.0 {
                 return bad(key, format!("must be > 0, got {v}"));
             }
+        }
+        if self.wbc.steps_per_solve == 0 {
+            return bad("wbc.steps_per_solve", "must be at least 1 (a solve every physics step)".into());
         }
         self.validate_robust()?;
         if self.control.ik_iterations == 0 {
