@@ -26,13 +26,14 @@ const SCENARIOS: [&str; 8] = [
 const STEERED: [&str; 7] =
     ["turn_in_place", "circle", "lateral", "backward", "walk_turn", "start_stop", "figure_eight"];
 /// The fast and the robust scenarios, planned by `fast_and_robust_scenarios_plan_inside_their_squares`.
-const FAST_AND_ROBUST: [&str; 12] = [
+const FAST_AND_ROBUST: [&str; 13] = [
     "trot_fast",
     "trot_fast_lateral",
     "trot_fast_turn",
     "walk_fast",
     "trot_step_up",
     "trot_slope_up",
+    "trot_slope_down",
     "trot_blocks",
     "walk_blocks",
     "trot_payload",

@@ -27,10 +27,26 @@ fn trot_slope_up_climbs_ten_degrees() {
     let (code, s, _) = trial("robust", "trot_slope_up", &[]);
     walked("trot_slope_up", code, &s);
     assert_eq!(f(&s["options"]["terrain"], "slope_deg"), 10.0);
+    assert_eq!(s["wbc"]["failures"], 0, "{s:#}");
     // 1.8 m up a 10 deg plane: the CoM ends about 0.3 m higher.
     let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
     let dx = s["com_end"][0].as_f64().unwrap() - s["com_start"][0].as_f64().unwrap();
     assert!(dx > 1.5 && (z1 - z0 - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, {z0} -> {z1}");
+}
+
+/// Down the slope at the default 0.50 m CoM height the front legs stood at full stretch and the
+/// WBC's QP turned infeasible at 3.4 s (a fall at 4.2 s); at 0.45 m every step's QP is solved.
+#[test]
+fn trot_slope_down_descends_ten_degrees() {
+    let (code, s, _) = trial("robust", "trot_slope_down", &[]);
+    walked("trot_slope_down", code, &s);
+    assert_eq!(f(&s["options"]["terrain"], "slope_heading_deg"), 180.0);
+    assert_eq!(s["wbc"]["failures"], 0, "{s:#}");
+    // It starts 0.45 m over the plane (the lowered CoM) and ends about 0.3 m lower.
+    let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
+    assert!((z0 - 0.45).abs() < 0.01, "{z0}");
+    let dx = s["com_end"][0].as_f64().unwrap() - s["com_start"][0].as_f64().unwrap();
+    assert!(dx > 1.5 && (z0 - z1 - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, {z0} -> {z1}");
 }
 
 #[test]
@@ -45,11 +61,18 @@ fn trot_blocks_walks_over_two_centimetre_blocks_known_and_blind() {
     assert_eq!(opt(&s, "terrain", "known"), false);
 }
 
+/// Known, at the default 0.50 m CoM height a front foot stepping 4.2 cm down landed at full
+/// stretch, the WBC's QP turned infeasible at 15.36 s and the walk fell at 15.9 s.
 #[test]
-fn walk_blocks_walks_blind_over_three_centimetre_blocks() {
+fn walk_blocks_walks_over_three_centimetre_blocks_known_and_blind() {
     let (code, s, _) = trial("robust", "walk_blocks", &[]);
     walked("walk_blocks", code, &s);
     assert_eq!(f(&s["options"]["terrain"], "block_height"), 0.03);
+    assert_eq!(opt(&s, "terrain", "known"), true);
+    assert_eq!(s["wbc"]["failures"], 0, "{s:#}");
+    let (code, s, _) = trial("robust", "walk_blocks", &["terrain.known=false"]);
+    walked("walk_blocks blind", code, &s);
+    assert_eq!(opt(&s, "terrain", "known"), false);
 }
 
 #[test]
