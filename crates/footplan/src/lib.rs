@@ -50,7 +50,7 @@ pub use biped::{centroid, diagonal_crossing, pull_inside, support_margin, suppor
 pub use error::FootplanError;
 pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
-pub use plan::{Footplan, Step};
+pub use plan::{Footplan, Step, SwingCut};
 pub use replace::{
     needs_replacement, replace_feet, replace_feet_yawed, replace_for_triangle, replace_for_triangle_yawed,
     SUPPORT_WEIGHT,

@@ -45,6 +45,44 @@ pub struct Step {
     /// The gait's step period, s (>= `swing`): four feet stand on `[start + swing, start + period)`;
     /// a later step may start after that (a stand between steps), never before.
     pub period: f64,
+    /// Set when the swing was cut short while the feet were in the air ([`crate::Timeline::cut_step`]):
+    /// the swing profile is time-warped so the feet stay where they were at the cut and reach the
+    /// landing at the new `start + swing`. None for a swing that runs as planned.
+    pub cut: Option<SwingCut>,
+}
+
+/// A swing cut short in the air: at time `at` (s) the profile was at `fraction` of its way (in (0, 1)).
+/// Before `at` the fraction runs at its planned rate, `s = fraction (t - start) / (at - start)`;
+/// after it at the rate that ends the swing at `start + swing`,
+/// `s = fraction + (1 - fraction) (t - at) / (start + swing - at)`, so the foot's position is
+/// continuous at the cut (its velocity changes by the ratio of the two rates).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingCut {
+    /// Time of the cut, s.
+    pub at: f64,
+    /// Swing fraction at `at`, in (0, 1).
+    pub fraction: f64,
+}
+
+impl Step {
+    /// The swing fraction at `t` (s), clamped to [0, 1], and the profile's time scale `T` (s):
+    /// the fraction's rate is `1 / T`, so the foot's velocity is `(d/ds) / T` and its acceleration
+    /// `(d²/ds²) / T²` ([`crate::swing_point`]). Uncut: `((t - start) / swing, swing)`; cut: the
+    /// warp of [`SwingCut`].
+    pub fn swing_fraction(&self, t: f64) -> (f64, f64) {
+        let local = (t - self.start).max(0.0);
+        match self.cut {
+            Some(c) if t < c.at => {
+                let scale = (c.at - self.start) / c.fraction;
+                ((local / scale).clamp(0.0, 1.0), scale)
+            }
+            Some(c) => {
+                let scale = (self.start + self.swing - c.at) / (1.0 - c.fraction);
+                ((c.fraction + (t - c.at) / scale).clamp(0.0, 1.0), scale)
+            }
+            None => ((local / self.swing).clamp(0.0, 1.0), self.swing),
+        }
+    }
 }
 
 /// A nominal quadruped footplan. Its steps carry their own times (uniform for the seed's plans,
@@ -104,6 +142,7 @@ impl Footplan {
                 start: k as f64,
                 swing: 0.0,
                 period: 1.0,
+                cut: None,
             });
         }
         Ok(Footplan { params: *params, initial, scale, steps, timed: false })
@@ -284,6 +323,11 @@ impl Footplan {
     /// The steps in order.
     pub fn steps(&self) -> &[Step] {
         &self.steps
+    }
+
+    /// The steps, to re-time them ([`crate::Timeline::cut_step`], which keeps them in order).
+    pub(crate) fn steps_mut(&mut self) -> &mut [Step] {
+        &mut self.steps
     }
 
     /// Footholds after the last step, m.

@@ -303,6 +303,69 @@ impl Timeline {
         Ok(())
     }
 
+    /// Cuts the step in progress at `t` (s) short, for a disturbance the plan's timing cannot
+    /// absorb (step timing): its swing ends at `max(start + min_swing, earliest)` if that is sooner
+    /// than planned (the feet land early, the profile warped as [`crate::SwingCut`] says so the
+    /// feet do not jump), its four-feet phase after the swing lasts at most `min_stance`, and that
+    /// phase never ends before `earliest`; every later step starts earlier by the time saved, so
+    /// the steps keep their order, their own swings and periods, and no two overlap. `earliest`
+    /// is the first time the change may take effect (the next tick), > `t`.
+    ///
+    /// Returns the time saved (s) and recomputes the fictitious feet, or `None` (nothing changed)
+    /// when `t` is in no step, the step was already cut, or less than 1 µs would be saved.
+    /// Errors on non-finite times or `min_swing <= 0`, `min_stance < 0`, `earliest <= t`.
+    pub fn cut_step(
+        &mut self,
+        t: f64,
+        earliest: f64,
+        min_swing: f64,
+        min_stance: f64,
+    ) -> Result<Option<f64>, FootplanError> {
+        finite("t", t)?;
+        finite("earliest", earliest)?;
+        positive("min_swing", min_swing)?;
+        finite("min_stance", min_stance)?;
+        if min_stance < 0.0 {
+            return Err(FootplanError::InvalidParam { name: "min_stance", value: min_stance, reason: "must be >= 0" });
+        }
+        if earliest <= t {
+            return Err(FootplanError::InvalidParam { name: "earliest", value: earliest, reason: "must be after t" });
+        }
+        let phase = self.phase_at(t)?;
+        let Some(k) = phase.step else { return Ok(None) };
+        let step = &self.plan.steps()[k];
+        if step.cut.is_some() {
+            return Ok(None);
+        }
+        let (start, swing, period) = (step.start, step.swing, step.period);
+        let old_end = start + period;
+        let in_air = phase.kind == PhaseKind::Swing;
+        // The new touchdown: sooner only while the feet are in the air.
+        let touchdown = if in_air { (start + min_swing).max(earliest).min(start + swing) } else { start + swing };
+        let stance = (period - swing).min(min_stance);
+        let new_end = (touchdown + stance).max(earliest).min(old_end);
+        let saved = old_end - new_end;
+        if saved < 1e-6 {
+            return Ok(None);
+        }
+        let mut plan = self.plan.clone();
+        let steps = plan.steps_mut();
+        let s = &mut steps[k];
+        if in_air && touchdown < start + swing {
+            let (fraction, _) = s.swing_fraction(t);
+            s.cut = (fraction > 0.0).then_some(crate::SwingCut { at: t, fraction });
+            s.swing = touchdown - start;
+        }
+        s.period = new_end - start;
+        for later in &mut steps[k + 1..] {
+            later.start -= saved;
+        }
+        let feet = fictitious_feet_with(&plan, plan.kind(), &self.timing, self.walk, self.margin)?;
+        self.plan = plan;
+        self.feet = feet;
+        Ok(Some(saved))
+    }
+
     /// The step whose moving feet shape fictitious foot `j` and can still be re-placed at `t` (they
     /// have not lifted off), with the new `feet_after` of that step that brings foot `j`'s centre
     /// to `target` (as near as the kinematic boxes allow: [`crate::replace_feet`]). `None` when no
@@ -411,7 +474,7 @@ impl Timeline {
                 kind: PhaseKind::Swing,
                 step: Some(k),
                 airborne: step.moving.clone(),
-                swing_fraction: (local / step.swing).clamp(0.0, 1.0),
+                swing_fraction: step.swing_fraction(t).0,
                 completed: k,
             })
         } else {
@@ -508,8 +571,9 @@ impl Timeline {
                     })
                     .fold(f64::NEG_INFINITY, f64::max);
                 let raise = highest - from.z.min(to.z);
-                let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + raise, step.swing)?;
-                let acc = swing_acceleration(from, to, phase.swing_fraction, apex + raise, step.swing);
+                let scale = step.swing_fraction(t).1;
+                let (pos, vel) = swing_point(from, to, phase.swing_fraction, apex + raise, scale)?;
+                let acc = swing_acceleration(from, to, phase.swing_fraction, apex + raise, scale);
                 out[i] = FootState { pos, vel, acc };
             }
         }

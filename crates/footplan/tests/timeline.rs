@@ -285,3 +285,77 @@ fn triangle_walk_replacement_moves_the_next_triangle_to_the_target() {
     // Foot 1 (the first triangle) has no step before it.
     assert!(tri.replacement_for(1, 0.0, &kin, target).expect("ok").is_none());
 }
+
+/// The steps' time intervals do not overlap, in order, each swing at least `min_swing` long.
+fn assert_consistent(tl: &Timeline, min_swing: f64) {
+    let steps = tl.plan().steps();
+    for w in steps.windows(2) {
+        assert!(w[1].start >= w[0].start + w[0].period - 1e-9, "step {} starts inside step {}", w[1].index, w[0].index);
+    }
+    for s in steps {
+        assert!(s.swing >= min_swing - 1e-9 && s.period >= s.swing - 1e-12, "step {}: {s:?}", s.index);
+    }
+    let feet = tl.fictitious_feet();
+    for w in feet.windows(2) {
+        assert!(w[1].move_start >= w[0].move_end - 1e-9 && w[1].move_end >= w[1].move_start);
+    }
+}
+
+/// A cut in mid-swing lands the feet `earliest`, keeps them where they were at the cut, shortens
+/// the four-feet phase and moves every later step earlier by the time saved.
+#[test]
+fn a_step_cut_in_its_swing_lands_early_without_a_jump_and_moves_later_steps_earlier() {
+    for (kind, timing) in [(GaitKind::Trot, TROT_T), (GaitKind::Walk, WALK_T)] {
+        let mut tl = Timeline::new(plan(kind, 0.1, 0.3, 8), timing).expect("timeline");
+        let before = tl.clone();
+        let k = 3;
+        let start = timing.step_start(k);
+        let t = start + 0.6 * timing.swing_time;
+        let earliest = t + 0.05;
+        let feet0 = tl.feet_at(t, 0.03, 0.0).expect("feet");
+        let saved = tl.cut_step(t, earliest, 0.1, 0.05).expect("cut").expect("something saved");
+        let stance = (timing.step_time - timing.swing_time).min(0.05);
+        let expected = (start + timing.step_time) - (earliest + stance);
+        assert!((saved - expected).abs() < 1e-12, "{kind:?}: saved {saved}, expected {expected}");
+        let s = &tl.plan().steps()[k];
+        assert!((s.start + s.swing - earliest).abs() < 1e-12, "{kind:?}: lands at {}", s.start + s.swing);
+        // No jump at the cut: the feet are where the uncut swing had them.
+        let feet1 = tl.feet_at(t, 0.03, 0.0).expect("feet");
+        for (a, b) in feet0.iter().zip(&feet1) {
+            assert!((a.pos - b.pos).norm() < 1e-12, "{kind:?}: {:?} -> {:?}", a.pos, b.pos);
+        }
+        // Down at the new touchdown, four feet until the next step.
+        assert_eq!(tl.phase_at(earliest).expect("phase").kind, PhaseKind::QuadSupport);
+        for (a, b) in tl.plan().steps()[k + 1..].iter().zip(&before.plan().steps()[k + 1..]) {
+            assert!((b.start - a.start - saved).abs() < 1e-12);
+            assert_eq!((a.swing, a.period, a.feet_after), (b.swing, b.period, b.feet_after));
+        }
+        assert_consistent(&tl, 0.1);
+        // Once cut, the step is not cut again.
+        assert_eq!(tl.cut_step(t + 0.01, t + 0.02, 0.1, 0.0).expect("cut"), None);
+    }
+}
+
+/// A cut never shortens a swing below `min_swing`, and in the four-feet phase it shortens only
+/// that phase; before the first step there is nothing to cut.
+#[test]
+fn a_cut_keeps_the_shortest_swing_and_cuts_only_what_is_left() {
+    let mut tl = Timeline::new(plan(GaitKind::Trot, 0.1, 0.0, 8), TROT_T).expect("timeline");
+    assert_eq!(tl.cut_step(0.2, 0.21, 0.2, 0.05).expect("cut"), None);
+    // 0.05 s into the swing of step 1 (starts 1.3 s): lands at 1.3 + 0.2, not at 1.36.
+    let saved = tl.cut_step(1.35, 1.36, 0.2, 0.05).expect("cut").expect("saved");
+    let s = &tl.plan().steps()[1];
+    assert!((s.swing - 0.2).abs() < 1e-12 && (s.period - 0.25).abs() < 1e-12, "{s:?}");
+    assert!((saved - 0.55).abs() < 1e-12);
+    assert_consistent(&tl, 0.2);
+    // Step 3 in its four-feet phase (swing over at 0.5 + 3 * 0.8 - 0.55 + 0.5): only the rest of it goes.
+    let t = tl.plan().steps()[3].start + 0.6;
+    let saved = tl.cut_step(t, t + 0.01, 0.2, 0.05).expect("cut").expect("saved");
+    let s = &tl.plan().steps()[3];
+    assert!((s.swing - 0.5).abs() < 1e-12 && (s.period - 0.6 - 0.01).abs() < 1e-9, "{s:?}");
+    assert!((saved - (0.8 - 0.61)).abs() < 1e-9);
+    assert_consistent(&tl, 0.2);
+    assert!(tl.cut_step(t, t, 0.2, 0.05).is_err(), "earliest must be after t");
+    assert!(tl.cut_step(t, t + 0.1, 0.0, 0.05).is_err(), "min_swing must be > 0");
+    assert!(tl.cut_step(t, t + 0.1, 0.2, -0.1).is_err(), "min_stance must be >= 0");
+}

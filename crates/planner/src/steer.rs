@@ -502,6 +502,7 @@ fn push_step(
         start: t,
         swing,
         period: step_time,
+        cut: None,
     });
 }
 
