@@ -262,6 +262,8 @@ pub struct GaitMetrics {
     pub mpc_ticks: usize,
     pub mpc_solve_us: SolveStats,
     pub changed_count: usize,
+    /// Steps the planner's recovery cut short (`[recovery]`).
+    pub steps_cut: usize,
     /// Ticks planned from the planner's own state after an infeasible QP from the measured one.
     pub mpc_fallback_ticks: usize,
     /// Ticks that fed the measured CoM state to the planner.
@@ -441,6 +443,7 @@ pub fn gait_metrics(
         mpc_ticks: log.len(),
         mpc_solve_us: solve_stats(&solve),
         changed_count: g.stats.changed_count,
+        steps_cut: g.stats.steps_cut,
         mpc_fallback_ticks: g.stats.fallback_ticks,
         mpc_feedback_ticks: g.stats.feedback_ticks,
         mpc_dcm_projected_ticks: g.stats.dcm_projected_ticks,

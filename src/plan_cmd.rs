@@ -47,6 +47,8 @@ pub struct PlanSummary {
     pub max_zmp_violation_m: f64,
     /// Ticks at which the disturbance check re-placed feet.
     pub changed_count: usize,
+    /// Steps the recovery cut short (`[recovery]`).
+    pub steps_cut: usize,
     /// Times of those ticks, s.
     pub changed_at_s: Vec<f64>,
     pub mpc_solve_us: SolveStats,
@@ -216,6 +218,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         heading_deg: if dx.hypot(dy) > 1e-9 { dy.atan2(dx).to_degrees() } else { 0.0 },
         max_zmp_violation_m: max_violation,
         changed_count: planner.changed_count(),
+        steps_cut: planner.steps_cut(),
         changed_at_s: changed_at,
         mpc_solve_us: solve_stats(&solve_us),
         max_iterations: max_iter,

@@ -23,6 +23,7 @@ pub struct Options {
     pub terrain: Terrain,
     pub plant: Plant,
     pub sensing: Sensing,
+    pub recovery: quadgait_scenario::Recovery,
 }
 
 /// summary.json.
@@ -115,6 +116,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         terrain: scenario.terrain,
         plant: scenario.plant,
         sensing: scenario.sensing,
+        recovery: scenario.recovery.resolved(scenario.gait.kind),
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);

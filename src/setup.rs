@@ -246,6 +246,12 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
                 edge_margin: s.terrain.edge_margin,
             }
         }),
+        recovery: s.recovery.step_timing_for(s.gait.kind).then_some(quadgait_planner::Recovery {
+            dcm_error: s.recovery.dcm_error,
+            landing_time: s.recovery.landing_time,
+            min_swing: s.recovery.min_swing,
+            min_stance: s.recovery.min_stance,
+        }),
     })
 }
 

@@ -156,6 +156,10 @@ fn bad_input_exits_2_naming_file_and_key() {
         ("terrain.base_follow=2", "terrain.base_follow"),
         ("terrain.foothold_shift=-0.01", "terrain.foothold_shift"),
         ("terrain.edge_margin=nan", "terrain.edge_margin"),
+        ("recovery.dcm_error=0", "recovery.dcm_error"),
+        ("recovery.landing_time=-0.1", "recovery.landing_time"),
+        ("recovery.min_swing=nan", "recovery.min_swing"),
+        ("recovery.min_stance=inf", "recovery.min_stance"),
     ] {
         expect_exit_2(&["trial", st, "--set", set, "--out", o], &["stand.toml", key]);
     }

@@ -285,6 +285,29 @@ fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     assert_eq!(changed as f64, f(&s, "changed_count"));
 }
 
+/// Step timing (`[recovery]`): a 40 N s push backward (-400 N for 0.1 s at 6.3 s, in the LF+RH
+/// swing) topples the trot when the plan keeps its step times (it falls about 2.5 s later, its
+/// reference never hearing of the push); with the step in progress cut short and the next steps
+/// sooner it runs its 12 s upright. Its feet slide 0.2 m (a push survived by cutting steps meets
+/// the verdict's 20 mm in no trial of the push map), so only the verdict's fall criterion is asked.
+#[test]
+fn a_push_that_toppled_the_trot_is_survived_by_cutting_the_step_short() {
+    let sets = ["push.start=6.3", "push.duration=0.1", "push.force=[-400.0, 0.0, 0.0]", "trial.duration=12.0"];
+    let (c, s) = trial("trot_push_cut", "trot_phi0.toml", &sets);
+    assert_eq!(c, 0, "{s:#}");
+    assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
+    assert!((f(&s, "duration_s") - 12.0).abs() < 1e-6, "{s:#}");
+    assert_eq!(s["criteria"]["fell_s"]["ok"], Value::Bool(true), "{s:#}");
+    assert!(f(&s, "steps_cut") >= 1.0, "no step cut: {s:#}");
+    assert!(f(&s, "max_tilt_deg") < 20.0, "{s:#}");
+    assert_eq!(s["options"]["recovery"]["step_timing"], Value::Bool(true), "recorded in options: {s:#}");
+    let mut off = sets.to_vec();
+    off.push("recovery.step_timing=false");
+    let (_, s0) = trial("trot_push_uncut", "trot_phi0.toml", &off);
+    assert_eq!(s0["fell"], Value::Bool(true), "without step timing it falls: {s0:#}");
+    assert_eq!(f(&s0, "steps_cut"), 0.0, "{s0:#}");
+}
+
 /// The distorted-stance bug: after 100 N for 0.3 s sideways the trot's foot replacements kept each
 /// later step's displacement, so the re-placed diagonal stayed offset from the other; 75
 /// re-placements later the right front foot stood 0.10 m inward, the planned ZMP left the support
@@ -310,7 +333,13 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
     let (c, s) = trial(
         "trot_full_feedback",
         "trot_phi0.toml",
-        &["trial.duration=8.0", "mpc.project_dcm=false", "control.feedback_velocity_gain=1"],
+        // Without step timing, which answers an infeasible QP by cutting steps (it then falls instead).
+        &[
+            "trial.duration=8.0",
+            "mpc.project_dcm=false",
+            "control.feedback_velocity_gain=1",
+            "recovery.step_timing=false",
+        ],
     );
     assert_eq!(c, 1, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");

@@ -78,6 +78,8 @@ pub struct PlanStats {
     pub feedback_ticks: usize,
     /// Ticks where the planner re-placed feet.
     pub changed_count: usize,
+    /// Steps the planner's recovery cut short ([`quadgait_planner::Recovery`]).
+    pub steps_cut: usize,
     /// Ticks whose fed state the MPC moved into its feasible DCM interval (`mpc.project_dcm`).
     pub dcm_projected_ticks: usize,
     /// Largest such DCM move, m.
@@ -123,12 +125,22 @@ pub struct PlanStage {
     gate: Gate,
     /// The previous measurement's time and CoM (world), for the tick-mean velocity.
     prev_meas: Option<(f64, [f64; 3])>,
+    /// The last measured CoM state in the planner's frame (position; the tick-mean velocity).
+    raw: ComState,
     stats: PlanStats,
 }
 
 impl PlanStage {
     pub fn new(planner: Planner, opts: ControlOptions, map: FrameMap) -> PlanStage {
-        PlanStage { planner, opts, map, gate: Gate::default(), prev_meas: None, stats: PlanStats::default() }
+        PlanStage {
+            planner,
+            opts,
+            map,
+            gate: Gate::default(),
+            prev_meas: None,
+            raw: ComState { pos: [0.0; 3], vel: [0.0; 3] },
+            stats: PlanStats::default(),
+        }
     }
 
     pub fn planner(&self) -> &Planner {
@@ -139,6 +151,7 @@ impl PlanStage {
     pub fn stats(&self) -> PlanStats {
         PlanStats {
             changed_count: self.planner.changed_count(),
+            steps_cut: self.planner.steps_cut(),
             robust_solves: self.planner.robust_solves(),
             qp_counts: self.planner.qp_counts(),
             ..self.stats.clone()
@@ -177,6 +190,7 @@ impl PlanStage {
             _ => m.com_vel,
         };
         self.prev_meas = Some((m.time, m.com));
+        self.raw = ComState { pos: mp, vel };
         let err: [[f64; 2]; 3] = std::array::from_fn(|i| {
             [
                 a * deadband(mp[i] - own.com[i], o.feedback_deadband),
@@ -196,6 +210,10 @@ impl PlanStage {
         let own = self.planner.sample(t)?;
         let (measured, gate) = self.fed_state(&own, m);
         self.stats.feedback_ticks += usize::from(gate && self.opts.feedback);
+        if self.opts.feedback {
+            // The measurement as it is, for the planner's step timing (not fed to the MPC).
+            self.planner.observe(self.raw);
+        }
         let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
             Ok(rep) => rep,
             Err(PlannerError::Mpc(e)) if self.opts.feedback => {

@@ -9,13 +9,16 @@
 //!
 //! One tick (`dt` = the MPC's sampling time):
 //! 1. the CoM state is the measured one when given (state feedback), else the planner's own LIP;
-//! 2. the IS-MPC is solved on the current fictitious plan;
-//! 3. disturbance check: when the MPC moves the next fictitious footstep by more than
+//! 2. step timing ([`Recovery`], when configured): a measured DCM ([`Planner::observe`]) far from
+//!    the planned one, or an infeasible QP, cuts the step in progress short and moves the later
+//!    steps earlier;
+//! 3. the IS-MPC is solved on the current fictitious plan;
+//! 4. disturbance check: when the MPC moves the next fictitious footstep by more than
 //!    `replace_tolerance` from the support point of the planned stance, `changed` is raised and the
 //!    moving feet of that step (two in trot, one in walk) are re-placed by
 //!    [`quadgait_footplan::replace_feet`] so that the support point follows the MPC; later footholds
 //!    of those legs shift with them and the fictitious plan is updated;
-//! 4. the LIP is advanced by `dt` with the first ZMP velocity, plus the external CoM acceleration
+//! 5. the LIP is advanced by `dt` with the first ZMP velocity, plus the external CoM acceleration
 //!    set by [`Planner::set_external_accel`] (the disturbance of seed section 8.4; 0 by default).
 //!
 //! Between ticks, [`Planner::sample`] interpolates the references exactly (LIP closed form, swing profile).
@@ -131,6 +134,32 @@ pub struct PlannerConfig {
     pub max_acceleration: f64,
     /// The ground the plan is made for (known terrain), or None for the plane z = 0.
     pub ground: Option<KnownGround>,
+    /// Recovery from pushes beyond the footstep freedom and the foot replacement (None: off).
+    pub recovery: Option<Recovery>,
+}
+
+/// Recovery by step timing ([`Planner::tick`]).
+///
+/// The MPC plans from its own LIP, corrected by the measured CoM only in the settled four-feet
+/// phase, so a push during a swing reaches it late, and the trot's 2 cm ZMP square with its next
+/// footstep a step period away can capture little of it then. Step timing acts at once: when the
+/// measured DCM `x + v / eta` ([`Planner::observe`]) is more than `dcm_error` from the one the
+/// MPC plans from, or the MPC's QP fails, the step in progress is cut short
+/// ([`fp::Timeline::cut_step`]): its swing lands `landing_time` after the cut (not before
+/// `min_swing` has passed), the four-feet phase after it lasts at most `min_stance`, and every
+/// later step moves earlier by the time saved, so the robot is back on four feet sooner and the
+/// next footsteps come sooner. One cut per excursion of the error (armed again below half the
+/// threshold). An undisturbed gait stays below the threshold, so its plan is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recovery {
+    /// DCM error between the measured and the planned state that cuts the step, m (> 0).
+    pub dcm_error: f64,
+    /// Time from the cut to the cut swing's touchdown, s (at least one tick).
+    pub landing_time: f64,
+    /// Shortest swing a cut leaves, s (> 0).
+    pub min_swing: f64,
+    /// Longest four-feet phase after a cut, s (>= 0).
+    pub min_stance: f64,
 }
 
 /// Terrain the planner knows: footholds and swings lift to its height and the CoM reference keeps
@@ -229,6 +258,7 @@ impl PlannerConfig {
             },
             max_acceleration: f64::INFINITY,
             ground: None,
+            recovery: None,
         }
     }
 }
@@ -355,6 +385,12 @@ pub struct Planner {
     external_accel: [f64; 2],
     /// The realized command schedule of a steered plan.
     steering: Option<Steering>,
+    /// The measured state for the next tick's [`Recovery`] check ([`Planner::observe`]).
+    observed: Option<ComState>,
+    /// [`Recovery`]'s DCM trigger may cut a step (its error fell below half the threshold since
+    /// the last cut).
+    cut_armed: bool,
+    steps_cut: usize,
 }
 
 impl Planner {
@@ -389,6 +425,17 @@ impl Planner {
                 value: cfg.swing_height,
                 reason: "must be finite and >= 0",
             });
+        }
+        if let Some(r) = &cfg.recovery {
+            let checks = [
+                ("recovery.dcm_error", r.dcm_error, r.dcm_error.is_finite() && r.dcm_error > 0.0),
+                ("recovery.landing_time", r.landing_time, r.landing_time.is_finite() && r.landing_time >= 0.0),
+                ("recovery.min_swing", r.min_swing, r.min_swing.is_finite() && r.min_swing > 0.0),
+                ("recovery.min_stance", r.min_stance, r.min_stance.is_finite() && r.min_stance >= 0.0),
+            ];
+            if let Some(&(name, value, _)) = checks.iter().find(|c| !c.2) {
+                return Err(PlannerError::InvalidConfig { name, value, reason: "out of range" });
+            }
         }
         cfg.timing.validate()?;
         let steering = if cfg.commands.is_empty() {
@@ -490,6 +537,9 @@ impl Planner {
             steering,
             qp_failures: 0,
             external_accel: [0.0; 2],
+            observed: None,
+            cut_armed: true,
+            steps_cut: 0,
         })
     }
 
@@ -537,6 +587,18 @@ impl Planner {
     /// Ticks with a foot replacement so far.
     pub fn changed_count(&self) -> usize {
         self.changed_count
+    }
+
+    /// Steps cut short so far ([`Recovery`]).
+    pub fn steps_cut(&self) -> usize {
+        self.steps_cut
+    }
+
+    /// Gives the next [`Planner::tick`] the measured CoM state (planner frame, m and m/s; not
+    /// gated) for [`Recovery`]'s DCM check; it serves that tick only and is ignored without
+    /// [`PlannerConfig::recovery`]. The MPC is not fed from it.
+    pub fn observe(&mut self, state: ComState) {
+        self.observed = Some(state);
     }
 
     /// QPs clarabel's tuned settings failed numerically and a robust re-solve solved
@@ -607,10 +669,36 @@ impl Planner {
             }
             self.com = [[m.pos[0], m.vel[0]], [m.pos[1], m.vel[1]]];
         }
+        let observed = self.observed.take();
+        let mut cut = false;
+        if let (Some(rc), Some(obs)) = (self.cfg.recovery, observed) {
+            if obs.pos.iter().chain(obs.vel.iter()).any(|v| !v.is_finite()) {
+                return Err(PlannerError::NonFiniteMeasurement { t });
+            }
+            // The measured DCM against the one the MPC plans from.
+            let e = (0..2)
+                .map(|a| obs.pos[a] + obs.vel[a] / self.eta - self.com[a][0] - self.com[a][1] / self.eta)
+                .fold(0.0_f64, f64::hypot);
+            if self.cut_armed && e > rc.dcm_error {
+                cut = self.cut_step(t, &rc)?;
+                self.cut_armed = !cut;
+            } else if e < 0.5 * rc.dcm_error {
+                self.cut_armed = true;
+            }
+        }
         let input = ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
+        let mut solved = self.mpc.solve(&input);
+        if let Some(rc) = self.cfg.recovery {
+            // No ZMP trajectory captures the state with these step times: try sooner ones.
+            if !cut && matches!(solved, Err(ismpc::MpcError::Solver { .. })) && self.cut_step(t, &rc)? {
+                let input =
+                    ismpc::MpcInput { t, com: self.com, zmp: self.zmp, plan: &self.fict, extra_accel: [0.0; 2] };
+                solved = self.mpc.solve(&input);
+            }
+        }
         let mut dcm_shift = [0.0; 2];
         let mut speculative = false;
-        let (zmp_vel, footsteps, solve_us, iterations, qp_failure) = match self.mpc.solve(&input) {
+        let (zmp_vel, footsteps, solve_us, iterations, qp_failure) = match solved {
             Ok(sol) => {
                 self.failed_in_a_row = 0;
                 dcm_shift = sol.dcm_shift;
@@ -778,6 +866,25 @@ impl Planner {
             self.fict[n].center = [f.center.x, f.center.y];
         }
         Ok(moved > 1e-3)
+    }
+
+    /// [`Recovery`]'s step timing at tick `t`: cuts the step in progress short
+    /// ([`fp::Timeline::cut_step`], effective from the next tick) and moves the fictitious feet's
+    /// ramps with it; the feet the MPC has fixed keep their centres. True when a step was cut.
+    fn cut_step(&mut self, t: f64, rc: &Recovery) -> Result<bool, PlannerError> {
+        let dt = self.cfg.mpc.dt;
+        let earliest = t + rc.landing_time.max(dt);
+        if self.timeline.cut_step(t, earliest, rc.min_swing, rc.min_stance)?.is_none() {
+            return Ok(false);
+        }
+        for (f, g) in self.fict.iter_mut().zip(self.timeline.fictitious_feet()) {
+            if f.move_start >= t - 1e-9 {
+                f.center = [g.center.x, g.center.y];
+            }
+            (f.move_start, f.move_end) = (g.move_start, g.move_end);
+        }
+        self.steps_cut += 1;
+        Ok(true)
     }
 
     /// IS-MPC keeps the footstep it chose: a fictitious foot whose move starts before the next tick

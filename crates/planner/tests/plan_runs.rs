@@ -291,3 +291,88 @@ fn only_solver_setup_failures_are_internal() {
     assert!(!infeasible.is_internal());
     assert!(!PlannerError::NonFiniteMeasurement { t: 0.5 }.is_internal());
 }
+
+/// [`quadgait_planner::Recovery`] with the scenario's defaults.
+fn recovery() -> quadgait_planner::Recovery {
+    quadgait_planner::Recovery { dcm_error: 0.15, landing_time: 0.25, min_swing: 0.2, min_stance: 0.05 }
+}
+
+/// The seed trot pushed sideways in the LF+RH swing (6.1-6.6 s): 1 m/s² for 0.1 s on its own LIP,
+/// no DCM projection, no failed tick allowed (with its 2 cm ZMP square and the next footstep
+/// 0.6 s away the plan cannot capture even this). Returns the first error, the steps cut and the
+/// CoM's end.
+fn pushed_trot(recovery: Option<quadgait_planner::Recovery>) -> (Option<String>, usize, [f64; 3]) {
+    let cfg =
+        PlannerConfig { duration: 10.0, max_failed_ticks: 0, recovery, ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
+    assert_eq!(cfg.mpc.project_dcm, None);
+    let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
+    let d = Disturbance { start: 6.3, duration: 0.1, accel: [0.0, 1.0] };
+    let mut p = Planner::new(cfg).unwrap();
+    for _ in 0..ticks {
+        disturb(&mut p, Some(d));
+        if let Err(e) = p.tick(None) {
+            return (Some(e.to_string()), p.steps_cut(), [f64::NAN; 3]);
+        }
+    }
+    (None, p.steps_cut(), p.sample(p.time()).unwrap().com)
+}
+
+/// Without step timing the push leaves the LIP out of the plan's reach (the QP is infeasible);
+/// with it the planner cuts the step in progress, steps sooner and walks on to the end.
+#[test]
+fn step_timing_recovers_a_push_the_plan_cannot_capture_otherwise() {
+    let (err, cut, _) = pushed_trot(None);
+    let err = err.expect("the push is out of reach without step timing");
+    assert!(err.contains("not solved"), "{err}");
+    assert_eq!(cut, 0);
+    let (err, cut, end) = pushed_trot(Some(recovery()));
+    assert_eq!(err, None, "recovered");
+    assert!(cut >= 1, "a step was cut");
+    assert!(end[0] > 1.0 && end[1].abs() < 0.3, "walked on: {end:?}");
+}
+
+/// The measured DCM ([`Planner::observe`]) cuts the step in progress once it leaves the planned
+/// one by more than `dcm_error`, and only once until the error has come back below half of it;
+/// below the threshold nothing changes.
+#[test]
+fn a_measured_dcm_error_beyond_the_threshold_cuts_the_step_once() {
+    let cfg = PlannerConfig { duration: 6.0, recovery: Some(recovery()), ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
+    let mut plain = Planner::new(PlannerConfig { recovery: None, ..cfg.clone() }).unwrap();
+    let mut p = Planner::new(cfg).unwrap();
+    let eta = p.eta();
+    // Up to 1.4 s (step 1 swings 1.3-1.8 s) the error is 0.1 m: no cut, the same references as
+    // without recovery.
+    let offset = |p: &Planner, e: f64| {
+        let r = p.sample(p.time()).unwrap();
+        quadgait_planner::ComState { pos: r.com, vel: [r.com_vel[0], r.com_vel[1] + eta * e, r.com_vel[2]] }
+    };
+    while p.time() < 1.4 - 1e-9 {
+        let m = offset(&p, 0.1);
+        p.observe(m);
+        assert_eq!(p.tick(None).unwrap().reference, plain.tick(None).unwrap().reference);
+    }
+    assert_eq!(p.steps_cut(), 0);
+    let before = p.footholds(10.0);
+    // At 1.4 s (step 1 in its swing since 1.3 s) the error jumps to 0.2 m: cut.
+    for _ in 0..20 {
+        let m = offset(&p, 0.2);
+        p.observe(m);
+        p.tick(None).unwrap();
+    }
+    assert_eq!(p.steps_cut(), 1, "one cut while the error stays high");
+    let after = p.footholds(10.0);
+    let touchdown =
+        |f: &[quadgait_planner::Foothold], step| f.iter().find(|h| h.step == Some(step)).unwrap().t_touchdown.unwrap();
+    assert!((touchdown(&after, 1) - 1.65).abs() < 1e-9, "lands 0.25 s after the cut: {}", touchdown(&after, 1));
+    let saved = touchdown(&before, 2) - touchdown(&after, 2);
+    assert!((saved - (1.8 + 0.3 - 1.7)).abs() < 1e-9, "later steps earlier by the time saved: {saved}");
+    // Back below half the threshold, then high again: a second cut.
+    for e in [0.0, 0.2] {
+        for _ in 0..30 {
+            let m = offset(&p, e);
+            p.observe(m);
+            p.tick(None).unwrap();
+        }
+    }
+    assert_eq!(p.steps_cut(), 2);
+}

@@ -393,6 +393,47 @@ impl Plant {
     }
 }
 
+/// `[recovery]`: recovery from pushes by step timing (the planner's `Recovery`). When the measured
+/// CoM's DCM `x + v / eta` leaves the one the MPC plans from by more than `dcm_error` (or the MPC's
+/// QP fails), the step in progress is cut short: its swing lands `landing_time` after the cut (not
+/// before `min_swing` has passed), the four-feet phase after it lasts at most `min_stance`, and
+/// every later step moves earlier by the time saved.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Recovery {
+    /// On or off. Default: on for a trot, off for a walk (its push map measured no better with it:
+    /// docs/measurements.md, Pushes from every side). [`Recovery::step_timing_for`] resolves it.
+    pub step_timing: Option<bool>,
+    /// m: DCM error that cuts the step. Default 0.15 (the undisturbed trot_phi0's largest is
+    /// 0.064 m, a 20-50 N s push's 0.25-0.4 m).
+    pub dcm_error: f64,
+    /// s: from the cut to the cut swing's touchdown and to the next step's start, at the
+    /// earliest (at least one MPC tick). Default 0.25 (0.05 and 0.15 measured worse).
+    pub landing_time: f64,
+    /// s: shortest swing a cut leaves (> 0). Default 0.2.
+    pub min_swing: f64,
+    /// s: longest four-feet phase after a cut. Default 0.05.
+    pub min_stance: f64,
+}
+
+impl Default for Recovery {
+    fn default() -> Self {
+        Recovery { step_timing: None, dcm_error: 0.15, landing_time: 0.25, min_swing: 0.2, min_stance: 0.05 }
+    }
+}
+
+impl Recovery {
+    /// Whether step timing is on for a scenario of `gait.kind` `kind` (a command schedule's moving gait).
+    pub fn step_timing_for(&self, kind: GaitKind) -> bool {
+        self.step_timing.unwrap_or(kind == GaitKind::Trot)
+    }
+
+    /// The settings with `step_timing` resolved for `kind` (as summary.json's `options` records them).
+    pub fn resolved(&self, kind: GaitKind) -> Recovery {
+        Recovery { step_timing: Some(self.step_timing_for(kind)), ..*self }
+    }
+}
+
 /// `[sensing]`: what the controller reads of the simulated state. Zero-mean Gaussian noise, one
 /// sigma per key, drawn independently per component and physics step from `seed`; defaults: exact.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
@@ -681,6 +722,7 @@ pub struct Scenario {
     pub terrain: Terrain,
     pub plant: Plant,
     pub sensing: Sensing,
+    pub recovery: Recovery,
     pub verdict: Verdict,
     /// `[[command]]`: the velocity command schedule. Empty: one constant segment from `[gait]`
     /// (`kind`, `heading_deg`, `step_length`) with the body's yaw held at 0. Given, its moving gait
@@ -895,6 +937,17 @@ impl Scenario {
             }
         }
         self.validate_robust()?;
+        let r = &self.recovery;
+        for (key, v) in [("recovery.dcm_error", r.dcm_error), ("recovery.min_swing", r.min_swing)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, format!("must be a finite number > 0, got {v}"));
+            }
+        }
+        for (key, v) in [("recovery.landing_time", r.landing_time), ("recovery.min_stance", r.min_stance)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(key, format!("must be a finite number >= 0, got {v}"));
+            }
+        }
         if self.control.ik_iterations == 0 {
             return bad("control.ik_iterations", "must be at least 1".into());
         }

@@ -157,3 +157,25 @@ fn set_reaches_into_the_command_schedule() {
     let e = parse("", &["command[0].vx=0.1"]).unwrap_err().to_string();
     assert!(e.contains("not a list of tables"), "{e}");
 }
+
+/// Step timing: trot on, walk off by default (push maps), either way on request; its times and
+/// thresholds are validated, naming the key.
+#[test]
+fn recovery_defaults_by_gait_and_its_bad_values_name_the_key() {
+    let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
+    let walk = parse("[gait]\nkind = \"walk\"", &[]).unwrap();
+    assert!(trot.recovery.step_timing_for(trot.gait.kind) && !walk.recovery.step_timing_for(walk.gait.kind));
+    assert_eq!(trot.recovery.resolved(trot.gait.kind).step_timing, Some(true));
+    let on = parse("[gait]\nkind = \"walk\"", &["recovery.step_timing=true"]).unwrap();
+    assert!(on.recovery.step_timing_for(on.gait.kind));
+    for (set, key) in [
+        ("recovery.dcm_error=0", "recovery.dcm_error"),
+        ("recovery.dcm_error=nan", "recovery.dcm_error"),
+        ("recovery.landing_time=-0.1", "recovery.landing_time"),
+        ("recovery.min_swing=0", "recovery.min_swing"),
+        ("recovery.min_stance=inf", "recovery.min_stance"),
+    ] {
+        let e = parse("[gait]\nkind = \"trot\"", &[set]).expect_err(set).to_string();
+        assert!(e.contains(key), "{set}: {e}");
+    }
+}
