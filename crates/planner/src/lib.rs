@@ -154,7 +154,8 @@ pub struct PlannerConfig {
 pub struct Recovery {
     /// DCM error between the measured and the planned state that cuts the step, m (> 0).
     pub dcm_error: f64,
-    /// Time from the cut to the cut swing's touchdown, s (at least one tick).
+    /// Time from the cut to the cut swing's touchdown and to the next step's start, at the
+    /// earliest, s (>= 0; at least one tick is kept).
     pub landing_time: f64,
     /// Shortest swing a cut leaves, s (> 0).
     pub min_swing: f64,
@@ -427,14 +428,15 @@ impl Planner {
             });
         }
         if let Some(r) = &cfg.recovery {
+            let (pos, non_neg) = ("must be finite and > 0", "must be finite and >= 0");
             let checks = [
-                ("recovery.dcm_error", r.dcm_error, r.dcm_error.is_finite() && r.dcm_error > 0.0),
-                ("recovery.landing_time", r.landing_time, r.landing_time.is_finite() && r.landing_time >= 0.0),
-                ("recovery.min_swing", r.min_swing, r.min_swing.is_finite() && r.min_swing > 0.0),
-                ("recovery.min_stance", r.min_stance, r.min_stance.is_finite() && r.min_stance >= 0.0),
+                ("recovery.dcm_error", r.dcm_error, r.dcm_error > 0.0, pos),
+                ("recovery.landing_time", r.landing_time, r.landing_time >= 0.0, non_neg),
+                ("recovery.min_swing", r.min_swing, r.min_swing > 0.0, pos),
+                ("recovery.min_stance", r.min_stance, r.min_stance >= 0.0, non_neg),
             ];
-            if let Some(&(name, value, _)) = checks.iter().find(|c| !c.2) {
-                return Err(PlannerError::InvalidConfig { name, value, reason: "out of range" });
+            if let Some(&(name, value, _, reason)) = checks.iter().find(|c| !(c.1.is_finite() && c.2)) {
+                return Err(PlannerError::InvalidConfig { name, value, reason });
             }
         }
         cfg.timing.validate()?;

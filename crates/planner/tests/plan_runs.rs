@@ -376,3 +376,19 @@ fn a_measured_dcm_error_beyond_the_threshold_cuts_the_step_once() {
     }
     assert_eq!(p.steps_cut(), 2);
 }
+
+/// Bad recovery settings are refused, naming the setting.
+#[test]
+fn bad_recovery_settings_are_errors() {
+    let bad = [
+        quadgait_planner::Recovery { dcm_error: 0.0, ..recovery() },
+        quadgait_planner::Recovery { landing_time: f64::NAN, ..recovery() },
+        quadgait_planner::Recovery { min_swing: -0.1, ..recovery() },
+        quadgait_planner::Recovery { min_stance: f64::INFINITY, ..recovery() },
+    ];
+    for (r, name) in bad.into_iter().zip(["dcm_error", "landing_time", "min_swing", "min_stance"]) {
+        let cfg = PlannerConfig { recovery: Some(r), ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
+        let e = Planner::new(cfg).err().expect("refused").to_string();
+        assert!(e.contains(&format!("recovery.{name}")), "{e}");
+    }
+}
