@@ -561,7 +561,9 @@ impl Control {
     }
 }
 
-/// `[runtime]`: where a trial's planner runs. Thread layout only: wall times change, figures do not.
+/// `[runtime]`: where a trial's planner runs. Thread layout: wall times change; `spin_wait` and
+/// `parallel_axes` leave the figures as they are, `solve_ahead` moves them within the QP solver's
+/// tolerance (about 1e-9 relative: a speculated solution is the same QP's optimum).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Runtime {
