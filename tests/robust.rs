@@ -29,9 +29,14 @@ fn trot_slope_up_climbs_ten_degrees() {
     assert_eq!(f(&s["options"]["terrain"], "slope_deg"), 10.0);
     assert_eq!(s["wbc"]["failures"], 0, "{s:#}");
     // 1.8 m up a 10 deg plane: the CoM ends about 0.3 m higher.
-    let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
-    let dx = s["com_end"][0].as_f64().unwrap() - s["com_start"][0].as_f64().unwrap();
-    assert!(dx > 1.5 && (z1 - z0 - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, {z0} -> {z1}");
+    let (dx, dz) = com_travel(&s);
+    assert!(dx > 1.5 && (dz - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, dz {dz}");
+}
+
+/// The CoM's travel from start to end: along x and up, m.
+fn com_travel(s: &serde_json::Value) -> (f64, f64) {
+    let at = |key: &str, i: usize| s[key][i].as_f64().unwrap_or(f64::NAN);
+    (at("com_end", 0) - at("com_start", 0), at("com_end", 2) - at("com_start", 2))
 }
 
 /// Down the slope at the default 0.50 m CoM height the front legs stood at full stretch and the
@@ -43,10 +48,10 @@ fn trot_slope_down_descends_ten_degrees() {
     assert_eq!(f(&s["options"]["terrain"], "slope_heading_deg"), 180.0);
     assert_eq!(s["wbc"]["failures"], 0, "{s:#}");
     // It starts 0.45 m over the plane (the lowered CoM) and ends about 0.3 m lower.
-    let (z0, z1) = (s["com_start"][2].as_f64().unwrap(), s["com_end"][2].as_f64().unwrap());
+    let z0 = s["com_start"][2].as_f64().unwrap_or(f64::NAN);
     assert!((z0 - 0.45).abs() < 0.01, "{z0}");
-    let dx = s["com_end"][0].as_f64().unwrap() - s["com_start"][0].as_f64().unwrap();
-    assert!(dx > 1.5 && (z0 - z1 - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, {z0} -> {z1}");
+    let (dx, dz) = com_travel(&s);
+    assert!(dx > 1.5 && (-dz - dx * 10f64.to_radians().tan()).abs() < 0.03, "dx {dx}, dz {dz}");
 }
 
 #[test]
