@@ -19,6 +19,7 @@ pub fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppErr
     let (mut wall, mut phys, mut plan, mut ik, mut mpc) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut whole, mut wait, mut refw) = (Vec::new(), Vec::new(), Vec::new());
     let (mut ahead, mut spec, mut active) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut wbc_solve, mut wbc_read) = (Vec::new(), Vec::new());
     let mut ends: Vec<[f64; 3]> = Vec::new();
     let mut fell = 0;
     for _ in 0..runs {
@@ -37,6 +38,10 @@ pub fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppErr
             ahead.push(g.planner_ahead_wall_s);
             spec.push(g.mpc_speculative_ticks as f64 / g.mpc_ticks.max(1) as f64);
             active.push(g.mpc_active_set_qps as f64 / (g.mpc_active_set_qps + g.mpc_clarabel_qps).max(1) as f64);
+            if let Some(w) = &g.wbc {
+                wbc_solve.push(w.solve_us.median);
+                wbc_read.push(w.dynamics_us.median);
+            }
         }
         ends.push(s.com_end);
         fell += usize::from(s.fell);
@@ -61,6 +66,13 @@ pub fn bench_gait(path: &Path, runs: usize, set: &[String]) -> Result<(), AppErr
         100.0 * median(&spec),
         100.0 * median(&active)
     );
+    if !wbc_solve.is_empty() {
+        println!(
+            "whole-body QP: build-and-solve median {:.1} us, dynamics read median {:.1} us (per solve)",
+            median(&wbc_solve),
+            median(&wbc_read)
+        );
+    }
     println!(
         "whole trial (setup, loop, open-loop reference run {:.3} s, figures) {:.3} s",
         median(&refw),
