@@ -125,22 +125,12 @@ pub struct PlanStage {
     gate: Gate,
     /// The previous measurement's time and CoM (world), for the tick-mean velocity.
     prev_meas: Option<(f64, [f64; 3])>,
-    /// The last measured CoM state in the planner's frame (position; the tick-mean velocity).
-    raw: ComState,
     stats: PlanStats,
 }
 
 impl PlanStage {
     pub fn new(planner: Planner, opts: ControlOptions, map: FrameMap) -> PlanStage {
-        PlanStage {
-            planner,
-            opts,
-            map,
-            gate: Gate::default(),
-            prev_meas: None,
-            raw: ComState { pos: [0.0; 3], vel: [0.0; 3] },
-            stats: PlanStats::default(),
-        }
+        PlanStage { planner, opts, map, gate: Gate::default(), prev_meas: None, stats: PlanStats::default() }
     }
 
     pub fn planner(&self) -> &Planner {
@@ -181,20 +171,30 @@ impl PlanStage {
     /// The state the planner is given at `m`: its own state `own` corrected by the gated,
     /// dead-banded error (module docs). Returns it and whether the gate was open.
     pub fn fed_state(&mut self, own: &quadgait_planner::Reference, m: &Measurement) -> (ComState, bool) {
-        let o = &self.opts;
-        let gate = self.gate.update(own.contact, m, o.feedback_gate, o.feedback_settle.of(own.gait));
-        let (a, b) = if gate { (o.feedback_gain, o.feedback_velocity_gain) } else { (0.0, 0.0) };
-        let mp = self.map.to_planner(m.com);
+        let raw = self.measured(m);
+        self.corrected(own, m, &raw)
+    }
+
+    /// The measured CoM state in the planner's frame: the position, and the mean velocity since
+    /// the previous measurement (the sensed one at the first).
+    fn measured(&mut self, m: &Measurement) -> ComState {
         let vel = match self.prev_meas {
             Some((t0, c0)) if m.time > t0 => std::array::from_fn(|i| (m.com[i] - c0[i]) / (m.time - t0)),
             _ => m.com_vel,
         };
         self.prev_meas = Some((m.time, m.com));
-        self.raw = ComState { pos: mp, vel };
+        ComState { pos: self.map.to_planner(m.com), vel }
+    }
+
+    /// [`PlanStage::fed_state`] from the measured state `raw`.
+    fn corrected(&mut self, own: &quadgait_planner::Reference, m: &Measurement, raw: &ComState) -> (ComState, bool) {
+        let o = &self.opts;
+        let gate = self.gate.update(own.contact, m, o.feedback_gate, o.feedback_settle.of(own.gait));
+        let (a, b) = if gate { (o.feedback_gain, o.feedback_velocity_gain) } else { (0.0, 0.0) };
         let err: [[f64; 2]; 3] = std::array::from_fn(|i| {
             [
-                a * deadband(mp[i] - own.com[i], o.feedback_deadband),
-                b * deadband(vel[i] - own.com_vel[i], o.feedback_velocity_deadband),
+                a * deadband(raw.pos[i] - own.com[i], o.feedback_deadband),
+                b * deadband(raw.vel[i] - own.com_vel[i], o.feedback_velocity_deadband),
             ]
         });
         let state = ComState {
@@ -208,11 +208,12 @@ impl PlanStage {
         let t = self.planner.time();
         // The planner's own LIP state now (its last segment's end): the open-loop fallback.
         let own = self.planner.sample(t)?;
-        let (measured, gate) = self.fed_state(&own, m);
+        let raw = self.measured(m);
+        let (measured, gate) = self.corrected(&own, m, &raw);
         self.stats.feedback_ticks += usize::from(gate && self.opts.feedback);
         if self.opts.feedback {
             // The measurement as it is, for the planner's step timing (not fed to the MPC).
-            self.planner.observe(self.raw);
+            self.planner.observe(raw);
         }
         let rep = match self.planner.tick(self.opts.feedback.then_some(&measured)) {
             Ok(rep) => rep,

@@ -75,8 +75,8 @@ pub struct ControlOptions {
     /// stands there (`control.early_touchdown`, default true); off, it is dragged along the rest of
     /// its swing path.
     pub early_touchdown: bool,
-    /// Torque-level whole-body control (a QP every `wbc_steps_per_solve` steps) instead of the joint PD law
-    /// (`control.kind = "wbc"`, with the `[wbc]` settings; default `"ik_pd"`: None).
+    /// Torque-level whole-body control (a QP every `wbc_steps_per_solve` steps) instead of the
+    /// joint PD law (`control.kind = "wbc"`, with the `[wbc]` settings; default `"ik_pd"`: None).
     pub wbc: Option<crate::wbc::WbcOptions>,
     /// Physics steps per whole-body QP solve, the torques held in between; a tick's new targets
     /// solve at once (`wbc.steps_per_solve`, default 2: 500 Hz with 1 ms steps).

@@ -493,8 +493,8 @@ pub enum ControllerKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
-    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every `wbc.steps_per_solve` physics steps; its scenarios run
-    /// the MPC open loop, `mpc.feedback = false`).
+    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every `wbc.steps_per_solve`
+    /// physics steps; its scenarios run the MPC open loop, `mpc.feedback = false`).
     pub kind: ControllerKind,
     /// Joint stiffness, N m/rad.
     pub kp: f64,
