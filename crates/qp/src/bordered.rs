@@ -224,8 +224,11 @@ pub struct BorderedSolution {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BorderedSettings {
     /// Working sets tried before giving up ([`ActiveSetExit::IterationLimit`]), the guess
-    /// included. Default 16: enough for the few rows a control tick's set changes by; a guess
-    /// that needs more is poor and clarabel is the better tool for it.
+    /// included. Default 48. Most ticks need one or two, but a run of held box rows that must
+    /// all leave goes one row per step (each release makes its neighbour's multiplier
+    /// negative), and such a run of 20-30 rows forms in the IS-MPC's horizon tail once a gait
+    /// period. A step is `O(n)`: 48 of them on the IS-MPC's 160-sample axis QP cost less than
+    /// one clarabel solve of it.
     pub max_steps: usize,
     /// A free row counts as violated beyond this, absolute, in the row's units. Default `1e-9`.
     pub primal_tolerance: f64,
@@ -240,7 +243,7 @@ pub struct BorderedSettings {
 
 impl Default for BorderedSettings {
     fn default() -> BorderedSettings {
-        BorderedSettings { max_steps: 16, primal_tolerance: 1e-9, dual_tolerance: 1e-9, kkt_tolerance: 1e-8 }
+        BorderedSettings { max_steps: 48, primal_tolerance: 1e-9, dual_tolerance: 1e-9, kkt_tolerance: 1e-8 }
     }
 }
 
@@ -427,11 +430,16 @@ impl BorderedQp {
     /// Largest violation of the rows at `x`: `|gᵀu + hᵀv - r|` and every row's excess over its
     /// bound (0 when all hold), row units.
     pub fn violation(&self, x: &[f64]) -> f64 {
-        let b = self.row_rhs();
-        let mut ax = vec![0.0; b.len()];
-        self.a_entries(|r, col, v| ax[r] += v * x[col]);
-        let eq = (ax[0] - b[0]).abs();
-        ax[1..].iter().zip(&b[1..]).map(|(v, b)| v - b).fold(eq.max(0.0), f64::max)
+        let n = self.n();
+        let (u, v) = x.split_at(n.min(x.len()));
+        let eq = (v.iter().zip(&self.h).fold(dot(&self.g, u), |acc, (x, h)| acc + h * x) - self.r).abs();
+        let boxes = u.iter().zip(&self.u_bounds).map(|(&x, &[lo, hi])| (x - hi).max(-x + lo));
+        let border = (0..self.p()).map(|k| {
+            let kv = self.border_value(x, k);
+            let [lo, hi] = self.k_bounds[k];
+            (kv - hi).max(-kv + lo)
+        });
+        boxes.chain(border).fold(eq.max(0.0), f64::max)
     }
 
     /// Whether `sol` meets the KKT conditions on the full data, however it was found: every
@@ -441,31 +449,74 @@ impl BorderedQp {
     /// fails this one). Multiplier signs are [`BorderedQp::next_set`]'s.
     pub fn kkt_holds(&self, sol: &BorderedSolution, tol: f64) -> bool {
         let x = &sol.x;
-        if x.len() != self.n() + self.m() || self.violation(x) > tol {
+        let (n, m) = (self.n(), self.m());
+        if x.len() != n + m || self.violation(x) > tol {
             return false;
         }
         let mut grad = self.q.clone();
         let mut scale: Vec<f64> = self.q.iter().map(|v| 1.0 + v.abs()).collect();
-        self.p_entries(|r, col, v| {
-            grad[r] += v * x[col];
-            scale[r] += (v * x[col]).abs();
-            if r != col {
-                grad[col] += v * x[r];
-                scale[col] += (v * x[r]).abs();
+        // P x, term by term in the order of `p_entries`: T's entries (j - 1, j) and (j, j),
+        // then per border variable B's column and D's upper entries.
+        let (xu, xv) = x.split_at(n);
+        {
+            let (gu, su) = (&mut grad[..n], &mut scale[..n]);
+            for j in 0..n {
+                if j > 0 {
+                    let o = self.t_off[j - 1];
+                    let (a, b) = (o * xu[j], o * xu[j - 1]);
+                    gu[j - 1] += a;
+                    su[j - 1] += a.abs();
+                    gu[j] += b;
+                    su[j] += b.abs();
+                }
+                let a = self.t_diag[j] * xu[j];
+                gu[j] += a;
+                su[j] += a.abs();
             }
-        });
-        // Multipliers by row in the order of `a_entries`.
-        let n = self.n();
-        let mut y = vec![0.0; 1 + 2 * (n + self.p())];
-        y[0] = sol.lambda;
-        for held in &sol.held {
-            let (pair, side) = match held.row {
-                BorderedRow::Box { i, side } => (i, side),
-                BorderedRow::Border { k, side } => (n + k, side),
-            };
-            y[1 + 2 * pair + usize::from(side == Side::Lower)] = held.multiplier;
         }
-        self.a_entries(|r, col, v| grad[col] += v * y[r]);
+        let bm = self.b.as_slice();
+        for k in 0..m {
+            let (mut gk, mut sk) = (grad[n + k], scale[n + k]);
+            let (gu, su) = (&mut grad[..n], &mut scale[..n]);
+            for (j, &v) in bm[k * n..(k + 1) * n].iter().enumerate() {
+                let (a, b) = (v * xv[k], v * xu[j]);
+                gu[j] += a;
+                su[j] += a.abs();
+                gk += b;
+                sk += b.abs();
+            }
+            (grad[n + k], scale[n + k]) = (gk, sk);
+            for k2 in 0..=k {
+                let v = self.d[(k2, k)];
+                let a = v * xv[k];
+                grad[n + k2] += a;
+                scale[n + k2] += a.abs();
+                if k2 != k {
+                    let b = v * xv[k2];
+                    grad[n + k] += b;
+                    scale[n + k] += b.abs();
+                }
+            }
+        }
+        // The rows' terms: the equality row's, then the held rows' (a free row's multiplier is
+        // zero and adds nothing).
+        let lam = sol.lambda;
+        for (gi, g) in grad.iter_mut().zip(self.g.iter().chain(&self.h)) {
+            *gi += g * lam;
+        }
+        for held in &sol.held {
+            match held.row {
+                BorderedRow::Box { i, side } => grad[i] += side.sign() * held.multiplier,
+                BorderedRow::Border { k, side } => {
+                    for j in 0..m {
+                        let v = self.k[(k, j)];
+                        if v != 0.0 {
+                            grad[n + j] += side.sign() * v * held.multiplier;
+                        }
+                    }
+                }
+            }
+        }
         grad.iter().zip(&scale).all(|(g, s)| g.abs() <= tol * s)
     }
 
@@ -550,42 +601,43 @@ impl BorderedQp {
             return None;
         }
         let q = &self.q;
+        // B column-major: B[j][k] at k n + j.
+        let bm = self.b.as_slice();
         let fixed = |i: usize| set.boxes[i].map(|side| side.of(self.u_bounds[i]));
         let free: Vec<usize> = (0..n).filter(|&i| set.boxes[i].is_none()).collect();
         let nfr = free.len();
-        let diag: Vec<f64> = free.iter().map(|&j| self.t_diag[j]).collect();
-        let off: Vec<f64> =
-            (1..nfr).map(|l| if free[l] == free[l - 1] + 1 { self.t_off[free[l - 1]] } else { 0.0 }).collect();
-        // Right-hand sides: columns B_F,k, g_F and q_F + T_FA u_A.
-        let mut cols: Vec<Vec<f64>> = (0..m).map(|k| free.iter().map(|&j| self.b[(j, k)]).collect()).collect();
-        cols.push(free.iter().map(|&j| self.g[j]).collect());
-        cols.push(
-            free.iter()
-                .map(|&j| {
-                    let left = if j > 0 { fixed(j - 1).map_or(0.0, |u| self.t_off[j - 1] * u) } else { 0.0 };
-                    let right = if j + 1 < n { fixed(j + 1).map_or(0.0, |u| self.t_off[j] * u) } else { 0.0 };
-                    q[j] + (left + right)
-                })
-                .collect(),
-        );
-        let sol = thomas(&diag, &off, &cols)?;
-        let (y, yg, y0) = (&sol[..m], &sol[m], &sol[m + 1]);
-        let gf = &cols[m];
+        // Right-hand sides, one column of `nfr` after the other in `rhs`: B_F,k (k < m), g_F,
+        // q_F + T_FA u_A; their solutions T_FF⁻¹ (Y, y_g, y_0) in `sol`, the same layout.
+        let mut rhs = vec![0.0; (m + 2) * nfr];
+        for (l, &j) in free.iter().enumerate() {
+            for k in 0..m {
+                rhs[k * nfr + l] = bm[k * n + j];
+            }
+            rhs[m * nfr + l] = self.g[j];
+            let left = if j > 0 { fixed(j - 1).map_or(0.0, |u| self.t_off[j - 1] * u) } else { 0.0 };
+            let right = if j + 1 < n { fixed(j + 1).map_or(0.0, |u| self.t_off[j] * u) } else { 0.0 };
+            rhs[(m + 1) * nfr + l] = q[j] + (left + right);
+        }
+        let mut sol = rhs.clone();
+        thomas(&self.t_diag, &self.t_off, &free, &mut sol)?;
+        let col = |k: usize| k * nfr..(k + 1) * nfr;
+        let (gf, yg, y0) = (&rhs[col(m)], &sol[col(m)], &sol[col(m + 1)]);
         let held_u: Vec<(usize, f64, Side)> =
             (0..n).filter_map(|i| set.boxes[i].map(|side| (i, side.of(self.u_bounds[i]), side))).collect();
         let kin: Vec<(usize, Side)> =
             set.border.iter().enumerate().filter_map(|(k, s)| s.map(|side| (k, side))).collect();
         let nn = m + kin.len() + 1;
         let mut mat = DMatrix::<f64>::zeros(nn, nn);
-        let mut rhs = DVector::<f64>::zeros(nn);
+        let mut rhs_w = DVector::<f64>::zeros(nn);
         for k in 0..m {
+            let bk = &rhs[col(k)];
             for k2 in 0..m {
-                mat[(k, k2)] = self.d[(k, k2)] - dot(&cols[k], &y[k2]);
+                mat[(k, k2)] = self.d[(k, k2)] - dot(bk, &sol[col(k2)]);
             }
-            let v = self.h[k] - dot(&cols[k], yg);
+            let v = self.h[k] - dot(bk, yg);
             mat[(k, nn - 1)] = v;
             mat[(nn - 1, k)] = v;
-            rhs[k] = -q[n + k] - held_u.iter().map(|&(i, u, _)| self.b[(i, k)] * u).sum::<f64>() + dot(&cols[k], y0);
+            rhs_w[k] = -q[n + k] - held_u.iter().map(|&(i, u, _)| bm[k * n + i] * u).sum::<f64>() + dot(bk, y0);
         }
         for (r, &(k, side)) in kin.iter().enumerate() {
             let sgn = side.sign();
@@ -596,19 +648,19 @@ impl BorderedQp {
                     mat[(j, m + r)] = sgn * c;
                 }
             }
-            rhs[m + r] = side.rhs(self.k_bounds[k]);
+            rhs_w[m + r] = side.rhs(self.k_bounds[k]);
         }
         mat[(nn - 1, nn - 1)] = -dot(gf, yg);
-        rhs[nn - 1] = self.r - held_u.iter().map(|&(i, u, _)| self.g[i] * u).sum::<f64>() + dot(gf, y0);
+        rhs_w[nn - 1] = self.r - held_u.iter().map(|&(i, u, _)| self.g[i] * u).sum::<f64>() + dot(gf, y0);
         let mut unit = DVector::<f64>::zeros(nn);
         unit[nn - 1] = 1.0;
         let lu = mat.clone().lu();
-        let (w, dw) = (lu.solve(&rhs)?, lu.solve(&unit)?);
+        let (w, dw) = (lu.solve(&rhs_w)?, lu.solve(&unit)?);
         let scale = 1.0 + mat.amax() * w.amax().max(dw.amax());
         let bad = |w: &DVector<f64>, b: &DVector<f64>| {
             w.iter().any(|v| !v.is_finite()) || (&mat * w - b).amax() > 1e-8 * (scale + b.amax())
         };
-        if bad(&w, &rhs) || bad(&dw, &unit) {
+        if bad(&w, &rhs_w) || bad(&dw, &unit) {
             return None;
         }
         let (lam, dlam) = (w[nn - 1], dw[nn - 1]);
@@ -618,8 +670,8 @@ impl BorderedQp {
             x[i] = u;
         }
         for (l, &j) in free.iter().enumerate() {
-            x[j] = -(y0[l] + (0..m).map(|k| w[k] * y[k][l]).sum::<f64>() + yg[l] * lam);
-            dx[j] = -((0..m).map(|k| dw[k] * y[k][l]).sum::<f64>() + yg[l] * dlam);
+            x[j] = -(y0[l] + (0..m).map(|k| w[k] * sol[k * nfr + l]).sum::<f64>() + yg[l] * lam);
+            dx[j] = -((0..m).map(|k| dw[k] * sol[k * nfr + l]).sum::<f64>() + yg[l] * dlam);
         }
         for k in 0..m {
             x[n + k] = w[k];
@@ -635,7 +687,7 @@ impl BorderedQp {
             if i + 1 < n {
                 s += self.t_off[i] * v[i + 1];
             }
-            s + (0..m).map(|k| self.b[(i, k)] * v[n + k]).sum::<f64>()
+            s + (0..m).map(|k| bm[k * n + i] * v[n + k]).sum::<f64>()
         };
         let mut held = Vec::with_capacity(held_u.len() + kin.len());
         for &(i, _, side) in &held_u {
@@ -651,39 +703,40 @@ impl BorderedQp {
     }
 }
 
-/// Solves `T y = b` for every column `b` of `cols`, `T` symmetric tridiagonal (`diag`, `off`
-/// the sub/super-diagonal) and positive definite, by its `L D Lᵀ` factor (Thomas' algorithm);
+/// Solves `T_FF y = b` in place for every column `b` of `cols` (columns of `free.len()` one
+/// after the other), `T_FF` the rows and columns `free` (increasing) of the symmetric
+/// tridiagonal `T` (`diag`, `off` its sub/super-diagonal; entries between indices that are not
+/// neighbours in `T` are zero), positive definite, by its `L D Lᵀ` factor (Thomas' algorithm);
 /// `None` on a non-positive pivot.
-fn thomas(diag: &[f64], off: &[f64], cols: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-    let n = diag.len();
+fn thomas(diag: &[f64], off: &[f64], free: &[usize], cols: &mut [f64]) -> Option<()> {
+    let n = free.len();
+    if n == 0 {
+        return Some(());
+    }
     // LDL': l_i = off_{i-1} / d_{i-1}, d_i = diag_i - l_i off_{i-1}.
     let mut d = vec![0.0; n];
     let mut l = vec![0.0; n];
     for i in 0..n {
-        d[i] = diag[i];
+        d[i] = diag[free[i]];
         if i > 0 {
-            l[i] = off[i - 1] / d[i - 1];
-            d[i] -= l[i] * off[i - 1];
+            let o = if free[i] == free[i - 1] + 1 { off[free[i - 1]] } else { 0.0 };
+            l[i] = o / d[i - 1];
+            d[i] -= l[i] * o;
         }
         if d[i] <= 0.0 || !d[i].is_finite() {
             return None;
         }
     }
-    Some(
-        cols.iter()
-            .map(|b| {
-                let mut y = b.clone();
-                for i in 1..n {
-                    y[i] -= l[i] * y[i - 1];
-                }
-                for i in 0..n {
-                    y[i] /= d[i];
-                }
-                for i in (0..n.saturating_sub(1)).rev() {
-                    y[i] -= l[i + 1] * y[i + 1];
-                }
-                y
-            })
-            .collect(),
-    )
+    for y in cols.chunks_exact_mut(n) {
+        for i in 1..n {
+            y[i] -= l[i] * y[i - 1];
+        }
+        for (yi, di) in y.iter_mut().zip(&d) {
+            *yi /= di;
+        }
+        for i in (0..n - 1).rev() {
+            y[i] -= l[i + 1] * y[i + 1];
+        }
+    }
+    Some(())
 }

@@ -400,3 +400,35 @@ fn sets_from_clarabel_pair_the_rows_and_sizes_are_checked() {
     assert!(BorderedSettings { max_steps: 0, ..BorderedSettings::default() }.validate().is_err());
     assert!(BorderedSettings { dual_tolerance: 1.0, ..BorderedSettings::default() }.validate().is_err());
 }
+
+/// Regression: once a gait period the IS-MPC's guess holds a run of 20-30 ZMP rows at one bound
+/// that must all leave. Each step releases only the run's ends (their neighbours' multipliers
+/// turn negative one at a time), so the run takes about half its length in steps: more than the
+/// 16 the settings once allowed, after which every such tick went to clarabel.
+#[test]
+fn a_long_run_of_held_rows_that_must_all_leave_is_solved_within_the_default_steps() {
+    let (n, w) = (160, 2.0 / 0.01f64.powi(2));
+    let qp = BorderedQp {
+        t_diag: (0..n).map(|i| if i + 1 < n { 2.0 * w } else { w }).collect(),
+        t_off: vec![-w; n - 1],
+        b: DMatrix::zeros(n, 2),
+        d: DMatrix::identity(2, 2),
+        q: vec![0.0; n + 2],
+        g: vec![0.0; n],
+        h: vec![1.0, 0.0],
+        r: 0.0,
+        u_bounds: vec![[-0.1, 0.1]; n],
+        k: DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 1.0]),
+        k_bounds: vec![[-0.3, 0.3]; 2],
+    };
+    let mut guess = BorderedSet::free(n, 2);
+    for held in &mut guess.boxes[60..100] {
+        *held = Some(Side::Lower);
+    }
+    let (_, x_ref, obj_ref, _) = clarabel(&qp);
+    let old = BorderedSettings { max_steps: 16, ..BorderedSettings::default() };
+    assert_eq!(qp.solve(guess.clone(), &old).err(), Some(ActiveSetExit::IterationLimit), "the run needs more than 16");
+    let (sol, set) = qp.solve(guess, &BorderedSettings::default()).expect("solved within the default steps");
+    assert_matches(&qp, &sol, &x_ref, obj_ref, "a run of 40 held rows");
+    assert!(set.boxes.iter().all(Option::is_none), "every row of the run left");
+}
