@@ -874,6 +874,15 @@ void DartSim::step(std::uint32_t n) {
       std::unique_lock<std::mutex> lock(dart_mutex());
       auto t0 = std::chrono::steady_clock::now();
       impl_->world->step();
+      // The bodies' world poses and velocities at the new state. DART updates them lazily:
+      // at the first read after the step, else at the start of the next step's forward
+      // dynamics, which needs them. Updated here, they count as the step's own work, and the
+      // reads after it find them current (the same values either way).
+      for (std::size_t i = 0; i < impl_->robot->getNumBodyNodes(); ++i) {
+        const auto* bn = impl_->robot->getBodyNode(i);
+        bn->getWorldTransform();
+        bn->getSpatialVelocity();
+      }
       auto t1 = std::chrono::steady_clock::now();
       lock.unlock();
       impl_->wall_ns += static_cast<std::uint64_t>(
