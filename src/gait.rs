@@ -25,8 +25,9 @@ use quadgait_control::{
     accel_base_force, support_lost, zmp_support_margin, ControlOptions, FrameMap, Halt, LegTracker, Measurement,
     PlanOutput, PlanStage, PlanStats, Reference, TickLog,
 };
-use quadgait_dart::ik::{self, IkOptions, IkTargets};
-use quadgait_dart::{rpy_to_rotation, Robot, RobotState, Sim, SimConfig, SimState, NDOF};
+use quadgait_dart::ik::{self, IkOptions, IkTargets, ModelBody};
+use quadgait_dart::kinematics::KinematicModel;
+use quadgait_dart::{rpy_to_rotation, Robot, RobotState, Sim, SimState, NDOF};
 use quadgait_planner::{Planner, PlannerConfig, QpLayout};
 use quadgait_scenario::Runtime;
 
@@ -83,7 +84,8 @@ struct WalkController {
     opts: ControlOptions,
     map: FrameMap,
     legs: LegTracker,
-    ik_sim: Sim,
+    /// The IK's body: the URDF's kinematics in Rust (no plant changes, no DART world).
+    ik_body: ModelBody,
     last: RobotState,
     limits: [(f64, f64); 12],
     total_mass: f64,
@@ -123,19 +125,18 @@ impl WalkController {
     fn new(
         planner: PlanSlot,
         robot: &Robot,
-        sim_cfg: &SimConfig,
         start: RobotState,
         map: FrameMap,
         opts: ControlOptions,
     ) -> Result<WalkController, AppError> {
-        let ik_sim = Sim::from_robot(robot.clone(), sim_cfg)?;
+        let model = KinematicModel::from_robot(robot)?;
         let limits = std::array::from_fn(|i| robot.joints.get(i).map_or((-f64::MAX, f64::MAX), |j| (j.lower, j.upper)));
         Ok(WalkController {
             planner,
             opts,
             map,
             legs: LegTracker::new(),
-            ik_sim,
+            ik_body: ModelBody { model, state: start },
             last: start,
             limits,
             total_mass: robot.total_mass,
@@ -211,8 +212,8 @@ impl Controller for WalkController {
             tolerance: 1e-7,
             max_step: 0.2,
         };
-        let sol = ik::solve(&mut self.ik_sim, &self.last, &targets, &opt)?;
-        // Rates from the task velocities at the solution (ik::solve leaves the Sim there).
+        let sol = ik::solve(&mut self.ik_body, &self.last, &targets, &opt)?;
+        // Rates from the task velocities at the solution.
         let j = sol.task_jacobian;
         let mut xd = SVector::<f64, NDOF>::zeros();
         xd[0] = r.com_vel[0];
@@ -415,14 +416,8 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
     let (outcome, ctrl, stage) = if inp.runtime.solve_ahead {
         run_threaded(sim, stage, inp, start, map)?
     } else {
-        let mut ctrl = WalkController::new(
-            PlanSlot::Local(Some(Box::new(stage))),
-            inp.robot,
-            &inp.trial.sim,
-            start,
-            map,
-            *inp.control,
-        )?;
+        let mut ctrl =
+            WalkController::new(PlanSlot::Local(Some(Box::new(stage))), inp.robot, start, map, *inp.control)?;
         let mut model = inp.trial.model_sim(inp.robot)?;
         let outcome = trial::run(sim, &mut ctrl, inp.trial, model.as_mut())?;
         let PlanSlot::Local(Some(stage)) = std::mem::replace(&mut ctrl.planner, PlanSlot::Local(None)) else {
@@ -487,15 +482,14 @@ fn run_threaded(
         });
         let slot = PlanSlot::Ahead { tx: Some(tx_in), rx: rx_out, spin };
         // On an error the controller (and with it the sender) is dropped: the worker then ends.
-        let run =
-            WalkController::new(slot, inp.robot, &inp.trial.sim, start, map, *inp.control).and_then(|mut ctrl| {
-                let outcome = inp
-                    .trial
-                    .model_sim(inp.robot)
-                    .and_then(|mut model| trial::run(sim, &mut ctrl, inp.trial, model.as_mut()));
-                ctrl.close();
-                outcome.map(|o| (o, ctrl))
-            });
+        let run = WalkController::new(slot, inp.robot, start, map, *inp.control).and_then(|mut ctrl| {
+            let outcome = inp
+                .trial
+                .model_sim(inp.robot)
+                .and_then(|mut model| trial::run(sim, &mut ctrl, inp.trial, model.as_mut()));
+            ctrl.close();
+            outcome.map(|o| (o, ctrl))
+        });
         let stage = worker.join().map_err(|_| AppError::Internal { what: "the planner thread panicked".into() });
         let (outcome, ctrl) = run?;
         Ok((outcome, ctrl, stage?))

@@ -42,7 +42,8 @@ pub struct TickOut {
 
 /// A controller, called once per MPC tick (every `mpc_timestep`); the loop turns its
 /// [`Reference`] into torques every physics step ([`joint_torques`]). A controller that needs IK
-/// must run it on its own kinematic [`Sim`]: [`ik::solve`] moves the Sim it is given.
+/// runs it on its own kinematic body ([`ik::KinematicBody`]): [`ik::solve`] moves the body it is
+/// given.
 pub trait Controller {
     /// References for the interval starting at `state.time`.
     fn tick(&mut self, state: &SimState) -> Result<TickOut, AppError>;

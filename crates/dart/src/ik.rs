@@ -1,18 +1,71 @@
-//! Whole-body inverse kinematics by damped least squares on DART's
-//! Jacobians, iterated on the [`Sim`] itself.
+//! Whole-body inverse kinematics by damped least squares, iterated on a
+//! [`KinematicBody`]: the Rust model ([`ModelBody`], the controller's) or a
+//! DART world ([`Sim`], the reference it is checked against).
 //!
 //! Tasks (18 rows, world frame): CoM position (3), base orientation (3),
 //! four foot sphere centres (12). One iteration:
 //! `e = [c* − c; log(R* Rᵀ); p*_i − p_i]`, `J = [J_com; J_ω; J_feet]`,
 //! `Δv = Jᵀ (J Jᵀ + λ I)⁻¹ e` with λ = [`IkOptions::damping`] (m², rad²),
 //! then `q ← q ⊕ Δv` with DART's free-joint integrator. Each iteration makes
-//! one kinematics read ([`Sim::kinematics`]: no mass matrix, no Coriolis terms).
+//! one kinematics read ([`KinematicBody::kinematics`]).
 
-use nalgebra::{Matrix3, Rotation3, SMatrix, SVector};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
 
 use crate::error::DartError;
+use crate::kinematics::KinematicModel;
 use crate::LEGS;
-use crate::{v3, BaseState, RobotState, Sim, TaskJacobian, NDOF};
+use crate::{v3, BaseState, Kinematics, RobotState, Sim, TaskJacobian, NDOF};
+
+/// What the IK iterates on: a configuration it can set, read and move.
+pub trait KinematicBody {
+    /// Moves to `s`'s base pose and joint angles.
+    fn set_configuration(&mut self, s: &RobotState) -> Result<(), DartError>;
+    /// The kinematics at the current configuration.
+    fn kinematics(&self) -> Result<Kinematics, DartError>;
+    /// Moves by `dq` ([`Sim::integrate_positions`]).
+    fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), DartError>;
+}
+
+impl KinematicBody for Sim {
+    fn set_configuration(&mut self, s: &RobotState) -> Result<(), DartError> {
+        self.set_state(s)
+    }
+
+    fn kinematics(&self) -> Result<Kinematics, DartError> {
+        Sim::kinematics(self)
+    }
+
+    fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), DartError> {
+        Sim::integrate_positions(self, dq)
+    }
+}
+
+/// A [`KinematicModel`] at a configuration: the IK's body without a DART world.
+#[derive(Debug, Clone)]
+pub struct ModelBody {
+    pub model: KinematicModel,
+    /// The configuration (rates ignored).
+    pub state: RobotState,
+}
+
+impl KinematicBody for ModelBody {
+    fn set_configuration(&mut self, s: &RobotState) -> Result<(), DartError> {
+        self.state = *s;
+        Ok(())
+    }
+
+    fn kinematics(&self) -> Result<Kinematics, DartError> {
+        Ok(self.model.kinematics(&self.state))
+    }
+
+    fn integrate_positions(&mut self, dq: &[f64; NDOF]) -> Result<(), DartError> {
+        if !dq.iter().all(|x| x.is_finite()) {
+            return Err(DartError::Input { key: "integrate_positions".into(), reason: "non-finite step".into() });
+        }
+        self.state = KinematicModel::integrate(&self.state, dq);
+        Ok(())
+    }
+}
 
 /// Targets of the whole-body IK, world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,10 +120,33 @@ fn rotation(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| m[i][j])
 }
 
-/// Solve the IK starting from `start`. Leaves `sim` in the solution with
+/// `log(R)`: the rotation vector (axis times angle, rad) of the rotation matrix `r`. Below 90 deg
+/// from `θ = atan2(|w|, (tr R - 1) / 2)` with `w` the axial vector of `(R - Rᵀ) / 2`, which
+/// stays finite where `acos` of a trace rounded past 3 does not (a rotation error of exactly
+/// zero, for one); beyond, nalgebra's axis and angle.
+fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let w = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let c = 0.5 * (r.trace() - 1.0);
+    if c < 0.0 {
+        return Rotation3::from_matrix_unchecked(*r).scaled_axis();
+    }
+    let s = w.norm();
+    if s < 1e-12 {
+        // θ / sin θ = 1 + θ²/6 + ...: w itself to rounding.
+        return w;
+    }
+    w * (s.atan2(c) / s)
+}
+
+/// Solve the IK starting from `start`. Leaves `body` in the solution with
 /// zero velocities. Fails only on DART errors or non-finite input; a target
 /// out of reach is a solution with `converged == false` and its miss.
-pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOptions) -> Result<IkSolution, DartError> {
+pub fn solve(
+    body: &mut impl KinematicBody,
+    start: &RobotState,
+    targets: &IkTargets,
+    opt: &IkOptions,
+) -> Result<IkSolution, DartError> {
     let finite = targets.com.iter().all(|x| x.is_finite())
         && targets.feet.iter().flatten().all(|x| x.is_finite())
         && targets.base_rotation.iter().flatten().all(|x| x.is_finite());
@@ -84,16 +160,15 @@ pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOpt
     rest.base.lin_vel = [0.0; 3];
     rest.base.ang_vel = [0.0; 3];
     rest.joint_dq = [0.0; 12];
-    sim.set_state(&rest)?;
+    body.set_configuration(&rest)?;
     let r_target = rotation(&targets.base_rotation);
     let mut iterations = 0;
     loop {
-        let k = sim.kinematics()?;
+        let k = body.kinematics()?;
         let mut e = SVector::<f64, NDOF>::zeros();
         let ec = v3(targets.com) - v3(k.com);
         e.fixed_rows_mut::<3>(0).copy_from(&ec);
-        let r_err = Rotation3::from_matrix_unchecked(r_target * rotation(&k.base_rotation).transpose());
-        let eo = r_err.scaled_axis();
+        let eo = rotation_log(&(r_target * rotation(&k.base_rotation).transpose()));
         e.fixed_rows_mut::<3>(3).copy_from(&eo);
         // (miss, None = CoM or Some(leg)): the name is only built for the answer.
         let mut worst: (f64, Option<usize>) = (ec.norm(), None);
@@ -139,7 +214,45 @@ pub fn solve(sim: &mut Sim, start: &RobotState, targets: &IkTargets, opt: &IkOpt
             dv *= opt.max_step / big;
         }
         let step: [f64; NDOF] = std::array::from_fn(|i| dv[i]);
-        sim.integrate_positions(&step)?;
+        body.integrate_positions(&step)?;
         iterations += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: the base-orientation error of a base within about 1e-15 rad of its target went
+    /// NaN (nalgebra's `acos` of a trace rounded past 3, with a skew part above its epsilon), and
+    /// the IK stopped at iteration 0: the controller's IK on the Rust model then drifted off over
+    /// some ticks and the trot fell.
+    #[test]
+    fn the_rotation_error_of_a_base_next_to_its_target_is_small_not_nan() {
+        let mut nan = 0;
+        for i in 0..2000 {
+            let a = i as f64 * 0.37;
+            let r = Rotation3::from_euler_angles(a.sin(), 0.5 * (1.3 * a).cos(), 0.11 * a).into_inner();
+            let v = Vector3::new((2.1 * a).sin(), (0.7 * a).cos(), (1.9 * a).sin()) * (1e-15 * (1 + i % 50) as f64);
+            let error = r * Rotation3::new(v).into_inner() * r.transpose();
+            if !Rotation3::from_matrix_unchecked(error).scaled_axis().iter().all(|x| x.is_finite()) {
+                nan += 1;
+            }
+            let e = rotation_log(&error);
+            assert!((e - r * v).norm() < 1e-15, "case {i}: {e} vs {}", r * v);
+        }
+        assert!(nan > 0, "no case went NaN with nalgebra's log: the test no longer pins the bug");
+    }
+
+    #[test]
+    fn the_rotation_log_is_the_axis_times_the_angle() {
+        for (axis, angle) in
+            [([0.0, 0.0, 1.0], 0.3), ([1.0, 2.0, -1.0], 1.2), ([0.3, -1.0, 0.2], 2.5), ([1.0, 0.0, 0.0], 3.1)]
+        {
+            let u = nalgebra::Unit::new_normalize(Vector3::from(axis));
+            let r = Rotation3::from_axis_angle(&u, angle).into_inner();
+            let e = rotation_log(&r);
+            assert!((e - u.into_inner() * angle).norm() < 1e-12, "{axis:?} {angle}: {e}");
+        }
     }
 }

@@ -24,6 +24,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 pub mod error;
 pub mod ik;
+pub mod kinematics;
 
 pub use error::DartError;
 pub use quadgait_robot::{foot_link, joint_names, Robot, LEGS, NDOF};

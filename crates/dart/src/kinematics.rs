@@ -1,0 +1,254 @@
+//! The robot's kinematics in Rust from its URDF: the world poses of the links, the whole-body
+//! CoM, the foot sphere centres and the IK's task Jacobian, in the conventions of
+//! [`Sim::kinematics`] (the same numbers to rounding; tests/kinematics.rs).
+//!
+//! The IK ([`crate::ik`]) reads the kinematics three or four times per controller tick. On a DART
+//! world each read first updates every body's transform after the configuration changed; here a
+//! read is one pass over the links.
+//!
+//! Conventions (DART's, see the crate doc): generalized positions `q = [r, p, θ]` with the base
+//! rotation `R = exp([r]×)` and origin `p`; generalized velocities `[ω_b, v_b, θ̇]` with `ω_b`
+//! and `v_b` the base's angular and linear velocity in the base frame. A URDF joint with origin
+//! `(xyz, rpy)` and axis `a` places its child at `T_child = T_parent · T(xyz, rpy) · Rot(a, θ)`
+//! (fixed joints: `θ = 0`).
+
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+
+use crate::error::DartError;
+use crate::{joint_names, Kinematics, Robot, RobotState, TaskJacobian, LEGS, NDOF};
+
+/// One link of the tree, after its parent in [`KinematicModel::links`].
+#[derive(Debug, Clone)]
+struct Link {
+    /// Index of the parent link (`None` for the base).
+    parent: Option<usize>,
+    /// The joint origin in the parent's frame: rotation and offset.
+    origin_r: Matrix3<f64>,
+    origin_p: Vector3<f64>,
+    /// The revolute joint: its generalized-coordinate index among the 12 (quadgait order) and
+    /// its unit axis in the child frame. `None` for a fixed joint or the base.
+    joint: Option<(usize, Vector3<f64>)>,
+    /// Mass, kg, and centre of mass in the link frame, m.
+    mass: f64,
+    com: Vector3<f64>,
+}
+
+/// The robot's kinematic tree ([`KinematicModel::from_robot`]): read once, evaluated at any
+/// configuration ([`KinematicModel::kinematics`]).
+#[derive(Debug, Clone)]
+pub struct KinematicModel {
+    /// Root (the base) first, every link after its parent.
+    links: Vec<Link>,
+    /// Per leg ([`LEGS`] order): the FOOT link and the sphere centre in its frame, m.
+    feet: [(usize, Vector3<f64>); 4],
+    /// For each link, the 12-bit set of the revolute joints on its path from the base.
+    ancestors: Vec<u16>,
+    total_mass: f64,
+}
+
+/// Rotation of a URDF `rpy` (fixed axes: `R = Rz(y) Ry(p) Rx(r)`).
+fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
+    Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+impl KinematicModel {
+    /// The tree of `robot`'s URDF: one root link (the floating base), every other link the child
+    /// of one joint, revolute joints only among the 12 leg joints, the rest fixed. Anything else
+    /// is [`DartError::Input`] naming the URDF.
+    pub fn from_robot(robot: &Robot) -> Result<KinematicModel, DartError> {
+        let bad = |reason: String| DartError::Input { key: robot.path.display().to_string(), reason };
+        let urdf = urdf_rs::read_from_string(&robot.urdf_text).map_err(|e| bad(e.to_string()))?;
+        let names = joint_names();
+        let root = urdf
+            .links
+            .iter()
+            .find(|l| !urdf.joints.iter().any(|j| j.child.link == l.name))
+            .ok_or_else(|| bad("no root link".into()))?;
+        let mut links: Vec<Link> = Vec::with_capacity(urdf.links.len());
+        let mut link_names: Vec<String> = Vec::with_capacity(urdf.links.len());
+        let inertial = |name: &str| {
+            urdf.links.iter().find(|l| l.name == name).map(|l| (l.inertial.mass.value, v3(l.inertial.origin.xyz.0)))
+        };
+        let (mass, com) = inertial(&root.name).ok_or_else(|| bad("root link".into()))?;
+        links.push(Link {
+            parent: None,
+            origin_r: Matrix3::identity(),
+            origin_p: Vector3::zeros(),
+            joint: None,
+            mass,
+            com,
+        });
+        link_names.push(root.name.clone());
+        // Breadth-first from the root: every link after its parent.
+        let mut next = 0;
+        while next < links.len() {
+            let parent_name = link_names[next].clone();
+            for j in urdf.joints.iter().filter(|j| j.parent.link == parent_name) {
+                let joint = match j.joint_type {
+                    urdf_rs::JointType::Fixed => None,
+                    urdf_rs::JointType::Revolute => {
+                        let dof = names
+                            .iter()
+                            .position(|n| *n == j.name)
+                            .ok_or_else(|| bad(format!("revolute joint {} is not a leg joint", j.name)))?;
+                        let axis = Unit::try_new(v3(j.axis.xyz.0), 1e-9)
+                            .ok_or_else(|| bad(format!("joint {} has a zero axis", j.name)))?;
+                        Some((dof, axis.into_inner()))
+                    }
+                    ref other => return Err(bad(format!("joint {}: unsupported type {other:?}", j.name))),
+                };
+                let (mass, com) =
+                    inertial(&j.child.link).ok_or_else(|| bad(format!("link {} is missing", j.child.link)))?;
+                links.push(Link {
+                    parent: Some(next),
+                    origin_r: rpy_matrix(j.origin.rpy.0),
+                    origin_p: v3(j.origin.xyz.0),
+                    joint,
+                    mass,
+                    com,
+                });
+                link_names.push(j.child.link.clone());
+            }
+            next += 1;
+        }
+        if links.len() != urdf.links.len() {
+            return Err(bad("links not connected to the root".into()));
+        }
+        let mut seen = [false; 12];
+        for (dof, _) in links.iter().filter_map(|l| l.joint) {
+            seen[dof] = true;
+        }
+        if let Some(i) = seen.iter().position(|s| !s) {
+            return Err(bad(format!("joint {} is missing", names[i])));
+        }
+        let mut ancestors = vec![0u16; links.len()];
+        for i in 1..links.len() {
+            let p = links[i].parent.unwrap_or(0);
+            ancestors[i] = ancestors[p] | links[i].joint.map_or(0, |(dof, _)| 1 << dof);
+        }
+        let foot = |leg: usize| -> Result<(usize, Vector3<f64>), DartError> {
+            let name = crate::foot_link(leg);
+            let i = link_names.iter().position(|n| *n == name).ok_or_else(|| bad(format!("link {name} is missing")))?;
+            Ok((i, v3(robot.foot_offsets[leg])))
+        };
+        let feet = [foot(0)?, foot(1)?, foot(2)?, foot(3)?];
+        let total_mass = links.iter().map(|l| l.mass).sum();
+        debug_assert_eq!(LEGS.len(), 4);
+        Ok(KinematicModel { links, feet, ancestors, total_mass })
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    /// The kinematics at `s`'s configuration (base pose and joint angles; rates unused), the
+    /// fields of [`Sim::kinematics`]: `q`, the base pose, the CoM, the foot sphere centres and
+    /// `[J_com; J_ω; J_feet]` over `[ω_b, v_b, θ̇]`.
+    pub fn kinematics(&self, s: &RobotState) -> Kinematics {
+        let n = self.links.len();
+        let mut rot = vec![Matrix3::identity(); n];
+        let mut pos = vec![Vector3::zeros(); n];
+        // World axis and origin of each revolute joint, by generalized index.
+        let mut axis = [Vector3::zeros(); 12];
+        let mut origin = [Vector3::zeros(); 12];
+        let rb = Matrix3::from_fn(|i, j| s.base.rotation[i][j]);
+        let pb = v3(s.base.position);
+        rot[0] = rb;
+        pos[0] = pb;
+        for i in 1..n {
+            let l = &self.links[i];
+            let p = l.parent.unwrap_or(0);
+            let r = rot[p] * l.origin_r;
+            pos[i] = pos[p] + rot[p] * l.origin_p;
+            rot[i] = match l.joint {
+                Some((dof, a)) => {
+                    axis[dof] = r * a;
+                    origin[dof] = pos[i];
+                    r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), s.joint_q[dof]).into_inner()
+                }
+                None => r,
+            };
+        }
+        let mut jac = TaskJacobian::zeros();
+        // Rows `row..row + 3`: the Jacobian of the world point `x` on link `i`, times `w`.
+        let point_rows = |jac: &mut TaskJacobian, row: usize, i: usize, x: &Vector3<f64>, w: f64| {
+            let d = x - pb;
+            // v = ω × d + R v_b with ω = R ω_b: the ω_b columns are -[d]× R.
+            let cross = Matrix3::new(0.0, -d.z, d.y, d.z, 0.0, -d.x, -d.y, d.x, 0.0);
+            let ang = -(cross * rb) * w;
+            let lin = rb * w;
+            for r in 0..3 {
+                for c in 0..3 {
+                    jac[(row + r, c)] += ang[(r, c)];
+                    jac[(row + r, 3 + c)] += lin[(r, c)];
+                }
+            }
+            let set = self.ancestors[i];
+            for dof in 0..12 {
+                if set & (1 << dof) != 0 {
+                    let col = axis[dof].cross(&(x - origin[dof])) * w;
+                    for r in 0..3 {
+                        jac[(row + r, 6 + dof)] += col[r];
+                    }
+                }
+            }
+        };
+        let mut moment = Vector3::zeros();
+        for (i, l) in self.links.iter().enumerate() {
+            if l.mass > 0.0 {
+                let c = pos[i] + rot[i] * l.com;
+                moment += c * l.mass;
+                point_rows(&mut jac, 0, i, &c, l.mass / self.total_mass);
+            }
+        }
+        let com = moment / self.total_mass;
+        for r in 0..3 {
+            for c in 0..3 {
+                jac[(3 + r, c)] = rb[(r, c)];
+            }
+        }
+        let mut feet = [[0.0; 3]; 4];
+        for (leg, &(i, offset)) in self.feet.iter().enumerate() {
+            let x = pos[i] + rot[i] * offset;
+            point_rows(&mut jac, 6 + 3 * leg, i, &x, 1.0);
+            feet[leg] = [x.x, x.y, x.z];
+        }
+        let r = Rotation3::from_matrix_unchecked(rb).scaled_axis();
+        let mut q = [0.0; NDOF];
+        q[..3].copy_from_slice(r.as_slice());
+        q[3..6].copy_from_slice(&s.base.position);
+        q[6..].copy_from_slice(&s.joint_q);
+        Kinematics {
+            q,
+            base_position: s.base.position,
+            base_rotation: s.base.rotation,
+            com: [com.x, com.y, com.z],
+            feet,
+            task_jacobian: jac,
+        }
+    }
+
+    /// `s` moved by the generalized displacement `dq` (`[ω_b, v_b, θ̇]` times one second) as
+    /// DART's free joint integrates it: `R ← R exp([dω]×)`, `p ← p + R dv`, `θ ← θ + dθ`.
+    pub fn integrate(s: &RobotState, dq: &[f64; NDOF]) -> RobotState {
+        let rb = Matrix3::from_fn(|i, j| s.base.rotation[i][j]);
+        let r = rb * Rotation3::new(Vector3::new(dq[0], dq[1], dq[2])).into_inner();
+        let p = v3(s.base.position) + rb * Vector3::new(dq[3], dq[4], dq[5]);
+        let mut out = *s;
+        out.base.rotation = rows(&r);
+        out.base.position = [p.x, p.y, p.z];
+        for (q, d) in out.joint_q.iter_mut().zip(&dq[6..]) {
+            *q += d;
+        }
+        out
+    }
+}
