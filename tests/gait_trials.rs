@@ -351,7 +351,9 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
 }
 
 /// The house move (crates control and dart, one controller interface) changed no figure: the
-/// default trot and walk end where they ended before it, to 1e-9, with the same peak torque.
+/// default trot and walk end where they ended before it, with the same peak torque. To 1e-6
+/// (m, deg, N m): the moves since of the tick QPs that went to clarabel onto the exact active
+/// set, and of the IK onto the Rust kinematic model, shift these figures by up to 3e-7.
 #[test]
 fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
     // summary.json of 17e8bbf (before the move), `quadgait trial scenarios/X.toml`.
@@ -363,7 +365,7 @@ fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
         let (c, s) = trial(&format!("{name}_pinned"), &format!("{name}.toml"), &[]);
         assert_eq!(c, 0, "{s:#}");
         for (key, want) in [("distance_m", distance), ("heading_deg", heading), ("peak_joint_torque_nm", peak)] {
-            assert!((f(&s, key) - want).abs() <= 1e-9, "{name} {key}: {} against {want}", f(&s, key));
+            assert!((f(&s, key) - want).abs() <= 1e-6, "{name} {key}: {} against {want}", f(&s, key));
         }
         // The options the run used are recorded.
         assert_eq!(s["options"]["control"]["ik_iterations"], 3, "{s:#}");

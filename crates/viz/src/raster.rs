@@ -267,7 +267,20 @@ impl Canvas {
         let colour = if shadow { c } else { self.shade(tri, c) };
         for y in (y0 as usize)..=(y1 as usize) {
             let py = y as f64 + 0.5;
-            for x in (x0 as usize)..=(x1 as usize) {
+            // The pixels the edge test below can accept lie between the row's crossings of the
+            // triangle's edges (a pixel of margin for rounding); the test itself decides.
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for (a, b) in [(p[0], p[1]), (p[1], p[2]), (p[2], p[0])] {
+                if a.1 != b.1 && (a.1.min(b.1)..=a.1.max(b.1)).contains(&py) {
+                    let x = a.0 + (py - a.1) * (b.0 - a.0) / (b.1 - a.1);
+                    (lo, hi) = (lo.min(x), hi.max(x));
+                }
+            }
+            let (xa, xb) = if lo <= hi { ((lo - 1.0).floor().max(x0), (hi + 1.0).ceil().min(x1)) } else { (x0, x1) };
+            if xa > xb {
+                continue;
+            }
+            for x in (xa as usize)..=(xb as usize) {
                 let px = x as f64 + 0.5;
                 // barycentric weights from edge functions
                 let w0 = ((p[1].0 - px) * (p[2].1 - py) - (p[2].0 - px) * (p[1].1 - py)) / area;
