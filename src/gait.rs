@@ -146,7 +146,9 @@ impl WalkController {
             ik_wall_s: 0.0,
             planner_wait_s: 0.0,
             wbc: if let Some(o) = opts.wbc {
-                let o = WbcOptions { torque_limits: robot.effort_limits(), ..o };
+                // The knees bend on the side the start stance bends them.
+                let knee_signs = std::array::from_fn(|leg| knee_sign(start.joint_q[3 * leg + 2]));
+                let o = WbcOptions { torque_limits: robot.effort_limits(), knee_signs, ..o };
                 let w =
                     Wbc::new(o).map_err(|e| AppError::Input { key: "control.kind".into(), reason: e.to_string() })?;
                 Some((w, None))
@@ -360,6 +362,15 @@ impl Controller for WalkController {
                 Ok(None)
             }
         }
+    }
+}
+
+/// The side a knee at `q` rad bends on: its sign, or 0 (left unbounded) within 1e-3 rad of straight.
+fn knee_sign(q: f64) -> f64 {
+    if q.abs() < 1e-3 {
+        0.0
+    } else {
+        q.signum()
     }
 }
 

@@ -95,6 +95,9 @@ pub fn control_options(s: &Scenario) -> ControlOptions {
                 w_force: w.w_force,
                 friction: w.friction,
                 min_normal_force: w.min_normal_force,
+                knee_limit: w.knee_limit,
+                min_knee_bend: w.min_knee_bend,
+                knee_horizon: w.knee_horizon,
                 ..Default::default()
             }
         }),

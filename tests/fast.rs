@@ -51,3 +51,26 @@ fn walk_fast_walks_at_0_15() {
     let (vx, vy, _) = last_segment(&s);
     assert!((vx - 0.15).abs() < 0.0075 && vy.abs() < 0.0075, "{vx} {vy}");
 }
+
+/// The bug this pins: with 1.0 s trot steps at 30 deg the body lags its plan on the second
+/// diagonal (the plan's ZMP sits off the two feet's line), LF's swing target comes out of reach,
+/// and the whole-body QP's Cartesian swing task drove the knee straight and through (KFE −0.79
+/// to +0.24 rad in 0.1 s, joint accelerations of 600 rad/s²): the leg landed inverted and the
+/// trot fell at 2.96 s. The knee bound (`wbc.knee_limit`) keeps the knee bent; without it the
+/// same 3.5 s still falls, so the scenario still reproduces the defect.
+#[test]
+fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
+    let sets =
+        ["control.kind=wbc", "mpc.feedback=false", "gait.step_time=1.0", "gait.heading_deg=30", "trial.duration=3.5"];
+    let (code, s, _) = trial("fast", "trot_phi0", &sets);
+    assert_eq!(
+        (code, &s["fell"], &s["passed"]),
+        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
+        "{s:#}"
+    );
+    assert!(f(&s, "peak_joint_torque_nm") < 70.0, "{s:#}");
+    let mut off = sets.to_vec();
+    off.push("wbc.knee_limit=false");
+    let (code, s, _) = trial("fast", "trot_phi0", &off);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the knee bound: {s:#}");
+}

@@ -31,6 +31,6 @@ pub use torque::{
     joint_torques, Gains, Jac, Reference,
 };
 pub use wbc::{
-    base_task, com_task, orientation_error, posture_acceleration, swing_task, Task, Wbc, WbcError, WbcOptions,
-    WbcOutput, WbcState, WbcTargets, WbcTerms,
+    base_task, com_task, knee_acceleration_bound, orientation_error, posture_acceleration, swing_task, Task, Wbc,
+    WbcError, WbcOptions, WbcOutput, WbcState, WbcTargets, WbcTerms,
 };

@@ -25,13 +25,19 @@
 //! J_c q̈            = −J̇_c v            (stance feet do not accelerate)
 //! ```
 //!
-//! and inequalities (`5k + 24` rows), on flat ground with the world `z` axis as its normal:
+//! and inequalities (`5k + n_knee + 24` rows), on flat ground with the world `z` axis as its normal:
 //!
 //! ```text
 //! ±f_x − μ/√2 f_z <= 0,  ±f_y − μ/√2 f_z <= 0     (4-face friction pyramid inside the cone)
 //! −f_z <= −f_min                                   (minimum normal force)
+//! −s q̈_knee <= −b̈_min                              (knee bound, each bounded knee)
 //! ±(M_j q̈ − J_c,jᵀ f) <= τ_max ∓ h_j               (torque limits, 12 joints × 2)
 //! ```
+//!
+//! The knee bound ([`knee_acceleration_bound`]) keeps each knee's bend `b = s q` (`s` the side it
+//! bends on) from coming within `b_min` of straight within the horizon `T`:
+//! `b̈ >= 2 (b_min − b − ḃ T) / T²`. The swing task is Cartesian; when its target lies beyond the
+//! leg's reach it would otherwise straighten the knee through its singularity and invert it.
 //!
 //! # The base rows eliminated
 //!
@@ -215,6 +221,19 @@ pub struct WbcOptions {
     /// Joint torque limits `τ_max`, N m, each `> 0`, quadgait order. Default 80 (ANYmal B's
     /// URDF effort, the peak limit; see `quadgait_robot::Robot::effort_limits`).
     pub torque_limits: [f64; 12],
+    /// Keep each knee bent ([`knee_acceleration_bound`]): one inequality row per bounded knee.
+    /// Default true.
+    pub knee_limit: bool,
+    /// Smallest knee bend `b_min` the bound keeps, rad, in `[0, π/2)`: the knee's angle from
+    /// straight, on the side given by [`WbcOptions::knee_signs`]. Default 0.1.
+    pub min_knee_bend: f64,
+    /// Look-ahead `T` of the knee bound, s, `> 0`: the knee's acceleration must keep
+    /// `b + ḃ T + ½ b̈ T²` at or above `b_min`. Default 0.1.
+    pub knee_horizon: f64,
+    /// Per leg (LEGS order), the sign of its knee angle (`KFE`, joint `3 leg + 2`) when bent:
+    /// `b = sign q`; 0 leaves the knee unbounded. Default ANYmal B's `[−1, 1, −1, 1]` (front knees
+    /// bend backward, hind knees forward); the controller sets it from the robot's start stance.
+    pub knee_signs: [f64; 4],
 }
 
 impl Default for WbcOptions {
@@ -236,6 +255,10 @@ impl Default for WbcOptions {
             friction: 0.6,
             min_normal_force: 5.0,
             torque_limits: [80.0; 12],
+            knee_limit: true,
+            min_knee_bend: 0.1,
+            knee_horizon: 0.1,
+            knee_signs: [-1.0, 1.0, -1.0, 1.0],
         }
     }
 }
@@ -272,6 +295,17 @@ impl WbcOptions {
         for &v in &self.torque_limits {
             if !(v.is_finite() && v > 0.0) {
                 return bad("torque_limits", v, "each limit must be finite and > 0");
+            }
+        }
+        if !(self.min_knee_bend.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&self.min_knee_bend)) {
+            return bad("min_knee_bend", self.min_knee_bend, "must be in [0, pi/2) rad");
+        }
+        if !(self.knee_horizon.is_finite() && self.knee_horizon > 0.0) {
+            return bad("knee_horizon", self.knee_horizon, "must be finite and > 0");
+        }
+        for &v in &self.knee_signs {
+            if ![-1.0, 0.0, 1.0].contains(&v) {
+                return bad("knee_signs", v, "each sign must be -1, 0 or 1");
             }
         }
         Ok(())
@@ -371,6 +405,24 @@ pub fn posture_acceleration(opt: &WbcOptions, state: &WbcState, targets: &WbcTar
     std::array::from_fn(|i| {
         opt.kp_posture * (targets.posture[i] - state.joint_q[i]) - opt.kd_posture * state.joint_dq[i]
     })
+}
+
+/// The knee bound's smallest admissible bend acceleration `b̈_min = 2 (b_min − b − ḃ T) / T²`,
+/// rad/s², of a knee at angle `q` and rate `dq` (rad, rad/s) bending on the side `sign`
+/// (`b = sign q`): the acceleration that brings `b + ḃ T + ½ b̈ T²` to `b_min`. The QP keeps
+/// `sign q̈ >= b̈_min`, so a knee that would straighten within the horizon is braked and one
+/// already past `b_min` is bent back. A Cartesian swing task whose target lies beyond the leg's
+/// reach (the body lagging its plan) otherwise drives the knee through its singularity, where
+/// the foot's Jacobian loses rank and the joint accelerations grow without bound, and out on
+/// the other side: the leg then lands with its knee inverted.
+pub fn knee_acceleration_bound(opt: &WbcOptions, sign: f64, q: f64, dq: f64) -> f64 {
+    let t = opt.knee_horizon;
+    2.0 * (opt.min_knee_bend - sign * q - sign * dq * t) / (t * t)
+}
+
+/// The legs whose knee the QP bounds (LEGS order): all with a nonzero sign, when the bound is on.
+fn bounded_knees(opt: &WbcOptions) -> Vec<usize> {
+    (0..4).filter(|&l| opt.knee_limit && opt.knee_signs[l] != 0.0).collect()
 }
 
 /// One call's answer.
@@ -666,6 +718,8 @@ struct Workspace {
     stance: [bool; 4],
     /// The stance legs, in LEGS order; force of `legs[i]` at columns `12 + 3i ..`.
     legs: Vec<usize>,
+    /// The legs whose knee bound is a row (rows `5k ..` of the inequalities), LEGS order.
+    knees: Vec<usize>,
     /// The tasks' rows `A P` (3 a task, column-major), their weights and right-hand sides
     /// `b − A p₀`; `task_count` rows are used.
     tasks: DMatrix<f64>,
@@ -692,15 +746,16 @@ struct Workspace {
 }
 
 impl Workspace {
-    fn new(stance: [bool; 4]) -> Workspace {
+    fn new(stance: [bool; 4], knees: Vec<usize>) -> Workspace {
         let legs: Vec<usize> = (0..4).filter(|&l| stance[l]).collect();
         let k = legs.len();
         let n = NJ + 3 * k;
-        let (m_eq, m_in) = (3 * k, 5 * k + 2 * NJ);
+        let (m_eq, m_in) = (3 * k, 5 * k + knees.len() + 2 * NJ);
         let task_rows = 3 * (2 + 4 - k);
         Workspace {
             stance,
             legs,
+            knees,
             tasks: DMatrix::zeros(task_rows, n),
             task_weight: vec![0.0; task_rows],
             task_rhs: vec![0.0; task_rows],
@@ -769,14 +824,20 @@ impl Workspace {
             self.b_eq.fixed_rows_mut::<3>(3 * i).copy_from(&rhs);
         }
 
-        // Inequalities: 5 friction / normal-force rows per stance foot, then the torque rows
+        // Inequalities: 5 friction / normal-force rows per stance foot, one knee row per bounded
+        // knee (`−sign q̈_knee <= −b̈_min`), then the torque rows
         // ±(T z + t₀) <= τ_max with T z + t₀ = M_j (P z + p₀) + h_j − J_c,jᵀ f (the lower 12
         // rows are the upper ones negated; the solver's rows are mirrored the same way).
-        // Every entry of the friction rows is written below (zeros included); the torque rows
-        // are overwritten in full.
-        let t0 = 5 * k;
+        // Every entry of the friction and knee rows is written below (zeros included); the
+        // torque rows are overwritten in full.
+        let t0 = 5 * k + self.knees.len();
         for col in self.a_in.as_mut_slice().chunks_exact_mut(self.b_in.len()) {
             col[..t0].fill(0.0);
+        }
+        for (i, &leg) in self.knees.iter().enumerate() {
+            let (sign, joint) = (opt.knee_signs[leg], 3 * leg + 2);
+            self.a_in[(5 * k + i, joint)] = -sign;
+            self.b_in[5 * k + i] = -knee_acceleration_bound(opt, sign, state.joint_q[joint], state.joint_dq[joint]);
         }
         let c = opt.friction / std::f64::consts::SQRT_2;
         for i in 0..k {
@@ -868,11 +929,12 @@ impl Workspace {
             qp.g[c] += e.tr_z(dz, c);
         }
         qp.h.fill_upper_triangle_with_lower_triangle();
-        // The rows: friction and the upper torque rows through Z, the lower ones mirrored. The
-        // friction rows hold forces only: the joint columns are zero in them.
+        // The rows: friction, knees and the upper torque rows through Z, the lower ones mirrored.
         let m_in = self.b_in.len();
-        let t0 = 5 * self.legs.len();
-        let zero_above = |d: usize| if d < NJ { t0 } else { 0 };
+        let f0 = 5 * self.legs.len();
+        let t0 = f0 + self.knees.len();
+        // The friction rows hold forces only, the knee rows joints only.
+        let zero_above = |d: usize| if d < NJ { f0 } else { 0 };
         e.times_z(self.a_in.as_slice(), m_in, t0 + NJ, qp.a_in.as_mut_slice(), m_in, zero_above);
         for col in qp.a_in.as_mut_slice().chunks_exact_mut(m_in) {
             let (up, lo) = col[t0..].split_at_mut(NJ);
@@ -935,7 +997,7 @@ impl Wbc {
     pub fn step(&mut self, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> Result<WbcOutput, WbcError> {
         let stance = targets.stance;
         if self.workspace.as_ref().is_none_or(|w| w.stance != stance) {
-            self.workspace = Some(Workspace::new(stance));
+            self.workspace = Some(Workspace::new(stance, bounded_knees(&self.options)));
             self.solver.clear_warm_start();
         }
         let ws = self.workspace.as_mut().expect("workspace set above");
@@ -1043,8 +1105,15 @@ mod tests {
                 b_eq[NB + 3 * i + a] = -terms.feet_bias[leg][a];
             }
         }
-        let mut a_in = DMatrix::zeros(5 * k + 2 * NJ, n);
-        let mut b_in = DVector::zeros(5 * k + 2 * NJ);
+        let knees = bounded_knees(opt);
+        let nk = knees.len();
+        let mut a_in = DMatrix::zeros(5 * k + 2 * NJ + nk, n);
+        let mut b_in = DVector::zeros(5 * k + 2 * NJ + nk);
+        for (i, &leg) in knees.iter().enumerate() {
+            let (row, joint, sign) = (5 * k + 2 * NJ + i, 3 * leg + 2, opt.knee_signs[leg]);
+            a_in[(row, NB + joint)] = -sign;
+            b_in[row] = -knee_acceleration_bound(opt, sign, state.joint_q[joint], state.joint_dq[joint]);
+        }
         let c = opt.friction / std::f64::consts::SQRT_2;
         for i in 0..k {
             let (row, col) = (5 * i, NDOF + 3 * i);
@@ -1141,7 +1210,16 @@ mod tests {
             base_angular_velocity: [0.1 * r(), 0.1 * r(), 0.1 * r()],
             feet: std::array::from_fn(|leg| [feet_at[leg][0], feet_at[leg][1], 0.0]),
             feet_vel: std::array::from_fn(|_| [0.1 * r(), 0.1 * r(), 0.1 * r()]),
-            joint_q: std::array::from_fn(|_| 0.5 * r()),
+            // Knees bent on the side of the default knee signs (0.15 to 0.5 rad), the other
+            // joints anywhere in ±0.5 rad.
+            joint_q: std::array::from_fn(|i| {
+                let v = r();
+                if i % 3 == 2 {
+                    WbcOptions::default().knee_signs[i / 3] * (0.15 + 0.35 * v.abs())
+                } else {
+                    0.5 * v
+                }
+            }),
             joint_dq: std::array::from_fn(|_| r()),
         };
         let targets = WbcTargets {
@@ -1162,14 +1240,15 @@ mod tests {
 
     /// Solves `(terms, state, targets)` with the WBC and the full form; false when neither solves
     /// (a random instance may be infeasible), else asserts they agree (accelerations, forces,
-    /// torques) and returns whether a torque limit binds. `reduced`: the path the WBC must take.
+    /// torques) and returns whether a torque limit binds and whether a knee bound does.
+    /// `reduced`: the path the WBC must take.
     fn same_optimum(
         opt: &WbcOptions,
         terms: &WbcTerms,
         state: &WbcState,
         targets: &WbcTargets,
         reduced: bool,
-    ) -> Option<bool> {
+    ) -> Option<(bool, bool)> {
         let stance = targets.stance;
         let full = Solver::default().solve(&full_problem(opt, terms, state, targets));
         let mut wbc = Wbc::new(*opt).expect("options");
@@ -1195,31 +1274,40 @@ mod tests {
         }
         let tau = joint_torques(terms, &qdd, &forces, &stance, &opt.torque_limits);
         assert!(out.tau.iter().zip(tau).all(|(a, b)| (a - b).abs() < 1e-6), "{stance:?}: {:?} vs {tau:?}", out.tau);
-        Some(tau.iter().zip(&opt.torque_limits).any(|(t, l)| (t.abs() - l).abs() < 1e-6))
+        let knee = bounded_knees(opt).into_iter().any(|leg| {
+            let (sign, joint) = (opt.knee_signs[leg], 3 * leg + 2);
+            let bound = knee_acceleration_bound(opt, sign, state.joint_q[joint], state.joint_dq[joint]);
+            (sign * qdd[NB + joint] - bound).abs() < 1e-6 * (1.0 + bound.abs())
+        });
+        Some((tau.iter().zip(&opt.torque_limits).any(|(t, l)| (t.abs() - l).abs() < 1e-6), knee))
     }
 
     /// The QP the solver gets (base rows solved for `q̈_b`, stance rows for `3k` variables) has
     /// the optimum of the full one: the same accelerations, forces and torques on random
     /// instances, for four, two (a trot's diagonals) and three stance feet, with the torque
-    /// limits loose and binding.
+    /// limits loose and binding, and knee bounds binding in some.
     #[test]
     fn eliminated_qp_has_the_full_qps_optimum() {
         let stances = [[true; 4], [true, false, false, true], [false, true, true, false], [true, true, true, false]];
-        let (mut binding, mut solved) = (0, 0);
+        let (mut binding, mut knees, mut solved) = (0, 0, 0);
         for seed in 1..=6u64 {
             for stance in stances {
                 for limit in [80.0, 12.0] {
                     let (terms, state, targets) = instance(seed);
                     let targets = WbcTargets { stance, ..targets };
                     let opt = WbcOptions { torque_limits: [limit; 12], ..WbcOptions::default() };
-                    if let Some(b) = same_optimum(&opt, &terms, &state, &targets, true) {
+                    if let Some((b, knee)) = same_optimum(&opt, &terms, &state, &targets, true) {
                         solved += 1;
                         binding += usize::from(b);
+                        knees += usize::from(knee);
                     }
                 }
             }
         }
-        assert!(solved >= 40 && binding >= 4, "{solved} of 48 cases solved, {binding} with a binding torque limit");
+        assert!(
+            solved >= 40 && binding >= 4 && knees >= 4,
+            "{solved} of 48 cases solved, {binding} with a binding torque limit, {knees} with a binding knee bound"
+        );
     }
 
     /// Stance rows that do not eliminate (two stance feet with the same rows: rank 3 of 6) go to

@@ -118,9 +118,14 @@ fn targets() -> WbcTargets {
     }
 }
 
+/// The default options with the model's knee signs: its posture bends every knee negative.
+fn model() -> WbcOptions {
+    WbcOptions { knee_signs: [-1.0; 4], ..WbcOptions::default() }
+}
+
 /// Options whose regularizations bias the tasks by far less than the tests' tolerances.
 fn tight() -> WbcOptions {
-    WbcOptions { w_posture: 1e-8, w_force: 1e-8, ..WbcOptions::default() }
+    WbcOptions { w_posture: 1e-8, w_force: 1e-8, ..model() }
 }
 
 fn solve(opt: WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &WbcTargets) -> WbcOutput {
@@ -231,7 +236,7 @@ fn sag_bound(opt: &WbcOptions) -> f64 {
 
 #[test]
 fn force_regularization_sags_the_com_by_at_most_the_derived_bound() {
-    let opt = WbcOptions::default();
+    let opt = model();
     let (t, s, g) = (terms(), state(), targets());
     let out = solve(opt, &t, &s, &g);
     let a_z = (t.com * out.qdd)[2];
@@ -346,10 +351,36 @@ fn swing_foot_tracks_its_acceleration_on_three_stance_feet() {
     assert!(out.tau.iter().zip(by_hand).all(|(a, b)| (a - b).abs() < 1e-9));
 }
 
+/// The bug this pins: a swing target beyond the leg's reach (the body lagging its plan on a
+/// trot's diagonal) made the Cartesian swing task drive the knee straight and through, so the
+/// leg landed with its knee inverted (the 1.0 s trot steps at 30, 150, 210 and 330 deg fell).
+/// Here LF's knee is 0.15 rad from straight, straightening at 1 rad/s, and its target lies along
+/// the knee's own column of the foot Jacobian: unbounded, the QP straightens the knee further;
+/// with the bound its bend acceleration is at least `2 (b_min − b − ḃ T) / T²` (10 rad/s²).
+#[test]
+fn knee_bound_brakes_a_knee_straightening_toward_an_out_of_reach_swing_target() {
+    let t = terms();
+    let stance = [false, true, true, true];
+    let mut s = state();
+    s.joint_q[2] = -0.15;
+    s.joint_dq[2] = 1.0;
+    let mut g = WbcTargets { stance, ..targets() };
+    for a in 0..3 {
+        g.feet[0][a] += 0.1 * LEG[a][2];
+    }
+    let bend_acc = |opt: WbcOptions| -solve(opt, &t, &s, &g).qdd[6 + 2];
+    let bound = quadgait_control::wbc::knee_acceleration_bound(&model(), -1.0, -0.15, 1.0);
+    assert!((bound - 10.0).abs() < 1e-9, "{bound}");
+    let free = bend_acc(WbcOptions { knee_limit: false, ..model() });
+    assert!(free < -10.0, "without the bound the knee straightens: b̈ = {free}");
+    let held = bend_acc(model());
+    assert!(held >= bound - 1e-7, "b̈ = {held} < {bound}");
+}
+
 #[test]
 fn warm_started_step_matches_a_fresh_solver() {
     // A case with active rows: the torque limit binds.
-    let opt = WbcOptions { torque_limits: [10.0; 12], ..WbcOptions::default() };
+    let opt = WbcOptions { torque_limits: [10.0; 12], ..model() };
     let (t1, s, g1) = (terms(), state(), targets());
     let mut warm = Wbc::new(opt).unwrap();
     let first = warm.step(&t1, &s, &g1).unwrap();
@@ -404,7 +435,15 @@ fn options_are_validated_and_nan_data_is_a_typed_error() {
     limits[4] = -1.0;
     let bad = WbcOptions { torque_limits: limits, ..WbcOptions::default() };
     assert!(matches!(bad.validate(), Err(WbcError::Invalid { name: "torque_limits", .. })));
-    let mut wbc = Wbc::new(WbcOptions::default()).unwrap();
+    for (bad, name) in [
+        (WbcOptions { min_knee_bend: -0.1, ..model() }, "min_knee_bend"),
+        (WbcOptions { min_knee_bend: 1.6, ..model() }, "min_knee_bend"),
+        (WbcOptions { knee_horizon: 0.0, ..model() }, "knee_horizon"),
+        (WbcOptions { knee_signs: [-1.0, 0.5, -1.0, 1.0], ..model() }, "knee_signs"),
+    ] {
+        assert!(matches!(bad.validate(), Err(WbcError::Invalid { name: n, .. }) if n == name), "{name}");
+    }
+    let mut wbc = Wbc::new(model()).unwrap();
     let mut t = terms();
     wbc.step(&t, &state(), &targets()).unwrap();
     t.coriolis_gravity[5] = f64::NAN;

@@ -646,6 +646,14 @@ pub struct Wbc {
     /// at 500 Hz with 1 ms steps, as legged robots' whole-body controllers commonly run: half the
     /// controller's cost per step for 1 ms more lag. Default 2.
     pub steps_per_solve: u32,
+    /// keep each knee bent: the QP brakes a knee that would come within `min_knee_bend` of
+    /// straight within `knee_horizon` (a swing target beyond the leg's reach otherwise drives the
+    /// knee through its singularity and inverts it). Default true.
+    pub knee_limit: bool,
+    /// smallest knee bend from straight the knee bound keeps, rad, in [0, pi/2). Default 0.1.
+    pub min_knee_bend: f64,
+    /// look-ahead of the knee bound, s, > 0. Default 0.1.
+    pub knee_horizon: f64,
 }
 
 impl Default for Wbc {
@@ -667,6 +675,9 @@ impl Default for Wbc {
             friction: 0.6,
             min_normal_force: 5.0,
             steps_per_solve: 2,
+            knee_limit: true,
+            min_knee_bend: 0.1,
+            knee_horizon: 0.1,
         }
     }
 }
@@ -946,6 +957,14 @@ impl Scenario {
         }
         if self.wbc.steps_per_solve == 0 {
             return bad("wbc.steps_per_solve", "must be at least 1 (a solve every physics step)".into());
+        }
+        let bend = self.wbc.min_knee_bend;
+        if !(bend.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&bend)) {
+            return bad("wbc.min_knee_bend", format!("must be in [0, pi/2) rad, got {bend}"));
+        }
+        let horizon = self.wbc.knee_horizon;
+        if !(horizon.is_finite() && horizon > 0.0) {
+            return bad("wbc.knee_horizon", format!("must be a finite number > 0, got {horizon}"));
         }
         self.validate_robust()?;
         let r = &self.recovery;
