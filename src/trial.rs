@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use quadgait_control::{joint_torques as torque_law, Gains, Reference};
 use quadgait_dart::ik::{self, IkOptions, IkSolution, IkTargets};
+use quadgait_dart::kinematics::KinematicModel;
 use quadgait_dart::{
     joint_names, rpy_to_rotation, BaseState, BodyPose, ControlTerms, Robot, RobotState, Sim, SimConfig, SimState,
 };
@@ -406,6 +407,9 @@ pub fn run(
     let wall0 = Instant::now();
     let phys0 = sim.physics_wall_s();
     let steps0 = sim.step_count();
+    // The torque law's h and foot Jacobians: the URDF's, in Rust, at the state the controller
+    // sees (the plant's own terms when plant and sensing are the model's, to rounding).
+    let terms_model = KinematicModel::from_robot(sim.robot())?;
     let mut st = sim.state()?;
     let com_start = st.com;
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
@@ -448,8 +452,8 @@ pub fn run(
             rows.push(Row { reference: record, ..row(&st) });
             frames.push(Frame { time: st.time, com: st.com, poses: sim.body_poses() });
         }
-        // A torque-level controller computes its own; else the PD law on DART's h and foot
-        // Jacobians, read only then.
+        // A torque-level controller computes its own (on DART's dynamics of the model); else the
+        // PD law on the Rust model's h and foot Jacobians.
         let terms: &Sim = match model.as_deref_mut() {
             None => sim,
             Some(m) => {
@@ -459,7 +463,7 @@ pub fn run(
         };
         let tau = match controller.step_torques(view, terms)? {
             Some(tau) => tau,
-            None => joint_torques(&reference.at(st.time - t_tick), view, &terms.control_terms()?, &cfg.gains),
+            None => joint_torques(&reference.at(st.time - t_tick), view, &terms_model.control_terms(view), &cfg.gains),
         };
         let applied = sim.set_joint_torques(&tau)?;
         for (j, t) in applied.iter().enumerate() {

@@ -12,10 +12,10 @@
 //! `(xyz, rpy)` and axis `a` places its child at `T_child = T_parent · T(xyz, rpy) · Rot(a, θ)`
 //! (fixed joints: `θ = 0`).
 
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Unit, Vector3};
 
 use crate::error::DartError;
-use crate::{joint_names, Kinematics, Robot, RobotState, TaskJacobian, LEGS, NDOF};
+use crate::{joint_names, ControlTerms, Jac, Kinematics, Robot, RobotState, SimState, TaskJacobian, LEGS, NDOF};
 
 /// One link of the tree, after its parent in [`KinematicModel::links`].
 #[derive(Debug, Clone)]
@@ -31,6 +31,18 @@ struct Link {
     /// Mass, kg, and centre of mass in the link frame, m.
     mass: f64,
     com: Vector3<f64>,
+    /// Rotational inertia about the link frame's origin, link frame, kg m²
+    /// (`I_c + m ([c]×)ᵀ [c]×`).
+    inertia: Matrix3<f64>,
+}
+
+/// The links' world poses at one configuration ([`KinematicModel::poses`]).
+struct Poses {
+    rot: Vec<Matrix3<f64>>,
+    pos: Vec<Vector3<f64>>,
+    /// World axis and origin of each revolute joint, by generalized index.
+    axis: [Vector3<f64>; 12],
+    origin: [Vector3<f64>; 12],
 }
 
 /// The robot's kinematic tree ([`KinematicModel::from_robot`]): read once, evaluated at any
@@ -49,6 +61,11 @@ pub struct KinematicModel {
 /// Rotation of a URDF `rpy` (fixed axes: `R = Rz(y) Ry(p) Rx(r)`).
 fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
     Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
+}
+
+/// `[a]×`: `[a]× b = a × b`.
+fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
@@ -74,10 +91,18 @@ impl KinematicModel {
             .ok_or_else(|| bad("no root link".into()))?;
         let mut links: Vec<Link> = Vec::with_capacity(urdf.links.len());
         let mut link_names: Vec<String> = Vec::with_capacity(urdf.links.len());
+        // (mass, CoM, rotational inertia about the link origin) of a link, link frame.
         let inertial = |name: &str| {
-            urdf.links.iter().find(|l| l.name == name).map(|l| (l.inertial.mass.value, v3(l.inertial.origin.xyz.0)))
+            urdf.links.iter().find(|l| l.name == name).map(|l| {
+                let (m, c) = (l.inertial.mass.value, v3(l.inertial.origin.xyz.0));
+                let i = &l.inertial.inertia;
+                let ic = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+                let r = rpy_matrix(l.inertial.origin.rpy.0);
+                let cx = skew(&c);
+                (m, c, r * ic * r.transpose() + cx.transpose() * cx * m)
+            })
         };
-        let (mass, com) = inertial(&root.name).ok_or_else(|| bad("root link".into()))?;
+        let (mass, com, inertia) = inertial(&root.name).ok_or_else(|| bad("root link".into()))?;
         links.push(Link {
             parent: None,
             origin_r: Matrix3::identity(),
@@ -85,6 +110,7 @@ impl KinematicModel {
             joint: None,
             mass,
             com,
+            inertia,
         });
         link_names.push(root.name.clone());
         // Breadth-first from the root: every link after its parent.
@@ -105,7 +131,7 @@ impl KinematicModel {
                     }
                     ref other => return Err(bad(format!("joint {}: unsupported type {other:?}", j.name))),
                 };
-                let (mass, com) =
+                let (mass, com, inertia) =
                     inertial(&j.child.link).ok_or_else(|| bad(format!("link {} is missing", j.child.link)))?;
                 links.push(Link {
                     parent: Some(next),
@@ -114,6 +140,7 @@ impl KinematicModel {
                     joint,
                     mass,
                     com,
+                    inertia,
                 });
                 link_names.push(j.child.link.clone());
             }
@@ -150,20 +177,16 @@ impl KinematicModel {
         self.total_mass
     }
 
-    /// The kinematics at `s`'s configuration (base pose and joint angles; rates unused), the
-    /// fields of [`Sim::kinematics`]: `q`, the base pose, the CoM, the foot sphere centres and
-    /// `[J_com; J_ω; J_feet]` over `[ω_b, v_b, θ̇]`.
-    pub fn kinematics(&self, s: &RobotState) -> Kinematics {
+    /// The links' world poses at `s`'s configuration and the revolute joints' world axes and
+    /// origins.
+    fn poses(&self, rotation: &[[f64; 3]; 3], position: &[f64; 3], joint_q: &[f64; 12]) -> Poses {
         let n = self.links.len();
         let mut rot = vec![Matrix3::identity(); n];
         let mut pos = vec![Vector3::zeros(); n];
-        // World axis and origin of each revolute joint, by generalized index.
         let mut axis = [Vector3::zeros(); 12];
         let mut origin = [Vector3::zeros(); 12];
-        let rb = Matrix3::from_fn(|i, j| s.base.rotation[i][j]);
-        let pb = v3(s.base.position);
-        rot[0] = rb;
-        pos[0] = pb;
+        rot[0] = Matrix3::from_fn(|i, j| rotation[i][j]);
+        pos[0] = v3(*position);
         for i in 1..n {
             let l = &self.links[i];
             let p = l.parent.unwrap_or(0);
@@ -173,34 +196,72 @@ impl KinematicModel {
                 Some((dof, a)) => {
                     axis[dof] = r * a;
                     origin[dof] = pos[i];
-                    r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), s.joint_q[dof]).into_inner()
+                    r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), joint_q[dof]).into_inner()
                 }
                 None => r,
             };
         }
+        Poses { rot, pos, axis, origin }
+    }
+
+    /// Adds `w` times the Jacobian of the world point `x` on link `i` to rows `row..row + 3` of
+    /// `jac` (`ẋ = J [ω_b, v_b, θ̇]`).
+    fn point_rows<const R: usize>(
+        &self,
+        ps: &Poses,
+        jac: &mut SMatrix<f64, R, NDOF>,
+        row: usize,
+        i: usize,
+        x: &Vector3<f64>,
+        w: f64,
+    ) {
+        let (rb, pb) = (ps.rot[0], ps.pos[0]);
+        // v = ω × d + R v_b with ω = R ω_b: the ω_b columns are -[d]× R.
+        let ang = -(skew(&(x - pb)) * rb) * w;
+        let lin = rb * w;
+        for r in 0..3 {
+            for c in 0..3 {
+                jac[(row + r, c)] += ang[(r, c)];
+                jac[(row + r, 3 + c)] += lin[(r, c)];
+            }
+        }
+        let set = self.ancestors[i];
+        for dof in 0..12 {
+            if set & (1 << dof) != 0 {
+                let col = ps.axis[dof].cross(&(x - ps.origin[dof])) * w;
+                for r in 0..3 {
+                    jac[(row + r, 6 + dof)] += col[r];
+                }
+            }
+        }
+    }
+
+    /// What the torque law reads every physics step ([`Sim::control_terms`]): `h(q, v)`
+    /// ([`KinematicModel::bias_forces`]) and the foot sphere centres' Jacobians, at the state
+    /// `st` (its base pose, joint angles and generalized velocities `v`).
+    pub fn control_terms(&self, st: &SimState) -> ControlTerms {
+        let joint_q = st.joint_q();
+        let ps = self.poses(&st.base.rotation, &st.base.position, &joint_q);
+        let foot_jacobians = std::array::from_fn(|leg| {
+            let (i, offset) = self.feet[leg];
+            let x = ps.pos[i] + ps.rot[i] * offset;
+            let mut j = Jac::zeros();
+            self.point_rows(&ps, &mut j, 0, i, &x, 1.0);
+            j
+        });
+        ControlTerms { coriolis_gravity: self.bias_forces_v(&ps, &joint_q, &st.v), foot_jacobians }
+    }
+
+    /// The kinematics at `s`'s configuration (base pose and joint angles; rates unused), the
+    /// fields of [`Sim::kinematics`]: `q`, the base pose, the CoM, the foot sphere centres and
+    /// `[J_com; J_ω; J_feet]` over `[ω_b, v_b, θ̇]`.
+    pub fn kinematics(&self, s: &RobotState) -> Kinematics {
+        let ps = self.poses(&s.base.rotation, &s.base.position, &s.joint_q);
+        let rb = ps.rot[0];
         let mut jac = TaskJacobian::zeros();
-        // Rows `row..row + 3`: the Jacobian of the world point `x` on link `i`, times `w`.
+        let (rot, pos) = (&ps.rot, &ps.pos);
         let point_rows = |jac: &mut TaskJacobian, row: usize, i: usize, x: &Vector3<f64>, w: f64| {
-            let d = x - pb;
-            // v = ω × d + R v_b with ω = R ω_b: the ω_b columns are -[d]× R.
-            let cross = Matrix3::new(0.0, -d.z, d.y, d.z, 0.0, -d.x, -d.y, d.x, 0.0);
-            let ang = -(cross * rb) * w;
-            let lin = rb * w;
-            for r in 0..3 {
-                for c in 0..3 {
-                    jac[(row + r, c)] += ang[(r, c)];
-                    jac[(row + r, 3 + c)] += lin[(r, c)];
-                }
-            }
-            let set = self.ancestors[i];
-            for dof in 0..12 {
-                if set & (1 << dof) != 0 {
-                    let col = axis[dof].cross(&(x - origin[dof])) * w;
-                    for r in 0..3 {
-                        jac[(row + r, 6 + dof)] += col[r];
-                    }
-                }
-            }
+            self.point_rows(&ps, jac, row, i, x, w);
         };
         let mut moment = Vector3::zeros();
         for (i, l) in self.links.iter().enumerate() {
@@ -235,6 +296,89 @@ impl KinematicModel {
             feet,
             task_jacobian: jac,
         }
+    }
+
+    /// Coriolis, centrifugal and gravity forces `h(q, v)` at `s` (N m and N per generalized
+    /// coordinate, `M v̇ + h = τ + Σ Jᵀ f`), gravity `-9.81` m/s² along z, by the recursive
+    /// Newton-Euler algorithm in body frames at zero generalized acceleration, the operations of
+    /// DART's `getCoriolisAndGravityForces`: per link the spatial velocity `V = (ω, v)` and bias
+    /// acceleration `dV = Ad(T⁻¹) dV_parent + ad(V, S θ̇)`, the force
+    /// `F = G dV - G g_b + V ×* (G V) + Σ_children Ad(T_c⁻¹)ᵀ F_c` (`g_b` gravity in the link's
+    /// frame, `G` its spatial inertia), `h_θ = Sᵀ F` and the base's `h = F_base`. `s`'s base
+    /// velocities are world-frame, as [`RobotState`] keeps them.
+    pub fn bias_forces(&self, s: &RobotState) -> SVector<f64, NDOF> {
+        let rb = Matrix3::from_fn(|i, j| s.base.rotation[i][j]);
+        let (w, v) = (rb.transpose() * v3(s.base.ang_vel), rb.transpose() * v3(s.base.lin_vel));
+        let mut gv = [0.0; NDOF];
+        gv[..3].copy_from_slice(w.as_slice());
+        gv[3..6].copy_from_slice(v.as_slice());
+        gv[6..].copy_from_slice(&s.joint_dq);
+        let ps = self.poses(&s.base.rotation, &s.base.position, &s.joint_q);
+        self.bias_forces_v(&ps, &s.joint_q, &gv)
+    }
+
+    /// [`KinematicModel::bias_forces`] at the poses `ps` of the joint angles `joint_q`, with the
+    /// generalized velocities `gv` (`[ω_b, v_b, θ̇]`, base frame).
+    fn bias_forces_v(&self, ps: &Poses, joint_q: &[f64; 12], gv: &[f64; NDOF]) -> SVector<f64, NDOF> {
+        let n = self.links.len();
+        // Per link: the relative rotation and offset from the parent, the world rotation (for
+        // gravity), the body velocity (ω, v) and bias acceleration (α, a).
+        let mut rel = vec![(Matrix3::identity(), Vector3::zeros()); n];
+        let mut vel = vec![(Vector3::new(gv[0], gv[1], gv[2]), Vector3::new(gv[3], gv[4], gv[5])); n];
+        let mut acc = vec![(Vector3::zeros(), Vector3::zeros()); n];
+        for i in 1..n {
+            let l = &self.links[i];
+            let p = l.parent.unwrap_or(0);
+            let (r, sq) = match l.joint {
+                Some((dof, a)) => (
+                    l.origin_r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), joint_q[dof]).into_inner(),
+                    a * gv[6 + dof],
+                ),
+                None => (l.origin_r, Vector3::zeros()),
+            };
+            let rt = r.transpose();
+            let (w, v) = vel[p];
+            let (wi, vi) = (rt * w + sq, rt * (v + w.cross(&l.origin_p)));
+            let (al, a) = acc[p];
+            // ad(V_i, S θ̇) with S θ̇ = (a θ̇, 0).
+            acc[i] = (rt * al + wi.cross(&sq), rt * (a + al.cross(&l.origin_p)) + vi.cross(&sq));
+            vel[i] = (wi, vi);
+            rel[i] = (r, l.origin_p);
+        }
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let mut force = vec![(Vector3::zeros(), Vector3::zeros()); n];
+        let mut h = SVector::<f64, NDOF>::zeros();
+        for i in (0..n).rev() {
+            let l = &self.links[i];
+            // G (α, a) for the spatial inertia about the link origin: (I α + m c × a, m (a + α × c)).
+            let gmul = |w: &Vector3<f64>, v: &Vector3<f64>| {
+                (l.inertia * w + l.com.cross(v) * l.mass, (v + w.cross(&l.com)) * l.mass)
+            };
+            let (w, v) = vel[i];
+            let (al, a) = acc[i];
+            let gb = ps.rot[i].transpose() * g;
+            let (na, fa) = gmul(&al, &(a - gb));
+            let (nv, fv) = gmul(&w, &v);
+            // V ×* (G V) = (ω × n + v × f, ω × f), plus the children's forces (added below
+            // as each child finished: children come after their parent in `links`).
+            let (nc, fc) = force[i];
+            let (nt, ft) = (na + w.cross(&nv) + v.cross(&fv) + nc, fa + w.cross(&fv) + fc);
+            if let Some(p) = l.parent {
+                let (r, o) = rel[i];
+                let rf = r * ft;
+                force[p].0 += r * nt + o.cross(&rf);
+                force[p].1 += rf;
+            }
+            match l.joint {
+                Some((dof, axis)) => h[6 + dof] = axis.dot(&nt),
+                None if i == 0 => {
+                    h.fixed_rows_mut::<3>(0).copy_from(&nt);
+                    h.fixed_rows_mut::<3>(3).copy_from(&ft);
+                }
+                None => {}
+            }
+        }
+        h
     }
 
     /// `s` moved by the generalized displacement `dq` (`[ω_b, v_b, θ̇]` times one second) as

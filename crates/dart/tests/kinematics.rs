@@ -113,3 +113,46 @@ fn a_urdf_without_a_leg_joint_is_refused_naming_it() {
     let e = KinematicModel::from_robot(&robot).expect_err("LF_KNEE is not a leg joint");
     assert!(e.to_string().contains("LF_KNEE"), "{e}");
 }
+
+#[test]
+fn the_rust_model_gives_darts_coriolis_and_gravity_forces() {
+    let robot = Robot::load(&urdf()).expect("urdf");
+    let model = KinematicModel::from_robot(&robot).expect("model");
+    let mut sim = Sim::load(&urdf(), &SimConfig::default()).expect("sim");
+    let mut rng = Lcg(9);
+    for case in 0..20 {
+        let mut s = random_state(&mut rng);
+        // At rest h is gravity alone; then rates up to 2 m/s, 3 rad/s and 10 rad/s at the joints.
+        if case > 0 {
+            s.base.lin_vel = std::array::from_fn(|_| rng.range(-2.0, 2.0));
+            s.base.ang_vel = std::array::from_fn(|_| rng.range(-3.0, 3.0));
+            s.joint_dq = std::array::from_fn(|_| rng.range(-10.0, 10.0));
+        }
+        sim.set_state(&s).expect("set");
+        let want = sim.control_terms().expect("dart").coriolis_gravity;
+        let got = model.bias_forces(&s);
+        let d = (got - want).amax();
+        assert!(d < 1e-9 * (1.0 + want.amax()), "case {case}: h differs by {d:e}\n{got}\n{want}");
+    }
+}
+
+#[test]
+fn the_rust_models_control_terms_are_darts() {
+    let robot = Robot::load(&urdf()).expect("urdf");
+    let model = KinematicModel::from_robot(&robot).expect("model");
+    let mut sim = Sim::load(&urdf(), &SimConfig::default()).expect("sim");
+    let mut rng = Lcg(10);
+    for case in 0..10 {
+        let mut s = random_state(&mut rng);
+        s.joint_dq = std::array::from_fn(|_| rng.range(-5.0, 5.0));
+        sim.set_state(&s).expect("set");
+        let st = sim.state().expect("state");
+        let (want, got) = (sim.control_terms().expect("dart"), model.control_terms(&st));
+        for leg in 0..4 {
+            let d = (got.foot_jacobians[leg] - want.foot_jacobians[leg]).amax();
+            assert!(d < 1e-12, "case {case} leg {leg}: foot Jacobians differ by {d:e}");
+        }
+        let d = (got.coriolis_gravity - want.coriolis_gravity).amax();
+        assert!(d < 1e-9 * (1.0 + want.coriolis_gravity.amax()), "case {case}: h differs by {d:e}");
+    }
+}
