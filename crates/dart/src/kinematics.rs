@@ -38,6 +38,8 @@ struct Link {
 
 /// The links' world poses at one configuration ([`KinematicModel::poses`]).
 struct Poses {
+    /// Each link's rotation relative to its parent (the joint origin's times the joint's).
+    rel: Vec<Matrix3<f64>>,
     rot: Vec<Matrix3<f64>>,
     pos: Vec<Vector3<f64>>,
     /// World axis and origin of each revolute joint, by generalized index.
@@ -181,6 +183,7 @@ impl KinematicModel {
     /// origins.
     fn poses(&self, rotation: &[[f64; 3]; 3], position: &[f64; 3], joint_q: &[f64; 12]) -> Poses {
         let n = self.links.len();
+        let mut rel = vec![Matrix3::identity(); n];
         let mut rot = vec![Matrix3::identity(); n];
         let mut pos = vec![Vector3::zeros(); n];
         let mut axis = [Vector3::zeros(); 12];
@@ -190,18 +193,18 @@ impl KinematicModel {
         for i in 1..n {
             let l = &self.links[i];
             let p = l.parent.unwrap_or(0);
-            let r = rot[p] * l.origin_r;
             pos[i] = pos[p] + rot[p] * l.origin_p;
-            rot[i] = match l.joint {
+            rel[i] = match l.joint {
                 Some((dof, a)) => {
-                    axis[dof] = r * a;
+                    axis[dof] = rot[p] * (l.origin_r * a);
                     origin[dof] = pos[i];
-                    r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), joint_q[dof]).into_inner()
+                    l.origin_r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), joint_q[dof]).into_inner()
                 }
-                None => r,
+                None => l.origin_r,
             };
+            rot[i] = rot[p] * rel[i];
         }
-        Poses { rot, pos, axis, origin }
+        Poses { rel, rot, pos, axis, origin }
     }
 
     /// Adds `w` times the Jacobian of the world point `x` on link `i` to rows `row..row + 3` of
@@ -249,7 +252,7 @@ impl KinematicModel {
             self.point_rows(&ps, &mut j, 0, i, &x, 1.0);
             j
         });
-        ControlTerms { coriolis_gravity: self.bias_forces_v(&ps, &joint_q, &st.v), foot_jacobians }
+        ControlTerms { coriolis_gravity: self.bias_forces_v(&ps, &st.v), foot_jacobians }
     }
 
     /// The kinematics at `s`'s configuration (base pose and joint angles; rates unused), the
@@ -314,12 +317,12 @@ impl KinematicModel {
         gv[3..6].copy_from_slice(v.as_slice());
         gv[6..].copy_from_slice(&s.joint_dq);
         let ps = self.poses(&s.base.rotation, &s.base.position, &s.joint_q);
-        self.bias_forces_v(&ps, &s.joint_q, &gv)
+        self.bias_forces_v(&ps, &gv)
     }
 
-    /// [`KinematicModel::bias_forces`] at the poses `ps` of the joint angles `joint_q`, with the
-    /// generalized velocities `gv` (`[ω_b, v_b, θ̇]`, base frame).
-    fn bias_forces_v(&self, ps: &Poses, joint_q: &[f64; 12], gv: &[f64; NDOF]) -> SVector<f64, NDOF> {
+    /// [`KinematicModel::bias_forces`] at the poses `ps`, with the generalized velocities `gv`
+    /// (`[ω_b, v_b, θ̇]`, base frame).
+    fn bias_forces_v(&self, ps: &Poses, gv: &[f64; NDOF]) -> SVector<f64, NDOF> {
         let n = self.links.len();
         // Per link: the relative rotation and offset from the parent, the world rotation (for
         // gravity), the body velocity (ω, v) and bias acceleration (α, a).
@@ -329,13 +332,8 @@ impl KinematicModel {
         for i in 1..n {
             let l = &self.links[i];
             let p = l.parent.unwrap_or(0);
-            let (r, sq) = match l.joint {
-                Some((dof, a)) => (
-                    l.origin_r * Rotation3::from_axis_angle(&Unit::new_unchecked(a), joint_q[dof]).into_inner(),
-                    a * gv[6 + dof],
-                ),
-                None => (l.origin_r, Vector3::zeros()),
-            };
+            let r = ps.rel[i];
+            let sq = l.joint.map_or(Vector3::zeros(), |(dof, a)| a * gv[6 + dof]);
             let rt = r.transpose();
             let (w, v) = vel[p];
             let (wi, vi) = (rt * w + sq, rt * (v + w.cross(&l.origin_p)));
