@@ -122,8 +122,8 @@ fn rotation(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
 
 /// `log(R)`: the rotation vector (axis times angle, rad) of the rotation matrix `r`. Below 90 deg
 /// from `θ = atan2(|w|, (tr R - 1) / 2)` with `w` the axial vector of `(R - Rᵀ) / 2`, which
-/// stays finite where `acos` of a trace rounded past 3 does not (a rotation error of exactly
-/// zero, for one); beyond, nalgebra's axis and angle.
+/// stays finite where `acos` of a trace rounded past 3 does not (an error of about 1e-15 rad);
+/// beyond, nalgebra's axis and angle.
 fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let w = 0.5 * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
     let c = 0.5 * (r.trace() - 1.0);

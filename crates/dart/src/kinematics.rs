@@ -1,10 +1,12 @@
 //! The robot's kinematics in Rust from its URDF: the world poses of the links, the whole-body
-//! CoM, the foot sphere centres and the IK's task Jacobian, in the conventions of
-//! [`Sim::kinematics`] (the same numbers to rounding; tests/kinematics.rs).
+//! CoM, the foot sphere centres, the IK's task Jacobian and the Coriolis + gravity forces, in the
+//! conventions of [`Sim::kinematics`](crate::Sim::kinematics) and [`Sim::control_terms`](crate::Sim::control_terms) (the same numbers to rounding;
+//! tests/kinematics.rs).
 //!
-//! The IK ([`crate::ik`]) reads the kinematics three or four times per controller tick. On a DART
-//! world each read first updates every body's transform after the configuration changed; here a
-//! read is one pass over the links.
+//! The IK ([`crate::ik`]) reads the kinematics three or four times per controller tick, and the
+//! IK + PD torque law reads `h` and the foot Jacobians every physics step
+//! ([`KinematicModel::control_terms`]). On a DART world each read first updates every body's
+//! transform after the configuration changed; here a read is one pass over the links.
 //!
 //! Conventions (DART's, see the crate doc): generalized positions `q = [r, p, θ]` with the base
 //! rotation `R = exp([r]×)` and origin `p`; generalized velocities `[ω_b, v_b, θ̇]` with `ω_b`
@@ -239,7 +241,7 @@ impl KinematicModel {
         }
     }
 
-    /// What the torque law reads every physics step ([`Sim::control_terms`]): `h(q, v)`
+    /// What the torque law reads every physics step ([`Sim::control_terms`](crate::Sim::control_terms)): `h(q, v)`
     /// ([`KinematicModel::bias_forces`]) and the foot sphere centres' Jacobians, at the state
     /// `st` (its base pose, joint angles and generalized velocities `v`).
     pub fn control_terms(&self, st: &SimState) -> ControlTerms {
@@ -256,7 +258,7 @@ impl KinematicModel {
     }
 
     /// The kinematics at `s`'s configuration (base pose and joint angles; rates unused), the
-    /// fields of [`Sim::kinematics`]: `q`, the base pose, the CoM, the foot sphere centres and
+    /// fields of [`Sim::kinematics`](crate::Sim::kinematics): `q`, the base pose, the CoM, the foot sphere centres and
     /// `[J_com; J_ω; J_feet]` over `[ω_b, v_b, θ̇]`.
     pub fn kinematics(&self, s: &RobotState) -> Kinematics {
         let ps = self.poses(&s.base.rotation, &s.base.position, &s.joint_q);

@@ -1,5 +1,6 @@
 //! The DART bridge (the only `#[cxx::bridge]` of quadgait, and the only crate that knows C++) and
-//! its safe wrapper [`Sim`], plus the whole-body IK ([`ik`]), which iterates on DART's kinematics.
+//! its safe wrapper [`Sim`], plus the whole-body IK ([`ik`]) and the URDF's kinematics and
+//! Coriolis + gravity terms in Rust ([`kinematics`], in DART's conventions, tested against it).
 //!
 //! # DOF layout (one layout, used everywhere on the Rust side)
 //! Generalized positions `q` (18): `[r(3), p(3), LF_HAA, LF_HFE, LF_KFE,
