@@ -303,6 +303,10 @@ impl Controller for WalkController {
         self.wbc.is_some()
     }
 
+    fn computes_torques(&self) -> bool {
+        self.wbc.is_some()
+    }
+
     fn step_torques(&mut self, st: &SimState, sim: &Sim) -> Result<Option<[f64; 12]>, AppError> {
         let Some((wbc, Some((targets, t_tick)))) = &mut self.wbc else { return Ok(None) };
         if let Some((tau, left @ 1..)) = &mut self.wbc_hold {
@@ -429,8 +433,7 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
     } else {
         let mut ctrl =
             WalkController::new(PlanSlot::Local(Some(Box::new(stage))), inp.robot, start, map, *inp.control)?;
-        let mut model = inp.trial.model_sim(inp.robot)?;
-        let outcome = trial::run(sim, &mut ctrl, inp.trial, model.as_mut())?;
+        let outcome = trial::run(sim, &mut ctrl, inp.trial)?;
         let PlanSlot::Local(Some(stage)) = std::mem::replace(&mut ctrl.planner, PlanSlot::Local(None)) else {
             return Err(AppError::Internal { what: "the local planner stage is gone".into() });
         };
@@ -494,10 +497,7 @@ fn run_threaded(
         let slot = PlanSlot::Ahead { tx: Some(tx_in), rx: rx_out, spin };
         // On an error the controller (and with it the sender) is dropped: the worker then ends.
         let run = WalkController::new(slot, inp.robot, start, map, *inp.control).and_then(|mut ctrl| {
-            let outcome = inp
-                .trial
-                .model_sim(inp.robot)
-                .and_then(|mut model| trial::run(sim, &mut ctrl, inp.trial, model.as_mut()));
+            let outcome = trial::run(sim, &mut ctrl, inp.trial);
             ctrl.close();
             outcome.map(|o| (o, ctrl))
         });

@@ -120,8 +120,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);
-        let mut model = su.trial.model_sim(&su.robot)?;
-        let lo = trial::run(&mut sim, &mut controller, &su.trial, model.as_mut())?;
+        let lo = trial::run(&mut sim, &mut controller, &su.trial)?;
         let footholds = lo.rows.first().map_or_else(Vec::new, |r0| {
             (0..4)
                 .map(|leg| TrialFoothold { leg, xy: [r0.feet[leg][0], r0.feet[leg][1]], t_touchdown: None, yaw: 0.0 })

@@ -56,6 +56,13 @@ pub trait Controller {
         Ok(None)
     }
 
+    /// Whether [`Controller::step_torques`] computes the torques (else the loop's PD law does, on
+    /// the Rust model's terms). Only such a controller gets a model Sim kept at the sensed state
+    /// when the plant or the sensing differ from the model. False by default.
+    fn computes_torques(&self) -> bool {
+        false
+    }
+
     /// Whether [`Controller::step_torques`] needs the CoM every physics step (the loop then reads
     /// the full state each step instead of only at the ticks). False by default.
     fn needs_com_every_step(&self) -> bool {
@@ -143,8 +150,9 @@ pub struct TrialConfig {
 }
 
 impl TrialConfig {
-    /// The controller's own model Sim ([`run`]'s `model`) when it needs one: when the simulated
-    /// robot differs from the model or the state is not read exactly. None otherwise.
+    /// The model Sim [`run`] keeps for a controller computing its own torques, when it needs one:
+    /// when the simulated robot differs from the model or the state is not read exactly. None
+    /// otherwise.
     pub fn model_sim(&self, robot: &Robot) -> Result<Option<Sim>, AppError> {
         if self.plant.is_model() && self.sensing.is_exact() {
             return Ok(None);
@@ -390,17 +398,12 @@ fn close_row_torques(rows: &mut [Row], tick_tau: &mut [f64; 12]) {
 /// steps DART once and checks for a fall; the controller is called every
 /// `mpc_timestep`. Stops at `duration` or at the first fall.
 ///
-/// The controller sees the state through the [`Sensor`] of `cfg.sensing`. With a `model` (the
-/// controller's own robot, when the simulated one differs from it or the state is not read
-/// exactly), the controller's dynamics (the PD law's h and foot Jacobians, a torque-level
-/// controller's terms) are its model's at the sensed state; without, the simulator's at the true
-/// state (the same numbers when the plant is the model and the sensing exact).
-pub fn run(
-    sim: &mut Sim,
-    controller: &mut dyn Controller,
-    cfg: &TrialConfig,
-    mut model: Option<&mut Sim>,
-) -> Result<LoopOutcome, AppError> {
+/// The controller sees the state through the [`Sensor`] of `cfg.sensing`, and its dynamics are
+/// the model's at the sensed state: the PD law's h and foot Jacobians from the Rust model; a
+/// torque-level controller's ([`Controller::computes_torques`]) from a model Sim set to the sensed
+/// state when the simulated robot differs from the model or the state is not read exactly
+/// ([`TrialConfig::model_sim`]), else from the simulator itself (the same numbers).
+pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) -> Result<LoopOutcome, AppError> {
     let dt = sim.timestep();
     let per_tick = (cfg.mpc_timestep / dt).round().max(1.0) as u64;
     let n_steps = (cfg.duration / dt).round() as u64;
@@ -410,6 +413,7 @@ pub fn run(
     // The torque law's h and foot Jacobians: the URDF's, in Rust, at the state the controller
     // sees (the plant's own terms when plant and sensing are the model's, to rounding).
     let terms_model = KinematicModel::from_robot(sim.robot())?;
+    let mut model = if controller.computes_torques() { cfg.model_sim(sim.robot())? } else { None };
     let mut st = sim.state()?;
     let com_start = st.com;
     let mut rows = Vec::with_capacity((n_steps / per_tick + 2) as usize);
@@ -454,7 +458,7 @@ pub fn run(
         }
         // A torque-level controller computes its own (on DART's dynamics of the model); else the
         // PD law on the Rust model's h and foot Jacobians.
-        let terms: &Sim = match model.as_deref_mut() {
+        let terms: &Sim = match model.as_mut() {
             None => sim,
             Some(m) => {
                 m.set_qv(&view.q, &view.v)?;

@@ -269,7 +269,7 @@ fn pushed_stand(friction: f64) -> quadgait::trial::LoopOutcome {
     let sol = solve_stance(&mut s, Path::new("t.toml"), 0.50, 0.88, 0.259, 1e-6).expect("stance");
     s.set_state(&sol.state).expect("set");
     let mut c = StandController::new(sol.state.joint_q);
-    run(&mut s, &mut c, &cfg, None).expect("run")
+    run(&mut s, &mut c, &cfg).expect("run")
 }
 
 #[test]

@@ -17,7 +17,7 @@
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Unit, Vector3};
 
 use crate::error::DartError;
-use crate::{joint_names, ControlTerms, Jac, Kinematics, Robot, RobotState, SimState, TaskJacobian, LEGS, NDOF};
+use crate::{joint_names, ControlTerms, Jac, Kinematics, Robot, RobotState, SimState, TaskJacobian, NDOF};
 
 /// One link of the tree, after its parent in [`KinematicModel::links`].
 #[derive(Debug, Clone)]
@@ -55,7 +55,7 @@ struct Poses {
 pub struct KinematicModel {
     /// Root (the base) first, every link after its parent.
     links: Vec<Link>,
-    /// Per leg ([`LEGS`] order): the FOOT link and the sphere centre in its frame, m.
+    /// Per leg ([`LEGS`](crate::LEGS) order): the FOOT link and the sphere centre in its frame, m.
     feet: [(usize, Vector3<f64>); 4],
     /// For each link, the 12-bit set of the revolute joints on its path from the base.
     ancestors: Vec<u16>,
@@ -172,7 +172,6 @@ impl KinematicModel {
         };
         let feet = [foot(0)?, foot(1)?, foot(2)?, foot(3)?];
         let total_mass = links.iter().map(|l| l.mass).sum();
-        debug_assert_eq!(LEGS.len(), 4);
         Ok(KinematicModel { links, feet, ancestors, total_mass })
     }
 
