@@ -24,6 +24,8 @@ pub struct Options {
     pub plant: Plant,
     pub sensing: Sensing,
     pub recovery: quadgait_scenario::Recovery,
+    /// `mpc.trot_zmp_band`, m (null: unset).
+    pub trot_zmp_band: Option<f64>,
 }
 
 /// summary.json.
@@ -117,6 +119,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         plant: scenario.plant,
         sensing: scenario.sensing,
         recovery: scenario.recovery.resolved(scenario.gait.kind),
+        trot_zmp_band: scenario.mpc.trot_zmp_band,
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);

@@ -222,6 +222,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             quadgait_scenario::WalkZmp::Seed => WalkZmp::Seed,
         },
         walk_zmp_clearance: s.gait.walk_zmp_clearance,
+        trot_zmp_band: s.mpc.trot_zmp_band,
         mpc,
         duration: s.trial.duration,
         replace_tolerance: s.robot.foot_size / 2.0,

@@ -74,3 +74,20 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
     let (code, s, _) = trial("fast", "trot_phi0", &off);
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the knee bound: {s:#}");
 }
+
+/// Regression: the whole-body controller with the MPC closed on the measured CoM (`mpc.feedback`,
+/// the default) fell at 4.18 s on the seed trot. The ideal biped's ZMP square lets the plan put
+/// its ZMP up to 13.7 mm off the two standing feet's line; the WBC, which makes the contact forces
+/// the plan implies, cannot, so the body drifted off its reference on every diagonal and the fed
+/// back CoM drove the plan further out. With `mpc.trot_zmp_band` the plan keeps its ZMP within
+/// 3.4 mm of that line and the loop closes; without it the same 6 s still fall.
+#[test]
+fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
+    let sets = ["control.kind=wbc", "mpc.trot_zmp_band=0.0034", "trial.duration=6"];
+    let (code, s, _) = trial("fast", "trot_phi0", &sets);
+    assert_eq!((code, &s["passed"]), (0, &serde_json::Value::Bool(true)), "{s:#}");
+    assert!(f(&s, "mpc_feedback_ticks") > 100.0, "the MPC must be fed back: {s:#}");
+    assert!(f(&s, "com_tracking_rmse_m") < 0.005, "{s:#}");
+    let (code, s, _) = trial("fast", "trot_phi0", &sets[..1].iter().chain(&sets[2..]).copied().collect::<Vec<_>>());
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the band: {s:#}");
+}

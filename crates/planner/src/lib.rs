@@ -109,6 +109,14 @@ pub struct PlannerConfig {
     /// [`WalkZmp::Triangle`]: the ZMP square's clearance from the edges of the three standing
     /// feet's triangle, m (its centre is `foot_size / sqrt(2) + clearance` from every edge).
     pub walk_zmp_clearance: f64,
+    /// Half width of the band around the standing diagonal that holds a trot's ZMP, m (None: the
+    /// seed's square alone). Two point feet put the ZMP on the segment between them, but the ideal
+    /// biped's axis-aligned square (half side `foot_size / 2`) reaches `foot_size / 2 (|cos a| +
+    /// |sin a|)` off that segment's line, `a` the diagonal's direction (13.7 mm for ANYmal's
+    /// 30.5 deg diagonals and 0.02 m feet): a ZMP no contact force can make. With a band the
+    /// square's half side is at most `band / max(|cos a| + |sin a|)` over the plan's trot steps,
+    /// so that the square lies inside the band around every standing diagonal.
+    pub trot_zmp_band: Option<f64>,
     /// IS-MPC settings; its `limits` are replaced by the ideal biped's of `kin`
     /// ([`ismpc::BipedLimits::of_foot_box`]).
     pub mpc: MpcConfig,
@@ -245,6 +253,7 @@ impl PlannerConfig {
             swing_height: 0.03,
             walk_zmp: WalkZmp::Triangle,
             walk_zmp_clearance: WALK_ZMP_CLEARANCE,
+            trot_zmp_band: None,
             mpc: MpcConfig { com_height: 0.50, foot_size, ..mpc },
             duration: 20.0,
             replace_tolerance: foot_size / 2.0,
@@ -420,6 +429,9 @@ impl Planner {
                 reason: "must be finite and >= 0",
             });
         }
+        if let Some(band) = cfg.trot_zmp_band {
+            positive("trot_zmp_band", band)?;
+        }
         if !(cfg.swing_height.is_finite() && cfg.swing_height >= 0.0) {
             return Err(PlannerError::InvalidConfig {
                 name: "swing_height",
@@ -517,6 +529,12 @@ impl Planner {
             let l = &mpc_cfg.limits;
             let h = l.forward.min(l.backward).min(0.5 * l.lateral) / worst;
             mpc_cfg.limits = ismpc::BipedLimits { forward: h, backward: h, lateral: 2.0 * h };
+        }
+        if let Some(band) = cfg.trot_zmp_band {
+            let worst = trot_diagonal_spread(timeline.plan().steps());
+            if worst > 0.0 {
+                mpc_cfg.foot_size = mpc_cfg.foot_size.min(2.0 * band / worst);
+            }
         }
         let mpc = ismpc::Mpc::new(mpc_cfg)?;
         let eta = mpc.eta();
@@ -892,13 +910,30 @@ impl Planner {
     /// IS-MPC keeps the footstep it chose: a fictitious foot whose move starts before the next tick
     /// leaves the decision variables, so it is fixed where the MPC put it (its deviation from the
     /// quadruped's support point is below `replace_tolerance`, or the feet were re-placed for it).
+    ///
+    /// With [`PlannerConfig::trot_zmp_band`] a trot footstep is fixed where its feet put the
+    /// crossing of the diagonals instead (the MPC's choice is within `replace_tolerance` of it, or
+    /// the feet were re-placed for it): that crossing lies on the line of the diagonal standing
+    /// while the ZMP slides to it, the MPC's own choice up to `replace_tolerance` off it.
     fn lock_footsteps(&mut self, t: f64, footsteps: &[(usize, [f64; 2])]) {
         let next = t + self.cfg.mpc.dt;
         for &(j, f) in footsteps {
             if self.fict[j].move_start < next - 1e-9 {
-                self.fict[j].center = f;
+                let realized = self.cfg.trot_zmp_band.and_then(|_| self.realized_trot_crossing(j));
+                self.fict[j].center = realized.unwrap_or(f);
             }
         }
+    }
+
+    /// The crossing of the diagonals that the feet of the trot step ending at fictitious foot `j`
+    /// make, m (None for a walk's or a stand's foot).
+    fn realized_trot_crossing(&self, j: usize) -> Option<[f64; 2]> {
+        let f = self.timeline.fictitious_feet().get(j)?;
+        let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        let trot = self.timeline.plan().steps().iter().any(|s| {
+            s.kind == fp::GaitKind::Trot && same(s.start, f.move_start) && same(s.start + s.swing, f.move_end)
+        });
+        trot.then_some([f.center.x, f.center.y])
     }
 
     /// Euclidean distance from `z` to the admissible square at `t`, m (0 inside).
@@ -909,4 +944,20 @@ impl Planner {
         let dy = ((z[1] - c[1]).abs() - h).max(0.0);
         dx.hypot(dy)
     }
+}
+
+/// The largest `(|cos a| + |sin a|)` of the standing diagonals of `steps`' trot steps (two legs
+/// moving), `a` a diagonal's direction: the factor by which an axis-aligned square centred on a
+/// diagonal reaches further off its line than its half side. 0 without trot steps.
+pub fn trot_diagonal_spread(steps: &[fp::Step]) -> f64 {
+    steps
+        .iter()
+        .filter(|s| s.moving.len() == 2)
+        .filter_map(|s| {
+            let mut standing = Leg::ALL.iter().filter(|l| !s.moving.contains(l)).map(|l| s.feet_before[l.index()]);
+            let d = standing.next()? - standing.next()?;
+            let n = d.norm();
+            (n > 0.0).then(|| (d.x.abs() + d.y.abs()) / n)
+        })
+        .fold(0.0, f64::max)
 }

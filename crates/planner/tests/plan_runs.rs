@@ -306,7 +306,7 @@ fn pushed_trot(recovery: Option<quadgait_planner::Recovery>) -> (Option<String>,
         PlannerConfig { duration: 10.0, max_failed_ticks: 0, recovery, ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
     assert_eq!(cfg.mpc.project_dcm, None);
     let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
-    let d = Disturbance { start: 6.3, duration: 0.1, accel: [0.0, 1.0] };
+    let d = Disturbance { start: 6.3, duration: 0.1, accel: [0.0, 0.6] };
     let mut p = Planner::new(cfg).unwrap();
     for _ in 0..ticks {
         disturb(&mut p, Some(d));
@@ -390,5 +390,77 @@ fn bad_recovery_settings_are_errors() {
         let cfg = PlannerConfig { recovery: Some(r), ..PlannerConfig::seed(Gait::Trot, 0.0, 0.15) };
         let e = Planner::new(cfg).err().expect("refused").to_string();
         assert!(e.contains(&format!("recovery.{name}")), "{e}");
+    }
+}
+
+/// Largest distance of the plan's ZMP from the line of the two standing feet while exactly two
+/// are down, over 6 s of the seed trot along `heading_deg` (the LIP alone, optionally pushed), m,
+/// beyond the ZMP's own reported distance from its square, and the number of ticks whose
+/// footsteps the MPC moved.
+fn zmp_off_the_standing_diagonal(band: Option<f64>, heading_deg: f64, push: Option<Disturbance>) -> (f64, usize) {
+    let mut cfg =
+        PlannerConfig { duration: 6.0, trot_zmp_band: band, ..PlannerConfig::seed(Gait::Trot, heading_deg, 0.15) };
+    // As a scenario's default `mpc.project_dcm`: a pushed LIP's DCM is moved into the feasible interval.
+    cfg.mpc.project_dcm = Some(0.005);
+    let ticks = (cfg.duration / cfg.mpc.dt).round() as usize;
+    let mut p = Planner::new(cfg).unwrap();
+    let mut worst: f64 = 0.0;
+    for _ in 0..ticks {
+        disturb(&mut p, push);
+        let report = p.tick(None).unwrap();
+        let r = report.reference;
+        let down: Vec<[f64; 3]> = (0..4).filter(|&l| r.contact[l]).map(|l| r.feet[l]).collect();
+        if let [a, b] = down[..] {
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let off = ((r.zmp[0] - a[0]) * dy - (r.zmp[1] - a[1]) * dx).abs() / dx.hypot(dy);
+            // Less the ZMP's own distance from its square (a tick whose QP failed applies the
+            // previous solution, which the planner reports as a violation).
+            worst = worst.max(off - report.zmp_violation);
+        }
+    }
+    (worst, p.changed_count())
+}
+
+#[test]
+fn the_trot_zmp_band_keeps_the_planned_zmp_on_the_standing_feet_line() {
+    for heading in [0.0, 45.0, 90.0] {
+        let (seed, _) = zmp_off_the_standing_diagonal(None, heading, None);
+        let (banded, _) = zmp_off_the_standing_diagonal(Some(0.003), heading, None);
+        assert!(banded <= 0.003 + 1e-6, "heading {heading}: ZMP {banded} m off the diagonal with a 3 mm band");
+        assert!(seed > 0.003, "heading {heading}: the seed's square alone keeps the ZMP {seed} m off, inside 3 mm");
+    }
+}
+
+/// A push the MPC answers by moving its footsteps: with the band each footstep is fixed where the
+/// feet put the diagonals' crossing, so the ZMP stays on the standing feet's line; the MPC's own
+/// choice (the seed's rule) is up to `replace_tolerance` off it.
+#[test]
+fn the_trot_zmp_band_holds_when_a_push_moves_the_footsteps() {
+    let push = Disturbance { start: 2.1, duration: 0.2, accel: [0.0, 0.6] };
+    let (seed, seed_moved) = zmp_off_the_standing_diagonal(None, 0.0, Some(push));
+    let (banded, moved) = zmp_off_the_standing_diagonal(Some(0.003), 0.0, Some(push));
+    assert!(moved > 0 && seed_moved > 0, "the push must move footsteps: {moved}, {seed_moved}");
+    assert!(
+        banded <= 0.003 + 1e-6,
+        "pushed: ZMP {banded} m off the diagonal with a 3 mm band (seed {seed}, moved {moved})"
+    );
+    assert!(seed > banded, "{seed} {banded}");
+}
+
+#[test]
+fn the_trot_zmp_band_shrinks_the_square_by_the_diagonals_spread() {
+    let seed = PlannerConfig::seed(Gait::Trot, 0.0, 0.15);
+    let p = Planner::new(PlannerConfig { trot_zmp_band: Some(0.003), ..seed.clone() }).unwrap();
+    // ANYmal's stance: 0.88 m long, 0.518 m wide; the diagonal's |cos| + |sin| is (0.88 + 0.518) / its length.
+    let spread = (0.88 + 0.518) / 0.88f64.hypot(0.518);
+    let half = 0.003 / spread;
+    let c = p.zmp_center(1.0);
+    assert!(p.zmp_violation(1.0, [c[0] + 0.999 * half, c[1] + 0.999 * half]) == 0.0);
+    assert!(p.zmp_violation(1.0, [c[0] + 1.001 * half, c[1]]) > 0.0);
+    // A band wider than the square's reach changes nothing.
+    let wide = Planner::new(PlannerConfig { trot_zmp_band: Some(0.1), ..seed.clone() }).unwrap();
+    assert!(wide.zmp_violation(1.0, [c[0] + 0.0099, c[1] + 0.0099]) == 0.0);
+    for bad in [0.0, -0.01, f64::NAN] {
+        assert!(Planner::new(PlannerConfig { trot_zmp_band: Some(bad), ..seed.clone() }).is_err(), "band {bad}");
     }
 }

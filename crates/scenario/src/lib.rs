@@ -280,6 +280,12 @@ pub struct Mpc {
     /// Consecutive ticks whose QP may fail (the previous solution is applied meanwhile, and each
     /// failure is counted) before the run stops; 0: the first failure stops it.
     pub max_failed_ticks: usize,
+    /// Half width of the band around the standing diagonal that must hold a trot's ZMP, m, > 0;
+    /// unset (the default): the ideal biped's square of side `robot.foot_size` alone, which lets
+    /// the plan put its ZMP up to 13.7 mm off the two standing feet's line, where no contact
+    /// force can put it. Set, the per-axis ZMP square shrinks to lie inside the band around
+    /// every standing diagonal of the plan: a plan the feet can realize, less room for the QP.
+    pub trot_zmp_band: Option<f64>,
 }
 
 impl Default for Mpc {
@@ -296,6 +302,7 @@ impl Default for Mpc {
             project_dcm: true,
             dcm_margin: 0.005,
             max_failed_ticks: 20,
+            trot_zmp_band: None,
         }
     }
 }
@@ -863,6 +870,9 @@ impl Scenario {
             if !(v.is_finite() && v > 0.0) {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
+        }
+        if let Some(v) = self.mpc.trot_zmp_band.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return bad("mpc.trot_zmp_band", format!("must be a finite number > 0, got {v}"));
         }
         let non_negative: [(&str, f64); 23] = [
             ("mpc.dcm_margin", self.mpc.dcm_margin),

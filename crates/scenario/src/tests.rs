@@ -101,6 +101,8 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[robot]\nfoot_size = 1.0", "robot.foot_size"),
         ("[mpc]\ndcm_margin = -0.001", "mpc.dcm_margin"),
         ("[gait]\nmax_step_length = 0.0", "gait.max_step_length"),
+        ("[mpc]\ntrot_zmp_band = 0.0", "mpc.trot_zmp_band"),
+        ("[mpc]\ntrot_zmp_band = -inf", "mpc.trot_zmp_band"),
     ] {
         let e = parse(text, &[]).unwrap_err();
         assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
