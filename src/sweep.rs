@@ -1042,6 +1042,7 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
                 values: values?,
                 distance: r.distance_m.unwrap_or(0.0),
                 fell: r.fell == Some(true),
+                passed: r.passed,
             })
         })
         .collect();
@@ -1056,7 +1057,12 @@ pub fn sweep_plot(sweep: &Sweep, results: &[TrialResult]) -> quadgait_viz::Sweep
         .map(|k| sweep.keys[k].as_str())
         .collect();
     if !overlaid.is_empty() && !axes.is_empty() {
-        title.push_str(&format!(" ({} overlaid)", overlaid.join(", ")));
+        // At most two named: a title wider than the plot is cut off.
+        let more = match overlaid.len() {
+            n @ 3.. => format!(" and {} more", n - 2),
+            _ => String::new(),
+        };
+        title.push_str(&format!(" ({}{more} overlaid)", overlaid[..overlaid.len().min(2)].join(", ")));
     }
     let missing = sweep.trials.len().saturating_sub(points.len());
     if missing > 0 {

@@ -31,7 +31,12 @@ fn main() -> Result<(), VizError> {
     for i in 0..6 {
         for j in 0..5 {
             let (a, b) = (0.05 + 0.03 * f64::from(i), 0.4 + 0.1 * f64::from(j));
-            pts.push(SweepPoint { values: vec![a, b], distance: 20.0 * a, fell: a > 0.15 && b < 0.6 });
+            pts.push(SweepPoint {
+                values: vec![a, b],
+                distance: 20.0 * a,
+                fell: a > 0.15 && b < 0.6,
+                passed: Some(a < 0.1),
+            });
         }
     }
     let two = SweepPlot {

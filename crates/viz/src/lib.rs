@@ -62,7 +62,7 @@ mod terrain;
 pub use geom::{quat_to_matrix, rpy_to_matrix, Mat3, Vec3};
 pub use plots::{
     plot_plan_time, plot_plan_xy, plot_push_map, plot_sweep, sweep_groups, PlanPlot, PlanSample, PushMapPlot,
-    PushMapSeries, SweepPlot, SweepPoint, ZmpBox,
+    PushMapSeries, SweepPlot, SweepPoint, SweepSpot, ZmpBox,
 };
 pub use raster::{render_frame, render_snapshots, snapshot_image, Camera, Image};
 pub use replay::{replay_html_string, write_replay_html};

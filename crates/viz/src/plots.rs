@@ -73,6 +73,9 @@ pub struct SweepPoint {
     pub distance: f64,
     /// Whether the robot fell.
     pub fell: bool,
+    /// The verdict of a trial that has one (`passed` in its summary), `None` without.
+    #[serde(default)]
+    pub passed: Option<bool>,
 }
 
 /// A sweep over one or two keys.
@@ -386,9 +389,10 @@ where
     Ok(())
 }
 
-/// Sweep plot, 1000x800 px PNG. Two keys: one point per trial at (key 0, key 1), green circle if it
-/// survived, red cross if it fell. One key: distance walked vs the key, fell marked by red crosses.
-/// Trials on one spot (other keys varying) are labelled "k of n fell" ([`sweep_groups`]).
+/// Sweep plot, 1000x800 px PNG. Two keys: one point per trial at (key 0, key 1), a green disc if it
+/// passed its verdict, an orange ring if it ran to its end without passing (or has no verdict), a
+/// red cross if it fell. One key: distance walked vs the key, marked the same way. Trials on one
+/// spot (other keys varying) are labelled "p of n passed, f fell" ([`sweep_groups`]).
 pub fn plot_sweep(path: impl AsRef<Path>, sweep: &SweepPlot) -> Result<(), VizError> {
     let path = path.as_ref();
     let nk = sweep.keys.len();
@@ -438,9 +442,13 @@ where
         chart.draw_series(LineSeries::new(line, BLACK.mix(0.6).stroke_width(1)))?;
     }
     // Trials on one spot (keys beyond the plotted ones): how many of them fell.
-    for (x, y, fell, n) in sweep_groups(sweep) {
-        if n > 1 {
-            let label = format!("{fell} of {n} fell");
+    for g in sweep_groups(sweep) {
+        let (x, y) = (g.x, g.y);
+        if g.n > 1 {
+            let label = match g.fell {
+                0 => format!("{} of {} passed", g.passed, g.n),
+                f => format!("{} of {} passed, {f} fell", g.passed, g.n),
+            };
             // left of the marker near the right edge, so the label stays inside the plot
             let dx = if x > xr.0 + 0.85 * (xr.1 - xr.0) { -80 } else { 9 };
             chart.draw_series(std::iter::once(
@@ -448,12 +456,18 @@ where
             ))?;
         }
     }
-    let ok: Vec<&SweepPoint> = sweep.points.iter().filter(|p| !p.fell).collect();
+    let orange = RGBColor(230, 140, 20);
+    let passed: Vec<&SweepPoint> = sweep.points.iter().filter(|p| !p.fell && p.passed == Some(true)).collect();
+    let ran: Vec<&SweepPoint> = sweep.points.iter().filter(|p| !p.fell && p.passed != Some(true)).collect();
     let fell: Vec<&SweepPoint> = sweep.points.iter().filter(|p| p.fell).collect();
     chart
-        .draw_series(ok.iter().map(|p| Circle::new((p.values[0], y_of(p)), 6, green.filled())))?
-        .label("survived")
+        .draw_series(passed.iter().map(|p| Circle::new((p.values[0], y_of(p)), 6, green.filled())))?
+        .label("passed")
         .legend(move |(x, y)| Circle::new((x + 5, y), 5, green.filled()));
+    chart
+        .draw_series(ran.iter().map(|p| Circle::new((p.values[0], y_of(p)), 6, orange.stroke_width(3))))?
+        .label("ran, did not pass")
+        .legend(move |(x, y)| Circle::new((x + 5, y), 5, orange.stroke_width(3)));
     chart
         .draw_series(fell.iter().map(|p| Cross::new((p.values[0], y_of(p)), 7, RED.stroke_width(3))))?
         .label("fell")
@@ -470,19 +484,35 @@ where
 
 /// The sweep's plotted spots in first-seen order: `(x, y, fell, trials)`, y the second key or the
 /// distance with one key. Points on the same spot (exactly equal coordinates) are one group.
-pub fn sweep_groups(sweep: &SweepPlot) -> Vec<(f64, f64, usize, usize)> {
-    let mut out: Vec<(f64, f64, usize, usize)> = Vec::new();
+pub fn sweep_groups(sweep: &SweepPlot) -> Vec<SweepSpot> {
+    let mut out: Vec<SweepSpot> = Vec::new();
     for p in &sweep.points {
         let (x, y) = (p.values[0], if sweep.keys.len() == 2 { p.values[1] } else { p.distance });
-        match out.iter_mut().find(|g| g.0 == x && g.1 == y) {
-            Some(g) => {
-                g.2 += usize::from(p.fell);
-                g.3 += 1;
+        let i = match out.iter().position(|g| g.x == x && g.y == y) {
+            Some(i) => i,
+            None => {
+                out.push(SweepSpot { x, y, n: 0, passed: 0, fell: 0 });
+                out.len() - 1
             }
-            None => out.push((x, y, usize::from(p.fell), 1)),
-        }
+        };
+        let g = &mut out[i];
+        g.n += 1;
+        g.passed += usize::from(!p.fell && p.passed == Some(true));
+        g.fell += usize::from(p.fell);
     }
     out
+}
+
+/// The trials of a sweep plot drawn on one spot ([`sweep_groups`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepSpot {
+    /// Where, in the plot's axes.
+    pub x: f64,
+    pub y: f64,
+    /// Trials drawn there, of them passed and fell.
+    pub n: usize,
+    pub passed: usize,
+    pub fell: usize,
 }
 
 /// One line of a push map: a radius (N s) per direction of [`PushMapPlot::directions_deg`], `None`
@@ -708,13 +738,28 @@ mod tests {
 
     #[test]
     fn sweep_points_on_one_spot_are_counted_together() {
-        let pt = |x: f64, y: f64, fell: bool| SweepPoint { values: vec![x, y], distance: 1.0, fell };
+        let pt = |x: f64, y: f64, fell: bool, passed: Option<bool>| SweepPoint {
+            values: vec![x, y],
+            distance: 1.0,
+            fell,
+            passed,
+        };
         let sweep = SweepPlot {
             title: "t".into(),
             keys: vec!["a".into(), "b".into()],
-            points: vec![pt(1.0, 0.1, false), pt(2.0, 0.1, true), pt(1.0, 0.1, true), pt(1.0, 0.2, false)],
+            points: vec![
+                pt(1.0, 0.1, false, Some(true)),
+                pt(2.0, 0.1, true, Some(false)),
+                pt(1.0, 0.1, true, Some(false)),
+                pt(1.0, 0.2, false, None),
+                pt(1.0, 0.1, false, Some(false)),
+            ],
         };
-        assert_eq!(sweep_groups(&sweep), vec![(1.0, 0.1, 1, 2), (2.0, 0.1, 1, 1), (1.0, 0.2, 0, 1)]);
+        let spot = |x, y, n, passed, fell| SweepSpot { x, y, n, passed, fell };
+        assert_eq!(
+            sweep_groups(&sweep),
+            vec![spot(1.0, 0.1, 3, 1, 1), spot(2.0, 0.1, 1, 0, 1), spot(1.0, 0.2, 1, 0, 0)]
+        );
     }
 
     #[test]

@@ -29,7 +29,7 @@ fn sweep(keys: usize) -> SweepPlot {
             if keys == 2 {
                 values.push(0.5 + 0.1 * f64::from(j));
             }
-            points.push(SweepPoint { values, distance: 10.0 * a, fell: i >= 3 });
+            points.push(SweepPoint { values, distance: 10.0 * a, fell: i >= 3, passed: Some(i < 2) });
         }
     }
     SweepPlot {
@@ -129,7 +129,7 @@ fn plots_reject_bad_input() {
     let one = SweepPlot {
         title: "one".into(),
         keys: vec!["k".into()],
-        points: vec![SweepPoint { values: vec![1.0], distance: 0.0, fell: true }],
+        points: vec![SweepPoint { values: vec![1.0], distance: 0.0, fell: true, passed: Some(false) }],
     };
     plot_sweep(dir.join("c.png"), &one).expect("single point");
     check_plot(&read_png(&dir.join("c.png")));
