@@ -374,8 +374,9 @@ fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
 }
 
 /// The torque-level whole-body controller (`control.kind = "wbc"`) walks the default trot and the
-/// walk on the planner's open-loop references (`mpc.feedback = false`; with the gated feedback it
-/// falls, docs/measurements.md), more level than the IK + PD: roll and pitch below 1 deg.
+/// walk on the planner's open-loop references (`mpc.feedback = false`; with the gated feedback the
+/// trot falls unless `mpc.trot_zmp_band` is set, tests/fast.rs), more level than the IK + PD: roll
+/// and pitch below 1 deg.
 #[test]
 fn the_whole_body_controller_walks_the_open_loop_plan() {
     for (name, scenario, walk, step) in

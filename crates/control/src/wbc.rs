@@ -184,9 +184,9 @@ pub struct WbcTargets {
 /// regularization weight biases every task more.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WbcOptions {
-    /// CoM position gain, 1/s², `>= 0`. Default 100.
+    /// CoM position gain, 1/s², `>= 0`. Default 200.
     pub kp_com: f64,
-    /// CoM velocity gain, 1/s, `>= 0`. Default 20 (critical).
+    /// CoM velocity gain, 1/s, `>= 0`. Default 28 (about critical, `2 sqrt(kp_com)`).
     pub kd_com: f64,
     /// Base orientation gain, 1/s², `>= 0`. Default 100.
     pub kp_base: f64,
@@ -239,8 +239,8 @@ pub struct WbcOptions {
 impl Default for WbcOptions {
     fn default() -> Self {
         WbcOptions {
-            kp_com: 100.0,
-            kd_com: 20.0,
+            kp_com: 200.0,
+            kd_com: 28.0,
             kp_base: 100.0,
             kd_base: 20.0,
             kp_swing: 400.0,

@@ -319,7 +319,7 @@ fn com_task_reaches_the_commanded_acceleration() {
     }
     // With errors: c̈ = c̈* + Kp (c* − c) + Kd (ċ* − ċ), by hand with Kp = 100, Kd = 20.
     let s = WbcState { com: [COM_OFF[0] + 0.01, COM_OFF[1], COM_OFF[2] - 0.005], com_vel: [0.02, 0.0, 0.0], ..state() };
-    let out = solve(tight(), &t, &s, &g);
+    let out = solve(WbcOptions { kp_com: 100.0, kd_com: 20.0, ..tight() }, &t, &s, &g);
     let com_acc = t.com * out.qdd + t.com_bias;
     let want = Vector3::new(0.5 - 1.0 - 0.4, -0.3, 0.2 + 0.5);
     assert!((com_acc - want).amax() < 1e-4, "c̈ = {} want {}", com_acc.transpose(), want.transpose());

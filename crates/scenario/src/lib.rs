@@ -618,9 +618,11 @@ pub struct Command {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Wbc {
-    /// CoM position gain of the CoM acceleration task, 1/s^2. Default 100.0.
+    /// CoM position gain of the CoM acceleration task, 1/s^2. Default 200.0: with `kd_com` a
+    /// critically damped task of 14 rad/s, stiff enough that the stance resists a push the open-loop
+    /// plan does not hear of; a stiffer task asks more torque and slides long lateral walk steps.
     pub kp_com: f64,
-    /// CoM velocity gain, 1/s. Default 20.0.
+    /// CoM velocity gain, 1/s. Default 28.0 (about `2 sqrt(kp_com)`).
     pub kd_com: f64,
     /// base orientation gain (level, commanded yaw), 1/s^2. Default 100.0.
     pub kp_base: f64,
@@ -666,8 +668,8 @@ pub struct Wbc {
 impl Default for Wbc {
     fn default() -> Self {
         Wbc {
-            kp_com: 100.0,
-            kd_com: 20.0,
+            kp_com: 200.0,
+            kd_com: 28.0,
             kp_base: 100.0,
             kd_base: 20.0,
             kp_swing: 400.0,
