@@ -147,9 +147,6 @@ impl WalkController {
             ik_wall_s: 0.0,
             planner_wait_s: 0.0,
             wbc: if let Some(o) = opts.wbc {
-                // The knees bend on the side the start stance bends them.
-                let knee_signs = std::array::from_fn(|leg| knee_sign(start.joint_q[3 * leg + 2]));
-                let o = WbcOptions { torque_limits: robot.effort_limits(), knee_signs, ..o };
                 let w =
                     Wbc::new(o).map_err(|e| AppError::Input { key: "control.kind".into(), reason: e.to_string() })?;
                 Some((w, None))
@@ -370,6 +367,18 @@ impl Controller for WalkController {
     }
 }
 
+/// `opts` for a robot that starts at `start`: the whole-body controller's torque limits are the
+/// URDF's and its knees bend on the side the start stance bends them (what summary.json's
+/// `options` records and the controller uses).
+pub fn at_stance(opts: ControlOptions, robot: &Robot, start: &RobotState) -> ControlOptions {
+    let wbc = opts.wbc.map(|o| WbcOptions {
+        torque_limits: robot.effort_limits(),
+        knee_signs: std::array::from_fn(|leg| knee_sign(start.joint_q[3 * leg + 2])),
+        ..o
+    });
+    ControlOptions { wbc, ..opts }
+}
+
 /// The side a knee at `q` rad bends on: its sign, or 0 (left unbounded) within 1e-3 rad of straight.
 fn knee_sign(q: f64) -> f64 {
     if q.abs() < 1e-3 {
@@ -520,4 +529,25 @@ pub fn open_loop_com(cfg: &PlannerConfig, map: FrameMap, ticks: usize) -> Result
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// summary.json's `options` and the controller read the same knee sides: the start stance's.
+    #[test]
+    fn the_wbc_options_take_the_knee_sides_of_the_start_stance_and_the_urdf_limits() {
+        let robot = Robot::builtin().unwrap();
+        let mut start = RobotState::default();
+        start.joint_q[2] = 0.6; // LF bent forward, unlike ANYmal B's stance
+        start.joint_q[5] = -0.5;
+        start.joint_q[8] = 0.0005; // RF straight: left unbounded
+        start.joint_q[11] = 0.4;
+        let opts = ControlOptions { wbc: Some(WbcOptions::default()), ..ControlOptions::default() };
+        let w = at_stance(opts, &robot, &start).wbc.unwrap();
+        assert_eq!(w.knee_signs, [1.0, -1.0, 0.0, 1.0]);
+        assert_eq!(w.torque_limits, robot.effort_limits());
+        assert_eq!(at_stance(ControlOptions::default(), &robot, &start).wbc, None);
+    }
 }

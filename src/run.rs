@@ -112,8 +112,9 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         sim.apply_plant(p)?;
     }
     sim.set_state(&stance.state)?;
+    let control = gait::at_stance(su.control, &su.robot, &stance.state);
     let options = Options {
-        control: su.control,
+        control,
         runtime: su.runtime,
         terrain: scenario.terrain,
         plant: scenario.plant,
@@ -144,7 +145,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         robot: &su.robot,
         trial: &su.trial,
         planner: &su.planner,
-        control: &su.control,
+        control: &control,
         runtime: &su.runtime,
         length: r.length,
     };
