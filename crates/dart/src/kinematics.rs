@@ -62,6 +62,51 @@ pub struct KinematicModel {
     total_mass: f64,
 }
 
+/// Where a URDF link's frame sits in a link of [`merge_fixed`]'s tree: that link's index and
+/// the frame's rotation and origin in it (`x_merged = R x + t`).
+type FrameIn = (usize, Matrix3<f64>, Vector3<f64>);
+
+/// The tree `links` (root first, parents before children) with every fixed link merged into the
+/// moving link it is welded to: its mass and rotational inertia added to that link's (moved to
+/// its frame), its children re-attached to it. Rigidly joined bodies move as one, so the poses,
+/// Jacobians and `h` are the same, to rounding, with 13 links per pass instead of ANYmal B's 23.
+/// Also returns, for every input link, where its frame sits ([`FrameIn`]).
+fn merge_fixed(links: Vec<Link>) -> (Vec<Link>, Vec<FrameIn>) {
+    let mut out: Vec<Link> = Vec::with_capacity(links.len());
+    let mut frame_of: Vec<FrameIn> = Vec::with_capacity(links.len());
+    for l in links {
+        // The link's frame in the merged tree: its parent's, moved by the joint origin.
+        let (k, r, t) = match l.parent {
+            None => (None, Matrix3::identity(), Vector3::zeros()),
+            Some(p) => {
+                let (kp, rp, tp) = &frame_of[p];
+                (Some(*kp), rp * l.origin_r, rp * l.origin_p + tp)
+            }
+        };
+        match (k, l.joint) {
+            (Some(k), None) => {
+                // Welded to link k: m, c and I about the link origin into k's frame.
+                let parent = &mut out[k];
+                let c = t + r * l.com;
+                let (cx, cxl) = (skew(&c), skew(&l.com));
+                let about_com = l.inertia - cxl.transpose() * cxl * l.mass;
+                let total = parent.mass + l.mass;
+                if total > 0.0 {
+                    parent.com = (parent.com * parent.mass + c * l.mass) / total;
+                }
+                parent.inertia += r * about_com * r.transpose() + cx.transpose() * cx * l.mass;
+                parent.mass = total;
+                frame_of.push((k, r, t));
+            }
+            (parent, joint) => {
+                frame_of.push((out.len(), Matrix3::identity(), Vector3::zeros()));
+                out.push(Link { parent, origin_r: r, origin_p: t, joint, ..l });
+            }
+        }
+    }
+    (out, frame_of)
+}
+
 /// Rotation of a URDF `rpy` (fixed axes: `R = Rz(y) Ry(p) Rx(r)`).
 fn rpy_matrix(rpy: [f64; 3]) -> Matrix3<f64> {
     Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
@@ -153,6 +198,7 @@ impl KinematicModel {
         if links.len() != urdf.links.len() {
             return Err(bad("links not connected to the root".into()));
         }
+        let (links, frame_of) = merge_fixed(links);
         let mut seen = [false; 12];
         for (dof, _) in links.iter().filter_map(|l| l.joint) {
             seen[dof] = true;
@@ -168,7 +214,8 @@ impl KinematicModel {
         let foot = |leg: usize| -> Result<(usize, Vector3<f64>), DartError> {
             let name = crate::foot_link(leg);
             let i = link_names.iter().position(|n| *n == name).ok_or_else(|| bad(format!("link {name} is missing")))?;
-            Ok((i, v3(robot.foot_offsets[leg])))
+            let (k, r, t) = &frame_of[i];
+            Ok((*k, r * v3(robot.foot_offsets[leg]) + t))
         };
         let feet = [foot(0)?, foot(1)?, foot(2)?, foot(3)?];
         let total_mass = links.iter().map(|l| l.mass).sum();
