@@ -60,7 +60,7 @@ fn trot_blocks_walks_over_two_centimetre_blocks_known_and_blind() {
     walked("trot_blocks", code, &s);
     assert_eq!(opt(&s, "terrain", "kind"), "blocks");
     assert_eq!(opt(&s, "terrain", "known"), true);
-    // Blind on another draw of the blocks (seed 0 blind: a shank on an edge at 17.2 s).
+    // Blind on another draw of the blocks (seed 0 blind: a hind hip at 80 N m at 18.6 s).
     let (code, s, _) = trial("robust", "trot_blocks", &["terrain.known=false", "terrain.seed=1"]);
     walked("trot_blocks blind", code, &s);
     assert_eq!(opt(&s, "terrain", "known"), false);
