@@ -99,18 +99,38 @@ impl std::fmt::Debug for ClarabelQp {
     }
 }
 
-/// CSC pattern (zero values) of the `(row, col)` entries of an `m x n` matrix (duplicates merged).
-fn csc_pattern(m: usize, n: usize, mut ent: Vec<(usize, usize)>) -> CscMatrix<f64> {
-    ent.sort_unstable_by_key(|&(r, c)| (c, r));
-    ent.dedup();
-    let mut colptr = vec![0; n + 1];
+/// CSC pattern (zero values) of the `(row, col)` entries of an `m x n` matrix (duplicates merged;
+/// every entry in range). The IS-MPC hands its pattern over once per ring offset, so most entries
+/// are repeats: they are bucketed by column (a counting sort), each column's repeats dropped with
+/// a per-row stamp and only its distinct rows sorted, `O(entries + m + n)` plus the sorts.
+fn csc_pattern(m: usize, n: usize, ent: Vec<(usize, usize)>) -> CscMatrix<f64> {
+    let mut start = vec![0usize; n + 1];
     for &(_, c) in &ent {
-        colptr[c + 1] += 1;
+        start[c + 1] += 1;
     }
     for j in 0..n {
-        colptr[j + 1] += colptr[j];
+        start[j + 1] += start[j];
     }
-    let rowval: Vec<usize> = ent.iter().map(|&(r, _)| r).collect();
+    let mut fill = start.clone();
+    let mut rows_by_col = vec![0usize; ent.len()];
+    for &(r, c) in &ent {
+        rows_by_col[fill[c]] = r;
+        fill[c] += 1;
+    }
+    let mut stamp = vec![usize::MAX; m];
+    let mut colptr = vec![0usize; n + 1];
+    let mut rowval = Vec::with_capacity(ent.len().min(m.saturating_mul(n)));
+    for c in 0..n {
+        let first = rowval.len();
+        for &r in &rows_by_col[start[c]..start[c + 1]] {
+            if stamp[r] != c {
+                stamp[r] = c;
+                rowval.push(r);
+            }
+        }
+        rowval[first..].sort_unstable();
+        colptr[c + 1] = rowval.len();
+    }
     let nnz = rowval.len();
     CscMatrix::new(m, n, colptr, rowval, vec![0.0; nnz])
 }
@@ -359,5 +379,31 @@ impl ClarabelQp {
     /// Failed solves the retry solved.
     pub fn retries(&self) -> usize {
         self.retries
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bucketed pattern equals the plain one (sort by column then row, drop repeats) on
+    /// entries with many repeats, empty columns and rows.
+    #[test]
+    fn the_pattern_of_repeated_entries_is_the_sorted_distinct_one() {
+        let mut seed = 7u64;
+        let mut next = |k: usize| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 33) as usize) % k
+        };
+        for (m, n, len) in [(1, 1, 5), (7, 3, 40), (40, 25, 3000), (5, 9, 0)] {
+            let ent: Vec<(usize, usize)> = (0..len).map(|_| (next(m), next(n))).collect();
+            let mut want = ent.clone();
+            want.sort_unstable_by_key(|&(r, c)| (c, r));
+            want.dedup();
+            let p = csc_pattern(m, n, ent);
+            assert_eq!((p.m, p.n), (m, n));
+            assert_eq!(entries(&p).collect::<Vec<_>>(), want, "{m} x {n}, {len} entries");
+            assert_eq!(p.nzval.len(), want.len());
+        }
     }
 }
