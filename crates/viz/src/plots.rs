@@ -441,7 +441,7 @@ where
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart.draw_series(LineSeries::new(line, BLACK.mix(0.6).stroke_width(1)))?;
     }
-    // Trials on one spot (keys beyond the plotted ones): how many of them fell.
+    // Trials on one spot (keys beyond the plotted ones): how many of them passed and fell.
     for g in sweep_groups(sweep) {
         let (x, y) = (g.x, g.y);
         if g.n > 1 {
@@ -482,8 +482,8 @@ where
     Ok(())
 }
 
-/// The sweep's plotted spots in first-seen order: `(x, y, fell, trials)`, y the second key or the
-/// distance with one key. Points on the same spot (exactly equal coordinates) are one group.
+/// The sweep's plotted spots in first-seen order, y the second key or the distance with one key.
+/// Points on the same spot (exactly equal coordinates) are one group.
 pub fn sweep_groups(sweep: &SweepPlot) -> Vec<SweepSpot> {
     let mut out: Vec<SweepSpot> = Vec::new();
     for p in &sweep.points {
