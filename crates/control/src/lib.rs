@@ -18,6 +18,7 @@ pub mod frame;
 pub mod legs;
 pub mod log;
 pub mod options;
+pub mod rotation;
 pub mod torque;
 pub mod wbc;
 
@@ -26,6 +27,7 @@ pub use frame::FrameMap;
 pub use legs::{liftoff_weight, FootTargets, LegTracker};
 pub use log::{support_lost, tick_log_csv, zmp_support_margin, TickLog};
 pub use options::{ControlError, ControlOptions, PerGait};
+pub use rotation::rotation_log;
 pub use torque::{
     accel_base_force, accelerating_contact_forces, accelerating_feedforward, balance_feedforward, contact_forces,
     joint_torques, Gains, Jac, Reference,

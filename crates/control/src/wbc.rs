@@ -377,9 +377,8 @@ pub fn com_task(opt: &WbcOptions, terms: &WbcTerms, state: &WbcState, targets: &
 /// rotation matrices.
 pub fn orientation_error(base_rotation: &Matrix3<f64>, yaw: f64, attitude: [f64; 2]) -> Vector3<f64> {
     let r_ref = Rotation3::from_euler_angles(attitude[0], attitude[1], yaw);
-    // `base_rotation` is orthonormal to rounding (DART's): no re-orthonormalization.
-    let r = Rotation3::from_matrix_unchecked(*base_rotation);
-    (r_ref * r.inverse()).scaled_axis()
+    // `base_rotation` is orthonormal to rounding (DART's): its transpose is its inverse.
+    crate::rotation_log(&(r_ref.matrix() * base_rotation.transpose()))
 }
 
 /// The base orientation task: `a_des = Kp_base e_R + Kd_base (ω* − ω)` with `e_R` the
