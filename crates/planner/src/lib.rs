@@ -949,7 +949,7 @@ impl Planner {
 /// The largest `(|cos a| + |sin a|)` of the standing diagonals of `steps`' trot steps (two legs
 /// moving), `a` a diagonal's direction: the factor by which an axis-aligned square centred on a
 /// diagonal reaches further off its line than its half side. 0 without trot steps.
-pub fn trot_diagonal_spread(steps: &[fp::Step]) -> f64 {
+fn trot_diagonal_spread(steps: &[fp::Step]) -> f64 {
     steps
         .iter()
         .filter(|s| s.moving.len() == 2)
