@@ -43,10 +43,14 @@ pub fn csv_split(line: &str) -> Vec<String> {
     out
 }
 
-/// `quadgait trial scenarios/NAME.toml --set ...` into the test's temporary folder `group/NAME`:
-/// exit code, summary.json and stderr.
+/// `quadgait trial scenarios/NAME.toml --set ...` into the test's temporary folder `group/NAME-k`,
+/// `k` counting this process's calls: exit code, summary.json and stderr. The folder is the call's
+/// own, so tests of one binary running in parallel on the same scenario cannot read each other's
+/// summary (two tests of tests/fast.rs on `trot_phi0` once did).
 pub fn trial(group: &str, name: &str, sets: &[&str]) -> (i32, Value, String) {
-    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(group).join(name);
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(group).join(format!("{name}-{k}"));
     let _ = std::fs::remove_dir_all(&out);
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
