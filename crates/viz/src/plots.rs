@@ -391,8 +391,9 @@ where
 
 /// Sweep plot, 1000x800 px PNG. Two keys: one point per trial at (key 0, key 1), a green disc if it
 /// passed its verdict, an orange ring if it ran to its end without passing (or has no verdict), a
-/// red cross if it fell. One key: distance walked vs the key, marked the same way. Trials on one
-/// spot (other keys varying) are labelled "p of n passed, f fell" ([`sweep_groups`]).
+/// red cross if it fell. One key: distance walked vs the key, marked the same way. A spot holding
+/// trials that differ in outcome (other keys varying) is labelled "p of n passed, f fell"
+/// ([`sweep_groups`]); one whose trials agree shows its marker alone, so a dense centre stays legible.
 pub fn plot_sweep(path: impl AsRef<Path>, sweep: &SweepPlot) -> Result<(), VizError> {
     let path = path.as_ref();
     let nk = sweep.keys.len();
@@ -441,10 +442,10 @@ where
         line.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart.draw_series(LineSeries::new(line, BLACK.mix(0.6).stroke_width(1)))?;
     }
-    // Trials on one spot (keys beyond the plotted ones): how many of them passed and fell.
+    // Trials on one spot (keys beyond the plotted ones) whose outcomes differ: how many passed and fell.
     for g in sweep_groups(sweep) {
         let (x, y) = (g.x, g.y);
-        if g.n > 1 {
+        if g.n > 1 && !g.agree() {
             let label = match g.fell {
                 0 => format!("{} of {} passed", g.passed, g.n),
                 f => format!("{} of {} passed, {f} fell", g.passed, g.n),
@@ -513,6 +514,14 @@ pub struct SweepSpot {
     pub n: usize,
     pub passed: usize,
     pub fell: usize,
+}
+
+impl SweepSpot {
+    /// Every trial on the spot had the same outcome (all passed, all fell, or all ran without
+    /// passing), so its one marker says it all.
+    pub fn agree(&self) -> bool {
+        self.passed == self.n || self.fell == self.n || (self.passed == 0 && self.fell == 0)
+    }
 }
 
 /// One line of a push map: a radius (N s) per direction of [`PushMapPlot::directions_deg`], `None`
@@ -760,6 +769,13 @@ mod tests {
             sweep_groups(&sweep),
             vec![spot(1.0, 0.1, 3, 1, 1), spot(2.0, 0.1, 1, 0, 1), spot(1.0, 0.2, 1, 0, 0)]
         );
+    }
+
+    #[test]
+    fn only_spots_whose_trials_differ_are_labelled() {
+        let spot = |n, passed, fell| SweepSpot { x: 0.0, y: 0.0, n, passed, fell };
+        assert!(spot(2, 2, 0).agree() && spot(3, 0, 3).agree() && spot(2, 0, 0).agree());
+        assert!(!spot(2, 1, 0).agree() && !spot(2, 1, 1).agree() && !spot(3, 0, 1).agree());
     }
 
     #[test]
