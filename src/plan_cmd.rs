@@ -94,6 +94,8 @@ pub struct PlanOutcome {
     pub command_path: Vec<[f64; 2]>,
     /// ZMP square side, m.
     pub foot_size: f64,
+    /// Side of a drawn foothold, m (`robot.foot_size`).
+    pub foothold_side: f64,
     /// CoM, ZMP and the admissible square (min, max) sampled every half tick, for the plots.
     pub samples: Vec<viz::PlanSample>,
 }
@@ -240,7 +242,8 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
                 .collect()
         })
         .unwrap_or_default();
-    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, samples, command_path })
+    let foothold_side = s.robot.foot_size;
+    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, foothold_side, samples, command_path })
 }
 
 fn planner_input(s: &Scenario) -> impl Fn(PlannerError) -> AppError + '_ {
@@ -294,7 +297,7 @@ pub fn plan_plot(o: &PlanOutcome, title: &str) -> viz::PlanPlot {
     let footholds: Vec<viz::Foothold> = o
         .footholds
         .iter()
-        .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foot_size, t_touchdown: None, yaw: f.yaw })
+        .map(|f| viz::Foothold { leg: f.leg.index(), xy: f.pos, side: o.foothold_side, t_touchdown: None, yaw: f.yaw })
         .collect();
     viz::PlanPlot {
         title: title.to_string(),

@@ -26,6 +26,9 @@ pub struct Options {
     pub recovery: quadgait_scenario::Recovery,
     /// `mpc.trot_zmp_band`, m (null: unset).
     pub trot_zmp_band: Option<f64>,
+    /// Side of the IS-MPC's ZMP square, m: `gait.walk_zmp_square` for a plan that only walks,
+    /// else `robot.foot_size`.
+    pub zmp_square: f64,
 }
 
 /// summary.json.
@@ -121,6 +124,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         sensing: scenario.sensing,
         recovery: scenario.recovery.resolved(scenario.gait.kind),
         trot_zmp_band: scenario.mpc.trot_zmp_band,
+        zmp_square: scenario.zmp_square(),
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);

@@ -187,7 +187,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         prediction_horizon: s.prediction_horizon(),
         footsteps: s.mpc.footsteps,
         beta: s.beta(),
-        foot_size: s.robot.foot_size,
+        foot_size: s.zmp_square(),
         com_height: s.robot.com_height,
         tail: match s.mpc.tail {
             quadgait_scenario::Tail::Truncated => Tail::Truncated,
@@ -225,7 +225,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         trot_zmp_band: s.mpc.trot_zmp_band,
         mpc,
         duration: s.trial.duration,
-        replace_tolerance: s.robot.foot_size / 2.0,
+        replace_tolerance: s.zmp_square() / 2.0,
         max_failed_ticks: s.mpc.max_failed_ticks,
         commands: s
             .commands

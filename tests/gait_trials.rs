@@ -72,7 +72,11 @@ fn check_realizable_timed(
     // The plan goes where its footsteps go (10 % of the hand count: the CoM lags the support).
     assert!((plan / hand - 1.0).abs() < 0.10, "plan {plan} m vs {hand} m by hand: {msg}");
     let dh = (f(s, "plan_heading_deg") - heading_deg + 540.0).rem_euclid(360.0) - 180.0;
-    assert!(dh.abs() < 1.0, "plan heading: {msg}");
+    // The plan's CoM ends anywhere in its last ZMP square: the walk's (`gait.walk_zmp_square`)
+    // moves the end point up to half its side across the heading.
+    let square = if walk { quadgait_scenario::WALK_ZMP_SQUARE } else { 0.0 };
+    let tol = 1.0 + (0.5 * square / plan).atan().to_degrees();
+    assert!(dh.abs() < tol, "plan heading {dh} deg off, {tol} deg allowed: {msg}");
     // The verdict's limits as the summary states them (`[verdict]`), and their defaults.
     let limit = |c: &str| s["criteria"][c]["limit"].as_f64().unwrap_or_else(|| panic!("no {c} limit: {msg}"));
     let (d_max, h_max, slip_max) = (limit("distance_error"), limit("heading_error_deg"), limit("foot_slip_m"));
@@ -357,12 +361,13 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
 #[test]
 fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
     // summary.json of 17e8bbf (before the move), `quadgait trial scenarios/X.toml`.
+    // The walk with the square it then had (the point foot's; `gait.walk_zmp_square` came later).
     let pins = [
-        ("trot_phi0", 1.8127119703771164, -0.7988852077746018, 40.229389609340785),
-        ("walk_phi0", 0.9602027006366448, 0.6127802748653526, 41.874580437108015),
+        ("trot_phi0", &[][..], 1.8127119703771164, -0.7988852077746018, 40.229389609340785),
+        ("walk_phi0", &["gait.walk_zmp_square=0.02"][..], 0.9602027006366448, 0.6127802748653526, 41.874580437108015),
     ];
-    for (name, distance, heading, peak) in pins {
-        let (c, s) = trial(&format!("{name}_pinned"), &format!("{name}.toml"), &[]);
+    for (name, sets, distance, heading, peak) in pins {
+        let (c, s) = trial(&format!("{name}_pinned"), &format!("{name}.toml"), sets);
         assert_eq!(c, 0, "{s:#}");
         for (key, want) in [("distance_m", distance), ("heading_deg", heading), ("peak_joint_torque_nm", peak)] {
             assert!((f(&s, key) - want).abs() <= 1e-6, "{name} {key}: {} against {want}", f(&s, key));

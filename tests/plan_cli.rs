@@ -129,7 +129,8 @@ fn check_run(name: &str, out: &Path, o: &Output) {
     let sc = Scenario::load(&Path::new(ROOT).join(scenario_path(name)), &set).expect("scenario");
     let dt = sc.mpc.timestep;
     let n_ticks = (sc.trial.duration / dt).round() as usize;
-    let half = sc.robot.foot_size / 2.0;
+    // the walk's own square for a plan that only walks (gait.walk_zmp_square), else the foot's
+    let half = sc.zmp_square() / 2.0;
 
     let s = read_json(&out.join("summary.json"));
     for key in [

@@ -106,3 +106,19 @@ fn trot_friction_low_trots_at_friction_0_35() {
     let (code, s, _) = trial("robust", "trot_friction_low", &[]);
     walked("trot_friction_low", code, &s);
 }
+
+/// The walk's ZMP square (`gait.walk_zmp_square`, 0.1 m by default) against the ideal biped's 2 cm
+/// foot: 20 N s from behind (200 N for 0.1 s) at 6.1 s, in the right hind foot's swing. With the
+/// three-feet square the MPC moves its ZMP and steps to take the push; with the point foot's
+/// square it falls (at 10.7 s; docs/measurements.md, The walk's ZMP square).
+#[test]
+fn the_walk_takes_a_push_from_behind_on_the_three_feet_square() {
+    let push = ["trial.duration=12", "push.start=6.1", "push.duration=0.1", "push.force=[-200.0,0.0,0.0]"];
+    let (code, s, err) = trial("robust", "walk_phi0", &push);
+    assert_eq!(code, 0, "{err}\n{s:#}");
+    assert_eq!(s["fell"], false, "{s:#}");
+    assert_eq!(f(&s["options"], "zmp_square"), 0.1);
+    let point_foot: Vec<&str> = push.iter().copied().chain(["gait.walk_zmp_square=0.02"]).collect();
+    let (code, s, _) = trial("robust", "walk_phi0", &point_foot);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
+}

@@ -111,6 +111,9 @@ impl Default for Robot {
     }
 }
 
+/// Default `gait.walk_zmp_square`, m.
+pub const WALK_ZMP_SQUARE: f64 = 0.1;
+
 /// Default `gait.max_step_length` of a trot, m.
 pub const TROT_MAX_STEP_LENGTH: f64 = 0.20;
 /// Default `gait.max_step_length` of a walk, m.
@@ -164,6 +167,14 @@ pub struct Gait {
     /// swinging one then carries almost nothing and leaves the ground; figures at
     /// `quadgait_planner::WALK_ZMP_CLEARANCE`).
     pub walk_zmp_clearance: f64,
+    /// Side of the ZMP square of a plan that only walks (every step a walk step), m; plans with
+    /// trot steps keep `robot.foot_size`. Default 0.1. Three standing feet hold a square far
+    /// larger than the ideal biped's point foot: ANYmal's triangle has an inradius of about 0.19 m,
+    /// and the square sits `walk_zmp_square / sqrt(2) + walk_zmp_clearance` inside every edge. A
+    /// larger square gives the MPC the ZMP room to take a push (its own capture region triples
+    /// from 0.02 to 0.1 m) and holds the swing-time ZMP deeper inside the triangle, at the price
+    /// of more sway (docs/measurements.md, The walk's ZMP square).
+    pub walk_zmp_square: f64,
 }
 
 /// Where a walk holds the ZMP during its three-feet phases.
@@ -190,6 +201,7 @@ impl Default for Gait {
             initial_stance: 0.5,
             walk_zmp: WalkZmp::Triangle,
             walk_zmp_clearance: 0.01,
+            walk_zmp_square: WALK_ZMP_SQUARE,
         }
     }
 }
@@ -820,6 +832,21 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// Every step of the plan walks: `gait.kind = "walk"` and no `[[command]]` trots.
+    pub fn walks_only(&self) -> bool {
+        self.gait.kind == GaitKind::Walk && self.commands.iter().all(|c| c.gait != GaitKind::Trot)
+    }
+
+    /// Side of the IS-MPC's ZMP square, m: `gait.walk_zmp_square` for a plan that only walks
+    /// ([`Scenario::walks_only`]), else `robot.foot_size`.
+    pub fn zmp_square(&self) -> f64 {
+        if self.walks_only() {
+            self.gait.walk_zmp_square
+        } else {
+            self.robot.foot_size
+        }
+    }
+
     /// C in samples, with the gait's default when unset.
     pub fn control_horizon(&self) -> usize {
         self.mpc.control_horizon.unwrap_or(match self.gait.kind {
@@ -851,11 +878,12 @@ impl Scenario {
         let bad = |key: &str, reason: String| {
             Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
         };
-        let positive: [(&str, f64); 15] = [
+        let positive: [(&str, f64); 16] = [
             ("robot.com_height", self.robot.com_height),
             ("robot.length", self.robot.length),
             ("robot.half_width", self.robot.half_width),
             ("robot.foot_size", self.robot.foot_size),
+            ("gait.walk_zmp_square", self.gait.walk_zmp_square),
             ("gait.step_time", self.gait.step_time()),
             ("gait.swing_time", self.gait.swing_time()),
             ("gait.max_step_length", self.gait.max_step_length()),
@@ -1013,6 +1041,23 @@ impl Scenario {
         }
         if self.robot.foot_size >= self.robot.length.min(2.0 * self.robot.half_width) {
             return bad("robot.foot_size", "must be smaller than the stance it stands in".into());
+        }
+        if self.walks_only() {
+            // The square's half diagonal and clearance inside the inradius of the stance's
+            // three-feet triangle (legs `length` and `2 half_width`).
+            let (l, w) = (self.robot.length, 2.0 * self.robot.half_width);
+            let r = 0.5 * (l + w - l.hypot(w));
+            let need = self.gait.walk_zmp_square / std::f64::consts::SQRT_2 + self.gait.walk_zmp_clearance;
+            if need >= r {
+                return bad(
+                    "gait.walk_zmp_square",
+                    format!(
+                        "{} m with gait.walk_zmp_clearance {} m does not fit in the three standing feet's \
+                         triangle (inradius {r:.3} m)",
+                        self.gait.walk_zmp_square, self.gait.walk_zmp_clearance
+                    ),
+                );
+            }
         }
         let ratio = self.mpc.timestep / self.trial.physics_timestep;
         if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {

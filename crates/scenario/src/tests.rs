@@ -103,11 +103,32 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[gait]\nmax_step_length = 0.0", "gait.max_step_length"),
         ("[mpc]\ntrot_zmp_band = 0.0", "mpc.trot_zmp_band"),
         ("[mpc]\ntrot_zmp_band = -inf", "mpc.trot_zmp_band"),
+        ("[gait]\nwalk_zmp_square = 0.0", "gait.walk_zmp_square"),
+        ("[gait]\nwalk_zmp_square = nan", "gait.walk_zmp_square"),
+        // half diagonal 0.184 m + clearance 0.01 m against the triangle's 0.188 m inradius
+        ("[gait]\nkind = \"walk\"\nwalk_zmp_square = 0.26", "gait.walk_zmp_square"),
     ] {
         let e = parse(text, &[]).unwrap_err();
         assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
         assert!(e.to_string().starts_with("dir/s.toml: "), "{e}");
     }
+}
+
+#[test]
+fn the_walk_zmp_square_serves_plans_that_only_walk() {
+    let walk = parse("[gait]\nkind = \"walk\"", &[]).unwrap();
+    assert!(walk.walks_only());
+    assert_eq!(walk.zmp_square(), WALK_ZMP_SQUARE);
+    let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
+    assert_eq!(trot.zmp_square(), trot.robot.foot_size);
+    // a schedule that walks, stands and then trots keeps the point foot's square
+    let mixed = "[[command]]\nat = 0.0\ngait = \"walk\"\nvx = 0.05\n[[command]]\nat = 4.0\ngait = \"stand\"\n\
+                 [[command]]\nat = 6.0\ngait = \"trot\"\nvx = 0.1\n";
+    let mixed = parse(mixed, &[]).unwrap();
+    assert!(!mixed.walks_only());
+    assert_eq!(mixed.zmp_square(), mixed.robot.foot_size);
+    // a square too large for a trot-only plan is not checked against the walk's triangle
+    assert!(parse("[gait]\nkind = \"trot\"\nwalk_zmp_square = 0.25", &[]).is_ok());
 }
 
 #[test]
