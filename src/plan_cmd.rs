@@ -115,7 +115,6 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     cfg.max_failed_ticks = 0;
     let dt = cfg.mpc.dt;
     let foot_size = cfg.mpc.foot_size;
-    let half = foot_size / 2.0;
     let n_ticks = (s.trial.duration / dt).round() as usize;
     if n_ticks == 0 {
         return Err(AppError::Setup {
@@ -139,7 +138,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     let mut qp_failures = 0;
     let mut last = first;
     let wall0 = Instant::now();
-    let sample_of = |r: &Reference| {
+    let sample_of = |r: &Reference, half: f64| {
         let c = r.zmp_center;
         viz::PlanSample {
             t: r.t,
@@ -173,13 +172,13 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         if rep.changed {
             changed_at.push(t);
         }
-        samples.push(sample_of(&rep.reference));
+        samples.push(sample_of(&rep.reference, planner.zmp_half(rep.reference.t)));
         // Between ticks the ZMP and the square's centre are linear in time: check the middle and the end.
         for tau in [0.5 * dt, dt] {
             let r = planner.sample(t + tau).map_err(planner_input(s))?;
             max_violation = max_violation.max(planner.zmp_violation(r.t, r.zmp));
             if tau < dt {
-                samples.push(sample_of(&r));
+                samples.push(sample_of(&r, planner.zmp_half(r.t)));
             } else {
                 last = r;
             }
@@ -188,7 +187,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     }
     let wall_s = wall0.elapsed().as_secs_f64();
     if error.is_none() {
-        samples.push(sample_of(&last));
+        samples.push(sample_of(&last, planner.zmp_half(last.t)));
     }
     let end_t = ticks.len() as f64 * dt;
     let footholds = planner.footholds(end_t);

@@ -29,6 +29,9 @@ pub struct Options {
     /// Side of the IS-MPC's ZMP square, m: `gait.walk_zmp_square` for a plan that only walks,
     /// else `robot.foot_size`.
     pub zmp_square: f64,
+    /// Side of the ZMP square while a trot's four feet stand, m: `gait.trot_four_feet_square`
+    /// for a plan that only trots, else null.
+    pub four_feet_square: Option<f64>,
 }
 
 /// summary.json.
@@ -125,6 +128,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         recovery: scenario.recovery.resolved(scenario.gait.kind),
         trot_zmp_band: scenario.mpc.trot_zmp_band,
         zmp_square: scenario.zmp_square(),
+        four_feet_square: scenario.hold_square(),
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);

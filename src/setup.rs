@@ -188,6 +188,7 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
         footsteps: s.mpc.footsteps,
         beta: s.beta(),
         foot_size: s.zmp_square(),
+        hold_size: s.hold_square(),
         com_height: s.robot.com_height,
         tail: match s.mpc.tail {
             quadgait_scenario::Tail::Truncated => Tail::Truncated,

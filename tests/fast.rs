@@ -60,8 +60,15 @@ fn walk_fast_walks_at_0_15() {
 /// same 3.5 s still falls, so the scenario still reproduces the defect.
 #[test]
 fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
-    let sets =
-        ["control.kind=wbc", "mpc.feedback=false", "gait.step_time=1.0", "gait.heading_deg=30", "trial.duration=3.5"];
+    // On the seed's plan (the point foot's square in the four-feet phases too), where the defect showed.
+    let sets = [
+        "control.kind=wbc",
+        "mpc.feedback=false",
+        "gait.step_time=1.0",
+        "gait.heading_deg=30",
+        "trial.duration=3.5",
+        "gait.trot_four_feet_square=0.02",
+    ];
     let (code, s, _) = trial("fast", "trot_phi0", &sets);
     assert_eq!(
         (code, &s["fell"], &s["passed"]),
@@ -83,7 +90,8 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
 /// 3.4 mm of that line and the loop closes; without it the same 6 s still fall.
 #[test]
 fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
-    let sets = ["control.kind=wbc", "mpc.trot_zmp_band=0.0034", "trial.duration=6"];
+    // On the seed's plan (the point foot's square in the four-feet phases too), where the fall showed.
+    let sets = ["control.kind=wbc", "mpc.trot_zmp_band=0.0034", "trial.duration=6", "gait.trot_four_feet_square=0.02"];
     let (code, s, _) = trial("fast", "trot_phi0", &sets);
     assert_eq!((code, &s["passed"]), (0, &serde_json::Value::Bool(true)), "{s:#}");
     assert!(f(&s, "mpc_feedback_ticks") > 100.0, "the MPC must be fed back: {s:#}");

@@ -191,10 +191,16 @@ fn the_feedback_gate_follows_the_step_time() {
     check_realizable_timed("trot_h120_step06", c, &s, false, 0.15, 120.0, 0.6);
     let (c, s) = trial("trot_h30_step10", "trot_phi0.toml", &["gait.heading_deg=30.0", "gait.step_time=1.0"]);
     check_realizable_timed("trot_h30_step10", c, &s, false, 0.15, 30.0, 1.0);
+    // The fixed gate's failure, on the seed's plan (the four-feet square hides it).
     let (_, fixed) = trial(
         "trot_h30_step10_settle01",
         "trot_phi0.toml",
-        &["gait.heading_deg=30.0", "gait.step_time=1.0", "control.feedback_settle=0.1"],
+        &[
+            "gait.heading_deg=30.0",
+            "gait.step_time=1.0",
+            "control.feedback_settle=0.1",
+            "gait.trot_four_feet_square=0.02",
+        ],
     );
     assert_eq!(fixed["passed"], Value::Bool(false), "{fixed:#}");
 }
@@ -271,6 +277,8 @@ fn hard_sideways_shove_while_trotting_topples_it() {
 /// twice and saturates a knee).
 #[test]
 fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
+    // The scenario keeps the seed's point-foot square in the four-feet phases (the default
+    // `gait.trot_four_feet_square` takes this push without a replacement).
     let (c, s) =
         trial("trot_replace", "trot_phi0_disturb_05.toml", &["disturbance.accel=[0.0, 2.75]", "trial.duration=8.0"]);
     assert_eq!(c, 0, "{s:#}");
@@ -337,12 +345,14 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
     let (c, s) = trial(
         "trot_full_feedback",
         "trot_phi0.toml",
-        // Without step timing, which answers an infeasible QP by cutting steps (it then falls instead).
+        // Without step timing, which answers an infeasible QP by cutting steps (it then falls instead),
+        // and on the seed's plan (the four-feet square keeps this QP feasible).
         &[
             "trial.duration=8.0",
             "mpc.project_dcm=false",
             "control.feedback_velocity_gain=1",
             "recovery.step_timing=false",
+            "gait.trot_four_feet_square=0.02",
         ],
     );
     assert_eq!(c, 1, "{s:#}");
@@ -361,9 +371,16 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
 #[test]
 fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
     // summary.json of 17e8bbf (before the move), `quadgait trial scenarios/X.toml`.
-    // The walk with the square it then had (the point foot's; `gait.walk_zmp_square` came later).
+    // Both with the squares they then had (the point foot's; `gait.walk_zmp_square` and
+    // `gait.trot_four_feet_square` came later).
     let pins = [
-        ("trot_phi0", &[][..], 1.8127119703771164, -0.7988852077746018, 40.229389609340785),
+        (
+            "trot_phi0",
+            &["gait.trot_four_feet_square=0.02"][..],
+            1.8127119703771164,
+            -0.7988852077746018,
+            40.229389609340785,
+        ),
         ("walk_phi0", &["gait.walk_zmp_square=0.02"][..], 0.9602027006366448, 0.6127802748653526, 41.874580437108015),
     ];
     for (name, sets, distance, heading, peak) in pins {

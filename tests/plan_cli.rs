@@ -129,8 +129,11 @@ fn check_run(name: &str, out: &Path, o: &Output) {
     let sc = Scenario::load(&Path::new(ROOT).join(scenario_path(name)), &set).expect("scenario");
     let dt = sc.mpc.timestep;
     let n_ticks = (sc.trial.duration / dt).round() as usize;
-    // the walk's own square for a plan that only walks (gait.walk_zmp_square), else the foot's
+    // the walk's own square for a plan that only walks (gait.walk_zmp_square), else the foot's;
+    // a trot's four-feet phases hold a larger one (gait.trot_four_feet_square): the bound is then
+    // that one's where the row stands on four feet
     let half = sc.zmp_square() / 2.0;
+    let half_four = sc.hold_square().map_or(half, |h| h / 2.0);
 
     let s = read_json(&out.join("summary.json"));
     for key in [
@@ -171,8 +174,9 @@ fn check_run(name: &str, out: &Path, o: &Output) {
         assert!((v[0] - k as f64 * dt).abs() < 1e-6, "{name}: row {k} at t = {}", v[0]);
         assert!((v[3] - sc.robot.com_height).abs() < 1e-9, "{name}: CoM z {}", v[3]);
         // printed to 1e-6 m: allow that rounding on top of the 1e-5 tolerance
-        let out_x = (v[7] - v[9]).abs() - half;
-        let out_y = (v[8] - v[10]).abs() - half;
+        let h = if (23..27).all(|c| v[c] == 1.0) { half_four } else { half };
+        let out_x = (v[7] - v[9]).abs() - h;
+        let out_y = (v[8] - v[10]).abs() - h;
         assert!(out_x < 1.2e-5 && out_y < 1.2e-5, "{name}: t = {}: ZMP ({}, {}) outside {}", v[0], v[7], v[8], v[9]);
         for leg in 0..4 {
             let contact = v[23 + leg];

@@ -122,3 +122,22 @@ fn the_walk_takes_a_push_from_behind_on_the_three_feet_square() {
     let (code, s, _) = trial("robust", "walk_phi0", &point_foot);
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
 }
+
+/// The trot's four-feet square (`gait.trot_four_feet_square`, 0.1 m by default): 20 N s from the
+/// side (200 N for 0.1 s) at 6.7 s, at the end of a swing, is taken in the four-feet phase that
+/// follows with the joints below their limits; with the point foot's square all through, a joint
+/// hits its 80 N m limit (docs/measurements.md, The trot's four-feet square).
+#[test]
+fn the_trot_takes_a_side_push_in_its_four_feet_phase_below_the_torque_limits() {
+    let push = ["trial.duration=12", "push.start=6.7", "push.duration=0.1", "push.force=[0.0,200.0,0.0]"];
+    let (code, s, err) = trial("robust", "trot_phi0", &push);
+    assert_eq!(code, 0, "{err}\n{s:#}");
+    assert_eq!(s["passed"], true, "{s:#}");
+    assert!(f(&s, "peak_joint_torque_nm") < 75.0, "{s:#}");
+    assert_eq!(f(&s["options"], "four_feet_square"), 0.1);
+    let point_foot: Vec<&str> = push.iter().copied().chain(["gait.trot_four_feet_square=0.02"]).collect();
+    let (_, s, _) = trial("robust", "trot_phi0", &point_foot);
+    assert_eq!(s["fell"], false, "{s:#}");
+    assert!(f(&s, "peak_joint_torque_nm") >= 79.9, "{s:#}");
+    assert_eq!(s["passed"], false, "{s:#}");
+}

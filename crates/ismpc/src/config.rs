@@ -112,8 +112,14 @@ pub struct MpcConfig {
     pub footsteps: usize,
     /// Weight `beta` of `||footstep - planned||^2` (m^-2 relative to `(m/s)^2` of the ZMP velocities).
     pub beta: f64,
-    /// Side of the ZMP's admissible square, m.
+    /// Side of the ZMP's admissible square, m (while it slides between two fictitious feet,
+    /// and while it is held at one unless `hold_size` is set).
     pub foot_size: f64,
+    /// Side of the square while it is held at a fictitious foot (not sliding), m; `None`:
+    /// `foot_size`. A trot holds its square at a diagonals' crossing exactly while all four
+    /// feet stand, whose support is far larger than the point foot's square
+    /// ([`crate::square_half`]).
+    pub hold_size: Option<f64>,
     /// LIP height `h_c`, m.
     pub com_height: f64,
     /// Kinematic box between consecutive fictitious feet.
@@ -145,6 +151,7 @@ impl MpcConfig {
             footsteps: 3,
             beta: 1e7,
             foot_size: 0.02,
+            hold_size: None,
             com_height: 0.56,
             limits: BipedLimits::default(),
             tail: Tail::Truncated,
@@ -179,6 +186,9 @@ impl MpcConfig {
             if !(v.is_finite() && v > 0.0) {
                 return bad(field, format!("must be finite and > 0, got {v}"));
             }
+        }
+        if let Some(v) = self.hold_size.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return bad("hold_size", format!("must be finite and > 0, got {v}"));
         }
         for (field, v) in [("limits.forward", self.limits.forward), ("limits.backward", self.limits.backward)] {
             if !(v.is_finite() && v >= 0.0) {
@@ -242,6 +252,7 @@ mod tests {
             ("dt", MpcConfig { dt: f64::NAN, ..MpcConfig::trot() }),
             ("beta", MpcConfig { beta: -1.0, ..MpcConfig::trot() }),
             ("foot_size", MpcConfig { foot_size: f64::INFINITY, ..MpcConfig::trot() }),
+            ("hold_size", MpcConfig { hold_size: Some(0.0), ..MpcConfig::trot() }),
             ("control_horizon", MpcConfig { control_horizon: 0, ..MpcConfig::trot() }),
             ("prediction_horizon", MpcConfig { prediction_horizon: 100, ..MpcConfig::trot() }),
             ("footsteps", MpcConfig { footsteps: 0, ..MpcConfig::trot() }),

@@ -18,4 +18,4 @@ pub use config::{BipedLimits, MpcConfig, QpLayout, SolverOptions, Tail};
 pub use error::MpcError;
 pub use lip::{integrate, Lip, GRAVITY};
 pub use mpc::{Mpc, MpcInput, MpcSolution, QpCounts};
-pub use plan::{alpha, square_center, validate_plan, weight, FictitiousFoot};
+pub use plan::{alpha, square_center, square_half, validate_plan, weight, FictitiousFoot};

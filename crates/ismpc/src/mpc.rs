@@ -22,7 +22,8 @@
 //!   + beta sum_k e_k^2` ((m/s)^2), with
 //!   `z_{i+1} - z_i = u_{i+1} - u_i + (c_{i+1} - c_i) + sum_k (w_k(t_{i+1}) - w_k(t_i)) e_k`
 //!   (`u_0 = 0`, `c_0 := z_0`, `w_k(t_0) := 0`): the Hessian couples every `u_i` with every `e_k`.
-//! * ZMP: `|u_i| <= foot_size / 2`, `i = 1..=C`.
+//! * ZMP: `|u_i| <= h_i`, `i = 1..=C`, `h_i` the square's half side at `t_i` ([`crate::square_half`]:
+//!   `foot_size / 2`, or `hold_size / 2` while the square is held at a foot).
 //! * Kinematics: `lo - Δf̂_k <= e_k - e_{k-1} <= hi - Δf̂_k` (`e_{-1} = 0` when the previous
 //!   foot is fixed), `Δf̂_k = f̂_{j_k} - f̂_{j_k - 1}`; idle slots: `|e_k| <= 1`.
 //! * Stability. With `x_u = x + xd / eta` and a constant disturbance `d`,
@@ -50,7 +51,7 @@ use clarabel::solver::{DefaultSettings, SolverStatus};
 use quadgait_qp::{BorderedSet, BorderedSettings, ClarabelQp, QpError};
 
 use crate::config::{MpcConfig, QpLayout, Tail};
-use crate::plan::{square_center, validate_plan, weight, FictitiousFoot};
+use crate::plan::{square_center, square_half, validate_plan, weight, FictitiousFoot};
 use crate::{Lip, MpcError};
 
 mod active;
@@ -132,6 +133,8 @@ impl MpcSolution {
 struct Tick {
     /// Planned square centre per axis at samples `0..=P`, m.
     pc: [Vec<f64>; 2],
+    /// Half side of the square at samples `1..=C` ([`crate::square_half`]), m.
+    half: Vec<f64>,
     /// Plan indices of the decision footsteps.
     dec: Vec<usize>,
     /// `w[k][i]`: weight of decision foot `k` at sample `i` (`0..=P`).
@@ -528,6 +531,8 @@ impl Mpc {
             tk.pc[0].push(ci[0]);
             tk.pc[1].push(ci[1]);
         }
+        tk.half.clear();
+        tk.half.extend((1..=c).map(|i| square_half(plan, input.t + i as f64 * dt, cfg.foot_size, cfg.hold_size)));
         tk.dec.clear();
         for wdk in tk.wd.iter_mut() {
             wdk.iter_mut().for_each(|v| *v = 0.0);
@@ -605,11 +610,10 @@ impl Mpc {
     /// of `input` as given (`lo > hi`: no DCM is, the kinematic bounds are empty). With
     /// [`MpcConfig::stability_constraint`] off every DCM is: `[-inf, inf]`.
     ///
-    /// The feasible set is a product: `|u_i| <= foot_size/2` and the chain
+    /// The feasible set is a product: `|u_i| <= h_i` and the chain
     /// `e_k = sum_{l<=k} d_l`, `d_l in [lo_l, hi_l]` (kinematic rows). Over it the stability row
     /// `sum g_i u_i + sum h_k e_k = sum g_i u_i + sum_l H_l d_l` (`H_l = sum_{k>=l} h_k`, `g_i > 0`)
-    /// spans `[-G/2 foot_size + sum_l min(H_l lo_l, H_l hi_l), G/2 foot_size + sum_l max(..)]`,
-    /// `G = sum g_i`; the row's right-hand side is affine in `x_u` with slope
+    /// spans `[-G + sum_l min(H_l lo_l, H_l hi_l), G + sum_l max(..)]`, `G = sum g_i h_i`; the row's right-hand side is affine in `x_u` with slope
     /// `s · eta dt / (1 - λ) > 0`, which maps that span to the DCM interval.
     pub fn feasible_dcm(&mut self, input: &MpcInput<'_>) -> Result<[[f64; 2]; 2], MpcError> {
         Self::check_input(input)?;
@@ -623,7 +627,7 @@ impl Mpc {
             return [f64::NEG_INFINITY, f64::INFINITY];
         }
         let tk = &self.tick;
-        let zmp = 0.5 * self.cfg.foot_size * self.g.iter().sum::<f64>();
+        let zmp = self.g.iter().zip(&tk.half).map(|(g, h)| g * h).sum::<f64>();
         let (mut lo, mut hi) = (-zmp, zmp);
         let mut tail_h = 0.0;
         for l in (0..tk.dec.len()).rev() {
@@ -922,12 +926,13 @@ impl Mpc {
     }
 
     /// The constraints' right-hand sides of axis `a` in logical order: `[stability]` (empty
-    /// without the stability constraint) and `[±u_i <= foot_size / 2 (2C), kinematic (2F')]`.
+    /// without the stability constraint) and `[±u_i <= h_i (2C), kinematic (2F')]`.
     fn b_axis(&self, a: usize) -> [Vec<f64>; 2] {
         let (c, nf) = (self.cfg.control_horizon, self.cfg.footsteps);
         let tk = &self.tick;
         let stab = if self.cfg.stability_constraint { vec![tk.stab_rhs[a]] } else { Vec::new() };
-        let mut ineq = vec![0.5 * self.cfg.foot_size; 2 * c];
+        let mut ineq: Vec<f64> = tk.half.iter().flat_map(|&h| [h, h]).collect();
+        debug_assert_eq!(ineq.len(), 2 * c);
         for k in 0..nf {
             let [lo, hi] = if k < tk.dec.len() { tk.kin[a][k] } else { [-1.0, 1.0] };
             ineq.extend([hi, -lo]);

@@ -67,6 +67,18 @@ pub fn weight(plan: &[FictitiousFoot], j: usize, t: f64) -> f64 {
     alpha(plan, j, t) - alpha(plan, j + 1, t)
 }
 
+/// Half side of the admissible ZMP square at time `t` (s), m: `foot_size / 2` while the square
+/// slides towards a foot (`move_start_j <= t <= move_end_j` for some `j >= 1`: both ends small, so
+/// that the ZMP, linear between samples, stays in the small square over the whole slide), `hold_size / 2`
+/// while it is held at one (`hold_size` `None`: `foot_size`).
+pub fn square_half(plan: &[FictitiousFoot], t: f64, foot_size: f64, hold_size: Option<f64>) -> f64 {
+    let Some(hold) = hold_size else { return 0.5 * foot_size };
+    // Samples are `t + i dt` in floating point: a sample meant to fall on a slide's end counts as on it.
+    const EPS: f64 = 1e-9;
+    let sliding = plan.iter().skip(1).any(|f| f.move_start - EPS <= t && t <= f.move_end + EPS);
+    0.5 * if sliding { foot_size } else { hold }
+}
+
 /// Centre of the admissible ZMP square at time `t` (s), m: `c_{j-1} + alpha_j(t) (c_j - c_{j-1})`
 /// with `j` the last foot whose move has started (plan validated, so at most one is in progress).
 pub fn square_center(plan: &[FictitiousFoot], t: f64) -> [f64; 2] {
@@ -121,6 +133,20 @@ mod tests {
             assert!((wsum - 1.0).abs() < 1e-12);
             assert!((s[0] - c[0]).abs() < 1e-12 && (s[1] - c[1]).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn the_held_square_is_large_and_the_sliding_one_small_to_both_ends() {
+        let p = plan();
+        let h = |t: f64| square_half(&p, t, 0.02, Some(0.2));
+        // held at foot 0, sliding over [1.0, 1.5] (ends included), held at foot 1, a zero-length
+        // slide to foot 2 at 2.0, held there
+        for (t, want) in [(0.5, 0.1), (1.0, 0.01), (1.25, 0.01), (1.5, 0.01), (1.51, 0.1), (2.0, 0.01), (2.5, 0.1)] {
+            assert_eq!(h(t), want, "t = {t}");
+        }
+        // a sample computed as 0.99 + 0.01 lands on the slide's start
+        assert_eq!(h(0.99 + 0.01), 0.01);
+        assert_eq!(square_half(&p, 0.5, 0.02, None), 0.01);
     }
 
     #[test]

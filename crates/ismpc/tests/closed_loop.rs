@@ -305,9 +305,30 @@ fn com_with_dcm(eta: f64, xu: [f64; 2]) -> [[f64; 2]; 2] {
 
 #[test]
 fn feasible_dcm_interval_is_where_clarabel_finds_the_qp_feasible() {
+    feasible_dcm_interval_matches_the_solver(MpcConfig::trot());
+}
+
+/// With a larger square while it is held at a foot (`hold_size`), the interval is still exact
+/// and wider than with the point foot's square alone.
+#[test]
+fn a_larger_held_square_widens_the_feasible_dcm_interval_exactly() {
+    let held = MpcConfig { hold_size: Some(0.1), ..MpcConfig::trot() };
+    let (small, large) =
+        (feasible_dcm_interval_matches_the_solver(MpcConfig::trot()), feasible_dcm_interval_matches_the_solver(held));
+    for (s, l) in small.iter().zip(&large) {
+        for a in 0..2 {
+            let (ws, wl) = (s[a][1] - s[a][0], l[a][1] - l[a][0]);
+            assert!(wl > ws + 0.005, "axis {a}: {wl} m not wider than {ws} m");
+        }
+    }
+}
+
+/// Checks the tick's feasible DCM interval against clarabel at t = 0.1 and 0.5 s; returns them.
+fn feasible_dcm_interval_matches_the_solver(cfg: MpcConfig) -> Vec<[[f64; 2]; 2]> {
     let plan = straight_plan(60, 0.075, 0.8);
-    let mut mpc = Mpc::new(MpcConfig::trot()).unwrap();
+    let mut mpc = Mpc::new(cfg).unwrap();
     let eta = mpc.eta();
+    let mut out = Vec::new();
     // t = 0.1: quad support, decision feet ahead; t = 0.5: a foot moving (its square sliding).
     for t in [0.1, 0.5] {
         let probe =
@@ -332,7 +353,9 @@ fn feasible_dcm_interval_is_where_clarabel_finds_the_qp_feasible() {
                 }
             }
         }
+        out.push(iv);
     }
+    out
 }
 
 #[test]

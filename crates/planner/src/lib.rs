@@ -936,10 +936,15 @@ impl Planner {
         trot.then_some([f.center.x, f.center.y])
     }
 
+    /// Half side of the admissible square at `t`, m ([`ismpc::square_half`]).
+    pub fn zmp_half(&self, t: f64) -> f64 {
+        ismpc::square_half(&self.fict, t, self.cfg.mpc.foot_size, self.cfg.mpc.hold_size)
+    }
+
     /// Euclidean distance from `z` to the admissible square at `t`, m (0 inside).
     pub fn zmp_violation(&self, t: f64, z: [f64; 2]) -> f64 {
         let c = self.zmp_center(t);
-        let h = self.cfg.mpc.foot_size / 2.0;
+        let h = self.zmp_half(t);
         let dx = ((z[0] - c[0]).abs() - h).max(0.0);
         let dy = ((z[1] - c[1]).abs() - h).max(0.0);
         dx.hypot(dy)

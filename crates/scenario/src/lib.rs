@@ -114,6 +114,9 @@ impl Default for Robot {
 /// Default `gait.walk_zmp_square`, m.
 pub const WALK_ZMP_SQUARE: f64 = 0.1;
 
+/// Default `gait.trot_four_feet_square`, m.
+pub const TROT_FOUR_FEET_SQUARE: f64 = 0.1;
+
 /// Default `gait.max_step_length` of a trot, m.
 pub const TROT_MAX_STEP_LENGTH: f64 = 0.20;
 /// Default `gait.max_step_length` of a walk, m.
@@ -175,6 +178,13 @@ pub struct Gait {
     /// from 0.02 to 0.1 m) and holds the swing-time ZMP deeper inside the triangle, at the price
     /// of more sway (docs/measurements.md, The walk's ZMP square).
     pub walk_zmp_square: f64,
+    /// Side of a trot's ZMP square while all four feet stand (the square held at a diagonals'
+    /// crossing between two swings), m, in a plan that only trots. Default 0.1. During the
+    /// swings the square keeps `robot.foot_size` (two feet: the ZMP on their segment). The four
+    /// feet's support holds a far larger square than the point foot's: room the MPC uses to take
+    /// a push (docs/measurements.md, The trot's four-feet square); `robot.foot_size` gives the
+    /// seed's plan.
+    pub trot_four_feet_square: f64,
 }
 
 /// Where a walk holds the ZMP during its three-feet phases.
@@ -202,6 +212,7 @@ impl Default for Gait {
             walk_zmp: WalkZmp::Triangle,
             walk_zmp_clearance: 0.01,
             walk_zmp_square: WALK_ZMP_SQUARE,
+            trot_four_feet_square: TROT_FOUR_FEET_SQUARE,
         }
     }
 }
@@ -837,6 +848,17 @@ impl Scenario {
         self.gait.kind == GaitKind::Walk && self.commands.iter().all(|c| c.gait != GaitKind::Trot)
     }
 
+    /// Every step of the plan trots: `gait.kind = "trot"` and no `[[command]]` walks.
+    pub fn trots_only(&self) -> bool {
+        self.gait.kind == GaitKind::Trot && self.commands.iter().all(|c| c.gait != GaitKind::Walk)
+    }
+
+    /// Side of the IS-MPC's ZMP square while held at a fictitious foot, m: `gait.trot_four_feet_square`
+    /// for a plan that only trots ([`Scenario::trots_only`]), else none (the square keeps [`Scenario::zmp_square`]).
+    pub fn hold_square(&self) -> Option<f64> {
+        self.trots_only().then_some(self.gait.trot_four_feet_square)
+    }
+
     /// Side of the IS-MPC's ZMP square, m: `gait.walk_zmp_square` for a plan that only walks
     /// ([`Scenario::walks_only`]), else `robot.foot_size`.
     pub fn zmp_square(&self) -> f64 {
@@ -878,12 +900,13 @@ impl Scenario {
         let bad = |key: &str, reason: String| {
             Err(ScenarioError::Invalid { file: self.source.clone(), key: key.to_string(), reason })
         };
-        let positive: [(&str, f64); 16] = [
+        let positive: [(&str, f64); 17] = [
             ("robot.com_height", self.robot.com_height),
             ("robot.length", self.robot.length),
             ("robot.half_width", self.robot.half_width),
             ("robot.foot_size", self.robot.foot_size),
             ("gait.walk_zmp_square", self.gait.walk_zmp_square),
+            ("gait.trot_four_feet_square", self.gait.trot_four_feet_square),
             ("gait.step_time", self.gait.step_time()),
             ("gait.swing_time", self.gait.swing_time()),
             ("gait.max_step_length", self.gait.max_step_length()),
@@ -1041,6 +1064,15 @@ impl Scenario {
         }
         if self.robot.foot_size >= self.robot.length.min(2.0 * self.robot.half_width) {
             return bad("robot.foot_size", "must be smaller than the stance it stands in".into());
+        }
+        if let Some(side) = self.hold_square() {
+            let room = 0.5 * self.robot.length.min(2.0 * self.robot.half_width);
+            if side >= room {
+                return bad(
+                    "gait.trot_four_feet_square",
+                    format!("{side} m is not inside the middle half of the four feet's stance ({room} m)"),
+                );
+            }
         }
         if self.walks_only() {
             // The square's half diagonal and clearance inside the inradius of the stance's

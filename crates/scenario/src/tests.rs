@@ -104,6 +104,8 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[mpc]\ntrot_zmp_band = 0.0", "mpc.trot_zmp_band"),
         ("[mpc]\ntrot_zmp_band = -inf", "mpc.trot_zmp_band"),
         ("[gait]\nwalk_zmp_square = 0.0", "gait.walk_zmp_square"),
+        ("[gait]\ntrot_four_feet_square = -0.1", "gait.trot_four_feet_square"),
+        ("[gait]\nkind = \"trot\"\ntrot_four_feet_square = 0.3", "gait.trot_four_feet_square"),
         ("[gait]\nwalk_zmp_square = nan", "gait.walk_zmp_square"),
         // half diagonal 0.184 m + clearance 0.01 m against the triangle's 0.188 m inradius
         ("[gait]\nkind = \"walk\"\nwalk_zmp_square = 0.26", "gait.walk_zmp_square"),
@@ -115,18 +117,20 @@ fn non_physical_values_are_refused_with_their_key() {
 }
 
 #[test]
-fn the_walk_zmp_square_serves_plans_that_only_walk() {
+fn the_walk_and_four_feet_squares_serve_plans_of_one_gait() {
     let walk = parse("[gait]\nkind = \"walk\"", &[]).unwrap();
     assert!(walk.walks_only());
     assert_eq!(walk.zmp_square(), WALK_ZMP_SQUARE);
+    assert_eq!(walk.hold_square(), None);
     let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
     assert_eq!(trot.zmp_square(), trot.robot.foot_size);
+    assert_eq!(trot.hold_square(), Some(TROT_FOUR_FEET_SQUARE));
     // a schedule that walks, stands and then trots keeps the point foot's square
     let mixed = "[[command]]\nat = 0.0\ngait = \"walk\"\nvx = 0.05\n[[command]]\nat = 4.0\ngait = \"stand\"\n\
                  [[command]]\nat = 6.0\ngait = \"trot\"\nvx = 0.1\n";
     let mixed = parse(mixed, &[]).unwrap();
     assert!(!mixed.walks_only());
-    assert_eq!(mixed.zmp_square(), mixed.robot.foot_size);
+    assert_eq!((mixed.zmp_square(), mixed.hold_square()), (mixed.robot.foot_size, None));
     // a square too large for a trot-only plan is not checked against the walk's triangle
     assert!(parse("[gait]\nkind = \"trot\"\nwalk_zmp_square = 0.25", &[]).is_ok());
 }

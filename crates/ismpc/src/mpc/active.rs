@@ -6,7 +6,7 @@
 //! at the last sample, `-wz` off it, `wz = 2 / dt^2`); the border variables are the deviations
 //! `e_0..e_{m-1}` of the `m` decision footsteps (`B = P_ue`, `D = P_ee`); the equality row is
 //! the stability constraint (`g`, `h`, its right-hand side `r`); the box rows are the ZMP
-//! squares `|u_i| <= foot_size / 2`; the border rows are the kinematic rows
+//! squares `|u_i| <= h_i` (half sides, [`crate::square_half`]); the border rows are the kinematic rows
 //! `lo - Δf̂_k <= e_k - e_{k-1} <= hi - Δf̂_k` (`K` the first difference). The idle footstep
 //! slots (`k >= m`) are left out: they are zero at the optimum and enter no other row.
 //!
@@ -43,7 +43,6 @@ impl Mpc {
         let c = self.cfg.control_horizon;
         let tk = &self.tick;
         let m = tk.dec.len();
-        let half = 0.5 * self.cfg.foot_size;
         let mut q = self.q_axis(a);
         q.truncate(c + m);
         BorderedQp {
@@ -55,7 +54,7 @@ impl Mpc {
             g: self.g.clone(),
             h: tk.h[..m].to_vec(),
             r: tk.stab_rhs[a],
-            u_bounds: vec![[-half, half]; c],
+            u_bounds: tk.half.iter().map(|&h| [-h, h]).collect(),
             k: DMatrix::from_fn(m, m, |k, j| {
                 if j == k {
                     1.0
