@@ -75,7 +75,10 @@ pub fn square_half(plan: &[FictitiousFoot], t: f64, foot_size: f64, hold_size: O
     let Some(hold) = hold_size else { return 0.5 * foot_size };
     // Samples are `t + i dt` in floating point: a sample meant to fall on a slide's end counts as on it.
     const EPS: f64 = 1e-9;
-    let sliding = plan.iter().skip(1).any(|f| f.move_start - EPS <= t && t <= f.move_end + EPS);
+    // Slides are sorted and do not overlap (plan validated): only the last one started can be on.
+    let rest = plan.get(1..).unwrap_or(&[]);
+    let started = rest.partition_point(|f| f.move_start - EPS <= t);
+    let sliding = started > 0 && t <= rest[started - 1].move_end + EPS;
     0.5 * if sliding { foot_size } else { hold }
 }
 
