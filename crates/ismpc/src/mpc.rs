@@ -613,8 +613,9 @@ impl Mpc {
     /// The feasible set is a product: `|u_i| <= h_i` and the chain
     /// `e_k = sum_{l<=k} d_l`, `d_l in [lo_l, hi_l]` (kinematic rows). Over it the stability row
     /// `sum g_i u_i + sum h_k e_k = sum g_i u_i + sum_l H_l d_l` (`H_l = sum_{k>=l} h_k`, `g_i > 0`)
-    /// spans `[-G + sum_l min(H_l lo_l, H_l hi_l), G + sum_l max(..)]`, `G = sum g_i h_i`; the row's right-hand side is affine in `x_u` with slope
-    /// `s · eta dt / (1 - λ) > 0`, which maps that span to the DCM interval.
+    /// spans `[-G + sum_l min(H_l lo_l, H_l hi_l), G + sum_l max(..)]`, `G = sum g_i h_i`; the
+    /// row's right-hand side is affine in `x_u` with slope `s · eta dt / (1 - λ) > 0`, which maps
+    /// that span to the DCM interval.
     pub fn feasible_dcm(&mut self, input: &MpcInput<'_>) -> Result<[[f64; 2]; 2], MpcError> {
         Self::check_input(input)?;
         self.prepare(input);

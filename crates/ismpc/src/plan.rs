@@ -68,9 +68,9 @@ pub fn weight(plan: &[FictitiousFoot], j: usize, t: f64) -> f64 {
 }
 
 /// Half side of the admissible ZMP square at time `t` (s), m: `foot_size / 2` while the square
-/// slides towards a foot (`move_start_j <= t <= move_end_j` for some `j >= 1`: both ends small, so
-/// that the ZMP, linear between samples, stays in the small square over the whole slide), `hold_size / 2`
-/// while it is held at one (`hold_size` `None`: `foot_size`).
+/// slides towards a foot (`move_start_j <= t <= move_end_j` for some `j >= 1`; both ends small,
+/// so that the ZMP, linear between samples, stays in the small square over the whole slide),
+/// `hold_size / 2` while it is held at one (`hold_size` `None`: `foot_size`).
 pub fn square_half(plan: &[FictitiousFoot], t: f64, foot_size: f64, hold_size: Option<f64>) -> f64 {
     let Some(hold) = hold_size else { return 0.5 * foot_size };
     // Samples are `t + i dt` in floating point: a sample meant to fall on a slide's end counts as on it.

@@ -853,8 +853,9 @@ impl Scenario {
         self.gait.kind == GaitKind::Trot && self.commands.iter().all(|c| c.gait != GaitKind::Walk)
     }
 
-    /// Side of the IS-MPC's ZMP square while held at a fictitious foot, m: `gait.trot_four_feet_square`
-    /// for a plan that only trots ([`Scenario::trots_only`]), else none (the square keeps [`Scenario::zmp_square`]).
+    /// Side of the IS-MPC's ZMP square while held at a fictitious foot, m:
+    /// `gait.trot_four_feet_square` for a plan that only trots ([`Scenario::trots_only`]), else
+    /// none (the square keeps [`Scenario::zmp_square`]).
     pub fn hold_square(&self) -> Option<f64> {
         self.trots_only().then_some(self.gait.trot_four_feet_square)
     }
