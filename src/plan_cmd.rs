@@ -87,13 +87,12 @@ pub struct PlanOutcome {
     pub ticks: Vec<PlanTick>,
     /// Footholds of the final plan touched before the end.
     pub footholds: Vec<quadgait_planner::Foothold>,
-    /// Fictitious feet reached before the end: centre (m).
-    /// Fictitious ZMP squares: centre (m) and yaw (rad).
-    pub squares: Vec<([f64; 2], f64)>,
+    /// Fictitious ZMP squares reached before the end: centre (m), yaw (rad) and the side the square
+    /// has while it is held there (m: the trot's four-feet square where the plan holds it, else the
+    /// sliding side).
+    pub squares: Vec<([f64; 2], f64, f64)>,
     /// The commanded path (x, y; m) of a command schedule, empty without one.
     pub command_path: Vec<[f64; 2]>,
-    /// ZMP square side, m.
-    pub foot_size: f64,
     /// Side of a drawn foothold, m (`robot.foot_size`).
     pub foothold_side: f64,
     /// CoM, ZMP and the admissible square (min, max) sampled every half tick, for the plots.
@@ -114,7 +113,6 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     // so the first one stops the run (mpc.max_failed_ticks is for DART trials).
     cfg.max_failed_ticks = 0;
     let dt = cfg.mpc.dt;
-    let foot_size = cfg.mpc.foot_size;
     let n_ticks = (s.trial.duration / dt).round() as usize;
     if n_ticks == 0 {
         return Err(AppError::Setup {
@@ -191,11 +189,17 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
     }
     let end_t = ticks.len() as f64 * dt;
     let footholds = planner.footholds(end_t);
-    let squares = planner
-        .fictitious_feet()
+    let fict = planner.fictitious_feet();
+    let squares = fict
         .iter()
-        .filter(|f| f.move_end <= end_t + 1e-9)
-        .map(|f| (f.center, planner.yaw_at(f.move_end)))
+        .enumerate()
+        .filter(|(_, f)| f.move_end <= end_t + 1e-9)
+        .map(|(j, f)| {
+            // The middle of the hold: from reaching this centre to the next square's departure.
+            let leave = fict.get(j + 1).map_or(f.move_end, |n| n.move_start);
+            let held = 2.0 * planner.zmp_half(0.5 * (f.move_end + leave.max(f.move_end)));
+            (f.center, planner.yaw_at(f.move_end), held)
+        })
         .collect();
     let (dx, dy) = (last.com[0] - first.com[0], last.com[1] - first.com[1]);
     let yaw_deg = last.yaw.to_degrees();
@@ -242,7 +246,7 @@ pub fn run_plan(s: &Scenario) -> Result<PlanOutcome, AppError> {
         })
         .unwrap_or_default();
     let foothold_side = s.robot.foot_size;
-    Ok(PlanOutcome { summary, ticks, footholds, squares, foot_size, foothold_side, samples, command_path })
+    Ok(PlanOutcome { summary, ticks, footholds, squares, foothold_side, samples, command_path })
 }
 
 fn planner_input(s: &Scenario) -> impl Fn(PlannerError) -> AppError + '_ {
@@ -301,11 +305,7 @@ pub fn plan_plot(o: &PlanOutcome, title: &str) -> viz::PlanPlot {
     viz::PlanPlot {
         title: title.to_string(),
         footholds: footholds.clone(),
-        zmp_squares: o
-            .squares
-            .iter()
-            .map(|&(c, yaw)| viz::ZmpBox { center: c, side: o.foot_size, theta: yaw })
-            .collect(),
+        zmp_squares: o.squares.iter().map(|&(c, yaw, side)| viz::ZmpBox { center: c, side, theta: yaw }).collect(),
         command_path: o.command_path.clone(),
         samples: o.samples.clone(),
         replaced: footholds.iter().zip(&o.footholds).filter(|(_, f)| f.replaced).map(|(v, _)| v.clone()).collect(),
@@ -397,5 +397,32 @@ pub fn cli(scenario: &Path, set: &[String], out: Option<&Path>) -> ExitCode {
                 None => ExitCode::SUCCESS,
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    fn squares(text: &str) -> Vec<f64> {
+        let s = quadgait_scenario::Scenario::from_str_with(text, Path::new("t.toml"), &[]).expect("scenario");
+        let o = super::run_plan(&s).expect("plan");
+        assert!(o.summary.error.is_none(), "{:?}", o.summary.error);
+        o.squares.iter().map(|q| q.2).collect()
+    }
+
+    /// plan_xy.png draws each square at the side it has while held: the trot's four-feet square
+    /// where its four feet stand, the sliding side where no four-feet phase holds it.
+    #[test]
+    fn drawn_squares_take_the_side_they_are_held_at() {
+        let trot = squares("[gait]\nkind = \"trot\"\ntrot_four_feet_square = 0.08\n[trial]\nduration = 3.0");
+        assert!(trot.len() >= 4, "{trot:?}");
+        // Steps of 0.8 s with 0.5 s swings hold every square for 0.3 s, the first for the start's stand.
+        assert!(trot.iter().all(|&side| (side - 0.08).abs() < 1e-12), "{trot:?}");
+        let no_hold = squares(
+            "[gait]\nkind = \"trot\"\nstep_time = 0.5\nswing_time = 0.5\ntrot_four_feet_square = 0.08\n[trial]\nduration = 3.0",
+        );
+        let small = no_hold.iter().filter(|&&side| (side - 0.02).abs() < 1e-12).count();
+        assert!(small >= 3, "squares reached and left at once keep the sliding side: {no_hold:?}");
     }
 }
