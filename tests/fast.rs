@@ -99,3 +99,26 @@ fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
     let (code, s, _) = trial("fast", "trot_phi0", &sets[..1].iter().chain(&sets[2..]).copied().collect::<Vec<_>>());
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the band: {s:#}");
 }
+
+/// The MPC on the full measured state: with the whole-body controller it may start every tick from
+/// the measured CoM position and velocity (gate off, no deadband, `control.feedback_velocity_gain`
+/// 1) once its ZMP stays on the standing diagonal (`mpc.trot_zmp_band`). Without the band the same
+/// 8 s fall: the plan puts its ZMP off the two feet's line, which no contact force can follow, the
+/// body drifts from the plan, and the plan restarted from the drifted body asks for more of it.
+#[test]
+fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_diagonal() {
+    let full = [
+        "control.kind=wbc",
+        "control.feedback_gate=false",
+        "control.feedback_velocity_gain=1",
+        "control.feedback_deadband=0",
+        "trial.duration=8",
+    ];
+    let banded: Vec<&str> = full.iter().copied().chain(["mpc.trot_zmp_band=0.002"]).collect();
+    let (code, s, _) = trial("fast", "trot_phi0", &banded);
+    assert_eq!((code, &s["passed"]), (0, &serde_json::Value::Bool(true)), "{s:#}");
+    assert_eq!(f(&s, "mpc_feedback_ticks"), f(&s, "mpc_ticks"), "every tick fed back: {s:#}");
+    assert_eq!(f(&s, "changed_count"), 0.0, "no foot re-placed: {s:#}");
+    let (code, s, _) = trial("fast", "trot_phi0", &full);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the band: {s:#}");
+}
