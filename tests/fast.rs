@@ -101,10 +101,10 @@ fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
 }
 
 /// The MPC on the full measured state: with the whole-body controller it may start every tick from
-/// the measured CoM position and velocity (gate off, no deadband, `control.feedback_velocity_gain`
-/// 1) once its ZMP stays on the standing diagonal (`mpc.trot_zmp_band`). Without the band the same
-/// 8 s fall: the plan puts its ZMP off the two feet's line, which no contact force can follow, the
-/// body drifts from the plan, and the plan restarted from the drifted body asks for more of it.
+/// the measured CoM position and velocity (gate off, no deadband, a velocity gain of 1) once its
+/// ZMP stays on the standing diagonal (`mpc.trot_zmp_band`). Without the band the same 8 s fall:
+/// the plan puts its ZMP off the two feet's line, which no contact force can follow, the body
+/// drifts from the plan, and the plan restarted from the drifted body asks for more of it.
 #[test]
 fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_diagonal() {
     let full = [

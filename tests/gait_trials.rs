@@ -3,36 +3,24 @@
 //! reads summary.json. The verdict is recomputed here from the raw figures (CoM start/end,
 //! slip, torque) and the plan's distance is checked against the footstep count by hand.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::f;
 use serde_json::Value;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+/// The folder of the trial labelled `label`.
+fn out_dir(label: &str) -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials").join(label)
 }
 
-/// Run `quadgait trial` on a scenario with overrides; (exit code, summary.json).
-fn trial(name: &str, scenario: &str, sets: &[&str]) -> (i32, Value) {
-    let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials").join(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
-    cmd.arg("trial").arg(root().join("scenarios").join(scenario)).arg("--out").arg(&out);
-    for s in sets {
-        cmd.arg("--set").arg(s);
-    }
-    // The tests run trials side by side: planner threads block instead of polling.
-    cmd.arg("--set").arg("runtime.spin_wait=false");
-    let o = cmd.output().expect("run quadgait");
-    let code = o.status.code().unwrap_or(-1);
-    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
-        panic!("{name}: no summary.json ({e}); exit {code}; stderr: {}", String::from_utf8_lossy(&o.stderr))
-    });
-    (code, serde_json::from_str(&text).expect("summary.json is JSON"))
-}
-
-fn f(v: &Value, key: &str) -> f64 {
-    v[key].as_f64().unwrap_or_else(|| panic!("summary.json has no number `{key}`: {v}"))
+/// [`common::trial_in`] of `scenarios/FILE` (named with its `.toml`) into [`out_dir`]`(label)`:
+/// (exit code, summary.json).
+fn trial(label: &str, file: &str, sets: &[&str]) -> (i32, Value) {
+    let stem = file.strip_suffix(".toml").expect("a scenario file name ends in .toml");
+    let (code, s, _) = common::trial_in(&out_dir(label), stem, sets);
+    (code, s)
 }
 
 /// Support-point travel of the plan by hand: `n` steps completed by `t_end`, each moving the
@@ -286,9 +274,7 @@ fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
     assert_eq!(s["passed"], Value::Bool(true), "{s:#}");
     // trial.csv carries the planner's side per tick: its `changed` column counts the same ticks
-    let csv =
-        std::fs::read_to_string(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gait_trials/trot_replace/trial.csv"))
-            .expect("trial.csv");
+    let csv = std::fs::read_to_string(out_dir("trot_replace").join("trial.csv")).expect("trial.csv");
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
     let col = header.iter().position(|h| *h == "changed").expect("changed column");

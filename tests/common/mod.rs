@@ -51,10 +51,15 @@ pub fn trial(group: &str, name: &str, sets: &[&str]) -> (i32, Value, String) {
     static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let out: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(group).join(format!("{name}-{k}"));
-    let _ = std::fs::remove_dir_all(&out);
+    trial_in(&out, name, sets)
+}
+
+/// [`trial`] into the folder `out` (emptied first), for a test that reads the trial's other outputs.
+pub fn trial_in(out: &Path, name: &str, sets: &[&str]) -> (i32, Value, String) {
+    let _ = std::fs::remove_dir_all(out);
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(format!("{name}.toml"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_quadgait"));
-    cmd.arg("trial").arg(&scenario).arg("--out").arg(&out).arg("--set").arg("runtime.spin_wait=false");
+    cmd.arg("trial").arg(&scenario).arg("--out").arg(out).arg("--set").arg("runtime.spin_wait=false");
     for s in sets {
         cmd.arg("--set").arg(s);
     }
