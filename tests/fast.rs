@@ -122,3 +122,19 @@ fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_dia
     let (code, s, _) = trial("fast", "trot_phi0", &full);
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the band: {s:#}");
 }
+
+/// The whole-body controller's speed envelope at every heading (docs/measurements.md: a 0.7 m/s
+/// trot, 0.8 m/s falls at 60 deg): the 0.7 m/s trot at 60 deg, one of the headings that fall at
+/// 0.8, with steps of up to 0.35 m at the speed rule's 0.25 s.
+#[test]
+fn the_wbc_trots_0_7_m_per_s_at_60_deg() {
+    let sets = ["trial.duration=10", "command[0].vx=0.35", "command[0].vy=0.606218", "gait.max_step_length=0.35"];
+    let (code, s, _) = trial("fast", "trot_fast", &sets);
+    assert_eq!(
+        (code, &s["fell"], &s["passed"]),
+        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
+        "{s:#}"
+    );
+    let (vx, vy, _) = last_segment(&s);
+    assert!((vx - 0.35).abs() < 0.035 && (vy - 0.606218).abs() < 0.035, "{vx} {vy}");
+}

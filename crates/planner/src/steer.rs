@@ -38,6 +38,11 @@ use crate::{Gait, PlannerError};
 /// Largest body yaw change per step, rad (π/8, the humanoid IS-MPC's bound).
 pub const MAX_YAW_STEP: f64 = std::f64::consts::FRAC_PI_8;
 
+/// Relative margin over `gait.max_step_length` within which a command is not cut (1e-6: a
+/// command written at the cap to six decimals exceeds it by rounding alone; the step it gives is
+/// then at most 1 ppm longer than the cap).
+pub const CUT_TOLERANCE: f64 = 1e-6;
+
 /// One segment of the command schedule, body frame, from `at` until the next segment's `at`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandSegment {
@@ -227,7 +232,9 @@ impl Steering {
                 let travel = foot_speed * group_count(s.gait) as f64 * step_time;
                 let mut scale: f64 = 1.0;
                 let mut reason = "";
-                if travel > max_step_length {
+                // A command at the cap, written to a few decimals, may exceed it by rounding alone
+                // (0.35, 0.606218 is 0.7000001 m/s): within CUT_TOLERANCE it is not cut.
+                if travel > max_step_length * (1.0 + CUT_TOLERANCE) {
                     scale = max_step_length / travel;
                     reason = "a foot would step farther than gait.max_step_length per cycle";
                 }
@@ -551,6 +558,17 @@ mod tests {
         assert!(steering(&[seg(0.0, Gait::Trot, 0.05, 0.0, 5.0)]).cuts.is_empty());
         assert!(Steering::new(&[seg(0.0, Gait::Stand, 0.0, 0.0, 0.0)], 0.5, TIMING, 0.88, 0.259).is_err());
         assert!(Steering::new(&[seg(1.0, Gait::Trot, 0.0, 0.0, 0.0)], 0.5, TIMING, 0.88, 0.259).is_err());
+    }
+
+    /// Regression: a command written at the speed cap to six decimals was reported cut, "scaled by
+    /// 1.000"; within `CUT_TOLERANCE` of the cap it is walked as given, beyond it cut.
+    #[test]
+    fn a_command_at_the_cap_but_for_rounding_is_not_cut() {
+        let cap = 0.2 / (2.0 * 0.8);
+        assert!(steering(&[seg(0.0, Gait::Trot, cap * (1.0 + 1e-7), 0.0, 0.0)]).cuts.is_empty());
+        let over = steering(&[seg(0.0, Gait::Trot, cap * (1.0 + 1e-4), 0.0, 0.0)]);
+        assert_eq!(over.cuts.len(), 1);
+        assert!((over.segments[0].vx - cap).abs() < 1e-12, "{}", over.segments[0].vx);
     }
 
     /// Straight ahead, the steady trot steps a full `2 v T` per foot and the first step is shorter;
