@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{f, trial, walked};
+use common::{f, trial, walked, with};
 
 /// The last command segment's measured means (m/s, deg/s) and its step time from the summary.
 fn last_segment(s: &serde_json::Value) -> (f64, f64, f64) {
@@ -76,9 +76,7 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
         "{s:#}"
     );
     assert!(f(&s, "peak_joint_torque_nm") < 70.0, "{s:#}");
-    let mut off = sets.to_vec();
-    off.push("wbc.knee_limit=false");
-    let (code, s, _) = trial("fast", "trot_phi0", &off);
+    let (code, s, _) = trial("fast", "trot_phi0", &with(&sets, "wbc.knee_limit=false"));
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the knee bound: {s:#}");
 }
 
@@ -114,8 +112,7 @@ fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_dia
         "control.feedback_deadband=0",
         "trial.duration=8",
     ];
-    let banded: Vec<&str> = full.iter().copied().chain(["mpc.trot_zmp_band=0.002"]).collect();
-    let (code, s, _) = trial("fast", "trot_phi0", &banded);
+    let (code, s, _) = trial("fast", "trot_phi0", &with(&full, "mpc.trot_zmp_band=0.002"));
     assert_eq!((code, &s["passed"]), (0, &serde_json::Value::Bool(true)), "{s:#}");
     assert_eq!(f(&s, "mpc_feedback_ticks"), f(&s, "mpc_ticks"), "every tick fed back: {s:#}");
     assert_eq!(f(&s, "changed_count"), 0.0, "no foot re-placed: {s:#}");

@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::f;
+use common::{f, with};
 use serde_json::Value;
 
 /// The folder of the trial labelled `label`.
@@ -299,9 +299,7 @@ fn a_push_that_toppled_the_trot_is_survived_by_cutting_the_step_short() {
     assert!(f(&s, "steps_cut") >= 1.0, "no step cut: {s:#}");
     assert!(f(&s, "max_tilt_deg") < 20.0, "{s:#}");
     assert_eq!(s["options"]["recovery"]["step_timing"], Value::Bool(true), "recorded in options: {s:#}");
-    let mut off = sets.to_vec();
-    off.push("recovery.step_timing=false");
-    let (_, s0) = trial("trot_push_uncut", "trot_phi0.toml", &off);
+    let (_, s0) = trial("trot_push_uncut", "trot_phi0.toml", &with(&sets, "recovery.step_timing=false"));
     assert_eq!(s0["fell"], Value::Bool(true), "without step timing it falls: {s0:#}");
     assert_eq!(f(&s0, "steps_cut"), 0.0, "{s0:#}");
 }

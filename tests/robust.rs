@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{f, trial, walked};
+use common::{f, trial, walked, with};
 
 fn opt<'a>(s: &'a serde_json::Value, section: &str, key: &str) -> &'a serde_json::Value {
     &s["options"][section][key]
@@ -118,8 +118,7 @@ fn the_walk_takes_a_push_from_behind_on_the_three_feet_square() {
     assert_eq!(code, 0, "{err}\n{s:#}");
     assert_eq!(s["fell"], false, "{s:#}");
     assert_eq!(f(&s["options"], "zmp_square"), 0.1);
-    let point_foot: Vec<&str> = push.iter().copied().chain(["gait.walk_zmp_square=0.02"]).collect();
-    let (code, s, _) = trial("robust", "walk_phi0", &point_foot);
+    let (code, s, _) = trial("robust", "walk_phi0", &with(&push, "gait.walk_zmp_square=0.02"));
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
 }
 
@@ -135,8 +134,7 @@ fn the_trot_takes_a_side_push_in_its_four_feet_phase_below_the_torque_limits() {
     assert_eq!(s["passed"], true, "{s:#}");
     assert!(f(&s, "peak_joint_torque_nm") < 75.0, "{s:#}");
     assert_eq!(f(&s["options"], "four_feet_square"), 0.1);
-    let point_foot: Vec<&str> = push.iter().copied().chain(["gait.trot_four_feet_square=0.02"]).collect();
-    let (_, s, _) = trial("robust", "trot_phi0", &point_foot);
+    let (_, s, _) = trial("robust", "trot_phi0", &with(&push, "gait.trot_four_feet_square=0.02"));
     assert_eq!(s["fell"], false, "{s:#}");
     assert!(f(&s, "peak_joint_torque_nm") >= 79.9, "{s:#}");
     assert_eq!(s["passed"], false, "{s:#}");

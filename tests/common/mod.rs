@@ -71,6 +71,11 @@ pub fn trial_in(out: &Path, name: &str, sets: &[&str]) -> (i32, Value, String) {
     (code, serde_json::from_str(&text).expect("summary.json is JSON"), String::from_utf8_lossy(&o.stderr).to_string())
 }
 
+/// `sets` with `extra` appended: the same trial with one more `--set`.
+pub fn with<'a>(sets: &[&'a str], extra: &'a str) -> Vec<&'a str> {
+    sets.iter().copied().chain([extra]).collect()
+}
+
 /// A number of the summary.
 pub fn f(v: &Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or_else(|| panic!("no number `{key}`: {v:#}"))
