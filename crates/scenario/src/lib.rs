@@ -174,9 +174,9 @@ pub struct Gait {
     /// trot steps keep `robot.foot_size`. Default 0.1. Three standing feet hold a square far
     /// larger than the ideal biped's point foot: ANYmal's triangle has an inradius of about 0.19 m,
     /// and the square sits `walk_zmp_square / sqrt(2) + walk_zmp_clearance` inside every edge. A
-    /// larger square gives the MPC the ZMP room to take a push (its own capture region triples
-    /// from 0.02 to 0.1 m) and holds the swing-time ZMP deeper inside the triangle, at the price
-    /// of more sway (docs/measurements.md, The walk's ZMP square).
+    /// larger square gives the MPC the ZMP room to take a push and holds the swing-time ZMP
+    /// deeper inside the triangle, at the price of more sway (docs/measurements.md, The walk's
+    /// ZMP square).
     pub walk_zmp_square: f64,
     /// Side of a trot's ZMP square while all four feet stand (the square held at a diagonals'
     /// crossing between two swings), m, in a plan that only trots. Default 0.1. During the
