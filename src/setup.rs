@@ -54,12 +54,13 @@ pub fn setup(s: &Scenario) -> Result<Setup, AppError> {
     })
 }
 
-/// The controller's options: `[control]` and `mpc.feedback`, the gait-dependent defaults resolved.
+/// The controller's options: `[control]` and `mpc.feedback`, the gait- and controller-dependent
+/// defaults resolved.
 pub fn control_options(s: &Scenario) -> ControlOptions {
     let c = &s.control;
     let (trot, walk) = (gait_timing(s).trot, gait_timing(s).walk);
     ControlOptions {
-        feedback: s.mpc.feedback,
+        feedback: s.mpc.feedback(c.kind),
         feedback_gain: c.feedback_gain,
         feedback_velocity_gain: c.feedback_velocity_gain,
         feedback_deadband: c.feedback_deadband,

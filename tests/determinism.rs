@@ -3,11 +3,13 @@
 
 use std::path::Path;
 
-/// Summary of a 1.5 s trot with a shove (wall-clock figures removed) and its expected tick count.
-fn short_trot(solve_ahead: bool) -> (serde_json::Value, u64) {
+/// Summary of a 1.5 s trot with a shove under `control.kind` (wall-clock figures removed) and its
+/// expected tick count.
+fn short_trot(kind: &str, solve_ahead: bool) -> (serde_json::Value, u64) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
-    // A 100 N sideways shove early on makes the gated CoM feedback act within 1.5 s.
+    // A 100 N sideways shove early on makes IK + PD's gated CoM feedback act within 1.5 s.
     let sets: Vec<String> = [
+        &format!("control.kind={kind}"),
         "trial.duration=1.5",
         "push.start=0.2",
         "push.duration=0.2",
@@ -38,6 +40,11 @@ fn short_trot(solve_ahead: bool) -> (serde_json::Value, u64) {
     ] {
         assert!(obj.remove(k).is_some(), "summary has no {k}");
     }
+    if let Some(w) = obj.get_mut("wbc").and_then(|w| w.as_object_mut()) {
+        for k in ["solve_us", "dynamics_us"] {
+            assert!(w.remove(k).is_some(), "summary's wbc has no {k}");
+        }
+    }
     (v, ticks)
 }
 
@@ -46,8 +53,19 @@ fn short_trot(solve_ahead: bool) -> (serde_json::Value, u64) {
 /// the same-tick planner's to the QP solver's accuracy (no latency).
 #[test]
 fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
-    let (a, ticks) = short_trot(true);
-    let (b, _) = short_trot(true);
+    same_with_and_without_solving_ahead("ik_pd");
+}
+
+/// The same for the default whole-body controller, whose MPC runs open loop: its own timers are
+/// the only figures that differ between runs.
+#[test]
+fn the_whole_body_controller_is_deterministic_with_the_planner_solving_ahead() {
+    same_with_and_without_solving_ahead("wbc");
+}
+
+fn same_with_and_without_solving_ahead(kind: &str) {
+    let (a, ticks) = short_trot(kind, true);
+    let (b, _) = short_trot(kind, true);
     assert_eq!(a, b);
     assert_eq!(a["mpc_ticks"].as_u64(), Some(ticks));
     assert_eq!(a["fell"], serde_json::Value::Bool(false));
@@ -56,12 +74,12 @@ fn solve_ahead_is_deterministic_and_plans_like_the_same_tick_planner() {
     let qps = |k: &str| a[k].as_u64().unwrap_or_else(|| panic!("{k}"));
     let (act, clar) = (qps("mpc_active_set_qps"), qps("mpc_clarabel_qps"));
     assert!(act >= 9 * clar, "{act} axis QPs from the last active set, {clar} by clarabel");
-    let (local, _) = short_trot(false);
+    let (local, _) = short_trot(kind, false);
     assert_eq!(local["mpc_speculative_ticks"].as_u64(), Some(0));
     let end = |v: &serde_json::Value| -> Vec<f64> {
         v["com_end"].as_array().expect("com_end").iter().map(|x| x.as_f64().expect("number")).collect()
     };
     let d = end(&a).iter().zip(end(&local)).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-    eprintln!("solve ahead vs local: {spec}/{ticks} speculative ticks, CoM end differs by {d:.2e} m");
+    eprintln!("{kind}: solve ahead vs local: {spec}/{ticks} speculative ticks, CoM end differs by {d:.2e} m");
     assert!(d < 1e-6, "CoM end differs by {d} m");
 }

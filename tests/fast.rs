@@ -81,7 +81,7 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
 }
 
 /// Regression: the whole-body controller with the MPC closed on the measured CoM (`mpc.feedback`,
-/// the default) fell at 4.18 s on the seed trot. The ideal biped's ZMP square lets the plan put
+/// then the default) fell at 4.18 s on the seed trot. The ideal biped's ZMP square lets the plan put
 /// its ZMP up to 13.7 mm off the two standing feet's line; the WBC, which makes the contact forces
 /// the plan implies, cannot, so the body drifted off its reference on every diagonal and the fed
 /// back CoM drove the plan further out. With `mpc.trot_zmp_band` the plan keeps its ZMP within
@@ -89,7 +89,7 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
 #[test]
 fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
     // On the seed's plan (the point foot's square in the four-feet phases too), where the fall showed.
-    let sets = ["control.kind=wbc", "mpc.trot_zmp_band=0.0034", "trial.duration=6", "gait.trot_four_feet_square=0.02"];
+    let sets = ["mpc.feedback=true", "mpc.trot_zmp_band=0.0034", "trial.duration=6", "gait.trot_four_feet_square=0.02"];
     let (code, s, _) = trial("fast", "trot_phi0", &sets);
     assert_eq!((code, &s["passed"]), (0, &serde_json::Value::Bool(true)), "{s:#}");
     assert!(f(&s, "mpc_feedback_ticks") > 100.0, "the MPC must be fed back: {s:#}");
@@ -106,7 +106,7 @@ fn wbc_with_the_mpc_fed_back_trots_once_the_zmp_stays_on_the_diagonal() {
 #[test]
 fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_diagonal() {
     let full = [
-        "control.kind=wbc",
+        "mpc.feedback=true",
         "control.feedback_gate=false",
         "control.feedback_velocity_gain=1",
         "control.feedback_deadband=0",

@@ -23,6 +23,13 @@ fn trial(label: &str, file: &str, sets: &[&str]) -> (i32, Value) {
     (code, s)
 }
 
+/// `sets` under the comparison controller, IK + PD with the MPC fed back (`control.kind = "ik_pd"`):
+/// the regressions below pin bugs of that loop (its IK, its joint PD, the CoM feedback gate, step
+/// timing on the measured DCM), which the default whole-body controller, open loop, does not run.
+fn ik_pd<'a>(sets: &[&'a str]) -> Vec<&'a str> {
+    with(sets, "control.kind=ik_pd")
+}
+
 /// Support-point travel of the plan by hand: `n` steps completed by `t_end`, each moving the
 /// support point by step_length / 2 (trot: two of four feet) or step_length / 4 (walk: one foot).
 fn hand_plan_distance(walk: bool, step_length: f64, duration: f64, step_time: f64) -> f64 {
@@ -126,12 +133,15 @@ fn trot_at_60_and_minus_135_deg_walks_20_s() {
 /// trots slid 2.1-2.7 cm). The foot now stops where it lands.
 #[test]
 fn trot_at_120_deg_lands_early_without_sliding() {
-    let (c, s) = trial("trot_h120", "trot_phi0.toml", &["gait.heading_deg=120.0"]);
+    let (c, s) = trial("trot_h120", "trot_phi0.toml", &ik_pd(&["gait.heading_deg=120.0"]));
     check_realizable("trot_h120", c, &s, false, 0.15, 120.0);
     assert!(f(&s, "max_foot_slip_m") < 0.012, "slip {}", f(&s, "max_foot_slip_m"));
     // The same trial dragging the early foot on (the old behaviour) slides past the 2 cm limit.
-    let (_, off) =
-        trial("trot_h120_dragged", "trot_phi0.toml", &["gait.heading_deg=120.0", "control.early_touchdown=false"]);
+    let (_, off) = trial(
+        "trot_h120_dragged",
+        "trot_phi0.toml",
+        &ik_pd(&["gait.heading_deg=120.0", "control.early_touchdown=false"]),
+    );
     assert!(f(&off, "max_foot_slip_m") > 0.015, "slip without the stop {}", f(&off, "max_foot_slip_m"));
 }
 
@@ -140,11 +150,11 @@ fn trot_at_120_deg_lands_early_without_sliding() {
 /// the cut lifted the same trial fails.
 #[test]
 fn a_step_beyond_the_trots_reach_is_cut_to_it_and_walks() {
-    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.30"];
+    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.30", "control.kind=ik_pd"];
     let (c, s) = trial("trot_h90_long", "trot_phi0.toml", &sets);
     check_realizable("trot_h90_long", c, &s, false, 0.20, 90.0);
     assert_eq!((f(&s, "step_length_m"), f(&s, "requested_step_length_m")), (0.20, 0.30));
-    let (_, uncut) = trial("trot_h90_long_uncut", "trot_phi0.toml", &[sets[0], sets[1], "gait.max_step_length=0.30"]);
+    let (_, uncut) = trial("trot_h90_long_uncut", "trot_phi0.toml", &with(&sets, "gait.max_step_length=0.30"));
     assert_eq!(uncut["passed"], false, "{uncut:#}");
 }
 
@@ -155,12 +165,9 @@ fn a_step_beyond_the_trots_reach_is_cut_to_it_and_walks() {
 /// where the foot stands and that trot walks; it stays opt-in (pushes fare worse with it).
 #[test]
 fn with_swing_from_measured_an_early_foot_lifts_off_from_where_it_stands() {
-    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.25", "gait.max_step_length=0.25"];
-    let (c, s) = trial(
-        "trot_h90_025_from_measured",
-        "trot_phi0.toml",
-        &[sets[0], sets[1], sets[2], "control.swing_from_measured=true"],
-    );
+    let sets = ["gait.heading_deg=90.0", "gait.step_length=0.25", "gait.max_step_length=0.25", "control.kind=ik_pd"];
+    let (c, s) =
+        trial("trot_h90_025_from_measured", "trot_phi0.toml", &with(&sets, "control.swing_from_measured=true"));
     check_realizable("trot_h90_025_from_measured", c, &s, false, 0.25, 90.0);
     assert!(f(&s, "peak_joint_torque_nm") < 65.0, "peak {}", f(&s, "peak_joint_torque_nm"));
     let (_, planned) = trial("trot_h90_025", "trot_phi0.toml", &sets);
@@ -175,20 +182,20 @@ fn with_swing_from_measured_an_early_foot_lifts_off_from_where_it_stands() {
 /// heading. The gate now opens for the phase's last 0.2 s (all of a shorter one).
 #[test]
 fn the_feedback_gate_follows_the_step_time() {
-    let (c, s) = trial("trot_h120_step06", "trot_phi0.toml", &["gait.heading_deg=120.0", "gait.step_time=0.6"]);
+    let (c, s) = trial("trot_h120_step06", "trot_phi0.toml", &ik_pd(&["gait.heading_deg=120.0", "gait.step_time=0.6"]));
     check_realizable_timed("trot_h120_step06", c, &s, false, 0.15, 120.0, 0.6);
-    let (c, s) = trial("trot_h30_step10", "trot_phi0.toml", &["gait.heading_deg=30.0", "gait.step_time=1.0"]);
+    let (c, s) = trial("trot_h30_step10", "trot_phi0.toml", &ik_pd(&["gait.heading_deg=30.0", "gait.step_time=1.0"]));
     check_realizable_timed("trot_h30_step10", c, &s, false, 0.15, 30.0, 1.0);
     // The fixed gate's failure, on the seed's plan (the four-feet square hides it).
     let (_, fixed) = trial(
         "trot_h30_step10_settle01",
         "trot_phi0.toml",
-        &[
+        &ik_pd(&[
             "gait.heading_deg=30.0",
             "gait.step_time=1.0",
             "control.feedback_settle=0.1",
             "gait.trot_four_feet_square=0.02",
-        ],
+        ]),
     );
     assert_eq!(fixed["passed"], Value::Bool(false), "{fixed:#}");
 }
@@ -199,7 +206,7 @@ fn the_feedback_gate_follows_the_step_time() {
 /// reference). At the default 3e-4 the trial passes; the old damping must still saturate.
 #[test]
 fn walk_at_300_deg_with_long_steps_keeps_its_knees_under_the_limit() {
-    let sets = ["gait.heading_deg=300.0", "gait.step_length=0.15"];
+    let sets = ["gait.heading_deg=300.0", "gait.step_length=0.15", "control.kind=ik_pd"];
     let (c, s) = trial("walk_h300", "walk_phi0.toml", &sets);
     check_realizable("walk_h300", c, &s, true, 0.15, -60.0);
     assert!(f(&s, "peak_joint_torque_nm") < 70.0, "peak {}", f(&s, "peak_joint_torque_nm"));
@@ -207,7 +214,7 @@ fn walk_at_300_deg_with_long_steps_keeps_its_knees_under_the_limit() {
     // contact point slid 5.7 mm (measured); slip counted as centre travel was the sweeps' edge.
     let (slip, travel) = (f(&s, "max_foot_slip_m"), f(&s, "max_foot_travel_m"));
     assert!(travel > slip + 0.008, "slip {slip} m, centre travel {travel} m");
-    let (_, old) = trial("walk_h300_lambda1e-4", "walk_phi0.toml", &[sets[0], sets[1], "control.ik_damping=1e-4"]);
+    let (_, old) = trial("walk_h300_lambda1e-4", "walk_phi0.toml", &with(&sets, "control.ik_damping=1e-4"));
     assert!(f(&old, "peak_joint_torque_nm") >= 79.9, "peak at 1e-4 {}", f(&old, "peak_joint_torque_nm"));
     assert_eq!(old["peak_joint_torque_joint"], "RF_KFE", "{old:#}");
 }
@@ -235,9 +242,9 @@ fn walk_phi45_walks_20_s() {
 /// the robot standing on a diagonal); the default clearance keeps three feet down.
 #[test]
 fn walk_keeps_three_feet_down_with_its_zmp_square_clear_of_the_triangle_edges() {
-    let (code, s) = trial("walk45_support", "walk_phi45.toml", &["trial.duration=6"]);
+    let (code, s) = trial("walk45_support", "walk_phi45.toml", &ik_pd(&["trial.duration=6"]));
     let (code0, s0) =
-        trial("walk45_support_edge", "walk_phi45.toml", &["trial.duration=6", "gait.walk_zmp_clearance=0"]);
+        trial("walk45_support_edge", "walk_phi45.toml", &ik_pd(&["trial.duration=6", "gait.walk_zmp_clearance=0"]));
     assert_eq!((code, code0), (0, 0), "both walk 6 s: {s} {s0}");
     let (lost, lost0) = (f(&s, "support_lost_ticks"), f(&s0, "support_lost_ticks"));
     assert!(lost <= 30.0, "default clearance: support lost on {lost} ticks");
@@ -267,8 +274,8 @@ fn hard_sideways_shove_while_trotting_topples_it() {
 fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
     // The scenario keeps the seed's point-foot square in the four-feet phases (the default
     // `gait.trot_four_feet_square` takes this push without a replacement).
-    let (c, s) =
-        trial("trot_replace", "trot_phi0_disturb_05.toml", &["disturbance.accel=[0.0, 2.75]", "trial.duration=8.0"]);
+    let sets = ["disturbance.accel=[0.0, 2.75]", "trial.duration=8.0"];
+    let (c, s) = trial("trot_replace", "trot_phi0_disturb_05.toml", &ik_pd(&sets));
     assert_eq!(c, 0, "{s:#}");
     assert!(f(&s, "changed_count") >= 1.0, "no foot replacement: {s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
@@ -290,7 +297,13 @@ fn a_push_that_raises_changed_re_places_the_feet_and_the_trot_walks_on() {
 /// the verdict's 20 mm in no trial of the push map), so only the verdict's fall criterion is asked.
 #[test]
 fn a_push_that_toppled_the_trot_is_survived_by_cutting_the_step_short() {
-    let sets = ["push.start=6.3", "push.duration=0.1", "push.force=[-400.0, 0.0, 0.0]", "trial.duration=12.0"];
+    let sets = [
+        "push.start=6.3",
+        "push.duration=0.1",
+        "push.force=[-400.0, 0.0, 0.0]",
+        "trial.duration=12.0",
+        "control.kind=ik_pd",
+    ];
     let (c, s) = trial("trot_push_cut", "trot_phi0.toml", &sets);
     assert_eq!(c, 0, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
@@ -312,7 +325,7 @@ fn a_push_that_toppled_the_trot_is_survived_by_cutting_the_step_short() {
 #[test]
 fn a_sideways_push_leaves_the_trot_its_stance_shape() {
     let sets = ["push.start=5.0", "push.duration=0.3", "push.force=[0.0, 100.0, 0.0]", "trial.duration=14.0"];
-    let (c, s) = trial("trot_push_shape", "trot_phi0.toml", &sets);
+    let (c, s) = trial("trot_push_shape", "trot_phi0.toml", &ik_pd(&sets));
     assert_eq!(c, 0, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
     assert_eq!(s["passed"], Value::Bool(true), "{s:#}");
@@ -331,13 +344,13 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
         "trot_phi0.toml",
         // Without step timing, which answers an infeasible QP by cutting steps (it then falls instead),
         // and on the seed's plan (the four-feet square keeps this QP feasible).
-        &[
+        &ik_pd(&[
             "trial.duration=8.0",
             "mpc.project_dcm=false",
             "control.feedback_velocity_gain=1",
             "recovery.step_timing=false",
             "gait.trot_four_feet_square=0.02",
-        ],
+        ]),
     );
     assert_eq!(c, 1, "{s:#}");
     assert_eq!(s["fell"], Value::Bool(false), "{s:#}");
@@ -355,17 +368,23 @@ fn planner_failure_mid_trial_is_exit_1_with_a_summary_not_exit_2() {
 #[test]
 fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
     // summary.json of 17e8bbf (before the move), `quadgait trial scenarios/X.toml`.
-    // Both with the squares they then had (the point foot's; `gait.walk_zmp_square` and
+    // Both under the controller then the default (IK + PD) and with the squares they then had (the point foot's; `gait.walk_zmp_square` and
     // `gait.trot_four_feet_square` came later).
     let pins = [
         (
             "trot_phi0",
-            &["gait.trot_four_feet_square=0.02"][..],
+            &["gait.trot_four_feet_square=0.02", "control.kind=ik_pd"][..],
             1.8127119703771164,
             -0.7988852077746018,
             40.229389609340785,
         ),
-        ("walk_phi0", &["gait.walk_zmp_square=0.02"][..], 0.9602027006366448, 0.6127802748653526, 41.874580437108015),
+        (
+            "walk_phi0",
+            &["gait.walk_zmp_square=0.02", "control.kind=ik_pd"][..],
+            0.9602027006366448,
+            0.6127802748653526,
+            41.874580437108015,
+        ),
     ];
     for (name, sets, distance, heading, peak) in pins {
         let (c, s) = trial(&format!("{name}_pinned"), &format!("{name}.toml"), sets);
@@ -379,20 +398,28 @@ fn default_trot_and_walk_keep_their_figures_across_the_restructuring() {
     }
 }
 
-/// The torque-level whole-body controller (`control.kind = "wbc"`) walks the default trot and the
-/// walk on the planner's open-loop references (`mpc.feedback = false`; with the gated feedback the
-/// trot falls unless `mpc.trot_zmp_band` is set, tests/fast.rs), more level than the IK + PD: roll
-/// and pitch below 1 deg.
+/// The default controller is the torque-level whole-body QP (`control.kind = "wbc"`) on the
+/// planner's open-loop references (`mpc.feedback` unset: off under the WBC; with the gated
+/// feedback the trot falls unless `mpc.trot_zmp_band` is set, tests/fast.rs). It walks the default
+/// trot and walk more level than IK + PD (roll and pitch below 1 deg, IK + PD's trot 3.65 deg), and
+/// summary.json's `options` says which controller and loop ran.
 #[test]
-fn the_whole_body_controller_walks_the_open_loop_plan() {
+fn the_default_whole_body_controller_walks_the_open_loop_plan() {
     for (name, scenario, walk, step) in
         [("wbc_trot", "trot_phi0.toml", false, 0.15), ("wbc_walk", "walk_phi0.toml", true, 0.10)]
     {
-        let (c, s) = trial(name, scenario, &["control.kind=wbc", "mpc.feedback=false"]);
+        let (c, s) = trial(name, scenario, &[]);
         check_realizable(name, c, &s, walk, step, 0.0);
         assert!(f(&s, "max_tilt_deg") < 1.0, "{name}: tilt {}", f(&s, "max_tilt_deg"));
         assert!(s["options"]["control"]["wbc"].is_object(), "{name}: the options record the WBC's settings");
+        assert_eq!(s["options"]["control"]["feedback"], Value::Bool(false), "{name}: open loop: {s:#}");
+        assert_eq!(f(&s, "mpc_feedback_ticks"), 0.0, "{name}: {s:#}");
     }
+    // IK + PD's default loop is closed on the measured CoM.
+    let (_, s) = trial("ik_pd_trot_short", "trot_phi0.toml", &ik_pd(&["trial.duration=3"]));
+    assert_eq!(s["options"]["control"]["feedback"], Value::Bool(true), "{s:#}");
+    assert!(s["options"]["control"]["wbc"].is_null(), "{s:#}");
+    assert!(f(&s, "mpc_feedback_ticks") > 0.0, "{s:#}");
 }
 
 /// Faster than the IK + PD can go: with 0.3 s steps of 0.25 m (0.40 m/s) the IK + PD trot saturates
@@ -400,14 +427,7 @@ fn the_whole_body_controller_walks_the_open_loop_plan() {
 /// open-loop plan its 20 s within the verdict.
 #[test]
 fn the_whole_body_controller_trots_at_0_4_m_per_s() {
-    let sets = [
-        "control.kind=wbc",
-        "mpc.feedback=false",
-        "gait.step_time=0.3",
-        "gait.swing_time=0.25",
-        "gait.step_length=0.25",
-        "gait.max_step_length=0.4",
-    ];
+    let sets = ["gait.step_time=0.3", "gait.swing_time=0.25", "gait.step_length=0.25", "gait.max_step_length=0.4"];
     let (c, s) = trial("wbc_trot_fast", "trot_phi0.toml", &sets);
     check_realizable_timed("wbc_trot_fast", c, &s, false, 0.25, 0.0, 0.3);
     assert!(f(&s, "distance_m") / 20.0 > 0.38, "{s:#}");

@@ -262,7 +262,7 @@ fn every_shipped_sweep_loads_with_its_independent_trial_count() {
         assert_eq!(pm.impulses, [10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
         assert_eq!((pm.duration, pm.target_ns), (0.1, Some(target)));
         assert_eq!(sw.trials.len(), 192);
-        assert!(sw.trials.iter().all(|t| t.set[0] == "trial.duration=12"), "{name}");
+        assert!(sw.trials.iter().all(|t| t.set[..2] == ["trial.duration=12", "control.kind=ik_pd"]), "{name}");
     }
 }
 

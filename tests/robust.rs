@@ -108,12 +108,19 @@ fn trot_friction_low_trots_at_friction_0_35() {
 }
 
 /// The walk's ZMP square (`gait.walk_zmp_square`, 0.1 m by default) against the ideal biped's 2 cm
-/// foot: 20 N s from behind (200 N for 0.1 s) at 6.1 s, in the right hind foot's swing. With the
-/// three-feet square the MPC moves its ZMP and steps to take the push; with the point foot's
+/// foot: 20 N s from behind (200 N for 0.1 s) at 6.1 s, in the right hind foot's swing, under IK + PD
+/// with the MPC fed back (the push maps' controller). With the three-feet square the MPC moves its
+/// ZMP and steps to take the push; with the point foot's
 /// square it falls (at 10.7 s; docs/measurements.md, The walk's ZMP square).
 #[test]
 fn the_walk_takes_a_push_from_behind_on_the_three_feet_square() {
-    let push = ["trial.duration=12", "push.start=6.1", "push.duration=0.1", "push.force=[-200.0,0.0,0.0]"];
+    let push = [
+        "trial.duration=12",
+        "push.start=6.1",
+        "push.duration=0.1",
+        "push.force=[-200.0,0.0,0.0]",
+        "control.kind=ik_pd",
+    ];
     let (code, s, err) = trial("robust", "walk_phi0", &push);
     assert_eq!(code, 0, "{err}\n{s:#}");
     assert_eq!(s["fell"], false, "{s:#}");
@@ -123,12 +130,18 @@ fn the_walk_takes_a_push_from_behind_on_the_three_feet_square() {
 }
 
 /// The trot's four-feet square (`gait.trot_four_feet_square`, 0.1 m by default): 20 N s from the
-/// side (200 N for 0.1 s) at 6.7 s, at the end of a swing, is taken in the four-feet phase that
-/// follows with the joints below their limits; with the point foot's square all through, a joint
+/// side (200 N for 0.1 s) at 6.7 s, at the end of a swing, is taken by IK + PD, fed back, in the
+/// four-feet phase that follows with the joints below their limits; with the point foot's square all through, a joint
 /// hits its 80 N m limit (docs/measurements.md, The trot's four-feet square).
 #[test]
 fn the_trot_takes_a_side_push_in_its_four_feet_phase_below_the_torque_limits() {
-    let push = ["trial.duration=12", "push.start=6.7", "push.duration=0.1", "push.force=[0.0,200.0,0.0]"];
+    let push = [
+        "trial.duration=12",
+        "push.start=6.7",
+        "push.duration=0.1",
+        "push.force=[0.0,200.0,0.0]",
+        "control.kind=ik_pd",
+    ];
     let (code, s, err) = trial("robust", "trot_phi0", &push);
     assert_eq!(code, 0, "{err}\n{s:#}");
     assert_eq!(s["passed"], true, "{s:#}");

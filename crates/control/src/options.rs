@@ -37,8 +37,8 @@ pub enum ControlError {
 /// `mpc.feedback`), and summary.json's `options` records them as they ran.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ControlOptions {
-    /// Feed the measured CoM back into the planner (`mpc.feedback`, default true); off, the
-    /// planner runs open loop on its own LIP and only the whole-body tracking sees the robot.
+    /// Feed the measured CoM back into the planner (`mpc.feedback`, default: on for `ik_pd`, off for
+    /// `wbc`); off, the planner runs open loop on its own LIP and only the tracking sees the robot.
     pub feedback: bool,
     /// Weight α of the position error fed back: the planner gets
     /// `c_fb = c_own + α · dz(c_measured − c_own)` per axis (`control.feedback_gain`, default 1).
@@ -87,6 +87,8 @@ pub struct ControlOptions {
     pub kd: f64,
 }
 
+/// IK + PD's options (`wbc` None) with the MPC fed back, at the scenario keys' defaults; the
+/// application builds the options from the scenario (`quadgait::setup::control_options`).
 impl Default for ControlOptions {
     fn default() -> Self {
         ControlOptions {

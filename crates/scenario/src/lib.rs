@@ -292,8 +292,11 @@ pub struct Mpc {
     pub tail: Tail,
     /// Enforce the stability constraint (turning it off is for experiments only).
     pub stability_constraint: bool,
-    /// In a DART trial, feed the measured CoM back to the MPC every tick.
-    pub feedback: bool,
+    /// In a DART trial, feed the measured CoM back to the MPC (through `[control]`'s gate and
+    /// deadbands). Default: off under `control.kind = "wbc"`, whose stance takes a push the plan
+    /// never hears of, and on under `"ik_pd"`, whose joint PD would pull a pushed body back to an
+    /// unchanged plan; see [`Mpc::feedback`].
+    pub feedback: Option<bool>,
     /// Move a CoM state the QP cannot capture (its DCM outside the feasible interval) to the
     /// interval, shrunk by `mpc.dcm_margin`, by changing its velocity (IS-MPC's feasibility
     /// region); off: such a state makes the QP infeasible.
@@ -311,6 +314,13 @@ pub struct Mpc {
     pub trot_zmp_band: Option<f64>,
 }
 
+impl Mpc {
+    /// [`Mpc::feedback`] with the controller's default when unset: on for `ik_pd`, off for `wbc`.
+    pub fn feedback(&self, kind: ControllerKind) -> bool {
+        self.feedback.unwrap_or(kind == ControllerKind::IkPd)
+    }
+}
+
 impl Default for Mpc {
     fn default() -> Self {
         Mpc {
@@ -321,7 +331,7 @@ impl Default for Mpc {
             beta: None,
             tail: Tail::Truncated,
             stability_constraint: true,
-            feedback: true,
+            feedback: None,
             project_dcm: true,
             dcm_margin: 0.005,
             max_failed_ticks: 20,
@@ -512,10 +522,10 @@ impl Sensing {
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// Whole-body IK to joint angles, joint PD plus the stance contacts' feedforward.
-    #[default]
     IkPd,
-    /// Torque-level whole-body control: a QP per physics step on DART's dynamics (the IK's joint
-    /// angles only as its posture target).
+    /// Torque-level whole-body control: a QP every `wbc.steps_per_solve` physics steps on DART's
+    /// dynamics (the IK's joint angles only as its posture target). The default.
+    #[default]
     Wbc,
 }
 
@@ -523,8 +533,9 @@ pub enum ControllerKind {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
-    /// `ik_pd` (default) or `wbc` (a torque-level whole-body QP every `wbc.steps_per_solve`
-    /// physics steps; its scenarios run the MPC open loop, `mpc.feedback = false`).
+    /// `wbc` (default: a torque-level whole-body QP every `wbc.steps_per_solve` physics steps,
+    /// the MPC open loop unless `mpc.feedback` is set) or `ik_pd` (IK, joint PD and the contacts'
+    /// feedforward, the MPC fed back unless `mpc.feedback = false`).
     pub kind: ControllerKind,
     /// Joint stiffness, N m/rad.
     pub kp: f64,
@@ -566,7 +577,7 @@ pub struct Control {
 impl Default for Control {
     fn default() -> Self {
         Control {
-            kind: ControllerKind::IkPd,
+            kind: ControllerKind::Wbc,
             kp: 300.0,
             kd: 10.0,
             ik_damping: 3e-4,

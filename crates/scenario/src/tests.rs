@@ -14,6 +14,21 @@ fn empty_file_is_a_standing_scenario_with_defaults() {
     assert_eq!(s.robot.urdf, None);
 }
 
+/// The default controller is the WBC on an open-loop plan; IK + PD's default loop is closed; a set
+/// `mpc.feedback` wins under either.
+#[test]
+fn the_mpc_feedback_default_follows_the_controller() {
+    let d = parse("", &[]).unwrap();
+    assert_eq!(d.control.kind, ControllerKind::Wbc);
+    assert!(!d.mpc.feedback(d.control.kind));
+    let ik = parse("[control]\nkind = \"ik_pd\"", &[]).unwrap();
+    assert!(ik.mpc.feedback(ik.control.kind));
+    for (kind, on) in [("wbc", true), ("ik_pd", false)] {
+        let s = parse("", &[&format!("control.kind={kind}"), &format!("mpc.feedback={on}")]).unwrap();
+        assert_eq!(s.mpc.feedback(s.control.kind), on, "{kind}");
+    }
+}
+
 #[test]
 fn gait_dependent_defaults_follow_the_seed() {
     let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
