@@ -48,7 +48,8 @@ pub struct GaitRun {
     pub planner_wait_s: f64,
     /// The open-loop plan's CoM at every tick, world frame (the plan figures).
     pub plan_com: Vec<[f64; 3]>,
-    /// Wall time of the open-loop reference run, s.
+    /// Wall time of the open-loop reference run, s (about 0 when the loop's planner ran open loop
+    /// and its own references are the plan's).
     pub reference_run_wall_s: f64,
     /// The planned footholds until the trial's end, world frame.
     pub footholds: Vec<TrialFoothold>,
@@ -449,9 +450,14 @@ pub fn run_gait(sim: &mut Sim, start: RobotState, inp: &GaitInputs<'_>) -> Resul
         (outcome, ctrl, *stage)
     };
     let w0 = Instant::now();
-    let ticks = ctrl.log.len();
-    let mut plan_com = open_loop_com(inp.planner, map, ticks + 1)?;
-    plan_com.truncate(ticks + 1);
+    let plan_com = if inp.control.feedback {
+        let ticks = ctrl.log.len();
+        let mut plan_com = open_loop_com(inp.planner, map, ticks + 1)?;
+        plan_com.truncate(ticks + 1);
+        plan_com
+    } else {
+        loop_plan_com(&ctrl.log)
+    };
     let reference_run_wall_s = w0.elapsed().as_secs_f64();
     let footholds = stage
         .planner()
@@ -514,6 +520,14 @@ fn run_threaded(
         let (outcome, ctrl) = run?;
         Ok((outcome, ctrl, stage?))
     })
+}
+
+/// The open-loop plan's CoM at every tick from the loop's own log, when the loop's planner ran open
+/// loop (`mpc.feedback` off): then it is the reference run, tick for tick (its QPs solved ahead on
+/// the planner thread agree with a fresh solve to the solver's tolerance), so a second run would
+/// only repeat it. Each tick's reference, then the last tick's prediction for the next tick.
+fn loop_plan_com(log: &[TickLog]) -> Vec<[f64; 3]> {
+    log.iter().map(|l| l.com_ref).chain(log.last().map(|l| l.com_predicted)).collect()
 }
 
 /// The planner run open loop (its own LIP) for `ticks` MPC ticks: the CoM reference at each tick

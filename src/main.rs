@@ -30,6 +30,10 @@ enum Command {
         /// Also write the controller's per-tick log (CSV) to this file (gait trials).
         #[arg(long, value_name = "FILE")]
         tick_log: Option<PathBuf>,
+        /// Leave out snapshots.png (replay.html is still written): a sweep's trials run so, the
+        /// strip's software rendering costing about 2 % of a 20 s trial's CPU.
+        #[arg(long)]
+        no_snapshots: bool,
     },
     /// Run many trials of one scenario (a sweep file: base, set, [grid] or [[case]]); or list them
     /// as shell commands (--list), or gather the results of runs elsewhere (--collect).
@@ -93,9 +97,17 @@ fn default_out(scenario: &Path) -> PathBuf {
     Path::new("out").join(stem)
 }
 
-fn run_trial(scenario: &Path, set: &[String], out: Option<PathBuf>, tick_log: Option<&Path>) -> Result<bool, AppError> {
+fn run_trial(
+    scenario: &Path,
+    set: &[String],
+    out: Option<PathBuf>,
+    tick_log: Option<&Path>,
+    snapshots: bool,
+) -> Result<bool, AppError> {
     let out = out.unwrap_or_else(|| default_out(scenario));
-    let outcome = quadgait::run::run_scenario(scenario, set, &out, tick_log, Some(&quadgait::replay::write_visuals))?;
+    let hook: quadgait::run::ReplayHook =
+        if snapshots { &quadgait::replay::write_visuals } else { &quadgait::replay::write_replay };
+    let outcome = quadgait::run::run_scenario(scenario, set, &out, tick_log, Some(hook))?;
     let s = &outcome.summary.trial;
     match (&s.fall_time_s, &s.fall_reason) {
         (Some(t), Some(why)) => {
@@ -198,7 +210,9 @@ fn run_cli() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Trial { scenario, set, out, tick_log } => run_trial(&scenario, &set, out, tick_log.as_deref()),
+        Command::Trial { scenario, set, out, tick_log, no_snapshots } => {
+            run_trial(&scenario, &set, out, tick_log.as_deref(), !no_snapshots)
+        }
         Command::Plan { scenario, set, out } => return quadgait::plan_cmd::cli(&scenario, &set, out.as_deref()),
         Command::Bench { scenario, runs, set, gait, gait_only } => {
             quadgait::bench::run_bench(scenario, runs, &set, gait, gait_only).map(|()| false)

@@ -146,6 +146,21 @@ fn viz_err(path: &Path) -> impl FnOnce(viz::VizError) -> AppError + '_ {
 
 /// The replay hook: `dir/replay.html` and `dir/snapshots.png` of a trial.
 pub fn write_visuals(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Result<(), AppError> {
+    let data = write_replay_data(outcome, robot, dir)?;
+    let png = dir.join("snapshots.png");
+    let ((c, r), (w, h)) = (SNAPSHOT_GRID, SNAPSHOT_SIZE);
+    viz::render_snapshots(&png, &data, c, r, w, h).map_err(viz_err(&png))?;
+    Ok(())
+}
+
+/// replay.html alone, no snapshot strip (`quadgait trial --no-snapshots`, a sweep's trials).
+pub fn write_replay(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Result<(), AppError> {
+    write_replay_data(outcome, robot, dir).map(|_| ())
+}
+
+/// Writes `dir`/replay.html and returns the replay's data, titled with the folder's name and the
+/// trial's end.
+fn write_replay_data(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Result<viz::ReplayData, AppError> {
     let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let s = &outcome.summary.trial;
     let verdict = match s.fall_time_s {
@@ -155,10 +170,7 @@ pub fn write_visuals(outcome: &TrialOutcome, robot: &Robot, dir: &Path) -> Resul
     let data = replay_data(outcome, robot, &format!("{name}: {verdict}"))?;
     let html = dir.join("replay.html");
     viz::write_replay_html(&html, &data).map_err(viz_err(&html))?;
-    let png = dir.join("snapshots.png");
-    let ((c, r), (w, h)) = (SNAPSHOT_GRID, SNAPSHOT_SIZE);
-    viz::render_snapshots(&png, &data, c, r, w, h).map_err(viz_err(&png))?;
-    Ok(())
+    Ok(data)
 }
 
 #[cfg(test)]

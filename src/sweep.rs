@@ -533,12 +533,13 @@ impl Sweep {
 pub const SHARE_CORES_SET: &str = "runtime.spin_wait=false";
 
 /// The arguments (after the binary) of trial `t`'s process, writing into `dir`:
-/// `trial BASE --set KEY=VALUE... --out DIR`, then `--set runtime.spin_wait=false`
-/// when `share_cores` (several trials at once: their planner threads block instead
-/// of polling; a thread-layout key that changes wall times, not figures).
+/// `trial BASE --no-snapshots --set KEY=VALUE... --out DIR`, then `--set
+/// runtime.spin_wait=false` when `share_cores` (several trials at once: their planner
+/// threads block instead of polling; a thread-layout key that changes wall times, not
+/// figures). A trial of a sweep writes replay.html but no snapshot strip.
 /// The direct run spawns exactly these, and `--list` prints exactly these.
 pub fn trial_args(base: &Path, t: &TrialSpec, dir: &Path, share_cores: bool) -> Vec<OsString> {
-    let mut args: Vec<OsString> = vec!["trial".into(), base.into()];
+    let mut args: Vec<OsString> = vec!["trial".into(), base.into(), "--no-snapshots".into()];
     for s in &t.set {
         args.push("--set".into());
         args.push(s.into());

@@ -432,3 +432,36 @@ fn the_whole_body_controller_trots_at_0_4_m_per_s() {
     check_realizable_timed("wbc_trot_fast", c, &s, false, 0.25, 0.0, 0.3);
     assert!(f(&s, "distance_m") / 20.0 > 0.38, "{s:#}");
 }
+
+/// The plan a trial is judged against is the planner's open-loop run (`quadgait plan`'s). With the
+/// MPC open loop (the default WBC) the trial takes it from its own planner, which is that run, and
+/// runs no second one; fed back (IK + PD) it runs the plan again beside the loop. Both give
+/// `quadgait plan`'s distance to the QP solver's tolerance.
+#[test]
+fn the_plan_figures_are_the_open_loop_plan_with_or_without_a_second_run() {
+    let sets = ["trial.duration=4"];
+    let out = out_dir("plan_of_trot_4s");
+    let _ = std::fs::remove_dir_all(&out);
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/trot_phi0.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_quadgait"))
+        .arg("plan")
+        .arg(&scenario)
+        .args(["--set", sets[0], "--out"])
+        .arg(&out)
+        .output()
+        .expect("run quadgait plan");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("plan summary")).expect("json");
+    let want = f(&plan, "distance_m");
+    assert!(want > 0.3, "{plan:#}");
+    for (label, trial_sets, second_run) in
+        [("open_loop_trot_4s", sets.to_vec(), false), ("fed_back_trot_4s", ik_pd(&sets), true)]
+    {
+        let (c, s) = trial(label, "trot_phi0.toml", &trial_sets);
+        assert_eq!(c, 0, "{label}: {s:#}");
+        let got = f(&s, "plan_distance_m");
+        assert!((got - want).abs() < 1e-7, "{label}: plan distance {got} m, quadgait plan {want} m");
+        assert_eq!(f(&s, "reference_run_wall_s") > 1e-3, second_run, "{label}: {s:#}");
+    }
+}

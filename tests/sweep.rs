@@ -282,8 +282,11 @@ fn a_four_trial_sweep_writes_four_rows_and_a_plot() {
         assert_eq!(row["exit_status"], "0", "{row:?}");
         assert_eq!(row["fell"], "false");
         assert_eq!(row["fall_time_s"], "");
-        // The row's figures are those of the trial's own summary.json.
-        let s = summary(&out.join("trials").join(format!("{i:03}")));
+        // The row's figures are those of the trial's own summary.json; its folder has the replay
+        // but no snapshot strip (`quadgait trial --no-snapshots`).
+        let dir = out.join("trials").join(format!("{i:03}"));
+        assert!(dir.join("replay.html").is_file() && !dir.join("snapshots.png").exists(), "{}", dir.display());
+        let s = summary(&dir);
         assert!((s["duration_s"].as_f64().expect("dur") - 2.0).abs() < 1e-6);
         let (a, b) = (&s["com_start"], &s["com_end"]);
         let d = (b[0].as_f64().expect("x") - a[0].as_f64().expect("x"))
