@@ -32,6 +32,8 @@ pub struct Options {
     /// Side of the ZMP square while a trot's four feet stand, m: `gait.trot_four_feet_square`
     /// for a plan that only trots, else null.
     pub four_feet_square: Option<f64>,
+    /// `gait.walk_order`: the order a command schedule's walks step in (`auto`: by direction).
+    pub walk_order: quadgait_scenario::WalkOrder,
 }
 
 /// summary.json.
@@ -129,6 +131,7 @@ pub fn run_loaded(scenario: &Scenario, collision: Option<Collision>) -> Result<(
         trot_zmp_band: scenario.mpc.trot_zmp_band,
         zmp_square: scenario.zmp_square(),
         four_feet_square: scenario.hold_square(),
+        walk_order: scenario.gait.walk_order,
     };
     if scenario.gait.kind == GaitKind::Stand {
         let mut controller = StandController::new(stance.state.joint_q);

@@ -224,6 +224,11 @@ pub fn planner_config(s: &Scenario) -> Result<PlannerConfig, AppError> {
             quadgait_scenario::WalkZmp::Seed => WalkZmp::Seed,
         },
         walk_zmp_clearance: s.gait.walk_zmp_clearance,
+        walk_order: match s.gait.walk_order {
+            quadgait_scenario::WalkOrder::Auto => None,
+            quadgait_scenario::WalkOrder::Seed => Some(quadgait_planner::WalkOrder::Seed),
+            quadgait_scenario::WalkOrder::Mirrored => Some(quadgait_planner::WalkOrder::Mirrored),
+        },
         trot_zmp_band: s.mpc.trot_zmp_band,
         mpc,
         duration: s.trial.duration,

@@ -135,3 +135,33 @@ fn the_wbc_trots_0_7_m_per_s_at_60_deg() {
     let (vx, vy, _) = last_segment(&s);
     assert!((vx - 0.35).abs() < 0.035 && (vy - 0.606218).abs() < 0.035, "{vx} {vy}");
 }
+
+/// Regression: the walk at 0.25 m/s passed to the left and fell to the right (and failed at every
+/// heading from 210 to 330 deg): the seed's walk order is chiral, so the two were not mirror
+/// images. A walk that moves right now steps the mirrored order (`gait.walk_order` `auto`) and
+/// walks; in the seed's order the same walk still falls.
+#[test]
+fn the_wbc_walks_0_25_m_per_s_to_the_right_in_the_mirrored_order() {
+    let sets = [
+        "trial.duration=10",
+        "command[0].gait=walk",
+        "command[0].vx=0.0",
+        "command[0].vy=-0.25",
+        "gait.step_time=0.5",
+        "gait.swing_time=0.35",
+        "gait.min_step_time=0.3",
+        "gait.max_step_length=0.3",
+        "gait.max_acceleration=0.1",
+    ];
+    let (code, s, _) = trial("fast", "trot_fast", &sets);
+    assert_eq!(
+        (code, &s["fell"], &s["passed"]),
+        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
+        "{s:#}"
+    );
+    let (vx, vy, _) = last_segment(&s);
+    assert!((vy + 0.25).abs() < 0.025 && vx.abs() < 0.025, "{vx} {vy}");
+    assert_eq!(s["options"]["walk_order"], "auto", "{s:#}");
+    let (code, s, _) = trial("fast", "trot_fast", &with(&sets, "gait.walk_order=seed"));
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "in the seed's order: {s:#}");
+}

@@ -98,6 +98,33 @@ pub const TROT_PAIRS: [[Leg; 2]; 2] = [[Leg::LH, Leg::RF], [Leg::RH, Leg::LF]];
 /// Walk swing order (seed 1-3-4-2).
 pub const WALK_ORDER: [Leg; 4] = [Leg::LH, Leg::RF, Leg::LF, Leg::RH];
 
+/// [`WALK_ORDER`] mirrored left to right (each leg replaced by its twin on the other side): RH,
+/// LF, RF, LH. The seed's order is chiral (its mirror image is none of its cyclic shifts, while
+/// its front-to-back image is), so a walk to the left and the same walk to the right are not
+/// mirror images of each other; this order makes them so.
+pub const WALK_ORDER_MIRRORED: [Leg; 4] = [Leg::RH, Leg::LF, Leg::RF, Leg::LH];
+
+/// Which of the two mirror-image walk orders a walk steps in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum WalkOrder {
+    /// [`WALK_ORDER`], the seed's: LH, RF, LF, RH.
+    #[default]
+    Seed,
+    /// [`WALK_ORDER_MIRRORED`]: RH, LF, RF, LH.
+    Mirrored,
+}
+
+impl WalkOrder {
+    /// The leg that swings in step `k` (0-based) of a walk in this order.
+    pub fn moving_legs(self, k: usize) -> &'static [Leg] {
+        let order = match self {
+            WalkOrder::Seed => &WALK_ORDER,
+            WalkOrder::Mirrored => &WALK_ORDER_MIRRORED,
+        };
+        std::slice::from_ref(&order[k % 4])
+    }
+}
+
 impl GaitKind {
     /// Legs that swing during step `k` (0-based): trot alternates [`TROT_PAIRS`],
     /// walk cycles through [`WALK_ORDER`].
@@ -135,6 +162,33 @@ mod tests {
         assert_eq!(names, ["LF", "LH", "RF", "RH"]);
         assert_eq!(Leg::from_seed_number(0), None);
         assert_eq!(Leg::from_seed_number(5), None);
+    }
+
+    /// The mirrored order is the seed's with every leg on the other side, and not one of the seed
+    /// order's cyclic shifts (so it is another walk, not the same one started elsewhere); the
+    /// front-to-back image of the seed's order is one of its shifts.
+    #[test]
+    fn the_mirrored_walk_order_is_the_seeds_mirror_image_and_not_a_shift_of_it() {
+        let mirror = |l: Leg| match l {
+            Leg::LF => Leg::RF,
+            Leg::RF => Leg::LF,
+            Leg::LH => Leg::RH,
+            Leg::RH => Leg::LH,
+        };
+        let flip = |l: Leg| match l {
+            Leg::LF => Leg::LH,
+            Leg::LH => Leg::LF,
+            Leg::RF => Leg::RH,
+            Leg::RH => Leg::RF,
+        };
+        assert_eq!(WALK_ORDER.map(mirror), WALK_ORDER_MIRRORED);
+        let shifts: Vec<[Leg; 4]> = (0..4).map(|s| std::array::from_fn(|k| WALK_ORDER[(k + s) % 4])).collect();
+        assert!(!shifts.contains(&WALK_ORDER_MIRRORED));
+        assert!(shifts.contains(&WALK_ORDER.map(flip)));
+        for k in 0..8 {
+            assert_eq!(WalkOrder::Seed.moving_legs(k), GaitKind::Walk.moving_legs(k));
+            assert_eq!(WalkOrder::Mirrored.moving_legs(k), [mirror(GaitKind::Walk.moving_legs(k)[0])]);
+        }
     }
 
     #[test]

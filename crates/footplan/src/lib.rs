@@ -48,7 +48,7 @@ mod timeline;
 
 pub use biped::{centroid, diagonal_crossing, pull_inside, support_margin, support_point, walk_swing_point};
 pub use error::FootplanError;
-pub use leg::{GaitKind, Leg, TROT_PAIRS, WALK_ORDER};
+pub use leg::{GaitKind, Leg, WalkOrder, TROT_PAIRS, WALK_ORDER, WALK_ORDER_MIRRORED};
 pub use params::{FootplanParams, KinematicBox, MAX_STEPS};
 pub use plan::{Footplan, Step, SwingCut};
 pub use replace::{

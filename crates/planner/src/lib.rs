@@ -30,7 +30,7 @@ use quadgait_ismpc as ismpc;
 pub mod steer;
 pub use steer::{CommandCut, CommandSegment, GaitTiming, Steering};
 
-pub use fp::{KinematicBox, Leg, Timing, WalkZmp};
+pub use fp::{KinematicBox, Leg, Timing, WalkOrder, WalkZmp};
 pub use ismpc::{MpcConfig, QpCounts, QpLayout, Tail};
 
 /// Everything that can go wrong while planning.
@@ -140,6 +140,9 @@ pub struct PlannerConfig {
     /// Largest change of a command schedule's body velocity, m/s² ([`Steering::max_acceleration`];
     /// infinite: step changes).
     pub max_acceleration: f64,
+    /// The order a command schedule's walks step in (None: each walk by its direction,
+    /// [`steer::walk_order_for`]). The seed's plans (no commands) step the seed's order.
+    pub walk_order: Option<fp::WalkOrder>,
     /// The ground the plan is made for (known terrain), or None for the plane z = 0.
     pub ground: Option<KnownGround>,
     /// Recovery from pushes beyond the footstep freedom and the foot replacement (None: off).
@@ -267,6 +270,7 @@ impl PlannerConfig {
                 tick: 0.01,
             },
             max_acceleration: f64::INFINITY,
+            walk_order: None,
             ground: None,
             recovery: None,
         }
@@ -457,7 +461,7 @@ impl Planner {
         } else {
             let s =
                 Steering::new(&cfg.commands, cfg.timing.initial_stance, cfg.gait_timing, cfg.length, cfg.half_width)?;
-            Some(s.with_max_acceleration(cfg.max_acceleration)?)
+            Some(s.with_max_acceleration(cfg.max_acceleration)?.with_walk_order(cfg.walk_order))
         };
         let mut cfg = cfg;
         if let Some(s) = &steering {

@@ -159,6 +159,22 @@ pub struct Steering {
     /// velocity from the previous segment's at this rate (infinite: a step change). A stand
     /// segment stops at once (its closing steps go to the rest pose).
     pub max_acceleration: f64,
+    /// The order every walk of the schedule steps in; None (the default): each walk picks it when
+    /// it starts, [`fp::WalkOrder::Mirrored`] when its segment moves to the right (body-frame
+    /// `vy < 0`), else the seed's ([`walk_order_for`]).
+    pub walk_order: Option<fp::WalkOrder>,
+}
+
+/// The walk order a walk starting on `seg` steps in (with no order imposed): the seed's order is
+/// chiral, and a lateral walk realizes on one side what it does not on the other (the plan of a
+/// 0.25 m/s walk to the right re-places feet on its own LIP, the one to the left none), so a walk
+/// to the right steps the mirror image of the seed's order: the mirror image of a walk to the left.
+pub fn walk_order_for(seg: &CommandSegment) -> fp::WalkOrder {
+    if seg.vy < 0.0 {
+        fp::WalkOrder::Mirrored
+    } else {
+        fp::WalkOrder::Seed
+    }
 }
 
 /// Hip offset of `leg` from the centre of the stance rectangle, m.
@@ -250,7 +266,22 @@ impl Steering {
             })
             .collect();
         let start = segments[m0].at + initial_stance;
-        Ok(Steering { segments: realized, cuts, gait, start, timing, segment_timing, max_acceleration: f64::INFINITY })
+        Ok(Steering {
+            segments: realized,
+            cuts,
+            gait,
+            start,
+            timing,
+            segment_timing,
+            max_acceleration: f64::INFINITY,
+            walk_order: None,
+        })
+    }
+
+    /// This schedule with every walk in `order` (None: each walk by [`walk_order_for`]).
+    pub fn with_walk_order(mut self, order: Option<fp::WalkOrder>) -> Steering {
+        self.walk_order = order;
+        self
     }
 
     /// This schedule with its moving segments ramped at `max_acceleration` m/s² (> 0; infinite:
@@ -394,9 +425,9 @@ pub fn plan_steps(
     let mut stance = initial;
     let mut steps: Vec<fp::Step> = Vec::new();
     let mut t = steering.start;
-    // The gait stepping, and how many steps it has taken since it started.
-    // ... and at which (step period, swing).
-    let mut current: Option<(Gait, usize, (f64, f64))> = None;
+    // The gait stepping, and how many steps it has taken since it started,
+    // ... at which (step period, swing), and in which walk order.
+    let mut current: Option<(Gait, usize, (f64, f64), fp::WalkOrder)> = None;
     // The stand segment whose closing steps are planned.
     let mut closed: Option<usize> = None;
     // Where and when the body stood by the feet of the last step (None: at the start, after a stand).
@@ -405,8 +436,8 @@ pub fn plan_steps(
         let i = steering.index_at(t + 1e-9);
         let seg = &steering.segments[i];
         let stand = seg.gait == Gait::Stand;
-        let (gait, count) = match (stand, current) {
-            (true, Some((g, n, timing))) if closed != Some(i) && n >= 1 => {
+        let (gait, count, order) = match (stand, current) {
+            (true, Some((g, n, timing, order))) if closed != Some(i) && n >= 1 => {
                 closed = Some(i);
                 // One closing step per group, to the rest rectangle of the pose at the stand's start,
                 // at the timing the gait stepped with.
@@ -417,7 +448,7 @@ pub fn plan_steps(
                 let yaw = steering.yaw_at(seg.at);
                 for c in 0..groups {
                     let dims = (length, half_width);
-                    push_step(&mut steps, &mut stance, (g, timing), n + c, t, (p, yaw), kin, dims, steering);
+                    push_step(&mut steps, &mut stance, (g, timing, order), n + c, t, (p, yaw), kin, dims, steering);
                     t += step_time;
                 }
                 current = None;
@@ -434,8 +465,8 @@ pub fn plan_steps(
                     None => break,
                 }
             }
-            (false, Some((g, n, _))) if g == seg.gait => (g, n),
-            (false, _) => (seg.gait, 0),
+            (false, Some((g, n, _, order))) if g == seg.gait => (g, n, order),
+            (false, _) => (seg.gait, 0, steering.walk_order.unwrap_or_else(|| walk_order_for(seg))),
         };
         let timing = steering.timing_in(i, gait);
         let (step_time, swing) = timing;
@@ -443,27 +474,27 @@ pub fn plan_steps(
         let t_mid = t + swing + (groups - 1.0) / 2.0 * step_time;
         let (p0, t0) = last.unwrap_or((stance.iter().sum::<Vector2<f64>>() / 4.0, t));
         let pose = (p0 + steering.travel(t0, t_mid), steering.yaw_at(t_mid));
-        push_step(&mut steps, &mut stance, (gait, timing), count, t, pose, kin, (length, half_width), steering);
+        push_step(&mut steps, &mut stance, (gait, timing, order), count, t, pose, kin, (length, half_width), steering);
         // Where the body stands by the feet just put down (their landing may have been cut).
         let moved = &steps[steps.len() - 1].moving;
         let r = rot(pose.1);
         let p = moved.iter().map(|l| stance[l.index()] - r * hip_offset(*l, length, half_width)).sum::<Vector2<f64>>()
             / moved.len() as f64;
         last = Some((p, t_mid));
-        current = Some((gait, count + 1, timing));
+        current = Some((gait, count + 1, timing, order));
         t += step_time;
     }
     steps
 }
 
-/// Appends the step that starts at `t`, the `count`-th of `gait`, its moving legs landing on the
-/// rectangle of `pose` (centre m, yaw rad), cut to the kinematic box read in the body frame at `t`
-/// and to the gait's longest step; `timing` is its (step period, swing), s.
+/// Appends the step that starts at `t`, the `count`-th of `gait` (a walk in `order`), its moving
+/// legs landing on the rectangle of `pose` (centre m, yaw rad), cut to the kinematic box read in
+/// the body frame at `t` and to the gait's longest step; `timing` is its (step period, swing), s.
 #[allow(clippy::too_many_arguments)]
 fn push_step(
     steps: &mut Vec<fp::Step>,
     stance: &mut [Vector2<f64>; 4],
-    (gait, timing): (Gait, (f64, f64)),
+    (gait, timing, order): (Gait, (f64, f64), fp::WalkOrder),
     count: usize,
     t: f64,
     pose: (Vector2<f64>, f64),
@@ -477,7 +508,11 @@ fn push_step(
         _ => fp::GaitKind::Trot,
     };
     let (step_time, swing) = timing;
-    let moving = kind.moving_legs(count).to_vec();
+    let moving = match kind {
+        fp::GaitKind::Walk => order.moving_legs(count),
+        fp::GaitKind::Trot => kind.moving_legs(count),
+    }
+    .to_vec();
     let r_step = rot(steering.yaw_at(t));
     let before = *stance;
     let mut displacement = Vector2::zeros();

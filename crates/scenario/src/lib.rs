@@ -185,6 +185,23 @@ pub struct Gait {
     /// a push (docs/measurements.md, The trot's four-feet square); `robot.foot_size` gives the
     /// seed's plan.
     pub trot_four_feet_square: f64,
+    /// The order a `[[command]]` schedule's walks step in: `auto` (default; each walk picks it
+    /// when it starts: `mirrored` when its segment moves to the right, body-frame `vy < 0`, else
+    /// `seed`), `seed` (LH, RF, LF, RH) or `mirrored` (RH, LF, RF, LH, the seed's left to right).
+    /// The seed's order is chiral, so without the mirror a walk to the right is not the mirror
+    /// image of the walk to the left (docs/measurements.md, The walk's order). The seed's plans
+    /// (no `[[command]]`) step the seed's order.
+    pub walk_order: WalkOrder,
+}
+
+/// [`Gait::walk_order`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WalkOrder {
+    #[default]
+    Auto,
+    Seed,
+    Mirrored,
 }
 
 /// Where a walk holds the ZMP during its three-feet phases.
@@ -213,6 +230,7 @@ impl Default for Gait {
             walk_zmp_clearance: 0.01,
             walk_zmp_square: WALK_ZMP_SQUARE,
             trot_four_feet_square: TROT_FOUR_FEET_SQUARE,
+            walk_order: WalkOrder::Auto,
         }
     }
 }
@@ -938,6 +956,13 @@ impl Scenario {
         }
         if let Some(v) = self.mpc.trot_zmp_band.filter(|v| !(v.is_finite() && *v > 0.0)) {
             return bad("mpc.trot_zmp_band", format!("must be a finite number > 0, got {v}"));
+        }
+        if self.gait.walk_order != WalkOrder::Auto && self.commands.is_empty() {
+            return bad(
+                "gait.walk_order",
+                "orders the walks of a [[command]] schedule; the seed's plans (no [[command]]) step the seed's order"
+                    .into(),
+            );
         }
         let non_negative: [(&str, f64); 23] = [
             ("mpc.dcm_margin", self.mpc.dcm_margin),

@@ -124,11 +124,26 @@ fn non_physical_values_are_refused_with_their_key() {
         ("[gait]\nwalk_zmp_square = nan", "gait.walk_zmp_square"),
         // half diagonal 0.184 m + clearance 0.01 m against the triangle's 0.188 m inradius
         ("[gait]\nkind = \"walk\"\nwalk_zmp_square = 0.26", "gait.walk_zmp_square"),
+        // the seed's plans step the seed's order
+        ("[gait]\nkind = \"walk\"\nwalk_order = \"mirrored\"", "gait.walk_order"),
     ] {
         let e = parse(text, &[]).unwrap_err();
         assert!(matches!(&e, ScenarioError::Invalid { key: k, .. } if k == key), "{text}: {e}");
         assert!(e.to_string().starts_with("dir/s.toml: "), "{e}");
     }
+}
+
+/// `gait.walk_order` orders a command schedule's walks: any value with one, only `auto` without;
+/// an unknown order is refused.
+#[test]
+fn the_walk_order_is_a_command_schedules() {
+    let walk = "[[command]]\nat = 0.0\ngait = \"walk\"\nvy = -0.05\n";
+    for (v, want) in [("auto", WalkOrder::Auto), ("seed", WalkOrder::Seed), ("mirrored", WalkOrder::Mirrored)] {
+        let s = parse(walk, &[&format!("gait.walk_order={v}")]).unwrap();
+        assert_eq!(s.gait.walk_order, want);
+    }
+    assert_eq!(parse("", &[]).unwrap().gait.walk_order, WalkOrder::Auto);
+    assert!(parse(walk, &["gait.walk_order=lateral"]).is_err());
 }
 
 #[test]
