@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{f, trial, walked, with};
+use common::{f, passed, trial, walked, with};
 
 /// The last command segment's measured means (m/s, deg/s) and its step time from the summary.
 fn last_segment(s: &serde_json::Value) -> (f64, f64, f64) {
@@ -70,11 +70,7 @@ fn wbc_swing_beyond_reach_does_not_invert_the_knee() {
         "gait.trot_four_feet_square=0.02",
     ];
     let (code, s, _) = trial("fast", "trot_phi0", &sets);
-    assert_eq!(
-        (code, &s["fell"], &s["passed"]),
-        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
-        "{s:#}"
-    );
+    passed(code, &s);
     assert!(f(&s, "peak_joint_torque_nm") < 70.0, "{s:#}");
     let (code, s, _) = trial("fast", "trot_phi0", &with(&sets, "wbc.knee_limit=false"));
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "without the knee bound: {s:#}");
@@ -127,11 +123,7 @@ fn wbc_trots_on_the_full_measured_state_every_tick_once_the_zmp_stays_on_the_dia
 fn the_wbc_trots_0_7_m_per_s_at_60_deg() {
     let sets = ["trial.duration=10", "command[0].vx=0.35", "command[0].vy=0.606218", "gait.max_step_length=0.35"];
     let (code, s, _) = trial("fast", "trot_fast", &sets);
-    assert_eq!(
-        (code, &s["fell"], &s["passed"]),
-        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
-        "{s:#}"
-    );
+    passed(code, &s);
     let (vx, vy, _) = last_segment(&s);
     assert!((vx - 0.35).abs() < 0.035 && (vy - 0.606218).abs() < 0.035, "{vx} {vy}");
 }
@@ -154,11 +146,7 @@ fn the_wbc_walks_0_25_m_per_s_to_the_right_in_the_mirrored_order() {
         "gait.max_acceleration=0.1",
     ];
     let (code, s, _) = trial("fast", "trot_fast", &sets);
-    assert_eq!(
-        (code, &s["fell"], &s["passed"]),
-        (0, &serde_json::Value::Bool(false), &serde_json::Value::Bool(true)),
-        "{s:#}"
-    );
+    passed(code, &s);
     let (vx, vy, _) = last_segment(&s);
     assert!((vy + 0.25).abs() < 0.025 && vx.abs() < 0.025, "{vx} {vy}");
     assert_eq!(s["options"]["walk_order"], "auto", "{s:#}");

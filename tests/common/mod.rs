@@ -81,6 +81,11 @@ pub fn f(v: &Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or_else(|| panic!("no number `{key}`: {v:#}"))
 }
 
+/// The trial ran to its end (exit 0, no fall) and met the verdict, whatever its duration.
+pub fn passed(code: i32, s: &Value) {
+    assert_eq!((code, &s["fell"], &s["passed"]), (0, &Value::Bool(false), &Value::Bool(true)), "{s:#}");
+}
+
 /// The trial walked its 20 s: exit 0, no fall, the verdict passed (slip, torque, distance,
 /// heading, segments), the slip and the torque checked again from the raw figures.
 pub fn walked(name: &str, code: i32, s: &Value) {
