@@ -30,8 +30,8 @@ enum Command {
         /// Also write the controller's per-tick log (CSV) to this file (gait trials).
         #[arg(long, value_name = "FILE")]
         tick_log: Option<PathBuf>,
-        /// Leave out snapshots.png (replay.html is still written): a sweep's trials run so, the
-        /// strip's software rendering costing about 2 % of a 20 s trial's CPU.
+        /// Leave out snapshots.png (replay.html is still written): a sweep's trials run so, as the
+        /// strip's software rendering is a fixed cost every trial would pay.
         #[arg(long)]
         no_snapshots: bool,
     },

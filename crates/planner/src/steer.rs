@@ -166,9 +166,9 @@ pub struct Steering {
 }
 
 /// The walk order a walk starting on `seg` steps in (with no order imposed): the seed's order is
-/// chiral, and a lateral walk realizes on one side what it does not on the other (the plan of a
-/// 0.25 m/s walk to the right re-places feet on its own LIP, the one to the left none), so a walk
-/// to the right steps the mirror image of the seed's order: the mirror image of a walk to the left.
+/// chiral, so a walk to the right in it is not the mirror image of the walk to the left, and a
+/// fast one realizes on one side what it does not on the other (docs/measurements.md, The walk's
+/// order). A walk to the right steps the mirrored order: the mirror image of a walk to the left.
 pub fn walk_order_for(seg: &CommandSegment) -> fp::WalkOrder {
     if seg.vy < 0.0 {
         fp::WalkOrder::Mirrored

@@ -467,7 +467,7 @@ fn the_trot_zmp_band_shrinks_the_square_by_the_diagonals_spread() {
 
 /// A commanded 0.25 m/s walk to the left or to the right (0.3 s steps, 0.3 m at most, ramped at
 /// 0.1 m/s²), in the walk order `order` (None: by its direction).
-fn lateral_walk(vy: f64, order: Option<quadgait_planner::WalkOrder>) -> (Run, PlannerConfig) {
+fn lateral_walk(vy: f64, order: Option<quadgait_planner::WalkOrder>) -> Run {
     let mut cfg = PlannerConfig::seed(Gait::Walk, 0.0, 0.10);
     cfg.duration = 10.0;
     // A plan that only walks holds the walk's 0.1 m ZMP square (`gait.walk_zmp_square`).
@@ -478,7 +478,7 @@ fn lateral_walk(vy: f64, order: Option<quadgait_planner::WalkOrder>) -> (Run, Pl
     cfg.gait_timing.min_step.1 = 0.3;
     cfg.max_acceleration = 0.1;
     cfg.walk_order = order;
-    (run(cfg.clone()), cfg)
+    run(cfg)
 }
 
 /// Regression: the seed's walk order is chiral, so a fast walk to the right was not the mirror
@@ -487,8 +487,7 @@ fn lateral_walk(vy: f64, order: Option<quadgait_planner::WalkOrder>) -> (Run, Pl
 /// now steps the mirrored order, and the two plans are mirror images.
 #[test]
 fn a_walk_to_the_right_is_the_mirror_image_of_the_walk_to_the_left() {
-    let (left, _) = lateral_walk(0.25, None);
-    let (right, _) = lateral_walk(-0.25, None);
+    let (left, right) = (lateral_walk(0.25, None), lateral_walk(-0.25, None));
     assert_eq!((left.changed, right.changed), (0, 0));
     for i in 0..2 {
         let sign = if i == 1 { -1.0 } else { 1.0 };
@@ -496,6 +495,6 @@ fn a_walk_to_the_right_is_the_mirror_image_of_the_walk_to_the_left() {
     }
     assert!((heading_of(&right) + 90.0).abs() < 1.0, "went along {} deg", heading_of(&right));
     // In the seed's order the right walk is another plan: it re-places feet.
-    let (seed, _) = lateral_walk(-0.25, Some(quadgait_planner::WalkOrder::Seed));
+    let seed = lateral_walk(-0.25, Some(quadgait_planner::WalkOrder::Seed));
     assert!(seed.changed > 0, "the seed's order to the right re-placed no foot");
 }
