@@ -532,14 +532,22 @@ impl Sweep {
 /// The scenario key a sweep adds to every trial when trials share the cores.
 pub const SHARE_CORES_SET: &str = "runtime.spin_wait=false";
 
+/// The scenario key a sweep puts before every trial's own keys: its planner runs on the loop's
+/// thread. A sweep spreads its trials over the cores instead, and the planner thread's hand-over
+/// every tick costs CPU a cluster bills (docs/measurements.md, Sweeps: throughput); the figures
+/// are the same to the QP solver's tolerance, and the same whatever `--jobs` is.
+pub const SWEEP_TRIAL_SET: &str = "runtime.solve_ahead=false";
+
 /// The arguments (after the binary) of trial `t`'s process, writing into `dir`:
-/// `trial BASE --no-snapshots --set KEY=VALUE... --out DIR`, then `--set
-/// runtime.spin_wait=false` when `share_cores` (several trials at once: their planner
+/// `trial BASE --no-snapshots --set runtime.solve_ahead=false --set KEY=VALUE... --out DIR`,
+/// then `--set runtime.spin_wait=false` when `share_cores` (several trials at once: their
 /// threads block instead of polling; a thread-layout key that changes wall times, not
-/// figures). A trial of a sweep writes replay.html but no snapshot strip.
+/// figures). A trial of a sweep writes replay.html but no snapshot strip; a sweep's own `set`
+/// may still turn `runtime.solve_ahead` back on.
 /// The direct run spawns exactly these, and `--list` prints exactly these.
 pub fn trial_args(base: &Path, t: &TrialSpec, dir: &Path, share_cores: bool) -> Vec<OsString> {
-    let mut args: Vec<OsString> = vec!["trial".into(), base.into(), "--no-snapshots".into()];
+    let mut args: Vec<OsString> =
+        vec!["trial".into(), base.into(), "--no-snapshots".into(), "--set".into(), SWEEP_TRIAL_SET.into()];
     for s in &t.set {
         args.push("--set".into());
         args.push(s.into());

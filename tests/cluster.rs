@@ -207,7 +207,11 @@ fn list_prints_one_self_contained_line_per_trial() {
     let sw = Sweep::load(&sweep).expect("load");
     let (exe_word, base) = (shell_quote(exe().as_os_str()), t.0.join("sw/../stand.toml"));
     for (i, (line, trial)) in lines.iter().zip(&sw.trials).enumerate() {
-        let mut want = format!("{} trial {} --no-snapshots", String::from_utf8_lossy(&exe_word), s(&base));
+        let mut want = format!(
+            "{} trial {} --no-snapshots --set runtime.solve_ahead=false",
+            String::from_utf8_lossy(&exe_word),
+            s(&base)
+        );
         for kv in &trial.set {
             want += &format!(" --set {}", String::from_utf8_lossy(&shell_quote(kv.as_ref())));
         }
