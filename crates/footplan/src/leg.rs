@@ -131,7 +131,7 @@ impl GaitKind {
     pub fn moving_legs(self, k: usize) -> &'static [Leg] {
         match self {
             GaitKind::Trot => &TROT_PAIRS[k % 2],
-            GaitKind::Walk => std::slice::from_ref(&WALK_ORDER[k % 4]),
+            GaitKind::Walk => WalkOrder::Seed.moving_legs(k),
         }
     }
 
