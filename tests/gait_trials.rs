@@ -162,7 +162,8 @@ fn a_step_beyond_the_trots_reach_is_cut_to_it_and_walks() {
 /// its foothold, and its next swing started at the planned foothold, so the leg's reference
 /// jumped (17 cm, 80 N m on the lifting legs, the foot flung 3 cm above its apex) and the trot at
 /// 90 deg with 0.25 m steps fell at 5.4 s. With `control.swing_from_measured` the swing starts
-/// where the foot stands and that trot walks; it stays opt-in (pushes fare worse with it).
+/// where the foot stands and that trot walks; it stays opt-in (held pushes fare worse with it
+/// under IK + PD; the trot push map sets it).
 #[test]
 fn with_swing_from_measured_an_early_foot_lifts_off_from_where_it_stands() {
     let sets = ["gait.heading_deg=90.0", "gait.step_length=0.25", "gait.max_step_length=0.25", "control.kind=ik_pd"];

@@ -152,3 +152,27 @@ fn the_trot_takes_a_side_push_in_its_four_feet_phase_below_the_torque_limits() {
     assert!(f(&s, "peak_joint_torque_nm") >= 79.9, "{s:#}");
     assert_eq!(s["passed"], false, "{s:#}");
 }
+
+/// The lift-off jump after a push (`control.swing_from_measured`, which `push_map_trot.toml` sets):
+/// 20 N s from 135 deg at 6.3 s, in the LF + RH swing, under IK + PD fed back. The push unloads the
+/// right feet and the standing RF slides 17 cm toward the body; its next swing, started at its
+/// planned foothold, holds RF_HFE at its 80 N m limit for 0.25 s with the foot still down, which
+/// lifts the other three, and the trot falls at 10.2 s. Started where the foot stands, the swing
+/// lifts off and the trot walks on within the verdict (docs/measurements.md, Lift-off on the trot
+/// push map).
+#[test]
+fn after_a_push_the_swing_lifts_off_from_where_the_foot_slid() {
+    let push = [
+        "trial.duration=12",
+        "push.start=6.3",
+        "push.duration=0.1",
+        "push.force=[-141.421356,141.421356,0.0]",
+        "control.kind=ik_pd",
+    ];
+    let (code, s, err) = trial("robust", "trot_phi0", &with(&push, "control.swing_from_measured=true"));
+    assert_eq!(code, 0, "{err}\n{s:#}");
+    assert_eq!(s["passed"], true, "{s:#}");
+    assert_eq!(opt(&s, "control", "swing_from_measured"), true, "{s:#}");
+    let (code, s, _) = trial("robust", "trot_phi0", &push);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
+}
