@@ -131,7 +131,7 @@ impl KinematicModel {
     /// is [`DartError::Input`] naming the URDF.
     pub fn from_robot(robot: &Robot) -> Result<KinematicModel, DartError> {
         let bad = |reason: String| DartError::Input { key: robot.path.display().to_string(), reason };
-        let urdf = urdf_rs::read_from_string(&robot.urdf_text).map_err(|e| bad(e.to_string()))?;
+        let urdf = &robot.urdf;
         let names = joint_names();
         let root = urdf
             .links

@@ -109,7 +109,7 @@ fn a_urdf_without_a_leg_joint_is_refused_naming_it() {
     let text = std::fs::read_to_string(urdf()).expect("urdf").replace("\"LF_KFE\"", "\"LF_KNEE\"");
     // The robot crate refuses it already; the model's own check names the joint too.
     let mut robot = Robot::load(&urdf()).expect("urdf");
-    robot.urdf_text = text;
+    robot.urdf = urdf_rs::read_from_string(&text).expect("still URDF");
     let e = KinematicModel::from_robot(&robot).expect_err("LF_KNEE is not a leg joint");
     assert!(e.to_string().contains("LF_KNEE"), "{e}");
 }

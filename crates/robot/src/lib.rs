@@ -116,6 +116,8 @@ pub struct Robot {
     pub path: PathBuf,
     /// The URDF text itself (handed to DART).
     pub urdf_text: String,
+    /// The URDF as parsed once here (the Rust kinematic model reads its tree).
+    pub urdf: urdf_rs::Robot,
     /// The 12 leg joints in quadgait's order.
     pub joints: Vec<JointInfo>,
     /// Sum of all link masses, kg.
@@ -227,7 +229,16 @@ impl Robot {
         if foot_radius.is_nan() || foot_radius <= 0.0 {
             return Err(bad(format!("foot radius {foot_radius} m is not positive")));
         }
-        Ok(Robot { path: path.to_path_buf(), urdf_text: text, joints, total_mass, foot_radius, foot_offsets, links })
+        Ok(Robot {
+            path: path.to_path_buf(),
+            urdf_text: text,
+            urdf,
+            joints,
+            total_mass,
+            foot_radius,
+            foot_offsets,
+            links,
+        })
     }
 
     /// Effort limits of the 12 joints, N m, quadgait order.
