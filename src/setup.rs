@@ -70,7 +70,7 @@ pub fn control_options(s: &Scenario) -> ControlOptions {
             Some(v) => PerGait::both(v),
             None => PerGait { trot: settle_time(trot.0 - trot.1), walk: settle_time(walk.0 - walk.1) },
         },
-        ik_iterations: c.ik_iterations,
+        ik_iterations: c.ik_iterations(),
         ik_damping: c.ik_damping,
         accel_feedforward: match c.accel_feedforward {
             Some(v) => PerGait::both(v),

@@ -415,6 +415,7 @@ fn the_default_whole_body_controller_walks_the_open_loop_plan() {
         assert!(s["options"]["control"]["wbc"].is_object(), "{name}: the options record the WBC's settings");
         assert_eq!(s["options"]["control"]["feedback"], Value::Bool(false), "{name}: open loop: {s:#}");
         assert_eq!(f(&s, "mpc_feedback_ticks"), 0.0, "{name}: {s:#}");
+        assert_eq!(s["options"]["control"]["ik_iterations"], 1, "{name}: the IK gives the posture target: {s:#}");
     }
     // IK + PD's default loop is closed on the measured CoM.
     let (_, s) = trial("ik_pd_trot_short", "trot_phi0.toml", &ik_pd(&["trial.duration=3"]));

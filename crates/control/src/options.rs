@@ -60,7 +60,8 @@ pub struct ControlOptions {
     /// [`crate::settle_time`] of each gait's four-feet phase).
     pub feedback_settle: PerGait<f64>,
     /// Damped least-squares IK: Newton iterations per MPC tick, warm-started from the last tick's
-    /// solution (`control.ik_iterations`, default 3). More cost IK time, fewer leave a miss.
+    /// solution (`control.ik_iterations`, default 3 under IK + PD, 1 under the WBC, which takes the
+    /// angles only as its posture target). More cost IK time, fewer leave a miss.
     pub ik_iterations: usize,
     /// IK damping λ, m² (`control.ik_damping`, default 3e-4): larger keeps straight legs away
     /// from their singularity, smaller tracks more exactly.

@@ -562,8 +562,11 @@ pub struct Control {
     /// Damping lambda of the damped least-squares IK, m^2. Default 3e-4: larger keeps a straight
     /// leg away from its singularity (a knee at its torque limit), smaller tracks more exactly.
     pub ik_damping: f64,
-    /// Newton iterations of the IK per MPC tick, warm-started from the last tick. Default 3.
-    pub ik_iterations: usize,
+    /// Newton iterations of the IK per MPC tick, warm-started from the last tick (>= 1). Default:
+    /// 3 under `ik_pd`, whose joint PD tracks the IK's angles; 1 under `wbc`, which takes them only
+    /// as its posture target (one iteration measured the same on the seed's sweeps and saves 1 % of
+    /// a trial's CPU). [`Control::ik_iterations`] resolves it.
+    pub ik_iterations: Option<usize>,
     /// The stance feet also push the base for the planner's CoM acceleration eta^2 (c - z)
     /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off.
     pub accel_feedforward: Option<bool>,
@@ -599,7 +602,7 @@ impl Default for Control {
             kp: 300.0,
             kd: 10.0,
             ik_damping: 3e-4,
-            ik_iterations: 3,
+            ik_iterations: None,
             accel_feedforward: None,
             swing_from_measured: false,
             early_touchdown: true,
@@ -614,6 +617,15 @@ impl Default for Control {
 }
 
 impl Control {
+    /// [`Control::ik_iterations`] with the controller's default when unset: 3 under `ik_pd`, 1
+    /// under `wbc`.
+    pub fn ik_iterations(&self) -> usize {
+        self.ik_iterations.unwrap_or(match self.kind {
+            ControllerKind::IkPd => 3,
+            ControllerKind::Wbc => 1,
+        })
+    }
+
     /// [`Control::accel_feedforward`] with the gait's default when unset.
     pub fn accel_feedforward(&self, kind: GaitKind) -> bool {
         self.accel_feedforward.unwrap_or(kind == GaitKind::Walk)
@@ -1078,7 +1090,7 @@ impl Scenario {
                 return bad(key, format!("must be a finite number >= 0, got {v}"));
             }
         }
-        if self.control.ik_iterations == 0 {
+        if self.control.ik_iterations == Some(0) {
             return bad("control.ik_iterations", "must be at least 1".into());
         }
         if !self.gait.heading_deg.is_finite() {

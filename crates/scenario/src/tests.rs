@@ -29,6 +29,20 @@ fn the_mpc_feedback_default_follows_the_controller() {
     }
 }
 
+/// The IK's iterations per tick follow the controller (IK + PD tracks the IK's angles, the WBC
+/// takes them as its posture target); a set value wins under either.
+#[test]
+fn the_ik_iterations_default_follows_the_controller() {
+    assert_eq!(parse("", &[]).unwrap().control.ik_iterations(), 1);
+    assert_eq!(parse("", &["control.kind=ik_pd"]).unwrap().control.ik_iterations(), 3);
+    for kind in ["wbc", "ik_pd"] {
+        let s = parse("", &[&format!("control.kind={kind}"), "control.ik_iterations=5"]).unwrap();
+        assert_eq!(s.control.ik_iterations(), 5, "{kind}");
+    }
+    let e = parse("", &["control.ik_iterations=0"]).unwrap_err().to_string();
+    assert!(e.contains("control.ik_iterations"), "{e}");
+}
+
 #[test]
 fn gait_dependent_defaults_follow_the_seed() {
     let trot = parse("[gait]\nkind = \"trot\"", &[]).unwrap();
