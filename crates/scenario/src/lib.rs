@@ -571,8 +571,9 @@ pub struct Control {
     /// (feedforward `J_com,base^T m c''` on top of the static balance). Default: walk on, trot off.
     pub accel_feedforward: Option<bool>,
     /// Each swing starts where the foot stands, not at its planned foothold (the offset fades out
-    /// over the swing). Default off: on, long steps fare better but pushes worse
-    /// (docs/measurements.md).
+    /// over the swing). Default off: on, long steps and the trot's 0.1 s push map fare better,
+    /// but under `ik_pd` pushes held 0.1-0.3 s and the walk's push map fare worse
+    /// (docs/measurements.md, Lift-off from where the foot stands).
     pub swing_from_measured: bool,
     /// A swing foot found on the ground in the second half of its swing stops where it landed
     /// and stands there. Default on; off, it is dragged along the rest of its swing path.
