@@ -27,6 +27,7 @@
 #include <dart/dynamics/BoxShape.hpp>
 #include <dart/dynamics/DegreeOfFreedom.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
+#include <dart/dynamics/GenericJoint.hpp>
 #include <dart/dynamics/Inertia.hpp>
 #include <dart/dynamics/Joint.hpp>
 #include <dart/dynamics/ShapeNode.hpp>
@@ -63,19 +64,73 @@ struct TrackedPoint {
   Eigen::Vector3d offset;  // m, in the body frame
 };
 
-// Writes, for every DOF of `joint` (child body world transform `tc`, s its
-// relative Jacobian column [angular; linear] in the child frame), the world
-// vector R_c (w s_lin + s_ang x r) / div into that DOF's column of the 3 x kDofs
-// row-major block at out[at..]: the velocity per DOF of a point (w = div = 1)
-// or of a subtree's mass-weighted centre (point_jacobian, com_jacobian).
+// A joint's relative Jacobian, 6 x (its DOFs, at most 6: the free joint), child body
+// coordinates [angular; linear]: fixed capacity, no heap.
+using JointJacobian = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, 6>;
+using OneDofJoint = dart::dynamics::GenericJoint<dart::math::RealVectorSpace<1>>;
+
+// One body of the skeleton as the per-step reads walk it.
+struct Link {
+  const BodyNode* body = nullptr;
+  const dart::dynamics::Joint* joint = nullptr;  // the body's parent joint
+  const OneDofJoint* one_dof = nullptr;          // the same joint when it has one DOF
+  std::size_t parent = kMaxBodies;               // the parent body's index; kMaxBodies: the root
+  std::size_t first = 0;                         // the joint's first DOF index in the skeleton
+  JointJacobian s;                               // the joint's relative Jacobian
+};
+
+// The skeleton's bodies in DART's order (parents before children) with their joints' relative
+// Jacobians, read once per per-step read: Joint::getRelativeJacobian returns a heap copy per
+// call, and the four functions below read each joint's several times. The typed joint of a
+// one-DOF joint (found once per joint, kept across reads) returns a reference instead.
+struct Links {
+  std::size_t count = 0;
+  std::array<Link, kMaxBodies> at;
+};
+
+void gather_links(const dart::dynamics::Skeleton& skel, Links& links) {
+  const std::size_t nb = skel.getNumBodyNodes();
+  if (nb > kMaxBodies) throw std::runtime_error("links: too many bodies");
+  links.count = nb;
+  for (std::size_t i = 0; i < nb; ++i) {
+    Link& l = links.at[i];
+    l.body = skel.getBodyNode(i);
+    const auto* joint = l.body->getParentJoint();
+    if (l.joint != joint) {
+      l.joint = joint;
+      l.one_dof = joint->getNumDofs() == 1 ? dynamic_cast<const OneDofJoint*>(joint) : nullptr;
+    }
+    const BodyNode* p = l.body->getParentBodyNode();
+    l.parent = p == nullptr ? kMaxBodies : p->getIndexInSkeleton();
+    if (p != nullptr && l.parent >= i) throw std::runtime_error("links: a parent indexed after its child");
+    const std::size_t n = joint->getNumDofs();
+    if (n == 0) {
+      l.s.resize(6, 0);
+      continue;
+    }
+    if (l.one_dof != nullptr) {
+      l.s = l.one_dof->getRelativeJacobianStatic();
+    } else {
+      l.s = joint->getRelativeJacobian();
+    }
+    l.first = joint->getIndexInSkeleton(0);
+    if (l.first + n > kDofs || joint->getIndexInSkeleton(n - 1) != l.first + n - 1) {
+      throw std::runtime_error("links: a joint's DOFs are not consecutive in the skeleton");
+    }
+  }
+}
+
+// Writes, for every DOF of link `l`'s joint (child body world transform `tc`, s its relative
+// Jacobian column [angular; linear] in the child frame), the world vector
+// R_c (w s_lin + s_ang x r) / div into that DOF's column of the 3 x kDofs row-major block at
+// out[at..]: the velocity per DOF of a point (w = div = 1) or of a subtree's mass-weighted
+// centre (point_jacobian, com_jacobian).
 template <std::size_t N>
-void joint_columns(const dart::dynamics::Joint& joint, const Eigen::Isometry3d& tc, const Eigen::Vector3d& r,
-                   double w, double div, std::array<double, N>& out, std::size_t at, const char* what) {
-  const dart::math::Jacobian s = joint.getRelativeJacobian();
-  for (std::size_t d = 0; d < joint.getNumDofs(); ++d) {
-    const std::size_t col = joint.getIndexInSkeleton(d);
-    if (col >= kDofs) throw std::runtime_error(std::string(what) + ": DOF index out of range");
-    const auto sc = s.col(static_cast<Eigen::Index>(d));
+void joint_columns(const Link& l, const Eigen::Isometry3d& tc, const Eigen::Vector3d& r, double w, double div,
+                   std::array<double, N>& out, std::size_t at) {
+  for (Eigen::Index d = 0; d < l.s.cols(); ++d) {
+    const std::size_t col = l.first + static_cast<std::size_t>(d);
+    const auto sc = l.s.col(d);
     const Eigen::Vector3d v = tc.linear() * (w * sc.tail<3>() + sc.head<3>().cross(r)) / div;
     for (std::size_t row = 0; row < 3; ++row) out[at + row * kDofs + col] = v[static_cast<Eigen::Index>(row)];
   }
@@ -90,15 +145,15 @@ void joint_columns(const dart::dynamics::Joint& joint, const Eigen::Isometry3d& 
 // its cost (it builds the body's full 6 x n spatial Jacobian first); a test
 // compares the two.
 template <std::size_t N>
-void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size_t at) {
+void point_jacobian(const Links& links, const TrackedPoint& p, std::array<double, N>& out, std::size_t at) {
   for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;
   const Eigen::Vector3d pw = p.body->getWorldTransform() * p.offset;
-  for (const BodyNode* b = p.body; b != nullptr; b = b->getParentBodyNode()) {
-    const auto* joint = b->getParentJoint();
-    if (joint->getNumDofs() == 0) continue;
-    const Eigen::Isometry3d& tc = b->getWorldTransform();
+  for (std::size_t i = p.body->getIndexInSkeleton(); i != kMaxBodies; i = links.at[i].parent) {
+    const Link& l = links.at[i];
+    if (l.s.cols() == 0) continue;
+    const Eigen::Isometry3d& tc = l.body->getWorldTransform();
     const Eigen::Vector3d r = tc.linear().transpose() * (pw - tc.translation());
-    joint_columns(*joint, tc, r, 1.0, 1.0, out, at, "point Jacobian");
+    joint_columns(l, tc, r, 1.0, 1.0, out, at);
   }
 }
 
@@ -110,22 +165,21 @@ void point_jacobian(const TrackedPoint& p, std::array<double, N>& out, std::size
 // Jacobian column (angular; linear) in c's frame,
 //   J_com[:, dof] = R_c (m_s s_lin + s_ang x R_c^T (h_s - m_s o_c)) / M.
 template <std::size_t N>
-Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<double, N>& out, std::size_t at) {
+Eigen::Vector3d com_jacobian(const Links& links, std::array<double, N>& out, std::size_t at) {
   for (std::size_t i = 0; i < 3 * kDofs; ++i) out[at + i] = 0.0;
-  const std::size_t nb = skel.getNumBodyNodes();
+  const std::size_t nb = links.count;
   std::array<double, kMaxBodies> mass{};
   std::array<Eigen::Vector3d, kMaxBodies> moment;
   for (std::size_t i = 0; i < nb; ++i) moment[i].setZero();
   double total = 0.0;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* b = links.at[i].body;
     const double m = b->getMass();
     // BodyNode::getCOM()'s own product (world transform times the local CoM), without its
     // virtual frame lookup.
     const Eigen::Vector3d mc = m * (b->getWorldTransform() * b->getLocalCOM());
     total += m;
-    for (const BodyNode* a = b; a != nullptr; a = a->getParentBodyNode()) {
-      const std::size_t k = a->getIndexInSkeleton();
+    for (std::size_t k = i; k != kMaxBodies; k = links.at[k].parent) {
       mass[k] += m;
       moment[k] += mc;
     }
@@ -133,13 +187,12 @@ Eigen::Vector3d com_jacobian(const dart::dynamics::Skeleton& skel, std::array<do
   if (!(total > 0.0)) throw std::runtime_error("CoM Jacobian: the robot has no mass");
   Eigen::Vector3d com = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
-    if (b->getParentBodyNode() == nullptr) com += moment[i];
-    const auto* joint = b->getParentJoint();
-    if (joint->getNumDofs() == 0) continue;
-    const Eigen::Isometry3d& tc = b->getWorldTransform();
+    const Link& l = links.at[i];
+    if (l.parent == kMaxBodies) com += moment[i];
+    if (l.s.cols() == 0) continue;
+    const Eigen::Isometry3d& tc = l.body->getWorldTransform();
     const Eigen::Vector3d r = tc.linear().transpose() * (moment[i] - mass[i] * tc.translation());
-    joint_columns(*joint, tc, r, mass[i], total, out, at, "CoM Jacobian");
+    joint_columns(l, tc, r, mass[i], total, out, at);
   }
   return com / total;
 }
@@ -158,25 +211,25 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
 //   G = [J, [h]x; -[h]x, m I].
 // The composite of a body's subtree moves to its parent's frame (child pose R, p there) as
 //   m' = m,  h' = R h + m p,  J' = R J R^T - [R h]x [p]x - [p]x [R h]x - m [p]x [p]x
-// (the shifted-origin form of the parallel-axis theorem). With S_b the relative Jacobian of
+// (the shifted-origin form of the parallel-axis theorem; with [a]x [b]x = b a^T - (a . b) I the
+// last three terms are (2 p . R h + m |p|^2) I - p (R h + m p)^T - R h p^T, outer products
+// instead of three 3 x 3 matrix products). With S_b the relative Jacobian of
 // body b's parent joint (b's frame) and C_b its subtree's composite,
 //   M[dofs b, dofs b] = S_b^T C_b S_b,  M[dofs a, dofs b] = S_a^T F_a,
 // F_b = C_b S_b carried up the chain to each ancestor a as a wrench (f' = R f,
 // n' = R n + p x f'). Skeleton::getMassMatrix gives the same matrix to rounding (a test
 // compares them, 1e-12 relative) through one inverse-dynamics pass per DOF, about 700k
-// instructions a call here against some 20k. Needs parents indexed before their children
-// (DART's skeleton order).
+// instructions a call here against some 33k. Needs parents indexed before their children
+// (DART's skeleton order, checked by gather_links).
 template <std::size_t N>
-void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& out) {
+void mass_matrix(const Links& links, std::array<double, N>& out) {
   static_assert(N == kDofs * kDofs, "mass matrix array");
-  const std::size_t nb = skel.getNumBodyNodes();
-  if (nb > kMaxBodies) throw std::runtime_error("mass matrix: too many bodies");
-  if (skel.getNumDofs() != kDofs) throw std::runtime_error("mass matrix: needs " + std::to_string(kDofs) + " DOFs");
+  const std::size_t nb = links.count;
   std::array<double, kMaxBodies> mass;
   std::array<Eigen::Vector3d, kMaxBodies> moment;
   std::array<Eigen::Matrix3d, kMaxBodies> rot;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* b = links.at[i].body;
     const double m = b->getMass();
     const Eigen::Vector3d c = b->getLocalCOM();
     mass[i] = m;
@@ -185,70 +238,53 @@ void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& ou
     rot[i] = b->getInertia().getMoment() + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
   }
   for (std::size_t i = nb; i-- > 0;) {
-    const BodyNode* b = skel.getBodyNode(i);
-    const BodyNode* parent = b->getParentBodyNode();
-    if (parent == nullptr) continue;
-    const std::size_t p = parent->getIndexInSkeleton();
-    if (p >= i) throw std::runtime_error("mass matrix: a parent indexed after its child");
-    const Eigen::Isometry3d& t = b->getRelativeTransform();
+    const std::size_t p = links.at[i].parent;
+    if (p == kMaxBodies) continue;
+    const Eigen::Isometry3d& t = links.at[i].body->getRelativeTransform();
     const Eigen::Matrix3d& r = t.linear();
+    const Eigen::Vector3d& d = t.translation();
     const Eigen::Vector3d rh = r * moment[i];
-    const Eigen::Matrix3d px = skew(t.translation());
-    const Eigen::Matrix3d hx = skew(rh);
+    // -[Rh]x [p]x - [p]x [Rh]x - m [p]x [p]x by [a]x [b]x = b a^T - (a . b) I.
+    const Eigen::Vector3d w = rh + mass[i] * d;
+    rot[p].noalias() += r * rot[i] * r.transpose();
+    rot[p] += (2.0 * d.dot(rh) + mass[i] * d.squaredNorm()) * Eigen::Matrix3d::Identity() - d * w.transpose() -
+              rh * d.transpose();
     mass[p] += mass[i];
-    moment[p] += rh + mass[i] * t.translation();
-    rot[p] += r * rot[i] * r.transpose() - hx * px - px * hx - mass[i] * px * px;
+    moment[p] += w;
   }
   out.fill(0.0);
-  // A joint has at most 6 DOFs (the free joint): fixed-capacity blocks, no heap. DOFs of a joint
-  // are consecutive in the skeleton (checked).
-  using Block = Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::ColMajor, 6, 6>;
-  std::array<Block, kMaxBodies> jac;
-  std::array<std::size_t, kMaxBodies> first;
-  std::array<std::size_t, kMaxBodies> parent;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
-    const BodyNode* p = b->getParentBodyNode();
-    parent[i] = p == nullptr ? kMaxBodies : p->getIndexInSkeleton();
-    const auto* joint = b->getParentJoint();
-    const std::size_t n = joint->getNumDofs();
-    if (n == 0) {
-      jac[i].resize(6, 0);
-      continue;
-    }
-    jac[i] = joint->getRelativeJacobian();
-    first[i] = joint->getIndexInSkeleton(0);
-    if (first[i] + n > kDofs || joint->getIndexInSkeleton(n - 1) != first[i] + n - 1) {
-      throw std::runtime_error("mass matrix: a joint's DOFs are not consecutive in the skeleton");
-    }
-  }
-  for (std::size_t i = 0; i < nb; ++i) {
-    const Block& s = jac[i];
+    const Link& li = links.at[i];
+    const JointJacobian& s = li.s;
     const Eigen::Index n = s.cols();
     if (n == 0) continue;
-    const Eigen::Matrix3d hx = skew(moment[i]);
-    Block f(6, n);
-    f.topRows<3>().noalias() = rot[i] * s.topRows<3>() + hx * s.bottomRows<3>();
-    f.bottomRows<3>().noalias() = mass[i] * s.bottomRows<3>() - hx * s.topRows<3>();
+    // F = C S column by column: C (w; v) = (J w + h x v; m v - h x w).
+    JointJacobian f(6, n);
+    for (Eigen::Index c = 0; c < n; ++c) {
+      const Eigen::Vector3d sw = s.col(c).head<3>();
+      const Eigen::Vector3d sv = s.col(c).tail<3>();
+      f.col(c) << rot[i] * sw + moment[i].cross(sv), mass[i] * sv - moment[i].cross(sw);
+    }
     for (std::size_t a = i;;) {
-      const Block& sa = jac[a];
+      const Link& la = links.at[a];
+      const JointJacobian& sa = la.s;
       for (Eigen::Index r = 0; r < sa.cols(); ++r) {
         for (Eigen::Index c = 0; c < n; ++c) {
-          const std::size_t row = first[a] + static_cast<std::size_t>(r);
-          const std::size_t col = first[i] + static_cast<std::size_t>(c);
+          const std::size_t row = la.first + static_cast<std::size_t>(r);
+          const std::size_t col = li.first + static_cast<std::size_t>(c);
           const double v = sa.col(r).dot(f.col(c));
           out[row * kDofs + col] = v;
           out[col * kDofs + row] = v;
         }
       }
-      if (parent[a] == kMaxBodies) break;
-      const Eigen::Isometry3d& t = skel.getBodyNode(a)->getRelativeTransform();
+      if (la.parent == kMaxBodies) break;
+      const Eigen::Isometry3d& t = la.body->getRelativeTransform();
       for (Eigen::Index c = 0; c < n; ++c) {
         const Eigen::Vector3d force = t.linear() * f.col(c).tail<3>();
         const Eigen::Vector3d torque = t.linear() * f.col(c).head<3>() + t.translation().cross(force);
         f.col(c) << torque, force;
       }
-      a = parent[a];
+      a = la.parent;
     }
   }
 }
@@ -268,21 +304,18 @@ void mass_matrix(const dart::dynamics::Skeleton& skel, std::array<double, N>& ou
 // and getCOMLinearAcceleration at zero accelerations to rounding (tested), without setting
 // the accelerations (two passes through every DOF) and reading them back per point.
 template <std::size_t N, std::size_t B>
-void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedPoint>& points,
+void bias_terms(const dart::dynamics::Skeleton& skel, const Links& links, const std::vector<TrackedPoint>& points,
                 std::array<double, N>& h, std::array<double, B>& bias) {
   static_assert(N == kDofs && B == 6 + 3 * kPoints, "bias arrays");
-  const std::size_t nb = skel.getNumBodyNodes();
-  if (nb > kMaxBodies) throw std::runtime_error("bias terms: too many bodies");
+  const std::size_t nb = links.count;
   if (points.size() != kPoints) throw std::runtime_error("bias terms: needs the tracked points");
   std::array<Eigen::Vector6d, kMaxBodies> dv;
   std::array<Eigen::Vector6d, kMaxBodies> force;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
-    const BodyNode* parent = b->getParentBodyNode();
-    if (parent != nullptr) {
-      const std::size_t p = parent->getIndexInSkeleton();
-      if (p >= i) throw std::runtime_error("bias terms: a parent indexed after its child");
-      dv[i] = dart::math::AdInvT(b->getParentJoint()->getRelativeTransform(), dv[p]) + b->getPartialAcceleration();
+    const Link& l = links.at[i];
+    const BodyNode* b = l.body;
+    if (l.parent != kMaxBodies) {
+      dv[i] = dart::math::AdInvT(l.joint->getRelativeTransform(), dv[l.parent]) + b->getPartialAcceleration();
     } else {
       dv[i] = b->getPartialAcceleration();
     }
@@ -290,7 +323,8 @@ void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedP
   const Eigen::Vector3d& gravity = skel.getGravity();
   h.fill(0.0);
   for (std::size_t i = nb; i-- > 0;) {
-    const BodyNode* b = skel.getBodyNode(i);
+    const Link& l = links.at[i];
+    const BodyNode* b = l.body;
     const Eigen::Matrix6d& inertia = b->getSpatialInertia();
     Eigen::Vector6d fgravity;
     if (b->getGravityMode()) {
@@ -307,15 +341,8 @@ void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedP
       force[i] += dart::math::dAdInvT(child->getParentJoint()->getRelativeTransform(),
                                       force[child->getIndexInSkeleton()]);
     }
-    const auto* joint = b->getParentJoint();
-    const std::size_t n = joint->getNumDofs();
-    if (n > 0) {
-      const Eigen::VectorXd cg = joint->getRelativeJacobian().transpose() * force[i];
-      for (std::size_t d = 0; d < n; ++d) {
-        const std::size_t at = joint->getIndexInSkeleton(d);
-        if (at >= kDofs) throw std::runtime_error("bias terms: DOF index out of range");
-        h[at] = cg[static_cast<Eigen::Index>(d)];
-      }
+    for (Eigen::Index d = 0; d < l.s.cols(); ++d) {
+      h[l.first + static_cast<std::size_t>(d)] = l.s.col(d).dot(force[i]);
     }
   }
   // Classical acceleration (world) of the point at offset o of body i.
@@ -329,7 +356,7 @@ void bias_terms(const dart::dynamics::Skeleton& skel, const std::vector<TrackedP
   Eigen::Vector3d com = Eigen::Vector3d::Zero();
   double total = 0.0;
   for (std::size_t i = 0; i < nb; ++i) {
-    const BodyNode* b = skel.getBodyNode(i);
+    const BodyNode* b = links.at[i].body;
     com += b->getMass() * point_acc(b, b->getLocalCOM());
     total += b->getMass();
   }
@@ -466,6 +493,8 @@ struct DartSim::Impl {
   std::vector<double> urdf_damping;
   BodyNode* payload = nullptr;
   std::vector<TrackedPoint> points;
+  // The per-step reads' walk of the robot's bodies, refreshed by each read (gather_links).
+  mutable Links links;
   std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
   Eigen::VectorXd joint_forces;
   std::uint64_t wall_ns = 0;
@@ -507,6 +536,14 @@ struct DartSim::Impl {
       if (t == b) return true;
     }
     return false;
+  }
+
+  // Whether b is the ground's or a terrain box's body, and whether it is the robot's: by pointer
+  // (BodyNode::getSkeleton returns a shared pointer, two atomic counts a call).
+  bool is_ground(const BodyNode* b) const { return b == ground->getBodyNode(0) || on_terrain(b); }
+  bool is_robot(const BodyNode* b) const {
+    const std::size_t i = b->getIndexInSkeleton();
+    return i < robot->getNumBodyNodes() && robot->getBodyNode(i) == b;
   }
 
   // The world's collision filter, where pairs of static bodies are
@@ -889,12 +926,8 @@ void DartSim::step(std::uint32_t n) {
           std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0)
               .count());
       impl_->steps += 1;
-      bool finite = true;  // per DOF: no VectorXd copies each step
-      for (std::size_t i = 0; i < impl_->robot->getNumDofs(); ++i) {
-        finite = finite && std::isfinite(impl_->robot->getPosition(i)) &&
-                 std::isfinite(impl_->robot->getVelocity(i));
-      }
-      if (!finite) {
+      // Two copies cost less than a virtual DOF lookup per position and velocity.
+      if (!impl_->robot->getPositions().allFinite() || !impl_->robot->getVelocities().allFinite()) {
         throw std::runtime_error("DART state became non-finite at t = " +
                                  std::to_string(impl_->world->getTime()) +
                                  " s");
@@ -930,8 +963,13 @@ RawState DartSim::read_state(bool with_com) const {
     for (std::size_t k = 0; k < kPoints; ++k) {
       const auto& p = impl_->points[k];
       copy_rows(s.points_pos, 3 * k, 1, p.body->getWorldTransform() * p.offset);
-      copy_rows(s.points_vel, 3 * k, 1, p.body->getLinearVelocity(p.offset));
-      copy_rows(s.points_ang_vel, 3 * k, 1, p.body->getAngularVelocity());
+      // World velocities from the body's spatial velocity (w, v) (body frame): R (v + w x o)
+      // and R w, the products of DART's getLinearVelocity(o) and getAngularVelocity without
+      // their frame lookups (a test checks the first against J v).
+      const Eigen::Isometry3d& t = p.body->getWorldTransform();
+      const Eigen::Vector6d& v = p.body->getSpatialVelocity();
+      copy_rows(s.points_vel, 3 * k, 1, t.linear() * (v.tail<3>() + v.head<3>().cross(p.offset)));
+      copy_rows(s.points_ang_vel, 3 * k, 1, t.linear() * v.head<3>());
     }
     s.contact_bodies = 0;
     const auto& result = impl_->world->getLastCollisionResult();
@@ -947,11 +985,11 @@ RawState DartSim::read_state(bool with_com) const {
       const BodyNode* b2 = s2->getBodyNodePtr();
       if (b1 == nullptr || b2 == nullptr) continue;
       // The ground plane and the terrain boxes count alike.
-      bool g1 = b1->getSkeleton() == impl_->ground || impl_->on_terrain(b1);
-      bool g2 = b2->getSkeleton() == impl_->ground || impl_->on_terrain(b2);
+      bool g1 = impl_->is_ground(b1);
+      bool g2 = impl_->is_ground(b2);
       // getIndexInSkeleton() < kMaxBodies: the constructor refuses bigger robots.
-      if (g1 && b2->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b2->getIndexInSkeleton();
-      if (g2 && b1->getSkeleton() == skel) s.contact_bodies |= std::uint64_t{1} << b1->getIndexInSkeleton();
+      if (g1 && impl_->is_robot(b2)) s.contact_bodies |= std::uint64_t{1} << b2->getIndexInSkeleton();
+      if (g2 && impl_->is_robot(b1)) s.contact_bodies |= std::uint64_t{1} << b1->getIndexInSkeleton();
     }
     return s;
   } catch (...) {
@@ -969,12 +1007,14 @@ RawDynamics DartSim::read_dynamics() const {
     impl_->require_sizes("read_dynamics");
     const auto& skel = impl_->robot;
     RawDynamics d{};
-    mass_matrix(*skel, d.mass_matrix);
-    bias_terms(*skel, impl_->points, d.coriolis_gravity, d.bias);
-    com_jacobian(*skel, d.com_jacobian, 0);
+    Links& links = impl_->links;
+    gather_links(*skel, links);
+    mass_matrix(links, d.mass_matrix);
+    bias_terms(*skel, links, impl_->points, d.coriolis_gravity, d.bias);
+    com_jacobian(links, d.com_jacobian, 0);
     copy_rows(d.base_angular_jacobian, 0, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
     for (std::size_t k = 0; k < kPoints; ++k) {
-      point_jacobian(impl_->points[k], d.point_jacobians, 3 * kDofs * k);
+      point_jacobian(links, impl_->points[k], d.point_jacobians, 3 * kDofs * k);
     }
     return d;
   } catch (...) {
@@ -1022,8 +1062,9 @@ RawControl DartSim::read_control() const {
     const auto& skel = impl_->robot;
     RawControl c{};
     copy_into(c.coriolis_gravity, 0, skel->getCoriolisAndGravityForces());
+    gather_links(*skel, impl_->links);
     for (std::size_t k = 0; k < kPoints; ++k) {
-      point_jacobian(impl_->points[k], c.point_jacobians, 3 * kDofs * k);
+      point_jacobian(impl_->links, impl_->points[k], c.point_jacobians, 3 * kDofs * k);
     }
     require_finite(c.coriolis_gravity, "read_control h");
     require_finite(c.point_jacobians, "read_control Jacobian");
@@ -1045,12 +1086,13 @@ RawKinematics DartSim::read_kinematics() const {
     RawKinematics k{};
     copy_into(k.q, 0, skel->getPositions());
     copy_rows(k.base_tf, 0, 4, skel->getRootBodyNode()->getWorldTransform().matrix());
-    copy_rows(k.com, 0, 1, com_jacobian(*skel, k.task_jacobian, 0));
+    gather_links(*skel, impl_->links);
+    copy_rows(k.com, 0, 1, com_jacobian(impl_->links, k.task_jacobian, 0));
     copy_rows(k.task_jacobian, 3 * kDofs, kDofs, skel->getAngularJacobian(skel->getRootBodyNode()));
     for (std::size_t i = 0; i < kPoints; ++i) {
       const auto& p = impl_->points[i];
       copy_rows(k.points_pos, 3 * i, 1, p.body->getWorldTransform() * p.offset);
-      point_jacobian(p, k.task_jacobian, (6 + 3 * i) * kDofs);
+      point_jacobian(impl_->links, p, k.task_jacobian, (6 + 3 * i) * kDofs);
     }
     require_finite(k.q, "read_kinematics q");
     require_finite(k.base_tf, "read_kinematics base transform");

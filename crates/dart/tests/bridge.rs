@@ -397,7 +397,8 @@ fn kinematics_equal_the_state_and_dynamics_reads() {
             let diff = (j.fixed_rows::<3>(6 + 3 * leg) - d.foot_jacobians[leg]).amax();
             assert!(diff < 1e-12, "seed {seed} leg {leg}: {diff:e}");
         }
-        // ẋ = J v against DART's own velocities (independent of the Jacobian code).
+        // ẋ = J v against the state read's velocities (from DART's body velocities, not the
+        // Jacobian code).
         let v = nalgebra::SVector::<f64, NDOF>::from_column_slice(&st.v);
         let xd = j * v;
         let mut want = nalgebra::SVector::<f64, NDOF>::zeros();
