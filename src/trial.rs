@@ -292,6 +292,9 @@ pub struct LoopFigures {
     pub wall_s: f64,
     /// Wall time inside DART's World::step, s.
     pub physics_wall_s: f64,
+    /// The loop thread's CPU time inside DART's World::step, s, estimated from every 7th step (the
+    /// wall time less its waits for a core: what a sweep's throughput is measured against).
+    pub physics_cpu_s: f64,
     /// Simulated time / wall time.
     pub realtime_factor: f64,
     pub physics_steps: u64,
@@ -409,6 +412,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
     let n_steps = (cfg.duration / dt).round() as u64;
     let wall0 = Instant::now();
     let phys0 = sim.physics_wall_s();
+    let phys_cpu0 = sim.physics_cpu_s();
     let steps0 = sim.step_count();
     // The torque law's h and foot Jacobians: the URDF's, in Rust, at the state the controller
     // sees (the plant's own terms when plant and sensing are the model's, to rounding).
@@ -524,6 +528,7 @@ pub fn run(sim: &mut Sim, controller: &mut dyn Controller, cfg: &TrialConfig) ->
         peak_joint_torque_joint: joint_names().get(peak_tau_joint).cloned().unwrap_or_default(),
         wall_s,
         physics_wall_s: sim.physics_wall_s() - phys0,
+        physics_cpu_s: sim.physics_cpu_s() - phys_cpu0,
         realtime_factor: if wall_s > 0.0 { duration_s / wall_s } else { 0.0 },
         physics_steps: sim.step_count() - steps0,
         collision: cfg.sim.collision.name().to_string(),

@@ -46,9 +46,13 @@ fn twenty_second_standing_trial_does_not_fall() {
     let joint = s["peak_joint_torque_joint"].as_str().expect("joint name");
     let (leg, kind) = joint.split_once('_').expect("LEG_JOINT");
     assert!(["LF", "LH", "RF", "RH"].contains(&leg) && ["HAA", "HFE", "KFE"].contains(&kind), "{joint}");
-    for key in ["wall_s", "physics_wall_s", "realtime_factor", "min_base_height_m"] {
+    for key in ["wall_s", "physics_wall_s", "physics_cpu_s", "realtime_factor", "min_base_height_m"] {
         assert!(s[key].as_f64().expect(key) > 0.0, "{key}");
     }
+    // DART's step in CPU (estimated from every 7th of 20000 steps) within its wall time, up to the
+    // estimate's spread.
+    let (cpu, wall) = (s["physics_cpu_s"].as_f64().expect("cpu"), s["physics_wall_s"].as_f64().expect("wall"));
+    assert!(cpu <= 1.1 * wall, "physics_cpu_s {cpu} against physics_wall_s {wall}");
     // One row per 10 ms from t = 0 plus the final state: 2000 + 1.
     let csv = std::fs::read_to_string(out.join("trial.csv")).expect("csv");
     let lines: Vec<&str> = csv.lines().collect();

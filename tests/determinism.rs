@@ -29,6 +29,7 @@ fn short_trot(kind: &str, solve_ahead: bool) -> (serde_json::Value, u64) {
     for k in [
         "wall_s",
         "physics_wall_s",
+        "physics_cpu_s",
         "realtime_factor",
         "planner_wall_s",
         "planner_wait_s",

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #include <dart/collision/CollisionFilter.hpp>
 #include <dart/collision/CollisionObject.hpp>
 #include <dart/collision/CollisionOption.hpp>
@@ -195,13 +197,6 @@ Eigen::Vector3d com_jacobian(const Links& links, std::array<double, N>& out, std
     joint_columns(l, tc, r, mass[i], total, out, at);
   }
   return com / total;
-}
-
-// [a]x, the cross-product matrix: [a]x b = a x b.
-Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d m;
-  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
-  return m;
 }
 
 // Joint-space mass matrix M (kDofs x kDofs, row-major into `out`) by the composite-rigid-body
@@ -444,6 +439,18 @@ void require_finite(const std::array<double, N>& a, const char* what) {
   }
 }
 
+// The calling thread's CPU time, ns (CLOCK_THREAD_CPUTIME_ID): what a step costs in CPU, which
+// wall time overstates while the thread waits for a core. A read is a system call (about 1 us
+// here, a 20 s trot's step about 150 us), so DartSim::step reads it around every
+// kCpuSampleStride-th step only; the stride is prime to the MPC's 10 steps a tick, so the samples
+// fall at every step of a tick alike.
+constexpr std::uint64_t kCpuSampleStride = 7;
+std::uint64_t thread_cpu_ns() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0;
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000u + static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
 // Called in a catch block: rethrows the exception in flight as a std::runtime_error naming the
 // call (`what` failed: reason); a std::runtime_error already names it and passes unchanged.
 [[noreturn]] void rethrow_named(const char* what) {
@@ -498,6 +505,10 @@ struct DartSim::Impl {
   std::vector<std::pair<BodyNode*, Eigen::Vector3d>> ext_forces;
   Eigen::VectorXd joint_forces;
   std::uint64_t wall_ns = 0;
+  // The stepping thread's CPU time inside the sampled steps (every kCpuSampleStride-th) and
+  // their number.
+  std::uint64_t cpu_ns = 0;
+  std::uint64_t cpu_steps = 0;
   std::uint64_t steps = 0;
 
   BodyNode* body(rust::Str name) const {
@@ -910,6 +921,8 @@ void DartSim::step(std::uint32_t n) {
       }
       std::unique_lock<std::mutex> lock(dart_mutex());
       auto t0 = std::chrono::steady_clock::now();
+      const bool sampled = impl_->steps % kCpuSampleStride == 0;
+      const std::uint64_t c0 = sampled ? thread_cpu_ns() : 0;
       impl_->world->step();
       // The bodies' world poses and velocities at the new state. DART updates them lazily:
       // at the first read after the step, else at the start of the next step's forward
@@ -920,11 +933,16 @@ void DartSim::step(std::uint32_t n) {
         bn->getWorldTransform();
         bn->getSpatialVelocity();
       }
+      const std::uint64_t c1 = sampled ? thread_cpu_ns() : 0;
       auto t1 = std::chrono::steady_clock::now();
       lock.unlock();
       impl_->wall_ns += static_cast<std::uint64_t>(
           std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0)
               .count());
+      if (sampled) {
+        impl_->cpu_ns += c1 - c0;
+        impl_->cpu_steps += 1;
+      }
       impl_->steps += 1;
       // Two copies cost less than a virtual DOF lookup per position and velocity.
       if (!impl_->robot->getPositions().allFinite() || !impl_->robot->getVelocities().allFinite()) {
@@ -1127,6 +1145,12 @@ rust::Vec<double> DartSim::body_transforms() const {
 double DartSim::time() const { return impl_->world->getTime(); }
 double DartSim::timestep() const { return impl_->world->getTimeStep(); }
 std::uint64_t DartSim::physics_wall_ns() const { return impl_->wall_ns; }
+// The sampled steps' CPU time scaled to all steps (0 before the first).
+std::uint64_t DartSim::physics_cpu_ns() const {
+  if (impl_->cpu_steps == 0) return 0;
+  return static_cast<std::uint64_t>(static_cast<double>(impl_->cpu_ns) * static_cast<double>(impl_->steps) /
+                                    static_cast<double>(impl_->cpu_steps));
+}
 std::uint64_t DartSim::step_count() const { return impl_->steps; }
 
 std::unique_ptr<DartSim> new_dart_sim(rust::Str urdf_xml, rust::Str base_uri,

@@ -55,6 +55,7 @@ class DartSim {
   double time() const;
   double timestep() const;
   std::uint64_t physics_wall_ns() const;
+  std::uint64_t physics_cpu_ns() const;
   std::uint64_t step_count() const;
 
  private:

@@ -139,6 +139,7 @@ mod ffi {
         fn time(self: &DartSim) -> f64;
         fn timestep(self: &DartSim) -> f64;
         fn physics_wall_ns(self: &DartSim) -> u64;
+        fn physics_cpu_ns(self: &DartSim) -> u64;
         fn step_count(self: &DartSim) -> u64;
     }
 }
@@ -815,6 +816,13 @@ impl Sim {
     /// Wall time spent inside DART's `World::step`, s (summed over all steps).
     pub fn physics_wall_s(&self) -> f64 {
         self.inner.physics_wall_ns() as f64 * 1e-9
+    }
+
+    /// The stepping thread's CPU time inside DART's `World::step`, s, over all steps, estimated from
+    /// every 7th (a CPU-clock read is a system call): the step's cost as a cluster bills it; the
+    /// wall time also counts waits for a core.
+    pub fn physics_cpu_s(&self) -> f64 {
+        self.inner.physics_cpu_ns() as f64 * 1e-9
     }
 
     /// Number of physics steps taken.

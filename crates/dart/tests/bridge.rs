@@ -191,6 +191,9 @@ fn free_fall_follows_semi_implicit_euler() {
     assert!(st.other_contacts.is_empty() && st.foot_contact == [false; 4]);
     assert_eq!(s.step_count(), 100);
     assert!(s.physics_wall_s() > 0.0);
+    // One thread: its CPU time inside the steps is at most their wall time, here estimated from
+    // 15 of the 100 steps (the first, cold one among them).
+    assert!(s.physics_cpu_s() > 0.0 && s.physics_cpu_s() <= 1.5 * s.physics_wall_s() + 1e-3);
 }
 
 #[test]
