@@ -176,3 +176,29 @@ fn after_a_push_the_swing_lifts_off_from_where_the_foot_slid() {
     let (code, s, _) = trial("robust", "trot_phi0", &push);
     assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
 }
+
+/// The trot push map's stance (`robot.half_width=0.34`, which `push_map_trot.toml` sets): 40 N s
+/// (1.3 m/s) from 270 deg at 6.3 s, in the LF + RH swing, under IK + PD fed back as the map runs
+/// it. On the default stance, 0.259 m either side of the middle, the CoM is thrown past the feet
+/// (above about 35 N s a 0.5 m high CoM over that stance tips) and the trot rolls over; 0.34 m
+/// either side raises the bound to about 44 N s and it walks on to the end (docs/measurements.md,
+/// The trot push map's wider stance).
+#[test]
+fn a_wider_stance_takes_a_side_push_that_rolls_the_default_one_over() {
+    let push = [
+        "trial.duration=12",
+        "push.start=6.3",
+        "push.duration=0.1",
+        "push.force=[0.0,-400.0,0.0]",
+        "control.kind=ik_pd",
+        "control.swing_from_measured=true",
+        "runtime.solve_ahead=false",
+    ];
+    let (code, s, _) = trial("robust", "trot_phi0", &push);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
+    let reason = s["fall_reason"].as_str().unwrap_or_default();
+    assert!(reason.starts_with("tilt") && reason.contains("roll 3"), "{reason}");
+    let (code, s, err) = trial("robust", "trot_phi0", &with(&push, "robot.half_width=0.34"));
+    assert_eq!(code, 0, "{err}\n{s:#}");
+    assert_eq!(s["fell"], false, "{s:#}");
+}
