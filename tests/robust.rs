@@ -202,3 +202,39 @@ fn a_wider_stance_takes_a_side_push_that_rolls_the_default_one_over() {
     assert_eq!(code, 0, "{err}\n{s:#}");
     assert_eq!(s["fell"], false, "{s:#}");
 }
+
+/// The trot push map's box and step timing (`kinematics.forward`/`backward`/`inside` 0.2 m,
+/// `outside` 0.3 m, `recovery.min_stance=0.0`, which `push_map_trot.toml` sets with its stance):
+/// 50 N s from behind at 7.1 s, in the LH + RF swing. With the default box (0.5 / 0.4 m) the
+/// planner, chasing the schedule the push threw the body 0.13 m behind, moves the next hind foot
+/// under the body; the leg folds and a shank touches the ground. With the map's box and no
+/// four-feet phase after a cut the trot walks on to the end (docs/measurements.md, The trot push
+/// map's box and step timing).
+#[test]
+fn after_a_push_from_behind_the_push_maps_box_keeps_the_hind_feet_behind_the_body() {
+    let push = [
+        "trial.duration=12",
+        "push.start=7.1",
+        "push.duration=0.1",
+        "push.force=[-500.0,0.0,0.0]",
+        "control.kind=ik_pd",
+        "control.swing_from_measured=true",
+        "robot.half_width=0.34",
+        "runtime.solve_ahead=false",
+    ];
+    let (code, s, _) = trial("robust", "trot_phi0", &push);
+    assert_eq!((code, &s["fell"]), (1, &serde_json::Value::Bool(true)), "{s:#}");
+    let reason = s["fall_reason"].as_str().unwrap_or_default();
+    assert!(reason.contains("SHANK touching the ground"), "{reason}");
+    let mut map = push.to_vec();
+    map.extend([
+        "kinematics.forward=0.2",
+        "kinematics.backward=0.2",
+        "kinematics.inside=0.2",
+        "kinematics.outside=0.3",
+        "recovery.min_stance=0.0",
+    ]);
+    let (code, s, err) = trial("robust", "trot_phi0", &map);
+    assert_eq!(code, 0, "{err}\n{s:#}");
+    assert_eq!(s["fell"], false, "{s:#}");
+}
